@@ -1,0 +1,177 @@
+"""The ``dubins-nav`` command line. Parsing and reporting only: no maths here.
+
+Heavy modules (numba, h5py, matplotlib) are imported inside the commands so ``--help`` is fast.
+Expected failures print one line to stderr and exit 2, with no traceback and no partial file.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from .. import __version__
+
+app = typer.Typer(no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False,
+                  help="Navigation of Dubins vehicles under uncertainty: solve one-on-one stochastic "
+                       "optimal control problems into lookup tables, inspect and plot them.")
+solve_app = typer.Typer(no_args_is_help=True, help="Solve a one-on-one problem from a YAML config into an HDF5 table.")
+tables_app = typer.Typer(no_args_is_help=True, help="Look into table files.")
+figures_app = typer.Typer(no_args_is_help=True, help="Plot tables (PNG, with the CSV behind each plot).")
+app.add_typer(solve_app, name="solve")
+app.add_typer(tables_app, name="tables")
+app.add_typer(figures_app, name="figures")
+
+
+class Fail(Exception):
+    """An expected failure: its message is printed on one line and the exit code is 2."""
+
+
+def _fail_on_known(fn):
+    """Turn the library's expected errors into one stderr line and exit code 2."""
+    import functools
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        from ..config import ConfigError
+
+        known = (ConfigError, Fail)
+        try:
+            from ..mca.chain import GridTooLarge
+            from ..tables import TableError
+            known = known + (GridTooLarge, TableError)
+        except ImportError:  # pragma: no cover
+            pass
+        try:
+            return fn(*args, **kwargs)
+        except known as exc:
+            typer.echo(f"error: {exc}", err=True)
+            raise typer.Exit(2) from None
+        except KeyboardInterrupt:
+            typer.echo("interrupted; nothing was written", err=True)
+            raise typer.Exit(130) from None
+    return wrapper
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"dubins-nav {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(version: Annotated[Optional[bool], typer.Option("--version", callback=_version, is_eager=True,
+                                                          help="Print the version and exit.")] = None) -> None:
+    """dubins-nav."""
+
+
+def _check_writable(path: Path) -> None:
+    """Fail early (before a long solve) when ``path`` cannot be written."""
+    if path.is_dir():
+        raise Fail(f"{path}: is a directory; give a file name such as {path / 'table.h5'}")
+    parent = path.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise Fail(f"{path}: cannot write there ({parent} is not a writable directory)")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise Fail(f"{path}: exists and is not writable")
+
+
+def _set_threads(threads: Optional[int]) -> None:
+    if threads is None:
+        return
+    import numba
+
+    if threads < 1 or threads > numba.config.NUMBA_NUM_THREADS:
+        raise Fail(f"--threads {threads}: expected 1 to {numba.config.NUMBA_NUM_THREADS} "
+                   "(NUMBA_NUM_THREADS caps it)")
+    numba.set_num_threads(threads)
+
+
+ConfigArg = Annotated[Path, typer.Argument(help="Problem config (YAML). See configs/README.md.",
+                                           show_default=False)]
+OutOpt = Annotated[Optional[Path], typer.Option("-o", "--output", help="Table file to write [default: tables/<config name>.h5].")]
+SetOpt = Annotated[Optional[list[str]], typer.Option("--set", metavar="KEY=VALUE",
+                                                      help="Override a dotted config key, e.g. grid.r.points=40 (repeatable).")]
+ThreadsOpt = Annotated[Optional[int], typer.Option("--threads", help="Threads for the solver [default: NUMBA_NUM_THREADS or all cores].")]
+QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bars and no summary.")]
+
+
+def _solve(problem: str, config: Path, output: Optional[Path], sets: Optional[list[str]],
+           threads: Optional[int], quiet: bool) -> None:
+    from .. import config as cfgmod
+
+    cfg, effective = cfgmod.load(config, sets or [], problem=problem)
+    out = output or Path("tables") / f"{config.stem}.h5"
+    _check_writable(out)
+    _set_threads(threads)
+
+    from .. import tables
+    from ..problems import get
+    from ..progress import SweepProgress
+
+    progress = SweepProgress(quiet=quiet)
+    try:
+        data = get(problem).solve(cfg, progress)
+    finally:
+        progress.close()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tables.write(out, data, effective, config_source=config.read_text(), overrides=list(sets or []))
+    if not quiet:
+        from .report import print_info
+
+        print_info(tables.Table(out), show_config=False)
+    unconverged = [f"{g}/{n}" for g, d in data.solver.items() for n, s in d.items() if not s["converged"]]
+    if unconverged:
+        typer.echo(f"warning: not converged: {', '.join(unconverged)} (see solver attributes; raise "
+                   "solver.max_sweeps or loosen solver.tol)", err=True)
+
+
+@solve_app.command("inspection")
+@_fail_on_known
+def solve_inspection(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
+                     quiet: QuietOpt = False) -> None:
+    """Chapter 6/9 inspection: blue enters a red's tail sector in minimum expected time, avoiding
+    the penalty set. Writes value, control, time, hazard (and the target/penalty masks)."""
+    _solve("inspection", config, output, set_, threads, quiet)
+
+
+@tables_app.command("info")
+@_fail_on_known
+def tables_info(file: Annotated[Path, typer.Argument(help="Table file (.h5).", show_default=False)],
+                config: Annotated[bool, typer.Option("--config/--no-config", help="Show the effective config.")] = True) -> None:
+    """Axes, datasets with their ranges, solver statistics and the config a table was solved from."""
+    from ..tables import Table
+    from .report import print_info
+
+    print_info(Table(file), show_config=config)
+
+
+@figures_app.command("time-map")
+@_fail_on_known
+def figures_time_map(file: Annotated[Path, typer.Argument(help="Table file of a relative (r, phi, alpha) problem.", show_default=False)],
+                     output: Annotated[Optional[Path], typer.Option("-o", "--output", help="PNG to write [default: figures/<table name>-time.png].")] = None,
+                     dataset: Annotated[str, typer.Option(help="Dataset to map.")] = "time",
+                     group: Annotated[str, typer.Option(help="Group of the dataset.")] = "/") -> None:
+    """Map of a relative table's minimum over the controlled vehicle's heading, in the other
+    vehicle's frame (at the centre, pointing right), like Fig. 4.2; writes the CSV behind it too."""
+    from ..plots.maps import relative_min_map
+    from ..tables import Table
+
+    out = output or Path("figures") / f"{file.stem}-{dataset}.png"
+    _check_writable(out)
+    png, csv = relative_min_map(Table(file), out, dataset=dataset, group=group)
+    typer.echo(f"wrote {png} and {csv}")
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app(prog_name="dubins-nav")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,388 @@
+"""YAML -> frozen dataclasses, validated in one place.
+
+Every error names the file, the dotted key, the value and what was expected. Numbers may be written
+as expressions of ``pi``, ``deg`` (= pi/180), ``e``, ``sqrt``, ``sin``, ``cos``, e.g.
+``sigma: 10*deg`` or ``sigma: sqrt(10*pi/180)``; angles are radians after that.
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import math
+import operator
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+
+
+class ConfigError(Exception):
+    """A bad configuration: ``source`` (file or --set), dotted ``key``, and what was expected."""
+
+    def __init__(self, source: str, key: str, message: str):
+        self.source, self.key, self.message = source, key, message
+        super().__init__(f"{source}: {key}: {message}" if key else f"{source}: {message}")
+
+
+class Invalid(Exception):
+    """Raised by a dataclass ``validate`` hook: ``key`` relative to the dataclass, and the reason."""
+
+    def __init__(self, key: str, message: str):
+        self.key, self.message = key, message
+        super().__init__(message)
+
+
+# ---------------------------------------------------------------- numeric expressions
+
+_NAMES = {"pi": math.pi, "deg": math.pi / 180.0, "e": math.e}
+_FUNCS = {"sqrt": math.sqrt, "sin": math.sin, "cos": math.cos, "radians": math.radians}
+_BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
+           ast.Div: operator.truediv, ast.Pow: operator.pow}
+
+
+def eval_number(text: str) -> float:
+    """Evaluate a small arithmetic expression safely (no names but pi, deg, e and a few functions)."""
+
+    def ev(node):
+        if isinstance(node, ast.Expression):
+            return ev(node.body)
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(
+                node.value, bool):
+            return float(node.value)
+        if isinstance(node, ast.Name) and node.id in _NAMES:
+            return _NAMES[node.id]
+        if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
+            return _BINOPS[type(node.op)](ev(node.left), ev(node.right))
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+            v = ev(node.operand)
+            return -v if isinstance(node.op, ast.USub) else v
+        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in _FUNCS
+                and len(node.args) == 1 and not node.keywords):
+            return _FUNCS[node.func.id](ev(node.args[0]))
+        raise ValueError(text)
+
+    return float(ev(ast.parse(text.strip(), mode="eval")))
+
+
+# ---------------------------------------------------------------- checks carried in field metadata
+
+def spec(default: Any = dataclasses.MISSING, *, gt: float | None = None, ge: float | None = None,
+         le: float | None = None, lt: float | None = None, help: str = "") -> Any:
+    """A dataclass field with bounds and a help text (shown in the schema docs and errors)."""
+    meta = {"gt": gt, "ge": ge, "le": le, "lt": lt, "help": help}
+    if isinstance(default, (list, dict)):
+        return field(default_factory=lambda: default, metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+def _bounds_text(meta) -> str:
+    parts = []
+    for k, sym in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
+        if meta.get(k) is not None:
+            parts.append(f"{sym} {meta[k]:g}")
+    return " and ".join(parts)
+
+
+def _check_bounds(value, meta) -> bool:
+    ok = True
+    if meta.get("gt") is not None:
+        ok &= value > meta["gt"]
+    if meta.get("ge") is not None:
+        ok &= value >= meta["ge"]
+    if meta.get("lt") is not None:
+        ok &= value < meta["lt"]
+    if meta.get("le") is not None:
+        ok &= value <= meta["le"]
+    return bool(ok)
+
+
+# ---------------------------------------------------------------- conversion
+
+def _convert(tp, value, key: str, source: str):
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        inner = [a for a in args if a is not type(None)]
+        return _convert(inner[0], value, key, source)
+    if origin is Literal:
+        if value not in args:
+            raise ConfigError(source, key, f"got {value!r}; expected one of {', '.join(map(repr, args))}")
+        return value
+    if dataclasses.is_dataclass(tp):
+        return build(tp, value, source, key)
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(source, key, f"got {value!r}; expected a list")
+        item = args[0]
+        out = tuple(_convert(item, v, f"{key}[{i}]", source) for i, v in enumerate(value))
+        if len(out) == 0:
+            raise ConfigError(source, key, "got an empty list; expected at least one item")
+        return out
+    if tp is float:
+        if isinstance(value, bool):
+            raise ConfigError(source, key, f"got {value!r}; expected a number")
+        if isinstance(value, (int, float)):
+            v = float(value)
+        elif isinstance(value, str):
+            try:
+                v = eval_number(value)
+            except (ValueError, SyntaxError, ZeroDivisionError, OverflowError):
+                raise ConfigError(source, key, f"got {value!r}; expected a number or an expression "
+                                  "of pi, deg, sqrt, ...") from None
+        else:
+            raise ConfigError(source, key, f"got {value!r}; expected a number")
+        if not math.isfinite(v):
+            raise ConfigError(source, key, f"got {value!r}; expected a finite number")
+        return v
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(source, key, f"got {value!r}; expected a whole number")
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(source, key, f"got {value!r}; expected true or false")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(source, key, f"got {value!r}; expected a string")
+        return value
+    raise TypeError(f"unsupported config type {tp!r} at {key}")
+
+
+def build(cls, data, source: str, prefix: str = ""):
+    """Build dataclass ``cls`` from a YAML mapping, rejecting unknown keys and bad values."""
+    where = prefix or "(top level)"
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(source, where, f"got {data!r}; expected a mapping of keys")
+    hints = typing.get_type_hints(cls)
+    flds = [f for f in dataclasses.fields(cls) if f.init]
+    names = [f.name for f in flds]
+    dot = f"{prefix}." if prefix else ""
+    for k in data:
+        if k not in names:
+            raise ConfigError(source, f"{dot}{k}", f"unknown key; expected one of {', '.join(names)}")
+    kwargs = {}
+    for f in flds:
+        key = f"{dot}{f.name}"
+        if f.name not in data:
+            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+                raise ConfigError(source, key, "missing; this key is required"
+                                  + (f" ({f.metadata['help']})" if f.metadata.get("help") else ""))
+            continue
+        value = _convert(hints[f.name], data[f.name], key, source)
+        if isinstance(value, (int, float)) and not isinstance(value, bool) and not _check_bounds(
+                value, f.metadata):
+            raise ConfigError(source, key, f"got {data[f.name]!r}; expected a value {_bounds_text(f.metadata)}")
+        kwargs[f.name] = value
+    obj = cls(**kwargs)
+    validate = getattr(obj, "validate", None)
+    if validate is not None:
+        try:
+            validate()
+        except Invalid as exc:
+            raise ConfigError(source, f"{dot}{exc.key}" if exc.key else where, exc.message) from None
+    return obj
+
+
+def to_plain(obj) -> Any:
+    """A dataclass tree as plain YAML-able data (tuples become lists)."""
+    if dataclasses.is_dataclass(obj):
+        return {f.name: to_plain(getattr(obj, f.name)) for f in dataclasses.fields(obj) if f.init}
+    if isinstance(obj, tuple):
+        return [to_plain(v) for v in obj]
+    return obj
+
+
+# ---------------------------------------------------------------- files and --set overrides
+
+def read_yaml(path: str | Path) -> dict:
+    """The YAML mapping in ``path``; ConfigError for a missing, unreadable or non-mapping file."""
+    path = Path(path)
+    src = str(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ConfigError(src, "", "no such file") from None
+    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
+        raise ConfigError(src, "", f"cannot read the file ({exc.__class__.__name__})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise ConfigError(src, "", f"not valid YAML{where}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(src, "", "expected a YAML mapping (key: value lines) at the top level")
+    return data
+
+
+def apply_overrides(data: dict, sets: list[str]) -> dict:
+    """Apply ``KEY=VALUE`` overrides (dotted keys, YAML values) to a copy of ``data``."""
+    import copy
+
+    data = copy.deepcopy(data)
+    for item in sets:
+        if "=" not in item:
+            raise ConfigError("--set", item, "expected KEY=VALUE, e.g. grid.r.points=40")
+        key, text = item.split("=", 1)
+        key = key.strip()
+        parts = key.split(".")
+        if not key or any(not p for p in parts):
+            raise ConfigError("--set", key, "expected a dotted key such as grid.r.points")
+        try:
+            value = yaml.safe_load(text) if text.strip() else ""
+        except yaml.YAMLError:
+            value = text
+        node = data
+        for i, p in enumerate(parts[:-1]):
+            nxt = node.get(p)
+            if nxt is None:
+                nxt = node[p] = {}
+            if not isinstance(nxt, dict):
+                raise ConfigError("--set", ".".join(parts[: i + 1]), "is not a section; cannot set a key under it")
+            node = nxt
+        node[parts[-1]] = value
+    return data
+
+
+# ---------------------------------------------------------------- the schema
+
+@dataclass(frozen=True)
+class SolverConfig:
+    """How to solve: tolerance on max |dV| per sweep, limits and accelerations (see README)."""
+
+    tol: float = spec(1e-6, gt=0, help="stop when a sweep changes no value by this much")
+    time_tol: float | None = spec(None, gt=0, help="tolerance for the expected-time table (default: tol)")
+    max_sweeps: int = spec(200_000, ge=1, help="give up (converged = false) after this many sweeps")
+    init: Literal["above", "zero"] = spec("above", help="start free cells at the penalty M (above) or 0")
+    coarse_levels: int = spec(2, ge=0, le=6, help="solve on grids halved this many times first")
+    policy_sweeps: int = spec(0, ge=0, help="fixed-policy sweeps after each Bellman sweep (modified PI)")
+    extrapolate: bool = spec(True, help="remove the slowest error mode once it dominates (Aitken)")
+    order: Literal["auto", "lexicographic", "zebra"] = spec(
+        "auto", help="sweep order; zebra = parallel even/odd slabs of the first axis")
+
+
+@dataclass(frozen=True)
+class RadialAxisConfig:
+    """A distance axis: ``points`` from ``lo`` to ``hi`` inclusive."""
+
+    lo: float = spec(gt=0, help="smallest distance on the grid")
+    hi: float = spec(gt=0, help="largest distance on the grid (R_max)")
+    points: int = spec(ge=3, help="number of grid points")
+
+    def validate(self) -> None:
+        if not self.hi > self.lo:
+            raise Invalid("hi", f"got {self.hi:g}; expected a value > lo = {self.lo:g}")
+
+
+@dataclass(frozen=True)
+class AngleAxisConfig:
+    """A full-circle angle axis on [-pi, pi): give ``step`` (e.g. 5*deg) or ``points``."""
+
+    step: float | None = spec(None, gt=0, le=math.pi, help="angle step (radians; write 5*deg)")
+    points: int | None = spec(None, ge=4, help="number of points around the circle")
+
+    def validate(self) -> None:
+        if (self.step is None) == (self.points is None):
+            raise Invalid("", "expected exactly one of step or points")
+        if self.step is not None:
+            n = 2 * math.pi / self.step
+            if abs(n - round(n)) > 1e-6 * n:
+                raise Invalid("step", f"got {self.step:g} rad; expected a step that divides 2*pi evenly")
+
+    @property
+    def n(self) -> int:
+        return self.points if self.points is not None else int(round(2 * math.pi / self.step))
+
+
+@dataclass(frozen=True)
+class RelativeGridConfig:
+    """The (r, phi, alpha) grid of the vehicle-vehicle problems."""
+
+    r: RadialAxisConfig
+    phi: AngleAxisConfig
+    alpha: AngleAxisConfig
+
+
+@dataclass(frozen=True)
+class TailSectorConfig:
+    """Tail sector (9.7): r <= r_max, |phi| <= phi_max, |alpha| <= alpha_max."""
+
+    r_max: float = spec(gt=0, help="length of the tail sector")
+    phi_max: float = spec(gt=0, le=math.pi, help="bearing half-width (radians)")
+    alpha_max: float = spec(gt=0, le=math.pi, help="heading-alignment half-width (radians)")
+
+
+@dataclass(frozen=True)
+class InspectionModelConfig:
+    """Chapter 6/9: blue (controlled) inspects red (random-walk heading), eqs. (9.11)-(9.16)."""
+
+    v_blue: float = spec(gt=0, help="blue (UAV) speed")
+    v_red: float = spec(ge=0, help="red (ground vehicle) speed")
+    sigma_red: float = spec(ge=0, help="red heading noise scale (rad / sqrt(s))")
+    controls: tuple[float, ...] = spec(help="blue turn rates (rad/s)")
+    tail: TailSectorConfig = spec(help="the tail sector to enter")
+    penalty: float = spec(1e4, gt=0, help="terminal cost M of the penalty set")
+    penalty_set: Literal["complement", "literal"] = spec(
+        "complement", help="P = near but not in the sector (complement) or (9.16) read literally")
+    generator: Literal["consistent", "text"] = spec(
+        "consistent", help="diffusion sigma^2/2 (consistent) or sigma^2 as (9.17) prints it")
+
+    def validate(self) -> None:
+        if not self.v_blue > self.v_red:
+            raise Invalid("v_red", f"got {self.v_red:g}; expected a speed below v_blue = {self.v_blue:g}")
+        if len(set(self.controls)) != len(self.controls):
+            raise Invalid("controls", "expected distinct values")
+        if len(self.controls) > 100:
+            raise Invalid("controls", "expected at most 100 values")
+
+
+@dataclass(frozen=True)
+class InspectionConfig:
+    """``dubins-nav solve inspection``: the chapter 6/9 one-on-one inspection table."""
+
+    problem: Literal["inspection"]
+    model: InspectionModelConfig
+    grid: RelativeGridConfig
+    solver: SolverConfig = spec(SolverConfig())
+
+    def validate(self) -> None:
+        g, t = self.grid, self.model.tail
+        if t.r_max < g.r.lo:
+            raise Invalid("model.tail.r_max", f"got {t.r_max:g}; expected >= grid.r.lo = {g.r.lo:g} "
+                          "(the sector must contain at least the first row)")
+        if t.r_max >= g.r.hi:
+            raise Invalid("model.tail.r_max", f"got {t.r_max:g}; expected a tail shorter than the grid "
+                          f"(grid.r.hi = {g.r.hi:g})")
+
+
+CONFIGS: dict[str, type] = {"inspection": InspectionConfig}
+
+
+def load(path: str | Path, sets: list[str] | None = None, problem: str | None = None):
+    """Read, override and validate a problem config. Returns (config, effective_yaml_text)."""
+    src = str(path)
+    data = apply_overrides(read_yaml(path), sets or [])
+    name = data.get("problem")
+    if problem is not None and name is None:
+        data["problem"] = name = problem
+    if name not in CONFIGS:
+        raise ConfigError(src, "problem", f"got {name!r}; expected one of {', '.join(CONFIGS)}")
+    if problem is not None and name != problem:
+        raise ConfigError(src, "problem", f"got {name!r}; this command solves {problem!r}")
+    set_keys = {s.split("=", 1)[0].strip() for s in sets or []}
+    try:
+        cfg = build(CONFIGS[name], data, src)
+    except ConfigError as exc:
+        if any(exc.key == k or exc.key.startswith(k + ".") for k in set_keys):
+            raise ConfigError(f"{src} (with --set {exc.key})", exc.key, exc.message) from None
+        raise
+    return cfg, yaml.safe_dump(to_plain(cfg), sort_keys=False)

@@ -1,0 +1,137 @@
+"""Uniform grids: axes with optional periodic wrap, nearest cell and multilinear lookup.
+
+Every axis is uniform, ``x_i = lo + i * step`` for ``i = 0 .. n-1``. A periodic axis (an angle)
+covers ``[lo, lo + n * step)``; for the dissertation's angles that is ``[-pi, pi)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One uniform axis. ``step`` in the axis units; ``periodic`` axes wrap after ``n`` points."""
+
+    name: str
+    lo: float
+    step: float
+    n: int
+    periodic: bool = False
+    units: str = ""
+
+    def __post_init__(self) -> None:
+        if self.n < 1 or not self.step > 0:
+            raise ValueError(f"axis {self.name}: need n >= 1 and step > 0")
+
+    @classmethod
+    def angle(cls, name: str, n: int) -> Axis:
+        """A full-circle periodic angle axis on [-pi, pi) with ``n`` points (radians)."""
+        return cls(name, -math.pi, 2 * math.pi / n, n, periodic=True, units="rad")
+
+    @classmethod
+    def span(cls, name: str, lo: float, hi: float, n: int, units: str = "") -> Axis:
+        """A non-periodic axis with ``n`` points from ``lo`` to ``hi`` inclusive."""
+        step = (hi - lo) / (n - 1) if n > 1 else 1.0
+        return cls(name, lo, step, n, periodic=False, units=units)
+
+    @property
+    def hi(self) -> float:
+        """The last grid point."""
+        return self.lo + (self.n - 1) * self.step
+
+    @property
+    def period(self) -> float:
+        return self.n * self.step
+
+    def coords(self) -> np.ndarray:
+        """The grid points, shape (n,)."""
+        return self.lo + self.step * np.arange(self.n)
+
+    def wrap(self, x):
+        """Map coordinates of a periodic axis into [lo, lo + period); identity otherwise."""
+        if not self.periodic:
+            return x
+        return self.lo + np.mod(np.asarray(x, dtype=float) - self.lo, self.period)
+
+    def nearest(self, x) -> np.ndarray:
+        """Index of the nearest grid point (wrapped on periodic axes, clamped otherwise)."""
+        t = np.rint((np.asarray(x, dtype=float) - self.lo) / self.step).astype(np.int64)
+        if self.periodic:
+            return np.mod(t, self.n)
+        return np.clip(t, 0, self.n - 1)
+
+    def bracket(self, x) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Lower index, upper index and weight of the upper one for linear interpolation."""
+        t = (np.asarray(x, dtype=float) - self.lo) / self.step
+        if self.periodic:
+            i0 = np.floor(t).astype(np.int64)
+            w = t - i0
+            return np.mod(i0, self.n), np.mod(i0 + 1, self.n), w
+        t = np.clip(t, 0.0, self.n - 1)
+        i0 = np.minimum(np.floor(t).astype(np.int64), max(self.n - 2, 0))
+        w = t - i0
+        return i0, np.minimum(i0 + 1, self.n - 1), w
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A tensor-product grid of axes; arrays over it have shape ``grid.shape`` (C order)."""
+
+    axes: tuple[Axis, ...]
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(a.n for a in self.axes)
+
+    @property
+    def size(self) -> int:
+        return int(np.prod(self.shape, dtype=np.int64))
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(a.name for a in self.axes)
+
+    def axis(self, name: str) -> Axis:
+        for a in self.axes:
+            if a.name == name:
+                return a
+        raise KeyError(name)
+
+    def mesh(self) -> tuple[np.ndarray, ...]:
+        """Coordinate arrays broadcast to the grid shape (``indexing='ij'``)."""
+        return tuple(np.meshgrid(*(a.coords() for a in self.axes), indexing="ij"))
+
+    def nearest(self, points: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Index tuple of the nearest cells; ``points`` has shape (..., ndim)."""
+        points = np.asarray(points, dtype=float)
+        return tuple(a.nearest(points[..., k]) for k, a in enumerate(self.axes))
+
+    def lookup(self, values: np.ndarray, points: np.ndarray, method: str = "nearest") -> np.ndarray:
+        """Values at ``points`` (shape (..., ndim)) by nearest cell or multilinear interpolation.
+
+        Periodic axes wrap; non-periodic axes clamp to the grid's end points.
+        """
+        if method == "nearest":
+            return values[self.nearest(points)]
+        if method != "linear":
+            raise ValueError(f"lookup method must be 'nearest' or 'linear', not {method!r}")
+        points = np.asarray(points, dtype=float)
+        brackets = [a.bracket(points[..., k]) for k, a in enumerate(self.axes)]
+        out = np.zeros(points.shape[:-1])
+        for corner in range(1 << len(self.axes)):
+            idx, weight = [], 1.0
+            for k, (i0, i1, w) in enumerate(brackets):
+                upper = (corner >> k) & 1
+                idx.append(i1 if upper else i0)
+                weight = weight * (w if upper else 1.0 - w)
+            out = out + weight * values[tuple(idx)]
+        return out
+
+    def resample(self, values: np.ndarray, coarse: Grid) -> np.ndarray:
+        """Multilinear interpolation of ``values`` given on ``coarse`` onto this grid's points."""
+        pts = np.stack(self.mesh(), axis=-1)
+        return coarse.lookup(values, pts, method="linear")

@@ -1,0 +1,273 @@
+"""The locally consistent Markov chain of a problem: rates per block of axes, ends, terminal sets.
+
+A problem describes its controlled diffusion by per-axis drift ``b_a(x, u)`` and diffusion variance
+rate ``s_a(x)``. When each axis's drift depends only on its own block of axes (DESIGN.md, "Product
+structure"), rates are stored per block cell and per control, never per full-grid cell:
+
+    lam_a+ = max(b_a, 0)/h_a + s_a/(2 h_a^2)      lam_a- = max(-b_a, 0)/h_a + s_a/(2 h_a^2)
+    Q = sum_a (lam_a+ + lam_a-),   dt = 1/Q,   p(x -> x +- h_a e_a) = lam_a+- dt
+
+Blocks are contiguous runs of axes, so a block's cell index is ``(flat // div) % mod``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from ..grid import Grid
+
+PERIODIC, REFLECT, ABSORB = 0, 1, 2
+END_CODES = {"reflect": REFLECT, "absorb": ABSORB}
+
+
+class GridTooLarge(RuntimeError):
+    """Raised before allocating a chain that would not fit in the memory available."""
+
+
+@dataclass(frozen=True)
+class BlockModel:
+    """Drift and diffusion of one contiguous block of axes ``start .. stop-1``.
+
+    ``drift[k]`` is the drift of axis ``start + k``, shape ``(U, *block_shape)``;
+    ``diffusion[k]`` its variance rate, broadcastable to that shape;
+    ``cost`` the running cost contributed by this block, broadcastable to ``(U, *block_shape)``.
+    """
+
+    start: int
+    stop: int
+    drift: tuple[np.ndarray, ...]
+    diffusion: tuple[np.ndarray, ...]
+    cost: np.ndarray | float = 0.0
+
+
+@dataclass(frozen=True)
+class End:
+    """What happens to a move off a non-periodic axis end: stay (reflect) or leave to ``value``."""
+
+    kind: str = "reflect"
+    value: float = 0.0
+
+
+@dataclass(frozen=True)
+class Chain:
+    """A controlled Markov chain on ``grid`` ready for the kernels.
+
+    rates: (K, U, D, 2) float64, ``rates[k, u, a, 0]`` = lam_a- and ``[..., 1]`` = lam_a+ at block
+    cell ``k`` of the block holding axis ``a``; cost: (K, U, B) running cost per block;
+    terminal: grid-shaped bool; terminal_value: grid-shaped float64 (used where terminal);
+    controls: (U,) control values; beta: discount rate (1/s), 0 for none.
+    """
+
+    grid: Grid
+    controls: np.ndarray
+    rates: np.ndarray
+    cost: np.ndarray
+    block_of_axis: np.ndarray
+    block_div: np.ndarray
+    block_mod: np.ndarray
+    lo_mode: np.ndarray
+    hi_mode: np.ndarray
+    lo_value: np.ndarray
+    hi_value: np.ndarray
+    terminal: np.ndarray
+    terminal_value: np.ndarray
+    beta: float = 0.0
+
+    @property
+    def strides(self) -> np.ndarray:
+        shape = self.grid.shape
+        return np.array([int(np.prod(shape[a + 1:], dtype=np.int64)) for a in range(len(shape))],
+                        dtype=np.int64)
+
+    @property
+    def block_stride(self) -> np.ndarray:
+        """Per axis, its stride inside its own block's flat index."""
+        shape, boa = self.grid.shape, self.block_of_axis
+        out = np.ones(len(shape), dtype=np.int64)
+        for a in range(len(shape) - 2, -1, -1):
+            if boa[a + 1] == boa[a]:
+                out[a] = out[a + 1] * shape[a + 1]
+        return out
+
+    @cached_property
+    def kernel_args(self) -> tuple:
+        """The arguments the sweep kernels take after (V, policy, improve), padded to 4 axes.
+
+        Per block cell and control, ``blocks[k, u, b]`` = (total rate q, reflected (self) rate,
+        sum of absorbed rate * outside value, running cost); in-grid rates per axis with the moves
+        off a non-periodic end zeroed. Ends are folded here so the kernel has no end logic.
+        """
+        shape, d = self.grid.shape, len(self.grid.axes)
+        pad = 4 - d
+        k_max, n_u = self.rates.shape[:2]
+        rates = np.zeros((k_max, n_u, 4, 2))
+        blocks = np.zeros((k_max, n_u, 2, 4))
+        bstride = self.block_stride
+        for b in range(len(self.block_div)):
+            blocks[:, :, b, 3] = self.cost[:, :, b]
+        for a, ax in enumerate(self.grid.axes):
+            b = self.block_of_axis[a]
+            lam = self.rates[:, :, a, :].copy()
+            blocks[:, :, b, 0] += lam.sum(axis=2)
+            if not ax.periodic:
+                ja = (np.arange(k_max) // bstride[a]) % ax.n
+                for side, at_end, mode, value in ((0, ja == 0, self.lo_mode[a], self.lo_value[a]),
+                                                  (1, ja == ax.n - 1, self.hi_mode[a], self.hi_value[a])):
+                    off = lam[at_end, :, side]
+                    if mode == REFLECT:
+                        blocks[at_end, :, b, 1] += off
+                    else:
+                        blocks[at_end, :, b, 2] += off * value
+                    lam[at_end, :, side] = 0.0
+            rates[:, :, pad + a, :] = lam
+        shape4 = np.array((1,) * pad + shape, dtype=np.int64)
+        strides4 = np.array([int(np.prod(shape4[a + 1:])) for a in range(4)], dtype=np.int64)
+        periodic = np.array([False] * pad + [ax.periodic for ax in self.grid.axes])
+        boa = np.concatenate([np.zeros(pad, dtype=np.int64), self.block_of_axis])
+        bst = np.concatenate([np.zeros(pad, dtype=np.int64), bstride])
+        return (self.terminal.ravel(), shape4, strides4, periodic, bst, boa, rates, blocks,
+                self.beta, pad)
+
+    def time_chain(self) -> Chain:
+        """The same chain with running cost 1 s, value 0 on every terminal cell and no discount:
+        its policy evaluation is the expected time to the terminal set (backward Kolmogorov)."""
+        cost = np.zeros_like(self.cost)
+        cost[:, :, 0] = 1.0
+        zeros = np.zeros(len(self.grid.axes))
+        return dataclasses.replace(self, cost=cost, beta=0.0, terminal_value=np.zeros_like(self.terminal_value),
+                                   lo_value=zeros, hi_value=zeros)
+
+
+def rates_from_drift(b: np.ndarray, s: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Upwind rates (lam-, lam+) for drift ``b`` and variance rate ``s`` on an axis of step ``h``."""
+    diff = np.asarray(s, dtype=float) / (2.0 * h * h)
+    return np.maximum(-b, 0.0) / h + diff, np.maximum(b, 0.0) / h + diff
+
+
+def chain_bytes(grid: Grid, block_cells: list[int], n_controls: int) -> int:
+    """Bytes a chain and one solve need at their peak: the drift arrays a problem builds, the
+    rates (raw and folded for the kernels), V, T, policy, masks, and the table written."""
+    d, n = len(grid.axes), grid.size
+    k = max(block_cells)
+    per_block_cell = n_controls * 8 * (3 * d + 8 + 8 + len(block_cells))
+    per_cell = 8 * 6 + 4 * 6 + 2  # V, T, terminal value, meshes, outputs (float32), masks
+    return k * per_block_cell + n * per_cell
+
+
+def available_bytes() -> int:
+    """Memory available to this process now (MemAvailable), or a conservative guess."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2
+
+
+def check_memory(grid: Grid, block_cells: list[int], n_controls: int, fraction: float = 0.8) -> int:
+    """Refuse (GridTooLarge) a chain that needs more than ``fraction`` of available memory."""
+    need, have = chain_bytes(grid, block_cells, n_controls), available_bytes()
+    if need > fraction * have:
+        raise GridTooLarge(
+            f"grid {'x'.join(map(str, grid.shape))} ({grid.size:,} cells, {n_controls} controls) needs "
+            f"about {need / 2**30:.2f} GiB, but only {have / 2**30:.2f} GiB is available; "
+            "use fewer points (--set grid.<axis>.points=...)")
+    return need
+
+
+def build_chain(grid: Grid, blocks: list[BlockModel], controls, terminal: np.ndarray,
+                terminal_value: np.ndarray | float, ends: dict[int, tuple[End, End]] | None = None,
+                beta: float = 0.0) -> Chain:
+    """Assemble a Chain from per-block drift/diffusion (see BlockModel) and terminal sets.
+
+    ``ends`` maps a non-periodic axis index to its (lower, upper) End; default reflect both.
+    """
+    controls = np.asarray(controls, dtype=float)
+    d, n_u = len(grid.axes), len(controls)
+    shape = grid.shape
+    blocks = sorted(blocks, key=lambda blk: blk.start)
+    if [b.start for b in blocks] != [0] + [b.stop for b in blocks[:-1]] or blocks[-1].stop != d:
+        raise ValueError("blocks must be contiguous runs of axes covering all axes")
+    if d > 4 or len(blocks) > 2:
+        raise ValueError("the kernels handle up to 4 axes in up to 2 blocks")
+    block_cells = [int(np.prod(shape[b.start:b.stop])) for b in blocks]
+    check_memory(grid, block_cells, n_u)
+    k_max = max(block_cells)
+    rates = np.zeros((k_max, n_u, d, 2))
+    cost = np.zeros((k_max, n_u, len(blocks)))
+    block_of_axis = np.zeros(d, dtype=np.int64)
+    block_div = np.zeros(len(blocks), dtype=np.int64)
+    block_mod = np.zeros(len(blocks), dtype=np.int64)
+    for ib, blk in enumerate(blocks):
+        bshape = (n_u,) + shape[blk.start:blk.stop]
+        kb = block_cells[ib]
+        block_div[ib] = int(np.prod(shape[blk.stop:], dtype=np.int64))
+        block_mod[ib] = kb
+        for k, a in enumerate(range(blk.start, blk.stop)):
+            block_of_axis[a] = ib
+            b = np.broadcast_to(np.asarray(blk.drift[k], dtype=float), bshape)
+            s = np.broadcast_to(np.asarray(blk.diffusion[k], dtype=float), bshape)
+            lam_m, lam_p = rates_from_drift(b, s, grid.axes[a].step)
+            rates[:kb, :, a, 0] = lam_m.reshape(n_u, kb).T
+            rates[:kb, :, a, 1] = lam_p.reshape(n_u, kb).T
+        c = np.broadcast_to(np.asarray(blk.cost, dtype=float), bshape)
+        cost[:kb, :, ib] = c.reshape(n_u, kb).T
+    if not np.all(np.isfinite(rates)) or rates.min() < 0:
+        raise ValueError("rates must be finite and non-negative (check drift at the grid's ends)")
+    ends = ends or {}
+    lo_mode = np.full(d, REFLECT, dtype=np.int64)
+    hi_mode = np.full(d, REFLECT, dtype=np.int64)
+    lo_value, hi_value = np.zeros(d), np.zeros(d)
+    for a, ax in enumerate(grid.axes):
+        if ax.periodic:
+            lo_mode[a] = hi_mode[a] = PERIODIC
+            continue
+        lo, hi = ends.get(a, (End(), End()))
+        lo_mode[a], hi_mode[a] = END_CODES[lo.kind], END_CODES[hi.kind]
+        lo_value[a], hi_value[a] = lo.value, hi.value
+    terminal = np.ascontiguousarray(np.broadcast_to(terminal, shape), dtype=bool)
+    tv = np.ascontiguousarray(np.broadcast_to(np.asarray(terminal_value, dtype=float), shape))
+    return Chain(grid, controls, rates, cost, block_of_axis, block_div, block_mod, lo_mode, hi_mode,
+                 lo_value, hi_value, terminal, tv, float(beta))
+
+
+def chain_law(chain: Chain, policy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The one-step law of every cell under a fixed policy, straight from the rates (no folding).
+
+    Returns (targets (N, 2D) int64, probs (N, 2D), dt (N,)): move 2a is axis a downwards, 2a+1
+    upwards; a reflected move targets the cell itself; a move off an absorbing end targets
+    ``-1 - (2a + side)`` (the outside value of that end). For Monte Carlo of the chain and tests:
+    an implementation independent of the sweep kernels.
+    """
+    grid = chain.grid
+    shape, d, n = grid.shape, len(grid.axes), grid.size
+    flat = np.arange(n)
+    idx = np.unravel_index(flat, shape)
+    pol = np.asarray(policy, dtype=np.int64).ravel()
+    targets = np.empty((n, 2 * d), dtype=np.int64)
+    lams = np.empty((n, 2 * d))
+    for a, ax in enumerate(grid.axes):
+        ib = chain.block_of_axis[a]
+        k = (flat // chain.block_div[ib]) % chain.block_mod[ib]
+        for side, sign in ((0, -1), (1, +1)):
+            lams[:, 2 * a + side] = chain.rates[k, pol, a, side]
+            j = idx[a] + sign
+            inside = (j >= 0) & (j < ax.n)
+            jj = np.mod(j, ax.n)
+            moved = list(idx)
+            moved[a] = jj
+            tgt = np.ravel_multi_index(tuple(moved), shape)
+            if not ax.periodic:
+                mode = chain.lo_mode[a] if side == 0 else chain.hi_mode[a]
+                tgt = np.where(inside, tgt, flat if mode == REFLECT else -1 - (2 * a + side))
+            targets[:, 2 * a + side] = tgt
+    q = lams.sum(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return targets, lams / q[:, None], 1.0 / q

@@ -1,0 +1,203 @@
+"""Value iteration and policy evaluation on a Chain: orchestration around the sweep kernels."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from . import kernels
+from .chain import PERIODIC, Chain
+
+Progress = Callable[[int, float], None]
+
+
+@dataclass(frozen=True)
+class SolverStats:
+    """How a solve went. ``residual`` is the last sweep's max |dV|; ``error_estimate`` extrapolates
+    it with the observed contraction rate rho, ``residual * rho / (1 - rho)`` (inf if rho >= 1)."""
+
+    sweeps: int
+    residual: float
+    seconds: float
+    tolerance: float
+    converged: bool
+    error_estimate: float
+    method: str
+
+    def as_attrs(self) -> dict:
+        return {"sweeps": self.sweeps, "residual": self.residual, "seconds": self.seconds,
+                "tolerance": self.tolerance, "converged": self.converged,
+                "error_estimate": self.error_estimate, "method": self.method}
+
+
+@dataclass(frozen=True)
+class Result:
+    """V: grid-shaped float64; policy: grid-shaped int8 control indices; control: their values."""
+
+    V: np.ndarray
+    policy: np.ndarray
+    control: np.ndarray
+    stats: SolverStats
+
+
+def _use_zebra(chain: Chain, order: str) -> bool:
+    if order == "lexicographic":
+        return False
+    n0 = chain.grid.shape[0]
+    ok = n0 >= 4 and not (chain.lo_mode[0] == PERIODIC and n0 % 2)
+    if order == "zebra":
+        if not ok:
+            raise ValueError("zebra order needs axis 0 with >= 4 points (even if periodic)")
+        return True
+    # parallel sweeps pay only on grids big enough to amortise the thread start-up
+    return ok and chain.grid.size >= 20_000 and numba.get_num_threads() > 1
+
+
+def _initial(chain: Chain, V0: np.ndarray | float | None) -> np.ndarray:
+    V = np.zeros(chain.grid.size) if V0 is None else np.broadcast_to(
+        np.asarray(V0, dtype=float), chain.grid.shape).ravel().copy()
+    term = chain.terminal.ravel()
+    V[term] = chain.terminal_value.ravel()[term]
+    return V
+
+
+def _rate(history: list[float], window: int = 40) -> float:
+    """Observed contraction per sweep from the residual history (geometric mean of the ratios)."""
+    if len(history) <= window or history[-1] <= 0 or history[-1 - window] <= 0:
+        return math.nan
+    return (history[-1] / history[-1 - window]) ** (1.0 / window)
+
+
+class _Extrapolator:
+    """Removes the slowest error mode once it dominates (vector Aitken extrapolation).
+
+    Value iteration here contracts by rho ~ 0.99 per sweep pair: long-lived states decay slowly
+    and set the sweep count. Over a forward+backward pair the update is a fixed map while the
+    policy holds still; once its differences D_k = V_k - V_{k-1} shrink by one steady ratio rho,
+    the error is ~ D_k rho/(1-rho) and is removed in one step. Only the starting point of the
+    next sweeps moves: the fixed point and the stopping test (a plain sweep's max |dV|) are
+    unchanged. A jump that has not lowered max |dV| ``gap`` pairs later is undone and the
+    extrapolation switched off, so the worst case is plain Gauss-Seidel plus those pairs.
+    """
+
+    def __init__(self, free: np.ndarray, steady: float = 2e-3, gap: int = 10):
+        # steady: how still rho must be, relative to 1 - rho (measured on the inspection problem:
+        # 1e-2 lets fast modes through); gap: sweep pairs to wait before judging a jump.
+        self.free, self.steady, self.gap = free, steady, gap
+        self.count = 0
+        self.enabled = True
+        self._reset()
+        self.prev_policy: np.ndarray | None = None
+        self.saved: np.ndarray | None = None
+        self.saved_residual = math.inf
+        self.wait = 0
+
+    def _reset(self) -> None:
+        self.prev_V: np.ndarray | None = None
+        self.prev_D: np.ndarray | None = None
+        self.prev_rho = math.nan
+
+    def after_pair(self, V: np.ndarray, policy: np.ndarray, residual: float) -> None:
+        if not self.enabled:
+            return
+        if self.wait > 0:
+            self.wait -= 1
+            if self.wait == 0 and residual >= self.saved_residual:
+                V[self.free] = self.saved  # the jump did not help: undo it, stop jumping
+                self.count -= 1
+                self.enabled = False
+            return
+        x = V[self.free]
+        # the map is linear only while the policy holds still: restart the estimate when it moves
+        # (in more than a few cells: near-ties flicker for ever and barely matter)
+        moved = (self.prev_policy is None
+                 or np.count_nonzero(policy != self.prev_policy) > 1e-4 * policy.size)
+        self.prev_policy = policy.copy()
+        if moved or self.prev_V is None or not np.all(np.isfinite(x)):
+            self._reset()
+            self.prev_V = x.copy()
+            return
+        D = x - self.prev_V
+        self.prev_V = x.copy()
+        if self.prev_D is not None:
+            # plain sums, not BLAS dot: OpenBLAS threads spinning after a call starve numba's
+            dd = float((self.prev_D * self.prev_D).sum())
+            rho = float((D * self.prev_D).sum()) / dd if dd > 0 else math.nan
+            if 0.5 < rho < 0.99999 and abs(rho - self.prev_rho) < self.steady * (1 - rho):
+                self.saved, self.saved_residual = x, residual
+                V[self.free] = x + D * (rho / (1.0 - rho))
+                self.count += 1
+                self.wait = self.gap
+                self._reset()
+                return
+            self.prev_rho = rho
+        self.prev_D = D
+
+
+def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: float, max_sweeps: int,
+         policy_sweeps: int, order: str, progress: Progress | None, method: str,
+         extrapolate: bool) -> Result:
+    kernel = kernels.sweep_zebra if _use_zebra(chain, order) else kernels.sweep
+    args = chain.kernel_args
+    free = ~chain.terminal.ravel()
+    extra = _Extrapolator(free) if extrapolate else None
+    history: list[float] = []
+    t0 = time.perf_counter()
+    sweeps, residual, forward = 0, math.inf, True
+    while sweeps < max_sweeps:
+        residual = kernel(V, policy, improve, *args, forward)
+        sweeps += 1
+        forward = not forward
+        history.append(residual)
+        if progress is not None:
+            progress(sweeps, residual)
+        if residual < tol or not math.isfinite(residual):
+            break
+        for _ in range(policy_sweeps):
+            kernel(V, policy, False, *args, forward)
+            forward = not forward
+        if extra is not None and forward:  # a forward+backward pair has just ended
+            extra.after_pair(V, policy, residual)
+    seconds = time.perf_counter() - t0
+    converged = bool(residual < tol and np.all(np.isfinite(V)))
+    rho = _rate(history)
+    err = residual * rho / (1 - rho) if 0 < rho < 1 else (0.0 if residual == 0 else math.inf)
+    if extra is not None:
+        method += f"+extrapolation({extra.count})"
+    stats = SolverStats(sweeps, float(residual), seconds, tol, converged, float(err), method)
+    shape_t = chain.grid.shape
+    pol = policy.reshape(shape_t)
+    return Result(V.reshape(shape_t), pol, chain.controls[pol], stats)
+
+
+def value_iteration(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0: np.ndarray | None = None,
+                    policy_sweeps: int = 0, order: str = "auto", extrapolate: bool = False,
+                    progress: Progress | None = None) -> Result:
+    """Minimise over the chain's controls by Gauss-Seidel value iteration.
+
+    Stops when a Bellman sweep changes no value by ``tol`` or more, or after ``max_sweeps``.
+    ``policy_sweeps`` > 0 gives modified policy iteration: that many cheaper fixed-policy sweeps
+    after each Bellman sweep; ``extrapolate`` removes the slowest error mode when it dominates
+    (see _Extrapolator). ``V0``: initial values of free cells (default 0).
+    """
+    V = _initial(chain, V0)
+    policy = (np.zeros(chain.grid.size, dtype=np.int8) if policy0 is None
+              else np.ascontiguousarray(policy0, dtype=np.int8).ravel().copy())
+    method = "gauss-seidel" + (f"+mpi{policy_sweeps}" if policy_sweeps else "")
+    return _run(chain, V, policy, True, tol, max_sweeps, policy_sweeps, order, progress, method,
+                extrapolate)
+
+
+def policy_evaluation(chain: Chain, policy: np.ndarray, tol: float, max_sweeps: int, V0=None,
+                      order: str = "auto", extrapolate: bool = False,
+                      progress: Progress | None = None) -> Result:
+    """Value of a fixed policy (grid-shaped control indices): the backward Kolmogorov equation."""
+    V = _initial(chain, V0)
+    pol = np.ascontiguousarray(policy, dtype=np.int8).ravel().copy()
+    return _run(chain, V, pol, False, tol, max_sweeps, 0, order, progress, "gauss-seidel-policy",
+                extrapolate)

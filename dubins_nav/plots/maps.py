@@ -1,0 +1,76 @@
+"""Maps of relative (r, phi, alpha) tables in the other vehicle's frame (Figs. 4.2, 4.3)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+
+def min_over_heading(grid, values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For each distance r and direction psi = phi - alpha, the minimum of ``values`` over the
+    controlled vehicle's heading (alpha, with phi = psi + alpha).
+
+    The controlled vehicle then sits at ``-r (cos psi, sin psi)`` in the frame of the other one
+    (at the origin, heading +x). Returns (r (n_r,), psi (n_psi,), min values (n_r, n_psi)).
+    """
+    r_ax, phi_ax, alpha_ax = grid.axes
+    r, psi, alpha = r_ax.coords(), phi_ax.coords(), alpha_ax.coords()
+    R, P, A = np.meshgrid(r, psi, alpha, indexing="ij")
+    pts = np.stack([R, phi_ax.wrap(P + A), A], axis=-1)
+    vals = grid.lookup(values, pts, method="nearest")
+    return r, psi, vals.min(axis=2)
+
+
+def _atomic_save(fig, path: Path) -> None:
+    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}{path.suffix}")
+    try:
+        fig.savefig(tmp, dpi=130)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def relative_min_map(table, out_png: Path, dataset: str = "time", group: str = "/",
+                     title: str | None = None) -> tuple[Path, Path]:
+    """Write a PNG map of ``min over heading`` of a relative table plus the CSV behind it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out_png = Path(out_png)
+    out_png.parent.mkdir(parents=True, exist_ok=True)
+    values = np.asarray(table.array(dataset, group), dtype=float)
+    r, psi, vmin = min_over_heading(table.grid, values)
+    R, PSI = np.meshgrid(r, psi, indexing="ij")
+    X, Y = -R * np.cos(PSI), -R * np.sin(PSI)
+    csv = out_png.with_suffix(".csv")
+    tmp = csv.with_name(f".{csv.name}.tmp-{os.getpid()}")
+    np.savetxt(tmp, np.column_stack([R.ravel(), PSI.ravel(), X.ravel(), Y.ravel(), vmin.ravel()]),
+               delimiter=",", header=f"r,psi_rad,x,y,min_{dataset}", comments="", fmt="%.6g")
+    os.replace(tmp, csv)
+
+    shown = np.where(np.isfinite(vmin), vmin, np.nan)
+    # close the circle for plotting
+    Xc, Yc, Sc = (np.concatenate([a, a[:, :1]], axis=1) for a in (X, Y, shown))
+    fig, ax = plt.subplots(figsize=(6.4, 5.6))
+    pc = ax.pcolormesh(Xc, Yc, Sc, shading="gouraud", cmap="viridis")
+    finite = shown[np.isfinite(shown)]
+    if finite.size and finite.max() > finite.min():
+        levels = np.linspace(finite.min(), np.quantile(finite, 0.98), 10)
+        ax.contour(Xc, Yc, Sc, levels=levels, colors="w", linewidths=0.6, alpha=0.7)
+    fig.colorbar(pc, ax=ax, label=f"min over heading of {dataset}" + (" (s)" if dataset == "time" else ""))
+    rmax = r.max()
+    ax.annotate("", xy=(0.12 * rmax, 0), xytext=(-0.04 * rmax, 0),
+                arrowprops=dict(arrowstyle="-|>", color="r", lw=2))
+    ax.plot(0, 0, "o", color="r", ms=5)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (other vehicle's frame)")
+    ax.set_ylabel("y")
+    ax.set_title(title or f"{table.problem}: {dataset}, minimum over the controlled vehicle's heading")
+    fig.tight_layout()
+    _atomic_save(fig, out_png)
+    plt.close(fig)
+    return out_png, csv

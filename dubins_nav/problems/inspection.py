@@ -1,0 +1,75 @@
+"""Chapter 6/9: one blue UAV entering the tail sector of one red ground vehicle in minimum time.
+
+Cost (9.14)-(9.15): time, plus M on the penalty set P near the red but outside its tail sector.
+The chain is the relative kinematics of ``relative.py`` with blue controlled; reflective at R_max.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..config import InspectionConfig
+from ..grid import Grid
+from ..mca import BlockModel, Chain, build_chain
+from ..mca.chain import check_memory
+from .relative import relative_drift, relative_grid
+
+EPS = 1e-9  # grid angles are multiples of the step; compare sector edges with a little slack
+
+
+def grid(cfg: InspectionConfig) -> Grid:
+    g = cfg.grid
+    return relative_grid(g.r.lo, g.r.hi, g.r.points, g.phi.n, g.alpha.n)
+
+
+def sets(cfg: InspectionConfig, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
+    """Boolean masks (tail sector (9.7), penalty set P (9.16)) over the grid."""
+    r, phi, alpha = grid.mesh()
+    t = cfg.model.tail
+    near = r <= t.r_max + EPS
+    wide_phi, wide_alpha = np.abs(phi) > t.phi_max + EPS, np.abs(alpha) > t.alpha_max + EPS
+    tail = near & ~wide_phi & ~wide_alpha
+    if cfg.model.penalty_set == "complement":
+        penalty = near & ~tail
+    else:  # (9.16) as printed: both angles outside the sector
+        penalty = near & wide_phi & wide_alpha
+    return tail, penalty
+
+
+def chain(cfg: InspectionConfig, grid: Grid) -> Chain:
+    """The Markov chain of (9.17): value 0 on the tail sector, M on P, reflective elsewhere."""
+    m = cfg.model
+    controls = np.array(m.controls)
+    check_memory(grid, [grid.size], len(controls))  # before the drift arrays are allocated
+    b_r, b_phi, b_alpha = relative_drift(grid, controls, m.v_blue, m.v_red)
+    var = m.sigma_red ** 2 * (2.0 if m.generator == "text" else 1.0)
+    block = BlockModel(0, 3, (b_r, b_phi, b_alpha), (0.0, 0.0, var), cost=1.0)
+    tail, penalty = sets(cfg, grid)
+    return build_chain(grid, [block], controls, tail | penalty, np.where(penalty, m.penalty, 0.0))
+
+
+def _cells_text(cells) -> str:
+    return "; ".join(f"r={r:.4f} phi={np.degrees(p):.1f}deg alpha={np.degrees(a):.1f}deg" for r, p, a in cells)
+
+
+def solve(cfg: InspectionConfig, progress):
+    """Solve (9.17) and (9.18); TableData with value, control, time, hazard and the two sets."""
+    from ..pipeline import smallest_nonzero, solve_min_time
+    from ..tables import TableData
+
+    g = grid(cfg)
+    sol = solve_min_time(lambda gg: chain(cfg, gg), g, cfg.solver, cfg.model.penalty, progress)
+    tail, penalty = sets(cfg, g)
+    free = ~(tail | penalty)
+    # chapter 9's threshold: the smallest non-zero expected time on the grid; most such cells
+    # end in P (head-on), so also report it over cells that mostly end in the tail sector
+    tmin, cells = smallest_nonzero(sol.time.V, free, g)
+    tmin_tail, cells_tail = smallest_nonzero(sol.time.V, free & (sol.hazard < 0.5 * cfg.model.penalty), g)
+    arrays = {"value": sol.value.V, "control": sol.value.control, "time": sol.time.V,
+              "hazard": sol.hazard, "target": tail, "penalty": penalty}
+    attrs = {"min_nonzero_time": tmin, "min_nonzero_time_cells": _cells_text(cells),
+             "min_nonzero_time_to_tail": tmin_tail, "min_nonzero_time_to_tail_cells": _cells_text(cells_tail),
+             "controls": np.array(cfg.model.controls), "penalty": cfg.model.penalty}
+    return TableData("inspection", g, {"/": arrays},
+                     solver={"/": {"value": sol.value.stats.as_attrs(), "time": sol.time.stats.as_attrs()}},
+                     attrs=attrs)

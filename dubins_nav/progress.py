@@ -1,0 +1,60 @@
+"""A rich progress display for sweeps that appears only once a stage has run for a second."""
+
+from __future__ import annotations
+
+import sys
+import time
+from contextlib import contextmanager
+
+
+class SweepProgress:
+    """Report (sweep, residual) per stage on stderr; silent when ``quiet`` or for short stages."""
+
+    def __init__(self, quiet: bool = False, delay: float = 1.0):
+        self.quiet, self.delay = quiet, delay
+        self._progress = None
+
+    @contextmanager
+    def stage(self, name: str, max_sweeps: int, tol: float):
+        """Context yielding a callback ``(sweeps, residual) -> None`` for the engine."""
+        if self.quiet:
+            yield None
+            return
+        t0 = time.perf_counter()
+        state = {"task": None, "last": 0.0}
+
+        def update(sweeps: int, residual: float) -> None:
+            now = time.perf_counter()
+            if now - state["last"] < 0.1:
+                return
+            state["last"] = now
+            if state["task"] is None:
+                if now - t0 < self.delay:
+                    return
+                state["task"] = self._ensure().add_task(name, total=max_sweeps, residual=float("inf"), tol=tol)
+            self._progress.update(state["task"], completed=sweeps, residual=residual)
+
+        try:
+            yield update
+        finally:
+            if state["task"] is not None:
+                self._progress.update(state["task"], visible=True)
+                self._progress.stop_task(state["task"])
+
+    def _ensure(self):
+        if self._progress is None:
+            from rich.console import Console
+            from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+            self._progress = Progress(
+                TextColumn("{task.description:<28}"), BarColumn(bar_width=20),
+                TextColumn("sweep {task.completed:>7.0f}"),
+                TextColumn("max|dV| {task.fields[residual]:9.2e} (tol {task.fields[tol]:.0e})"),
+                TimeElapsedColumn(), console=Console(file=sys.stderr), transient=False)
+            self._progress.start()
+        return self._progress
+
+    def close(self) -> None:
+        if self._progress is not None:
+            self._progress.stop()
+            self._progress = None

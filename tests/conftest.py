@@ -1,0 +1,45 @@
+"""Shared fixtures: small problem configs and solved tables (built once per session)."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL_INSPECTION = ["grid.r.points=24", "grid.r.hi=1.2", "grid.phi.step=15*deg", "grid.alpha.step=15*deg",
+                    "model.tail.phi_max=15*deg", "model.tail.alpha_max=30*deg", "solver.tol=1e-8",
+                    "solver.coarse_levels=0"]
+
+
+def cli(*args: str, cwd: Path | None = None):
+    """Run the real command line (``python -m dubins_nav.cli.main``) and return the CompletedProcess."""
+    import subprocess
+
+    env = dict(os.environ, NUMBA_NUM_THREADS=os.environ.get("NUMBA_NUM_THREADS", "2"))
+    return subprocess.run([sys.executable, "-m", "dubins_nav.cli.main", *args], capture_output=True,
+                          text=True, cwd=cwd or ROOT, env=env, timeout=600)
+
+
+@pytest.fixture(scope="session")
+def small_inspection():
+    """(config, effective yaml) of a small inspection problem: 24 x 24 x 24 cells."""
+    from dubins_nav import config
+
+    return config.load(ROOT / "configs/ch9_inspection.yaml", SMALL_INSPECTION)
+
+
+@pytest.fixture(scope="session")
+def small_inspection_solution(small_inspection):
+    """(config, grid, chain, MinTime) for the small inspection problem."""
+    from dubins_nav.pipeline import solve_min_time
+    from dubins_nav.problems import inspection
+    from dubins_nav.progress import SweepProgress
+
+    cfg, _ = small_inspection
+    grid = inspection.grid(cfg)
+    sol = solve_min_time(lambda g: inspection.chain(cfg, g), grid, cfg.solver, cfg.model.penalty,
+                         SweepProgress(quiet=True))
+    return cfg, grid, inspection.chain(cfg, grid), sol

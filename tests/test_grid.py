@@ -1,0 +1,45 @@
+import math
+
+import numpy as np
+
+from dubins_nav.grid import Axis, Grid
+
+
+def test_periodic_axis_wraps_coordinates_and_nearest_index():
+    ax = Axis.angle("phi", 72)
+    assert ax.lo == -math.pi and abs(ax.step - 5 * math.pi / 180) < 1e-15
+    assert abs(ax.wrap(math.pi) - (-math.pi)) < 1e-12
+    assert abs(ax.wrap(3 * math.pi + 0.1) - (-math.pi + 0.1)) < 1e-12
+    # pi - step/4 is nearer to pi (== -pi, index 0) than to the last point
+    assert ax.nearest(math.pi - ax.step / 4) == 0
+    assert ax.nearest(-math.pi - ax.step) == 71
+
+
+def test_nonperiodic_axis_clamps():
+    ax = Axis.span("r", 0.05, 2.04, 100)
+    assert abs(ax.step - 1.99 / 99) < 1e-15 and abs(ax.hi - 2.04) < 1e-12
+    assert ax.nearest(-5.0) == 0 and ax.nearest(99.0) == 99
+
+
+def test_multilinear_lookup_is_exact_for_affine_functions():
+    g = Grid((Axis.span("x", 0.0, 1.0, 11), Axis.span("y", -1.0, 1.0, 9)))
+    X, Y = g.mesh()
+    F = 2.0 * X - 3.0 * Y + 0.5
+    rng = np.random.default_rng(1)
+    pts = np.column_stack([rng.uniform(0, 1, 50), rng.uniform(-1, 1, 50)])
+    got = g.lookup(F, pts, method="linear")
+    assert np.max(np.abs(got - (2 * pts[:, 0] - 3 * pts[:, 1] + 0.5))) < 1e-12
+
+
+def test_linear_lookup_wraps_across_the_periodic_seam():
+    g = Grid((Axis.angle("phi", 8),))
+    F = np.arange(8.0)  # value 7 at the last point, 0 at -pi
+    half_way = g.axes[0].lo + 7.5 * g.axes[0].step  # between the last point and -pi + period
+    assert abs(g.lookup(F, np.array([[half_way]]), method="linear")[0] - 3.5) < 1e-12
+
+
+def test_resample_from_coarse_grid_reproduces_affine_field():
+    fine = Grid((Axis.span("r", 0.0, 2.0, 21),))
+    coarse = Grid((Axis.span("r", 0.0, 2.0, 11),))
+    v = 3.0 * coarse.axes[0].coords()
+    assert np.max(np.abs(fine.resample(v, coarse) - 3.0 * fine.axes[0].coords())) < 1e-12

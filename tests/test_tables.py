@@ -1,0 +1,99 @@
+"""The HDF5 table format: round trip, atomic write, validation on open, xarray compatibility."""
+
+import h5py
+import numpy as np
+import pytest
+
+from dubins_nav import tables
+from dubins_nav.grid import Axis, Grid
+from dubins_nav.tables import Table, TableData, TableError
+
+
+def _data():
+    g = Grid((Axis.span("r", 0.05, 2.04, 7), Axis.angle("phi", 8), Axis.angle("alpha", 8)))
+    rng = np.random.default_rng(0)
+    arrays = {"value": rng.random(g.shape), "time": rng.random(g.shape), "target": rng.random(g.shape) > 0.5}
+    stats = {"sweeps": 12, "residual": 1e-7, "seconds": 0.5, "tolerance": 1e-6, "converged": True,
+             "error_estimate": 2e-6, "method": "gauss-seidel"}
+    return TableData("inspection", g, {"/": arrays}, solver={"/": {"value": stats}},
+                     attrs={"min_nonzero_time": 0.37})
+
+
+def test_round_trip_keeps_axes_arrays_and_solver_stats(tmp_path):
+    data = _data()
+    path = tables.write(tmp_path / "t.h5", data, "problem: inspection\n", overrides=["a=1"])
+    t = Table(path, problem="inspection")
+    assert t.grid == data.grid
+    for name, arr in data.groups["/"].items():
+        got = t.array(name)
+        assert got.dtype in (np.float32, np.int8) and got.shape == data.grid.shape
+        assert np.max(np.abs(got - arr.astype(np.float32))) == 0.0
+    assert t.solver["/"]["value"]["sweeps"] == 12 and t.solver["/"]["value"]["converged"] == 1
+    assert t.attrs["config_yaml"] == "problem: inspection\n" and t.attrs["overrides"] == "a=1"
+    assert abs(t.attrs["min_nonzero_time"] - 0.37) < 1e-12
+    with h5py.File(path) as f:  # plain h5py sees dimension scales with their attributes
+        assert f["value"].dims[1][0].name == "/phi" and f["phi"].attrs["periodic"] == 1
+
+
+def test_crash_during_write_leaves_no_file(tmp_path, monkeypatch):
+    data = _data()
+    original = h5py.Group.create_dataset
+    calls = {"n": 0}
+
+    def failing(self, name, *args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 5:
+            raise OSError("disk full (simulated)")
+        return original(self, name, *args, **kwargs)
+
+    monkeypatch.setattr(h5py.Group, "create_dataset", failing)
+    with pytest.raises(OSError, match="simulated"):
+        tables.write(tmp_path / "t.h5", data, "x")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_failed_rewrite_keeps_the_previous_table(tmp_path, monkeypatch):
+    path = tables.write(tmp_path / "t.h5", _data(), "first")
+    monkeypatch.setattr(h5py.Group, "create_dataset", lambda *a, **k: (_ for _ in ()).throw(OSError("boom")))
+    with pytest.raises(OSError):
+        tables.write(path, _data(), "second")
+    monkeypatch.undo()
+    assert Table(path).attrs["config_yaml"] == "first"
+    assert [p.name for p in tmp_path.iterdir()] == ["t.h5"]
+
+
+def test_wrong_format_version_is_refused_with_a_clear_message(tmp_path):
+    path = tables.write(tmp_path / "t.h5", _data(), "x")
+    with h5py.File(path, "a") as f:
+        f.attrs["format_version"] = 99
+    with pytest.raises(TableError, match="format version 99.*reads version 1"):
+        Table(path)
+
+
+def test_other_files_are_refused(tmp_path):
+    (tmp_path / "a.h5").write_text("not hdf5")
+    with pytest.raises(TableError, match="not an HDF5 file"):
+        Table(tmp_path / "a.h5")
+    with h5py.File(tmp_path / "b.h5", "w") as f:
+        f["x"] = 1
+    with pytest.raises(TableError, match="not a dubins-nav table"):
+        Table(tmp_path / "b.h5")
+    with pytest.raises(TableError, match="no such table"):
+        Table(tmp_path / "missing.h5")
+    path = tables.write(tmp_path / "t.h5", _data(), "x")
+    with pytest.raises(TableError, match="expected 'tailchase'"):
+        Table(path, problem="tailchase")
+    with pytest.raises(TableError, match="different config"):
+        Table(path).check_config("y")
+
+
+def test_xarray_opens_the_table_with_coordinates(tmp_path):
+    xr = pytest.importorskip("xarray")
+    pytest.importorskip("h5netcdf")
+    path = tables.write(tmp_path / "t.h5", _data(), "x")
+    ds = xr.open_dataset(path, engine="h5netcdf")
+    assert ds["value"].dims == ("r", "phi", "alpha")
+    assert np.allclose(ds["r"].values, _data().grid.axes[0].coords())
+    assert abs(float(ds["value"].sel(r=0.05, method="nearest").isel(phi=0, alpha=0))
+               - float(_data().groups["/"]["value"][0, 0, 0])) < 1e-6
+    ds.close()
