@@ -69,7 +69,7 @@ def relative_min_map(table, out_png: Path, dataset: str = "time", group: str = "
     ax.set_aspect("equal")
     ax.set_xlabel("x (other vehicle's frame)")
     ax.set_ylabel("y")
-    ax.set_title(title or f"{table.problem}: {dataset}, minimum over the controlled vehicle's heading")
+    ax.set_title(title or f"{table.problem}: min over own heading of {dataset}")
     fig.tight_layout()
     _atomic_save(fig, out_png)
     plt.close(fig)
