@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 CLI    := $(BIN)/dubins-nav
 
-.PHONY: setup demo test tables bench figures clean fig-9-map
+.PHONY: setup demo test tables bench figures clean fig-9-map fig-4.2 fig-4.3 fig-7.5
 .DEFAULT_GOAL := help
 
 help:
@@ -32,12 +32,28 @@ test: setup
 tables/ch9_inspection.h5: configs/ch9_inspection.yaml | setup
 	$(CLI) solve inspection $< -o $@
 
-tables: tables/ch9_inspection.h5
+tables/ch7_tailchase.h5 tables/ch7_tailchase_vr075.h5 tables/ch4_tailchase.h5: tables/%.h5: configs/%.yaml | setup
+	$(CLI) solve tailchase $< -o $@
+
+# Figs. 4.2 and 4.3 show the time-optimal tables before any avoidance
+tables/ch4_tailchase_none.h5: configs/ch4_tailchase.yaml | setup
+	$(CLI) solve tailchase $< -o $@ --set model.avoidance=none
+
+tables: tables/ch9_inspection.h5 tables/ch7_tailchase.h5 tables/ch7_tailchase_vr075.h5 tables/ch4_tailchase.h5
 
 fig-9-map: tables/ch9_inspection.h5
 	$(CLI) figures time-map $< -o figures/fig-9-inspection-time.png
 
-figures: fig-9-map
+fig-4.2: tables/ch4_tailchase_none.h5
+	$(CLI) figures time-map $< --group blue -o figures/fig-4.2.png
+
+fig-4.3: tables/ch4_tailchase_none.h5
+	$(CLI) figures time-map $< --group red -o figures/fig-4.3.png
+
+fig-7.5: tables/ch7_tailchase.h5
+	$(CLI) figures avoid-map $< -o figures/fig-7.5.png
+
+figures: fig-9-map fig-4.2 fig-4.3 fig-7.5
 
 bench: setup
 	$(BIN)/python bench/solver.py

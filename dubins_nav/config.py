@@ -364,7 +364,72 @@ class InspectionConfig:
                           f"(grid.r.hi = {g.r.hi:g})")
 
 
-CONFIGS: dict[str, type] = {"inspection": InspectionConfig}
+@dataclass(frozen=True)
+class ChaseTailConfig:
+    """Tail sector (7.14): r_min < r <= r_max, |phi| <= phi_max, |alpha| <= alpha_max; the
+    collision disc (7.15) is r <= r_min. The same for both vehicles' tails."""
+
+    r_min: float = spec(gt=0, help="collision radius")
+    r_max: float = spec(gt=0, help="tail sector length")
+    phi_max: float = spec(gt=0, le=math.pi, help="bearing half-width (radians)")
+    alpha_max: float = spec(gt=0, le=math.pi, help="heading-alignment half-width (radians)")
+
+    def validate(self) -> None:
+        if not self.r_max > self.r_min:
+            raise Invalid("r_max", f"got {self.r_max:g}; expected a value > r_min = {self.r_min:g}")
+
+
+@dataclass(frozen=True)
+class TailchaseModelConfig:
+    """Chapters 4 and 7: blue B wants red R's tail; R's intent is unknown and may be B's tail."""
+
+    v_blue: float = spec(gt=0, help="blue speed")
+    v_red: float = spec(gt=0, help="red speed")
+    sigma_red: float = spec(ge=0, help="red heading noise in blue's problem (rad / sqrt(s))")
+    sigma_blue: float = spec(ge=0, help="blue heading noise in red's problem (rad / sqrt(s))")
+    controls_blue: tuple[float, ...] = spec(help="blue turn rates (rad/s)")
+    controls_red: tuple[float, ...] = spec(help="red turn rates (rad/s)")
+    tail: ChaseTailConfig = spec(help="tail sector and collision disc, the same for both")
+    penalty: float = spec(1e4, gt=0, help="terminal cost M of the avoidance set")
+    avoidance: Literal["none", "once", "iterate"] = spec(
+        "iterate", help="none: avoid the collision disc only; once: chapter 4's one pass (Fig. 4.5); "
+                        "iterate: chapter 7's AvoidanceSet (Fig. 7.3)")
+    max_iterations: int = spec(50, ge=1, help="stop the avoidance iteration after this many passes")
+    reach_probability: float = spec(0.5, gt=0, le=1, help="a cell reaches the tail (finite time in the "
+                                    "unsafe-set comparison) when its chain ends there with at least this probability")
+    generator: Literal["consistent", "text"] = spec(
+        "consistent", help="diffusion sigma^2/2 (consistent) or sigma^2 as (9.17) prints it")
+
+    def validate(self) -> None:
+        for key in ("controls_blue", "controls_red"):
+            c = getattr(self, key)
+            if len(set(c)) != len(c) or len(c) > 100:
+                raise Invalid(key, "expected at most 100 distinct values")
+
+
+@dataclass(frozen=True)
+class TailchaseConfig:
+    """``dubins-nav solve tailchase``: both roles' tables and blue's avoidance set."""
+
+    problem: Literal["tailchase"]
+    model: TailchaseModelConfig
+    grid: RelativeGridConfig
+    solver: SolverConfig = spec(SolverConfig())
+
+    def validate(self) -> None:
+        g, t = self.grid, self.model.tail
+        if t.r_min < g.r.lo:
+            raise Invalid("model.tail.r_min", f"got {t.r_min:g}; expected >= grid.r.lo = {g.r.lo:g} "
+                          "(the collision disc must hold at least the first row)")
+        if t.r_max >= g.r.hi:
+            raise Invalid("model.tail.r_max", f"got {t.r_max:g}; expected a tail shorter than the grid "
+                          f"(grid.r.hi = {g.r.hi:g})")
+        if g.phi.n != g.alpha.n:
+            raise Invalid("grid.alpha", "expected the same angle step as grid.phi: the role swap "
+                          "(7.37) maps phi - alpha onto the phi grid")
+
+
+CONFIGS: dict[str, type] = {"inspection": InspectionConfig, "tailchase": TailchaseConfig}
 
 
 def load(path: str | Path, sets: list[str] | None = None, problem: str | None = None):

@@ -41,6 +41,15 @@ class SweepProgress:
                 self._progress.update(state["task"], visible=True)
                 self._progress.stop_task(state["task"])
 
+    def log(self, message: str) -> None:
+        """A line for the user (stderr), above any live progress bar; nothing when quiet."""
+        if self.quiet:
+            return
+        if self._progress is not None:
+            self._progress.console.print(message, markup=False, highlight=False)
+        else:
+            print(message, file=sys.stderr, flush=True)
+
     def _ensure(self):
         if self._progress is None:
             from rich.console import Console

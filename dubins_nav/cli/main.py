@@ -41,8 +41,9 @@ def _fail_on_known(fn):
         known = (ConfigError, Fail)
         try:
             from ..mca.chain import GridTooLarge
+            from ..problems.tailchase import NoControl
             from ..tables import TableError
-            known = known + (GridTooLarge, TableError)
+            known = known + (GridTooLarge, TableError, NoControl)
         except ImportError:  # pragma: no cover
             pass
         try:
@@ -140,6 +141,16 @@ def solve_inspection(config: ConfigArg, output: OutOpt = None, set_: SetOpt = No
     _solve("inspection", config, output, set_, threads, quiet)
 
 
+@solve_app.command("tailchase")
+@_fail_on_known
+def solve_tailchase(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
+                    quiet: QuietOpt = False) -> None:
+    """Chapters 4/7 tail chase: groups `blue` (value, control, time, hazard, avoid) and `red`
+    (value, control, time), with blue avoiding configurations from which red reaches its tail
+    first (model.avoidance: none | once | iterate)."""
+    _solve("tailchase", config, output, set_, threads, quiet)
+
+
 @tables_app.command("info")
 @_fail_on_known
 def tables_info(file: Annotated[Path, typer.Argument(help="Table file (.h5).", show_default=False)],
@@ -165,6 +176,22 @@ def figures_time_map(file: Annotated[Path, typer.Argument(help="Table file of a 
     out = output or Path("figures") / f"{file.stem}-{dataset}.png"
     _check_writable(out)
     png, csv = relative_min_map(Table(file), out, dataset=dataset, group=group)
+    typer.echo(f"wrote {png} and {csv}")
+
+
+@figures_app.command("avoid-map")
+@_fail_on_known
+def figures_avoid_map(file: Annotated[Path, typer.Argument(help="Tail-chase table file.", show_default=False)],
+                      output: Annotated[Optional[Path], typer.Option("-o", "--output", help="PNG to write [default: figures/<table name>-avoid.png].")] = None,
+                      group: Annotated[str, typer.Option(help="Group holding the `avoid` mask.")] = "blue") -> None:
+    """Fig. 7.5: blue's avoidance set projected on the plane of red's frame, with red's tail
+    sector and collision disc; writes the CSV behind it too."""
+    from ..plots.maps import avoid_map
+    from ..tables import Table
+
+    out = output or Path("figures") / f"{file.stem}-avoid.png"
+    _check_writable(out)
+    png, csv = avoid_map(Table(file, problem="tailchase"), out, group=group)
     typer.echo(f"wrote {png} and {csv}")
 
 

@@ -81,8 +81,9 @@ class _Extrapolator:
     policy holds still; once its differences D_k = V_k - V_{k-1} shrink by one steady ratio rho,
     the error is ~ D_k rho/(1-rho) and is removed in one step. Only the starting point of the
     next sweeps moves: the fixed point and the stopping test (a plain sweep's max |dV|) are
-    unchanged. A jump that has not lowered max |dV| ``gap`` pairs later is undone and the
-    extrapolation switched off, so the worst case is plain Gauss-Seidel plus those pairs.
+    unchanged. A jump that has not lowered max |dV| ``gap`` pairs later is undone and the next
+    one must wait for a steadier ratio; after three such failures the extrapolation is off, so the
+    worst case is plain Gauss-Seidel plus those pairs.
     """
 
     def __init__(self, free: np.ndarray, steady: float = 2e-3, gap: int = 10):
@@ -90,6 +91,7 @@ class _Extrapolator:
         # 1e-2 lets fast modes through); gap: sweep pairs to wait before judging a jump.
         self.free, self.steady, self.gap = free, steady, gap
         self.count = 0
+        self.failures = 0
         self.enabled = True
         self._reset()
         self.prev_policy: np.ndarray | None = None
@@ -108,9 +110,13 @@ class _Extrapolator:
         if self.wait > 0:
             self.wait -= 1
             if self.wait == 0 and residual >= self.saved_residual:
-                V[self.free] = self.saved  # the jump did not help: undo it, stop jumping
+                # the jump did not help (early, fast modes still alive): undo it, then ask for a
+                # steadier ratio and a longer wait; give up after three failures
+                V[self.free] = self.saved
                 self.count -= 1
-                self.enabled = False
+                self.failures += 1
+                self.steady, self.gap = self.steady / 4, self.gap * 2
+                self.enabled = self.failures < 3
             return
         x = V[self.free]
         # the map is linear only while the policy holds still: restart the estimate when it moves

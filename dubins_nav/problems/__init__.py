@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import importlib
 
-PROBLEMS = ("inspection",)
+PROBLEMS = ("inspection", "tailchase")
 
 
 def get(name: str):

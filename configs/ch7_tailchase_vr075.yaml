@@ -1,0 +1,22 @@
+# Chapter 7 (section 7.5), the more competitive case: v_R = 0.075 (the text reports four passes).
+problem: tailchase
+model:
+  v_blue: 0.1
+  v_red: 0.075
+  sigma_red: sqrt(10*pi/180)     # sigma_R = sigma_B = sqrt(10 pi/180) (DESIGN.md errata 3)
+  sigma_blue: sqrt(10*pi/180)
+  controls_blue: [-0.5, 0.0, 0.5]
+  controls_red: [-0.5, 0.0, 0.5] # the text gives no bound for R: the same as B's
+  tail:                          # (7.14), (7.15)
+    r_min: 0.05
+    r_max: 0.15
+    phi_max: 10*deg
+    alpha_max: 20*deg
+  penalty: 1.0e4
+  avoidance: iterate
+grid:                            # 100 points over [0.05, 2.04], 5-degree angles (DESIGN.md errata 4)
+  r: {lo: 0.05, hi: 2.04, points: 100}
+  phi: {step: 5*deg}
+  alpha: {step: 5*deg}
+solver:
+  tol: 1.0e-6

@@ -1,0 +1,157 @@
+"""Chapters 4 and 7: blue B enters red R's tail while avoiding configurations from which R could
+take B's tail first.
+
+Both roles use the relative kinematics of ``relative.py``: blue's table with (own, other) speeds
+(v_B, v_R) and R's heading noise, red's with (v_R, v_B) and B's heading noise (DESIGN.md errata
+1). Target: the tail sector (7.14); collision disc (7.15) r <= r_min, worth M. The unsafe set is
+where red's expected time to blue's tail, read through the role swap (7.37), is shorter than
+blue's expected time to red's tail; it joins blue's avoidance set, and blue is solved again
+(Fig. 4.5 once, or Fig. 7.3 until no cell is added).
+
+The tables' expected times are to the end of the game under the policy (T = 0 on every terminal
+cell, DESIGN.md), so near the collision disc they measure the time to collide. The comparison
+wants the time to the *tail*: a cell whose chain reaches the tail with probability below
+``model.reach_probability`` (P = 1 - hazard/M) never reaches it under the policy as far as the
+comparison goes, and its time is unbounded; so is a time that did not converge. Unbounded
+compares as infinity: unsafe for blue where red's time is finite, never where red's is unbounded.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..config import TailchaseConfig
+from ..grid import Grid
+from ..mca import BlockModel, Chain, build_chain
+from ..mca.chain import check_memory
+from .relative import relative_drift, relative_grid
+
+EPS = 1e-9
+
+
+class NoControl(RuntimeError):
+    """The avoidance set covers every cell outside the target: no safe control exists."""
+
+
+def grid(cfg: TailchaseConfig) -> Grid:
+    g = cfg.grid
+    return relative_grid(g.r.lo, g.r.hi, g.r.points, g.phi.n, g.alpha.n)
+
+
+def sets(cfg: TailchaseConfig, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
+    """Boolean masks (tail sector (7.14), collision disc (7.15)), the same for either role."""
+    r, phi, alpha = grid.mesh()
+    t = cfg.model.tail
+    tail = ((r > t.r_min + EPS) & (r <= t.r_max + EPS) & (np.abs(phi) <= t.phi_max + EPS)
+            & (np.abs(alpha) <= t.alpha_max + EPS))
+    return tail, r <= t.r_min + EPS
+
+
+def role_chain(cfg: TailchaseConfig, grid: Grid, role: str, avoid: np.ndarray | None = None) -> Chain:
+    """The chain of ``role`` ("blue" or "red") with value 0 on the tail, M on ``avoid``
+    (default: the collision disc)."""
+    m = cfg.model
+    if role == "blue":
+        v_self, v_other, sigma, controls = m.v_blue, m.v_red, m.sigma_red, m.controls_blue
+    else:
+        v_self, v_other, sigma, controls = m.v_red, m.v_blue, m.sigma_blue, m.controls_red
+    controls = np.array(controls)
+    check_memory(grid, [grid.size], len(controls))
+    b = relative_drift(grid, controls, v_self, v_other)
+    var = sigma ** 2 * (2.0 if m.generator == "text" else 1.0)
+    block = BlockModel(0, 3, b, (0.0, 0.0, var), cost=1.0)
+    tail, collision = sets(cfg, grid)
+    avoid = collision if avoid is None else avoid
+    return build_chain(grid, [block], controls, tail | avoid, np.where(avoid & ~tail, m.penalty, 0.0))
+
+
+def sample(mask: np.ndarray, fine: Grid, grid: Grid) -> np.ndarray:
+    """``mask`` (on ``fine``) at the points of ``grid`` by nearest cell."""
+    if grid == fine:
+        return mask
+    return mask[fine.nearest(np.stack(grid.mesh(), axis=-1))]
+
+
+def swap_index(grid: Grid) -> tuple[np.ndarray, ...]:
+    """For every cell (r, phi, alpha) of one vehicle's table, the cell of the other vehicle's
+    table that describes the same configuration (7.37): (r, pi + phi - alpha, -alpha), nearest."""
+    r, phi, alpha = grid.mesh()
+    pts = np.stack([r, grid.axes[1].wrap(np.pi + phi - alpha), grid.axes[2].wrap(-alpha)], axis=-1)
+    return grid.nearest(pts)
+
+
+def time_to_tail(T: np.ndarray, hazard: np.ndarray, M: float, reach: float, converged: bool) -> np.ndarray:
+    """Expected time for the comparison: T where the tail is reached with probability >= reach,
+    inf elsewhere (and everywhere when the time solve did not converge)."""
+    if not converged:
+        return np.full(T.shape, np.inf)
+    return np.where(1.0 - hazard / M >= reach, T, np.inf)
+
+
+def unsafe_cells(T_blue: np.ndarray, T_red_swapped: np.ndarray, candidates: np.ndarray) -> np.ndarray:
+    """(4.46): candidate cells where red's expected time (in blue's coordinates) is shorter.
+    Non-finite times are unbounded: inf < inf is False, finite < inf is True."""
+    Tb = np.where(np.isfinite(T_blue), T_blue, np.inf)
+    Tr = np.where(np.isfinite(T_red_swapped), T_red_swapped, np.inf)
+    return candidates & (Tr < Tb)
+
+
+def solve(cfg: TailchaseConfig, progress):
+    """Red's table, then blue's with the avoidance iteration; TableData with groups blue and red."""
+    from ..pipeline import solve_min_time
+    from ..tables import TableData
+
+    g = grid(cfg)
+    M = cfg.model.penalty
+    tail, collision = sets(cfg, g)
+    reach = cfg.model.reach_probability
+    red = solve_min_time(lambda gg: role_chain(cfg, gg, "red"), g, cfg.solver, M, progress, "red")
+    T_red_swapped = time_to_tail(red.time.V, red.hazard, M, reach, red.time.stats.converged)[swap_index(g)]
+
+    avoid = collision.copy()
+    blue = solve_min_time(lambda gg: role_chain(cfg, gg, "blue"), g, cfg.solver, M, progress, "blue")
+    added, sizes = [], []
+    passes = {"none": 0, "once": 1, "iterate": cfg.model.max_iterations}[cfg.model.avoidance]
+    converged_iteration = cfg.model.avoidance != "iterate"
+    for k in range(1, passes + 1):
+        T_blue = time_to_tail(blue.time.V, blue.hazard, M, reach, blue.time.stats.converged)
+        new = unsafe_cells(T_blue, T_red_swapped, ~tail & ~avoid)
+        n_new = int(new.sum())
+        if n_new == 0:
+            converged_iteration = True
+            progress.log(f"avoidance pass {k}: no cell added; the set is final ({int(avoid.sum())} cells)")
+            break
+        avoid |= new
+        added.append(n_new)
+        sizes.append(int(avoid.sum()))
+        progress.log(f"avoidance pass {k}: {n_new} cells added, set size {sizes[-1]} "
+            f"({sizes[-1] / g.size:.1%} of the grid)")
+        if not np.any(~tail & ~avoid):
+            raise NoControl(f"the avoidance set covers every cell outside the tail after pass {k}: "
+                            "no control for blue exists that avoids it")
+        # a fresh solve from above, coarse grids seeing the set at their nearest fine cells: warm
+        # starts from the last pass's V (a lower bound) took twice the sweeps
+        blue = solve_min_time(lambda gg, a=avoid.copy(): role_chain(cfg, gg, "blue", sample(a, g, gg)),
+                              g, cfg.solver, M, progress, f"blue pass {k}")
+    else:
+        if passes:
+            progress.log(f"avoidance: stopped after {passes} passes (model.max_iterations) with cells still unsafe")
+
+    solver = {"blue": {"value": blue.value.stats.as_attrs(), "time": blue.time.stats.as_attrs()},
+              "red": {"value": red.value.stats.as_attrs(), "time": red.time.stats.as_attrs()}}
+    groups = {
+        "blue": {"value": blue.value.V, "control": blue.value.control, "time": blue.time.V,
+                 "hazard": blue.hazard, "avoid": avoid, "target": tail},
+        "red": {"value": red.value.V, "control": red.value.control, "time": red.time.V,
+                "hazard": red.hazard, "avoid": collision, "target": tail},
+    }
+    blue_attrs = {"avoidance": cfg.model.avoidance, "avoidance_passes": len(added),
+                  "avoidance_added": np.array(added, dtype=np.int64),
+                  "avoidance_size": np.array(sizes, dtype=np.int64),
+                  "avoidance_final": int(converged_iteration),
+                  "avoid_fraction": float(avoid.sum() / g.size),
+                  "avoid_fraction_free": float((avoid & ~collision).sum() / (~collision & ~tail).sum()),
+                  "controls": np.array(cfg.model.controls_blue)}
+    red_attrs = {"controls": np.array(cfg.model.controls_red)}
+    return TableData("tailchase", g, groups, solver=solver, attrs={"penalty": M},
+                     group_attrs={"blue": blue_attrs, "red": red_attrs})
