@@ -35,9 +35,12 @@ tables/ch9_inspection.h5: configs/ch9_inspection.yaml | setup
 tables/ch7_tailchase.h5 tables/ch7_tailchase_vr075.h5 tables/ch4_tailchase.h5: tables/%.h5: configs/%.yaml | setup
 	$(CLI) solve tailchase $< -o $@
 
-# Figs. 4.2 and 4.3 show the time-optimal tables before any avoidance
+# Figs. 4.2 and 4.3 show the time-optimal tables before any avoidance. Chapter 4's sigma = 10
+# makes the alpha diffusion stiff (dt ~ 1e-4 s), so Gauss-Seidel needs ~1e5 sweeps: these two
+# figures use a 50 x 36 x 36 grid (about 10 minutes) instead of the paper's 100 x 72 x 72 (hours).
+CH4_FIG_GRID := --set grid.r.points=50 --set grid.phi.step=10*deg --set grid.alpha.step=10*deg
 tables/ch4_tailchase_none.h5: configs/ch4_tailchase.yaml | setup
-	$(CLI) solve tailchase $< -o $@ --set model.avoidance=none
+	$(CLI) solve tailchase $< -o $@ --set model.avoidance=none $(CH4_FIG_GRID)
 
 tables: tables/ch9_inspection.h5 tables/ch7_tailchase.h5 tables/ch7_tailchase_vr075.h5 tables/ch4_tailchase.h5
 

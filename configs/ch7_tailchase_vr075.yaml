@@ -19,4 +19,7 @@ grid:                            # 100 points over [0.05, 2.04], 5-degree angles
   phi: {step: 5*deg}
   alpha: {step: 5*deg}
 solver:
-  tol: 1.0e-6
+  # red's expected times reach hundreds of seconds and contract by ~1 - 1e-4 per sweep: 1e-5 on
+  # max |dV| leaves an estimated error of ~0.1 s (see the tables' error_estimate), ample for the
+  # comparison T_R < T_B, and saves ~20,000 sweeps per solve against 1e-6
+  tol: 1.0e-5

@@ -21,10 +21,17 @@ class SweepProgress:
             yield None
             return
         t0 = time.perf_counter()
-        state = {"task": None, "last": 0.0}
+        state = {"task": None, "last": 0.0, "said": t0, "sweeps": 0, "residual": float("inf")}
+        plain = not sys.stderr.isatty()  # logs and pipes get a line every 30 s, not a live bar
 
         def update(sweeps: int, residual: float) -> None:
+            state["sweeps"], state["residual"] = sweeps, residual
             now = time.perf_counter()
+            if plain:
+                if now - state["said"] >= 30:
+                    state["said"] = now
+                    self.log(f"{name}: sweep {sweeps}, max|dV| {residual:.2e} (tol {tol:.0e}), {now - t0:.0f} s")
+                return
             if now - state["last"] < 0.1:
                 return
             state["last"] = now
@@ -38,8 +45,11 @@ class SweepProgress:
             yield update
         finally:
             if state["task"] is not None:
-                self._progress.update(state["task"], visible=True)
+                self._progress.update(state["task"], completed=state["sweeps"], residual=state["residual"])
                 self._progress.stop_task(state["task"])
+            elif plain and time.perf_counter() - t0 >= self.delay:
+                self.log(f"{name}: {state['sweeps']} sweeps, max|dV| {state['residual']:.2e} "
+                         f"(tol {tol:.0e}), {time.perf_counter() - t0:.1f} s")
 
     def log(self, message: str) -> None:
         """A line for the user (stderr), above any live progress bar; nothing when quiet."""

@@ -95,10 +95,10 @@ def _set_threads(threads: Optional[int]) -> None:
 
 ConfigArg = Annotated[Path, typer.Argument(help="Problem config (YAML). See configs/README.md.",
                                            show_default=False)]
-OutOpt = Annotated[Optional[Path], typer.Option("-o", "--output", help="Table file to write [default: tables/<config name>.h5].")]
+OutOpt = Annotated[Optional[Path], typer.Option("-o", "--output", help="Table file to write \\[default: tables/<config name>.h5].")]
 SetOpt = Annotated[Optional[list[str]], typer.Option("--set", metavar="KEY=VALUE",
                                                       help="Override a dotted config key, e.g. grid.r.points=40 (repeatable).")]
-ThreadsOpt = Annotated[Optional[int], typer.Option("--threads", help="Threads for the solver [default: NUMBA_NUM_THREADS or all cores].")]
+ThreadsOpt = Annotated[Optional[int], typer.Option("--threads", help="Threads for the solver \\[default: NUMBA_NUM_THREADS or all cores].")]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bars and no summary.")]
 
 
@@ -165,7 +165,7 @@ def tables_info(file: Annotated[Path, typer.Argument(help="Table file (.h5).", s
 @figures_app.command("time-map")
 @_fail_on_known
 def figures_time_map(file: Annotated[Path, typer.Argument(help="Table file of a relative (r, phi, alpha) problem.", show_default=False)],
-                     output: Annotated[Optional[Path], typer.Option("-o", "--output", help="PNG to write [default: figures/<table name>-time.png].")] = None,
+                     output: Annotated[Optional[Path], typer.Option("-o", "--output", help="PNG to write \\[default: figures/<table name>-time.png].")] = None,
                      dataset: Annotated[str, typer.Option(help="Dataset to map.")] = "time",
                      group: Annotated[str, typer.Option(help="Group of the dataset.")] = "/") -> None:
     """Map of a relative table's minimum over the controlled vehicle's heading, in the other
@@ -182,7 +182,7 @@ def figures_time_map(file: Annotated[Path, typer.Argument(help="Table file of a 
 @figures_app.command("avoid-map")
 @_fail_on_known
 def figures_avoid_map(file: Annotated[Path, typer.Argument(help="Tail-chase table file.", show_default=False)],
-                      output: Annotated[Optional[Path], typer.Option("-o", "--output", help="PNG to write [default: figures/<table name>-avoid.png].")] = None,
+                      output: Annotated[Optional[Path], typer.Option("-o", "--output", help="PNG to write \\[default: figures/<table name>-avoid.png].")] = None,
                       group: Annotated[str, typer.Option(help="Group holding the `avoid` mask.")] = "blue") -> None:
     """Fig. 7.5: blue's avoidance set projected on the plane of red's frame, with red's tail
     sector and collision disc; writes the CSV behind it too."""
