@@ -255,6 +255,22 @@ def apply_overrides(data: dict, sets: list[str]) -> dict:
 
 # ---------------------------------------------------------------- the schema
 
+def check_controls(key: str, controls: tuple[float, ...]) -> None:
+    """A control set: at most 100 distinct values (the kernels store control indices as int8)."""
+    if len(set(controls)) != len(controls) or len(controls) > 100:
+        raise Invalid(key, "expected at most 100 distinct values")
+
+
+def check_tail_fits(grid: "RelativeGridConfig", key: str, inner: float, outer: float) -> None:
+    """The sets of the relative problems: ``inner`` must hold the first row, ``outer`` < R_max."""
+    if inner < grid.r.lo:
+        raise Invalid(key, f"got {inner:g}; expected >= grid.r.lo = {grid.r.lo:g} (the set must "
+                      "contain at least the first row)")
+    if outer >= grid.r.hi:
+        raise Invalid("model.tail.r_max", f"got {outer:g}; expected a tail shorter than the grid "
+                      f"(grid.r.hi = {grid.r.hi:g})")
+
+
 @dataclass(frozen=True)
 class SolverConfig:
     """How to solve: tolerance on max |dV| per sweep, limits and accelerations (see README)."""
@@ -339,10 +355,7 @@ class InspectionModelConfig:
     def validate(self) -> None:
         if not self.v_blue > self.v_red:
             raise Invalid("v_red", f"got {self.v_red:g}; expected a speed below v_blue = {self.v_blue:g}")
-        if len(set(self.controls)) != len(self.controls):
-            raise Invalid("controls", "expected distinct values")
-        if len(self.controls) > 100:
-            raise Invalid("controls", "expected at most 100 values")
+        check_controls("controls", self.controls)
 
 
 @dataclass(frozen=True)
@@ -355,13 +368,7 @@ class InspectionConfig:
     solver: SolverConfig = spec(SolverConfig())
 
     def validate(self) -> None:
-        g, t = self.grid, self.model.tail
-        if t.r_max < g.r.lo:
-            raise Invalid("model.tail.r_max", f"got {t.r_max:g}; expected >= grid.r.lo = {g.r.lo:g} "
-                          "(the sector must contain at least the first row)")
-        if t.r_max >= g.r.hi:
-            raise Invalid("model.tail.r_max", f"got {t.r_max:g}; expected a tail shorter than the grid "
-                          f"(grid.r.hi = {g.r.hi:g})")
+        check_tail_fits(self.grid, "model.tail.r_max", self.model.tail.r_max, self.model.tail.r_max)
 
 
 @dataclass(frozen=True)
@@ -401,10 +408,8 @@ class TailchaseModelConfig:
         "consistent", help="diffusion sigma^2/2 (consistent) or sigma^2 as (9.17) prints it")
 
     def validate(self) -> None:
-        for key in ("controls_blue", "controls_red"):
-            c = getattr(self, key)
-            if len(set(c)) != len(c) or len(c) > 100:
-                raise Invalid(key, "expected at most 100 distinct values")
+        check_controls("controls_blue", self.controls_blue)
+        check_controls("controls_red", self.controls_red)
 
 
 @dataclass(frozen=True)
@@ -417,13 +422,8 @@ class TailchaseConfig:
     solver: SolverConfig = spec(SolverConfig())
 
     def validate(self) -> None:
-        g, t = self.grid, self.model.tail
-        if t.r_min < g.r.lo:
-            raise Invalid("model.tail.r_min", f"got {t.r_min:g}; expected >= grid.r.lo = {g.r.lo:g} "
-                          "(the collision disc must hold at least the first row)")
-        if t.r_max >= g.r.hi:
-            raise Invalid("model.tail.r_max", f"got {t.r_max:g}; expected a tail shorter than the grid "
-                          f"(grid.r.hi = {g.r.hi:g})")
+        g = self.grid
+        check_tail_fits(g, "model.tail.r_min", self.model.tail.r_min, self.model.tail.r_max)
         if g.phi.n != g.alpha.n:
             raise Invalid("grid.alpha", "expected the same angle step as grid.phi: the role swap "
                           "(7.37) maps phi - alpha onto the phi grid")

@@ -18,8 +18,7 @@ EPS = 1e-9  # grid angles are multiples of the step; compare sector edges with a
 
 
 def grid(cfg: InspectionConfig) -> Grid:
-    g = cfg.grid
-    return relative_grid(g.r.lo, g.r.hi, g.r.points, g.phi.n, g.alpha.n)
+    return relative_grid(cfg.grid)
 
 
 def sets(cfg: InspectionConfig, grid: Grid) -> tuple[np.ndarray, np.ndarray]:

@@ -14,12 +14,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..config import RelativeGridConfig
 from ..grid import Axis, Grid
 
 
-def relative_grid(r_lo: float, r_hi: float, n_r: int, n_phi: int, n_alpha: int) -> Grid:
-    """The (r, phi, alpha) grid: r from r_lo to r_hi inclusive, angles on [-pi, pi)."""
-    return Grid((Axis.span("r", r_lo, r_hi, n_r), Axis.angle("phi", n_phi), Axis.angle("alpha", n_alpha)))
+def relative_grid(g: RelativeGridConfig) -> Grid:
+    """The (r, phi, alpha) grid of a config: r from lo to hi inclusive, angles on [-pi, pi)."""
+    return Grid((Axis.span("r", g.r.lo, g.r.hi, g.r.points), Axis.angle("phi", g.phi.n),
+                 Axis.angle("alpha", g.alpha.n)))
 
 
 def relative_drift(grid: Grid, controls: np.ndarray, v_self: float, v_other: float):

@@ -34,8 +34,7 @@ class NoControl(RuntimeError):
 
 
 def grid(cfg: TailchaseConfig) -> Grid:
-    g = cfg.grid
-    return relative_grid(g.r.lo, g.r.hi, g.r.points, g.phi.n, g.alpha.n)
+    return relative_grid(cfg.grid)
 
 
 def sets(cfg: TailchaseConfig, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
