@@ -4,7 +4,8 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 CLI    := $(BIN)/dubins-nav
 
-.PHONY: setup demo test tables bench figures clean fig-9-map fig-4.2 fig-4.3 fig-7.5
+.PHONY: setup demo test tables bench figures clean fig-9-map fig-4.2 fig-4.3 fig-7.5 \
+        fig-5.2 fig-5.3 fig-5.4 fig-8.2 fig-8.3
 .DEFAULT_GOAL := help
 
 help:
@@ -42,7 +43,16 @@ CH4_FIG_GRID := --set grid.r.points=50 --set grid.phi.step=10*deg --set grid.alp
 tables/ch4_tailchase_none.h5: configs/ch4_tailchase.yaml | setup
 	$(CLI) solve tailchase $< -o $@ --set model.avoidance=none $(CH4_FIG_GRID)
 
-tables: tables/ch9_inspection.h5 tables/ch7_tailchase.h5 tables/ch7_tailchase_vr075.h5 tables/ch4_tailchase.h5
+tables/ch5_waypoint.h5 tables/ch8_waypoint_wind.h5: tables/%.h5: configs/%.yaml | setup
+	$(CLI) solve waypoint $< -o $@
+
+tables/ch5_obstacle.h5 tables/ch8_obstacle_safe.h5: tables/%.h5: configs/%.yaml | setup
+	$(CLI) solve obstacle $< -o $@
+
+PLANAR_TABLES := tables/ch5_waypoint.h5 tables/ch8_waypoint_wind.h5 tables/ch5_obstacle.h5 tables/ch8_obstacle_safe.h5
+
+tables: tables/ch9_inspection.h5 tables/ch7_tailchase.h5 tables/ch7_tailchase_vr075.h5 tables/ch4_tailchase.h5 \
+        $(PLANAR_TABLES)
 
 fig-9-map: tables/ch9_inspection.h5
 	$(CLI) figures time-map $< -o figures/fig-9-inspection-time.png
@@ -56,7 +66,24 @@ fig-4.3: tables/ch4_tailchase_none.h5
 fig-7.5: tables/ch7_tailchase.h5
 	$(CLI) figures avoid-map $< -o figures/fig-7.5.png
 
-figures: fig-9-map fig-4.2 fig-4.3 fig-7.5
+# Chapters 5 and 8: (r, phi) tables projected onto the plane, the object at the origin and the
+# vehicle heading right at each point (the captions of Figs. 8.2 and 8.3).
+fig-5.2: tables/ch5_waypoint.h5
+	$(CLI) figures control-regions $< -o figures/fig-5.2.png
+
+fig-5.3: tables/ch5_waypoint.h5
+	$(CLI) figures planar-map $< --dataset time -o figures/fig-5.3.png --title "Fig. 5.3: time to the waypoint under (5.15) (s)"
+
+fig-5.4: tables/ch5_obstacle.h5
+	$(CLI) figures planar-map $< --dataset hazard --log -o figures/fig-5.4.png --title "Fig. 5.4: expected hazard H (5.24)"
+
+fig-8.2: tables/ch8_waypoint_wind.h5
+	$(CLI) figures planar-map $< --dataset value -o figures/fig-8.2.png --title "Fig. 8.2: expected time to the waypoint with wind (s)"
+
+fig-8.3: tables/ch8_obstacle_safe.h5
+	$(CLI) figures planar-map $< --dataset value --log -o figures/fig-8.3.png --title "Fig. 8.3: value to the safe configuration (8.31)"
+
+figures: fig-9-map fig-4.2 fig-4.3 fig-7.5 fig-5.2 fig-5.3 fig-5.4 fig-8.2 fig-8.3
 
 bench: setup
 	$(BIN)/python bench/solver.py

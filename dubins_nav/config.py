@@ -429,7 +429,126 @@ class TailchaseConfig:
                           "(7.37) maps phi - alpha onto the phi grid")
 
 
-CONFIGS: dict[str, type] = {"inspection": InspectionConfig, "tailchase": TailchaseConfig}
+@dataclass(frozen=True)
+class PlanarGridConfig:
+    """The (r, phi) grid of the vehicle-point problems (waypoint, obstacle): r from ``r.lo`` to
+    ``r.hi`` inclusive (R_min to R_max of (5.21), (8.28)), phi on [-pi, pi)."""
+
+    r: RadialAxisConfig
+    phi: AngleAxisConfig
+
+
+def check_turn_rates(controls: tuple[float, ...] | None, u_max: float) -> None:
+    """Optional explicit turn rates: distinct, at most 100, within +-u_max."""
+    if controls is None:
+        return
+    check_controls("controls", controls)
+    if max(abs(x) for x in controls) > u_max * (1 + 1e-12):
+        raise Invalid("controls", f"expected turn rates within +-u_max = {u_max:g}")
+
+
+def turn_rates(controls: tuple[float, ...] | None, u_max: float) -> tuple[float, ...]:
+    """The control set: the given turn rates, or the bang-zero-bang set [-u_max, 0, u_max]."""
+    return controls if controls is not None else (-u_max, 0.0, u_max)
+
+
+@dataclass(frozen=True)
+class WaypointModelConfig:
+    """Chapters 5 and 8: reach the disc r_w <= R_min (= grid.r.lo) around a fixed waypoint.
+
+    deterministic (section 5.3): the analytic feedback (5.15)-(5.20) simulated from every cell with
+    sample time ``sample_time``; wind (section 8.4): the stochastic problem (8.6)-(8.7), (8.18)."""
+
+    model: Literal["deterministic", "wind"] = spec(help="analytic feedback (5.15) or windy MCA (8.18)")
+    v: float = spec(gt=0, help="vehicle speed")
+    u_max: float = spec(gt=0, help="largest turn rate (rad/s); rho_min = v / u_max")
+    sigma_w: float = spec(0.0, ge=0, help="wind intensity (sqrt(m/s)) of (8.1)-(8.2); wind model only")
+    controls: tuple[float, ...] | None = spec(None, help="turn rates of the wind chain (default "
+                                                   "[-u_max, 0, u_max])")
+    sample_time: float = spec(0.01, gt=0, help="deterministic model: simulation step (s), the control "
+                                              "held over each step, exact arcs")
+    max_time: float = spec(200.0, gt=0, help="deterministic model: give up a simulation after this long (s)")
+
+    def validate(self) -> None:
+        check_turn_rates(self.controls, self.u_max)
+
+    @property
+    def turn_rates(self) -> tuple[float, ...]:
+        return turn_rates(self.controls, self.u_max)
+
+
+@dataclass(frozen=True)
+class WaypointConfig:
+    """``dubins-nav solve waypoint``: the chapter 5/8 waypoint table (value, control, time)."""
+
+    problem: Literal["waypoint"]
+    model: WaypointModelConfig
+    grid: PlanarGridConfig
+    solver: SolverConfig = spec(SolverConfig())
+
+    def validate(self) -> None:
+        m = self.model
+        if m.model == "deterministic" and m.sample_time * m.v > 0.5 * self.grid.r.lo:
+            raise Invalid("model.sample_time", f"got {m.sample_time:g} s; expected v * sample_time <= "
+                          f"grid.r.lo / 2 = {0.5 * self.grid.r.lo:g} so a step cannot jump over the "
+                          "target disc")
+
+
+@dataclass(frozen=True)
+class ObstacleModelConfig:
+    """Chapters 5 and 8: one Brownian obstacle of radius ``d``.
+
+    hazard (section 5.4): H of (5.24), M on r_o <= d, no running cost, H = 0 beyond R_max;
+    safe (section 8.5): expected time to the safe configuration (8.32) with M on collision (8.31).
+    The relative noise is sqrt(sigma_o^2 + sigma_w^2) (DESIGN.md errata 6)."""
+
+    model: Literal["hazard", "safe"] = spec(help="collision hazard (5.24) or safe configuration (8.31)")
+    v: float = spec(gt=0, help="vehicle speed")
+    u_max: float = spec(gt=0, help="largest turn rate (rad/s)")
+    sigma_o: float = spec(ge=0, help="obstacle Brownian intensity (sqrt(m/s)), (5.4)-(5.5), (8.4)-(8.5)")
+    d: float = spec(gt=0, help="obstacle radius: collision when r_o <= d (5.8), (8.11)")
+    sigma_w: float = spec(0.0, ge=0, help="wind intensity (sqrt(m/s)), chapter 8")
+    penalty: float = spec(1e4, gt=0, help="terminal cost M of a collision")
+    controls: tuple[float, ...] | None = spec(None, help="turn rates (default [-u_max, 0, u_max])")
+    safe_half_angle: float = spec(math.pi / 2, gt=0, le=math.pi,
+                                  help="safe model: safe when abs(phi_o) >= this (pi/2 in (8.32))")
+
+    def validate(self) -> None:
+        check_turn_rates(self.controls, self.u_max)
+
+    @property
+    def turn_rates(self) -> tuple[float, ...]:
+        return turn_rates(self.controls, self.u_max)
+
+    @property
+    def sigma(self) -> float:
+        """Relative noise intensity: independent noises add in variance (DESIGN.md errata 6)."""
+        return math.sqrt(self.sigma_o ** 2 + self.sigma_w ** 2)
+
+
+@dataclass(frozen=True)
+class ObstacleConfig:
+    """``dubins-nav solve obstacle``: the chapter 5/8 obstacle table."""
+
+    problem: Literal["obstacle"]
+    model: ObstacleModelConfig
+    grid: PlanarGridConfig
+    solver: SolverConfig = spec(SolverConfig())
+
+    def validate(self) -> None:
+        g, m = self.grid, self.model
+        if m.d < g.r.lo:
+            raise Invalid("model.d", f"got {m.d:g}; expected >= grid.r.lo = {g.r.lo:g} (the collision "
+                          "disc must hold at least the first row)")
+        if m.d >= g.r.hi:
+            raise Invalid("model.d", f"got {m.d:g}; expected a radius below grid.r.hi = {g.r.hi:g}")
+        if m.model == "hazard" and m.sigma == 0:
+            raise Invalid("model.sigma_o", "expected sigma_o > 0 or sigma_w > 0 for the hazard model: "
+                          "without noise the chain may circle for ever and H has no unique policy time")
+
+
+CONFIGS: dict[str, type] = {"inspection": InspectionConfig, "tailchase": TailchaseConfig,
+                            "waypoint": WaypointConfig, "obstacle": ObstacleConfig}
 
 
 def load(path: str | Path, sets: list[str] | None = None, problem: str | None = None):

@@ -151,6 +151,26 @@ def solve_tailchase(config: ConfigArg, output: OutOpt = None, set_: SetOpt = Non
     _solve("tailchase", config, output, set_, threads, quiet)
 
 
+@solve_app.command("waypoint")
+@_fail_on_known
+def solve_waypoint(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
+                   quiet: QuietOpt = False) -> None:
+    """Chapters 5/8 waypoint: time to the disc r_w <= R_min. model.model = deterministic: the
+    analytic feedback (5.15) simulated from every cell; wind: the stochastic problem (8.18).
+    Writes value, control, time (and the target mask)."""
+    _solve("waypoint", config, output, set_, threads, quiet)
+
+
+@solve_app.command("obstacle")
+@_fail_on_known
+def solve_obstacle(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
+                   quiet: QuietOpt = False) -> None:
+    """Chapters 5/8 obstacle: model.model = hazard: H of (5.24), absorbing at R_max; safe: time to
+    the safe configuration (8.32) with M on collision. Writes value, control, time, hazard,
+    probability (= hazard / M) and the masks."""
+    _solve("obstacle", config, output, set_, threads, quiet)
+
+
 @tables_app.command("info")
 @_fail_on_known
 def tables_info(file: Annotated[Path, typer.Argument(help="Table file (.h5).", show_default=False)],
@@ -192,6 +212,41 @@ def figures_avoid_map(file: Annotated[Path, typer.Argument(help="Tail-chase tabl
     out = output or Path("figures") / f"{file.stem}-avoid.png"
     _check_writable(out)
     png, csv = avoid_map(Table(file, problem="tailchase"), out, group=group)
+    typer.echo(f"wrote {png} and {csv}")
+
+
+@figures_app.command("planar-map")
+@_fail_on_known
+def figures_planar_map(file: Annotated[Path, typer.Argument(help="Table file of a planar (r, phi) problem (waypoint, obstacle).", show_default=False)],
+                       output: Annotated[Optional[Path], typer.Option("-o", "--output", help="PNG to write \\[default: figures/<table name>-<dataset>.png].")] = None,
+                       dataset: Annotated[str, typer.Option(help="Dataset to map.")] = "value",
+                       title: Annotated[Optional[str], typer.Option(help="Plot title.")] = None,
+                       log: Annotated[bool, typer.Option("--log", help="Log colour scale (hazards).")] = False) -> None:
+    """Figs. 5.3, 5.4, 8.2, 8.3: a waypoint/obstacle table projected onto the plane, the object at
+    the origin and the vehicle heading right at each point; writes the CSV behind it too."""
+    from ..plots.planar import planar_map
+    from ..tables import Table
+
+    out = output or Path("figures") / f"{file.stem}-{dataset}.png"
+    _check_writable(out)
+    t = Table(file)
+    if t.problem not in ("waypoint", "obstacle"):
+        raise Fail(f"{file}: a {t.problem} table; planar-map needs a waypoint or obstacle table")
+    png, csv = planar_map(t, out, dataset=dataset, title=title, log=log)
+    typer.echo(f"wrote {png} and {csv}")
+
+
+@figures_app.command("control-regions")
+@_fail_on_known
+def figures_control_regions(file: Annotated[Path, typer.Argument(help="Deterministic waypoint table file.", show_default=False)],
+                            output: Annotated[Optional[Path], typer.Option("-o", "--output", help="PNG to write \\[default: figures/<table name>-control.png].")] = None) -> None:
+    """Fig. 5.2: the control regions of (5.15) and their switching curves, projected onto the plane."""
+    from ..plots.planar import control_regions
+    from ..tables import Table
+
+    out = output or Path("figures") / f"{file.stem}-control.png"
+    _check_writable(out)
+    png, csv = control_regions(Table(file, problem="waypoint"), out)
     typer.echo(f"wrote {png} and {csv}")
 
 

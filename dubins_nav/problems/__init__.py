@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import importlib
 
-PROBLEMS = ("inspection", "tailchase")
+PROBLEMS = ("inspection", "tailchase", "waypoint", "obstacle")
 
 
 def get(name: str):

@@ -1,0 +1,35 @@
+"""Relative kinematics of a Dubins vehicle and a point (waypoint or obstacle), chapters 5 and 8.
+
+State (r, phi): distance to the point and bearing *to* it relative to the heading (DESIGN.md
+errata 8). For a vehicle at speed v turning at rate u with isotropic Brownian relative motion of
+intensity sigma (obstacle (5.4)-(5.5), wind (8.1)-(8.2), or both, errata 6), Ito's formula gives
+(5.6)-(5.7), (8.6)-(8.9):
+
+    b_r   = -v cos(phi) + sigma^2 / (2 r)        variance rate sigma^2
+    b_phi =  v sin(phi) / r - u                  variance rate sigma^2 / r^2
+
+with independent noises on r and phi, so the diffusion is diagonal (DESIGN.md errata 5: no cross
+terms n_r n_phi).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..grid import Axis, Grid
+
+
+def planar_grid(r_lo: float, r_hi: float, n_r: int, n_phi: int) -> Grid:
+    """The (r, phi) grid of (5.21)/(8.28): r from R_min to R_max inclusive, phi on [-pi, pi)."""
+    return Grid((Axis.span("r", r_lo, r_hi, n_r), Axis.angle("phi", n_phi)))
+
+
+def planar_drift(grid: Grid, controls, v: float, sigma: float):
+    """Drifts (b_r, b_phi), each (U, n_r, n_phi), and variance rates (s_r, s_phi) broadcastable
+    to that shape, of (5.6)-(5.7) / (8.6)-(8.9)."""
+    r, phi = grid.mesh()
+    u = np.asarray(controls, dtype=float)[:, None, None]
+    shape = (len(u),) + grid.shape
+    b_r = np.broadcast_to(-v * np.cos(phi) + sigma ** 2 / (2.0 * r), shape)
+    b_phi = (v * np.sin(phi) / r)[None] - u
+    return (b_r, b_phi), (sigma ** 2, sigma ** 2 / r ** 2)

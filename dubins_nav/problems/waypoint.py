@@ -1,0 +1,89 @@
+"""Chapters 5 and 8: a Dubins vehicle reaching the disc r_w <= R_min around a fixed waypoint.
+
+``model: deterministic`` (section 5.3): the analytic time-optimal feedback (5.15)-(5.20),
+discretized as the dissertation does: simulate the feedback from every cell until r_w <= R_min
+and record the time (``dubins.simulate_feedback``). ``model: wind`` (section 8.4): the stochastic
+problem (8.6)-(8.7), (8.18) solved by the MCA engine: cost 1 s, value 0 on the first row (r = R_min,
+the target set (8.10)), reflective at R_max (V(R_max) = V(R_max - dr)).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..config import WaypointConfig
+from ..grid import Grid
+from ..mca import BlockModel, Chain, build_chain
+from ..mca.chain import check_memory
+from . import dubins
+from .planar import planar_drift, planar_grid
+
+EPS = 1e-9
+
+
+def grid(cfg: WaypointConfig) -> Grid:
+    g = cfg.grid
+    return planar_grid(g.r.lo, g.r.hi, g.r.points, g.phi.n)
+
+
+def target(cfg: WaypointConfig, grid: Grid) -> np.ndarray:
+    """The target set (8.10), r_w <= R_min: the first row of the grid."""
+    r, _ = grid.mesh()
+    return r <= cfg.grid.r.lo + EPS
+
+
+def chain(cfg: WaypointConfig, grid: Grid) -> Chain:
+    """The Markov chain of (8.24)-(8.27) with diagonal diffusion (DESIGN.md errata 5)."""
+    m = cfg.model
+    controls = np.array(m.turn_rates)
+    check_memory(grid, [grid.size], len(controls))
+    drift, var = planar_drift(grid, controls, m.v, m.sigma_w)
+    block = BlockModel(0, 2, drift, var, cost=1.0)
+    return build_chain(grid, [block], controls, target(cfg, grid), 0.0)
+
+
+def upper_time(cfg: WaypointConfig) -> float:
+    """A bound on the deterministic time from any cell: a full turn, the turning circle's
+    diameter and R_max in a straight line (s); the wind solve starts from it (solver.init=above)."""
+    m = cfg.model
+    rho = m.v / m.u_max
+    return (2 * np.pi * rho + 2 * rho + cfg.grid.r.hi) / m.v
+
+
+def _solve_deterministic(cfg: WaypointConfig, g: Grid):
+    m = cfg.model
+    r, phi = g.mesh()
+    t0 = time.perf_counter()
+    T, reached = dubins.simulate_feedback(r, phi, m.v, m.u_max, cfg.grid.r.lo, m.sample_time, m.max_time)
+    seconds = time.perf_counter() - t0
+    T = np.where(reached, T, np.inf)
+    control = dubins.feedback(r, phi, m.u_max, m.v)
+    # error against the exact optimal path's first entry into r_w <= R_min: 0 to 5 dt
+    # (tests/test_waypoint.py: one sample late on arrival, one on the C -> S switch)
+    stats = {"sweeps": 0, "residual": 0.0, "seconds": seconds, "tolerance": m.sample_time,
+             "converged": bool(reached.all()), "error_estimate": 5 * m.sample_time,
+             "method": f"feedback (5.15) simulated, dt = {m.sample_time:g} s"}
+    arrays = {"value": T, "control": control, "time": T, "target": target(cfg, g)}
+    return arrays, {"value": stats}
+
+
+def solve(cfg: WaypointConfig, progress):
+    """TableData with value (= time, s), control (rad/s), time and the target mask."""
+    from ..pipeline import solve_min_time
+    from ..tables import TableData
+
+    g = grid(cfg)
+    m = cfg.model
+    if m.model == "deterministic":
+        arrays, solver = _solve_deterministic(cfg, g)
+        progress.log(f"deterministic feedback simulated from {g.size} cells in "
+                     f"{solver['value']['seconds']:.2f} s")
+    else:
+        sol = solve_min_time(lambda gg: chain(cfg, gg), g, cfg.solver, upper_time(cfg), progress)
+        arrays = {"value": sol.value.V, "control": sol.value.control, "time": sol.time.V,
+                  "target": target(cfg, g)}
+        solver = {"value": sol.value.stats.as_attrs(), "time": sol.time.stats.as_attrs()}
+    attrs = {"model": m.model, "controls": np.array(m.turn_rates), "rho_min": m.v / m.u_max}
+    return TableData("waypoint", g, {"/": arrays}, solver={"/": solver}, attrs=attrs)
