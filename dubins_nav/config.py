@@ -402,8 +402,8 @@ class TailchaseModelConfig:
         "iterate", help="none: avoid the collision disc only; once: chapter 4's one pass (Fig. 4.5); "
                         "iterate: chapter 7's AvoidanceSet (Fig. 7.3)")
     max_iterations: int = spec(50, ge=1, help="stop the avoidance iteration after this many passes")
-    reach_probability: float = spec(0.5, gt=0, le=1, help="a cell reaches the tail (finite time in the "
-                                    "unsafe-set comparison) when its chain ends there with at least this probability")
+    reach_probability: float = spec(0.5, gt=0, le=1, help="red reaches blue's tail (a finite time in the "
+                                    "unsafe-set comparison) from cells whose chain ends there with at least this probability")
     generator: Literal["consistent", "text"] = spec(
         "consistent", help="diffusion sigma^2/2 (consistent) or sigma^2 as (9.17) prints it")
 

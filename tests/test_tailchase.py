@@ -61,8 +61,7 @@ def test_avoidance_set_grows_ends_and_leaves_no_unsafe_cell(small):
     # the final blue policy leaves no cell where red would be first
     M, reach = cfg.model.penalty, cfg.model.reach_probability
     T_red = tailchase.time_to_tail(red["time"], red["hazard"], M, reach, True)
-    T_blue = tailchase.time_to_tail(blue["time"], blue["hazard"], M, reach, True)
-    left = tailchase.unsafe_cells(T_blue, T_red[tailchase.swap_index(data.grid)], ~tail & ~blue["avoid"])
+    left = tailchase.unsafe_cells(blue["time"], T_red[tailchase.swap_index(data.grid)], ~tail & ~blue["avoid"])
     assert left.sum() == 0
 
 

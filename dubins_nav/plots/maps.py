@@ -102,14 +102,16 @@ def avoid_map(table, out_png: Path, group: str = "blue") -> tuple[Path, Path]:
     cfg = (yaml.safe_load(table.attrs.get("config_yaml", "")) or {}).get("model", {}).get("tail", {})
     fig, ax = plt.subplots(figsize=(6.4, 5.6))
     Xc, Yc, Fc = (np.concatenate([a, a[:, :1]], axis=1) for a in (X, Y, frac))
-    pc = ax.pcolormesh(Xc, Yc, Fc, shading="nearest", cmap="Greys", vmin=0, vmax=1)
+    pc = ax.pcolormesh(Xc, Yc, Fc, shading="gouraud", cmap="Greys", vmin=0, vmax=1)
     fig.colorbar(pc, ax=ax, label="fraction of own headings in the avoidance set")
     if cfg:
         deg = np.degrees(cfg["phi_max"])
         ax.add_patch(Wedge((0, 0), cfg["r_max"], 180 - deg, 180 + deg, width=cfg["r_max"] - cfg["r_min"],
                            color="tab:green", alpha=0.8, label="tail sector"))
         ax.add_patch(Circle((0, 0), cfg["r_min"], color="tab:red", alpha=0.9, label="collision disc"))
-    lim = 1.05 * r.max()
+    # zoom on the set: it sits within a few tail lengths of the other vehicle
+    reach = Rg[frac > 0].max() if np.any(frac > 0) else r.max()
+    lim = min(1.05 * r.max(), max(0.3, 1.3 * reach))
     ax.annotate("", xy=(0.15 * lim, 0), xytext=(0, 0), arrowprops=dict(arrowstyle="-|>", color="r", lw=2))
     ax.set_xlim(-lim, lim)
     ax.set_ylim(-lim, lim)

@@ -9,11 +9,12 @@ blue's expected time to red's tail; it joins blue's avoidance set, and blue is s
 (Fig. 4.5 once, or Fig. 7.3 until no cell is added).
 
 The tables' expected times are to the end of the game under the policy (T = 0 on every terminal
-cell, DESIGN.md), so near the collision disc they measure the time to collide. The comparison
-wants the time to the *tail*: a cell whose chain reaches the tail with probability below
-``model.reach_probability`` (P = 1 - hazard/M) never reaches it under the policy as far as the
-comparison goes, and its time is unbounded; so is a time that did not converge. Unbounded
-compares as infinity: unsafe for blue where red's time is finite, never where red's is unbounded.
+cell, DESIGN.md), so near the collision disc red's table measures the time to *collide*. For the
+threat, red's time must be the time to blue's tail: a red cell whose chain reaches the tail with
+probability below ``model.reach_probability`` (P = 1 - hazard/M) never reaches it under red's
+policy, and its time is unbounded. Blue's side is blue's plain expected time (its game also ends
+on entering the avoidance set). A time that did not converge is unbounded. Unbounded compares as
+infinity: unsafe for blue where red's time is finite, never where red's is unbounded.
 """
 
 from __future__ import annotations
@@ -113,7 +114,11 @@ def solve(cfg: TailchaseConfig, progress):
     passes = {"none": 0, "once": 1, "iterate": cfg.model.max_iterations}[cfg.model.avoidance]
     converged_iteration = cfg.model.avoidance != "iterate"
     for k in range(1, passes + 1):
-        T_blue = time_to_tail(blue.time.V, blue.hazard, M, reach, blue.time.stats.converged)
+        # blue's side is its plain expected time (T = 0 on the avoidance set, (7.33) with A
+        # absorbing): counting a likely entry into A as "never reaches the tail" made every pass
+        # add the ring of cells next to the last one (measured: ~48 cells per pass for 40+ passes
+        # at v_R = 0.075 on 50x36x36) - the set crept instead of converging
+        T_blue = blue.time.V if blue.time.stats.converged else np.full(g.shape, np.inf)
         new = unsafe_cells(T_blue, T_red_swapped, ~tail & ~avoid)
         n_new = int(new.sum())
         if n_new == 0:
