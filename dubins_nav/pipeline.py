@@ -48,19 +48,16 @@ class MinTime:
 
 
 def solve_value(chain_for: Callable[[Grid], Chain], grid: Grid, solver: SolverConfig, above: float,
-                progress: SweepProgress, label: str = "value", levels: int | None = None,
-                V0: np.ndarray | None = None) -> Result:
-    """Value iteration on ``grid``, started from ``V0`` if given (a warm start), else from the
-    solution on coarser grids when asked, else from ``above`` or 0 (``solver.init``)."""
-    levels = 0 if V0 is not None else (solver.coarse_levels if levels is None else levels)
-    if V0 is None:
-        V0 = above if solver.init == "above" else 0.0
+                progress: SweepProgress, label: str = "value", levels: int | None = None) -> Result:
+    """Value iteration on ``grid``, started from the solution on coarser grids when asked, else
+    from ``above`` or 0 (``solver.init``)."""
+    levels = solver.coarse_levels if levels is None else levels
+    V0 = above if solver.init == "above" else 0.0
+    chain = chain_for(grid)  # first: a grid too large fails before any coarse solve
     coarse = coarsen(grid) if levels > 0 else None
     if coarse is not None:
-        chain_for(grid)  # fail on memory before the coarse solves, not after them
         res = solve_value(chain_for, coarse, solver, above, progress, label, levels - 1)
         V0 = grid.resample(res.V, coarse)
-    chain = chain_for(grid)
     name = f"{label} {'x'.join(map(str, grid.shape))}"
     with progress.stage(name, solver.max_sweeps, solver.tol) as cb:
         return value_iteration(chain, solver.tol, solver.max_sweeps, V0=V0,
@@ -69,14 +66,14 @@ def solve_value(chain_for: Callable[[Grid], Chain], grid: Grid, solver: SolverCo
 
 
 def solve_min_time(chain_for: Callable[[Grid], Chain], grid: Grid, solver: SolverConfig, penalty: float,
-                   progress: SweepProgress, label: str = "", V0: np.ndarray | None = None) -> MinTime:
+                   progress: SweepProgress, label: str = "") -> MinTime:
     """Cost-to-go by value iteration, then the expected time of its policy (backward Kolmogorov).
 
     The time solve starts from 0: started from the cost-to-go (an upper bound, M-sized where P is
     likely) it took 2230 sweeps against 1940, and 597 with the extrapolation, which the M-sized
     start defeats (measured on the 50x36x36 inspection grid)."""
     pre = f"{label} " if label else ""
-    value = solve_value(chain_for, grid, solver, penalty, progress, f"{pre}value", V0=V0)
+    value = solve_value(chain_for, grid, solver, penalty, progress, f"{pre}value")
     tchain = chain_for(grid).time_chain()
     tol = solver.time_tol or solver.tol
     with progress.stage(f"{pre}time {'x'.join(map(str, grid.shape))}", solver.max_sweeps, tol) as cb:
