@@ -37,15 +37,11 @@ def _fail_on_known(fn):
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
         from ..config import ConfigError
+        from ..mca.chain import GridTooLarge
+        from ..problems.tailchase import NoControl
+        from ..tables import TableError
 
-        known = (ConfigError, Fail)
-        try:
-            from ..mca.chain import GridTooLarge
-            from ..problems.tailchase import NoControl
-            from ..tables import TableError
-            known = known + (GridTooLarge, TableError, NoControl)
-        except ImportError:  # pragma: no cover
-            pass
+        known = (ConfigError, Fail, GridTooLarge, TableError, NoControl)
         try:
             return fn(*args, **kwargs)
         except known as exc:
