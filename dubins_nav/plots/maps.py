@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
+
+from .output import save_csv, save_png
 
 
 def over_heading(grid, values: np.ndarray, reduce=np.min) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -23,15 +24,6 @@ def over_heading(grid, values: np.ndarray, reduce=np.min) -> tuple[np.ndarray, n
     return r, psi, reduce(vals, axis=2)
 
 
-def _atomic_save(fig, path: Path) -> None:
-    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}{path.suffix}")
-    try:
-        fig.savefig(tmp, dpi=130)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
 def relative_min_map(table, out_png: Path, dataset: str = "time", group: str = "/",
                      title: str | None = None) -> tuple[Path, Path]:
     """Write a PNG map of ``min over heading`` of a relative table plus the CSV behind it."""
@@ -46,11 +38,7 @@ def relative_min_map(table, out_png: Path, dataset: str = "time", group: str = "
     r, psi, vmin = over_heading(table.grid, values)
     R, PSI = np.meshgrid(r, psi, indexing="ij")
     X, Y = -R * np.cos(PSI), -R * np.sin(PSI)
-    csv = out_png.with_suffix(".csv")
-    tmp = csv.with_name(f".{csv.name}.tmp-{os.getpid()}")
-    np.savetxt(tmp, np.column_stack([R.ravel(), PSI.ravel(), X.ravel(), Y.ravel(), vmin.ravel()]),
-               delimiter=",", header=f"r,psi_rad,x,y,min_{dataset}", comments="", fmt="%.6g")
-    os.replace(tmp, csv)
+    csv = save_csv(out_png.with_suffix(".csv"), {"r": R, "psi_rad": PSI, "x": X, "y": Y, f"min_{dataset}": vmin})
 
     shown = np.where(np.isfinite(vmin), vmin, np.nan)
     # close the circle for plotting
@@ -71,7 +59,7 @@ def relative_min_map(table, out_png: Path, dataset: str = "time", group: str = "
     ax.set_ylabel("y")
     ax.set_title(title or f"{table.problem}: min over own heading of {dataset}")
     fig.tight_layout()
-    _atomic_save(fig, out_png)
+    save_png(fig, out_png)
     plt.close(fig)
     return out_png, csv
 
@@ -93,11 +81,8 @@ def avoid_map(table, out_png: Path, group: str = "blue") -> tuple[Path, Path]:
     r, psi, frac = over_heading(table.grid, avoid, np.mean)
     Rg, PSI = np.meshgrid(r, psi, indexing="ij")
     X, Y = -Rg * np.cos(PSI), -Rg * np.sin(PSI)
-    csv = out_png.with_suffix(".csv")
-    tmp = csv.with_name(f".{csv.name}.tmp-{os.getpid()}")
-    np.savetxt(tmp, np.column_stack([Rg.ravel(), PSI.ravel(), X.ravel(), Y.ravel(), frac.ravel()]),
-               delimiter=",", header="r,psi_rad,x,y,fraction_of_headings_avoided", comments="", fmt="%.6g")
-    os.replace(tmp, csv)
+    csv = save_csv(out_png.with_suffix(".csv"), {"r": Rg, "psi_rad": PSI, "x": X, "y": Y,
+                                                 "fraction_of_headings_avoided": frac})
 
     cfg = (yaml.safe_load(table.attrs.get("config_yaml", "")) or {}).get("model", {}).get("tail", {})
     fig, ax = plt.subplots(figsize=(6.4, 5.6))
@@ -124,6 +109,6 @@ def avoid_map(table, out_png: Path, group: str = "blue") -> tuple[Path, Path]:
     if cfg:
         ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
-    _atomic_save(fig, out_png)
+    save_png(fig, out_png)
     plt.close(fig)
     return out_png, csv

@@ -9,12 +9,11 @@ R_max or inside R_min are left blank.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 
-from .maps import _atomic_save
+from .output import save_csv, save_png
 
 
 def project(grid, values: np.ndarray, n: int = 301) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -31,12 +30,7 @@ def project(grid, values: np.ndarray, n: int = 301) -> tuple[np.ndarray, np.ndar
 
 
 def _write_csv(path: Path, X, Y, V, name: str) -> Path:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    R, PHI = np.hypot(X, Y), np.arctan2(-Y, -X)
-    np.savetxt(tmp, np.column_stack([X.ravel(), Y.ravel(), R.ravel(), PHI.ravel(), V.ravel()]),
-               delimiter=",", header=f"x,y,r,phi_rad,{name}", comments="", fmt="%.6g")
-    os.replace(tmp, path)
-    return path
+    return save_csv(path, {"x": X, "y": Y, "r": np.hypot(X, Y), "phi_rad": np.arctan2(-Y, -X), name: V})
 
 
 def _vehicles(ax, rmax):
@@ -85,7 +79,7 @@ def planar_map(table, out_png: Path, dataset: str = "value", title: str | None =
     ax.set_ylabel("y")
     ax.set_title(title or f"{table.problem}: {dataset}")
     fig.tight_layout()
-    _atomic_save(fig, out_png)
+    save_png(fig, out_png)
     plt.close(fig)
     return out_png, csv
 
@@ -129,6 +123,6 @@ def control_regions(table, out_png: Path, title: str | None = None) -> tuple[Pat
     ax.set_ylabel("y")
     ax.set_title(title or "control regions and switching curves of (5.15)")
     fig.tight_layout()
-    _atomic_save(fig, out_png)
+    save_png(fig, out_png)
     plt.close(fig)
     return out_png, csv
