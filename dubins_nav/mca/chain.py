@@ -79,12 +79,6 @@ class Chain:
     beta: float = 0.0
 
     @property
-    def strides(self) -> np.ndarray:
-        shape = self.grid.shape
-        return np.array([int(np.prod(shape[a + 1:], dtype=np.int64)) for a in range(len(shape))],
-                        dtype=np.int64)
-
-    @property
     def block_stride(self) -> np.ndarray:
         """Per axis, its stride inside its own block's flat index."""
         shape, boa = self.grid.shape, self.block_of_axis
