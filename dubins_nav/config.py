@@ -553,18 +553,26 @@ CONFIGS: dict[str, type] = {"inspection": InspectionConfig, "tailchase": Tailcha
 
 def load(path: str | Path, sets: list[str] | None = None, problem: str | None = None):
     """Read, override and validate a problem config. Returns (config, effective_yaml_text)."""
+    return load_as(path, sets, "problem", CONFIGS, problem)
+
+
+def load_as(path: str | Path, sets: list[str] | None, kind: str, registry: dict[str, type],
+            name: str | None = None):
+    """Read ``path``, apply ``--set`` overrides and build the dataclass that ``registry`` gives for
+    the file's ``kind`` key (``problem`` or ``scenario``), which must be ``name`` when given.
+    Returns (config, effective_yaml_text)."""
     src = str(path)
     data = apply_overrides(read_yaml(path), sets or [])
-    name = data.get("problem")
-    if problem is not None and name is None:
-        data["problem"] = name = problem
-    if name not in CONFIGS:
-        raise ConfigError(src, "problem", f"got {name!r}; expected one of {', '.join(CONFIGS)}")
-    if problem is not None and name != problem:
-        raise ConfigError(src, "problem", f"got {name!r}; this command solves {problem!r}")
+    found = data.get(kind)
+    if name is not None and found is None:
+        data[kind] = found = name
+    if found not in registry:
+        raise ConfigError(src, kind, f"got {found!r}; expected one of {', '.join(registry)}")
+    if name is not None and found != name:
+        raise ConfigError(src, kind, f"got {found!r}; this command {'solves' if kind == 'problem' else 'runs'} {name!r}")
     set_keys = {s.split("=", 1)[0].strip() for s in sets or []}
     try:
-        cfg = build(CONFIGS[name], data, src)
+        cfg = build(registry[found], data, src)
     except ConfigError as exc:
         if any(exc.key == k or exc.key.startswith(k + ".") for k in set_keys):
             raise ConfigError(f"{src} (with --set {exc.key})", exc.key, exc.message) from None

@@ -14,6 +14,8 @@ from typing import Annotated, Optional
 import typer
 
 from .. import __version__
+from .common import Fail, check_writable as _check_writable, fail_on_known as _fail_on_known
+from .simulate import simulate_app
 
 app = typer.Typer(no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False,
                   help="Navigation of Dubins vehicles under uncertainty: solve one-on-one stochastic "
@@ -24,33 +26,7 @@ figures_app = typer.Typer(no_args_is_help=True, help="Plot tables (PNG, with the
 app.add_typer(solve_app, name="solve")
 app.add_typer(tables_app, name="tables")
 app.add_typer(figures_app, name="figures")
-
-
-class Fail(Exception):
-    """An expected failure: its message is printed on one line and the exit code is 2."""
-
-
-def _fail_on_known(fn):
-    """Turn the library's expected errors into one stderr line and exit code 2."""
-    import functools
-
-    @functools.wraps(fn)
-    def wrapper(*args, **kwargs):
-        from ..config import ConfigError
-        from ..mca.chain import GridTooLarge
-        from ..problems.tailchase import NoControl
-        from ..tables import TableError
-
-        known = (ConfigError, Fail, GridTooLarge, TableError, NoControl)
-        try:
-            return fn(*args, **kwargs)
-        except known as exc:
-            typer.echo(f"error: {exc}", err=True)
-            raise typer.Exit(2) from None
-        except KeyboardInterrupt:
-            typer.echo("interrupted; nothing was written", err=True)
-            raise typer.Exit(130) from None
-    return wrapper
+app.add_typer(simulate_app, name="simulate")
 
 
 def _version(value: bool) -> None:
@@ -63,19 +39,6 @@ def _version(value: bool) -> None:
 def _root(version: Annotated[Optional[bool], typer.Option("--version", callback=_version, is_eager=True,
                                                           help="Print the version and exit.")] = None) -> None:
     """dubins-nav."""
-
-
-def _check_writable(path: Path) -> None:
-    """Fail early (before a long solve) when ``path`` cannot be written."""
-    if path.is_dir():
-        raise Fail(f"{path}: is a directory; give a file name such as {path / 'table.h5'}")
-    parent = path.parent
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
-        raise Fail(f"{path}: cannot write there ({parent} is not a writable directory)")
-    if path.exists() and not os.access(path, os.W_OK):
-        raise Fail(f"{path}: exists and is not writable")
 
 
 def _set_threads(threads: Optional[int]) -> None:

@@ -215,7 +215,41 @@ def build_chain(grid: Grid, blocks: list[BlockModel], controls, terminal: np.nda
         cost[:kb, :, ib] = c.reshape(n_u, kb).T
     if not np.all(np.isfinite(rates)) or rates.min() < 0:
         raise ValueError("rates must be finite and non-negative (check drift at the grid's ends)")
-    ends = ends or {}
+    lo_mode, hi_mode, lo_value, hi_value = end_modes(grid, ends)
+    terminal = np.ascontiguousarray(np.broadcast_to(terminal, shape), dtype=bool)
+    tv = np.ascontiguousarray(np.broadcast_to(np.asarray(terminal_value, dtype=float), shape))
+    return Chain(grid, controls, rates, cost, block_of_axis, block_div, block_mod, lo_mode, hi_mode,
+                 lo_value, hi_value, terminal, tv, float(beta))
+
+
+def neighbour_targets(grid: Grid, idx: tuple[np.ndarray, ...], lo_mode, hi_mode) -> np.ndarray:
+    """Flat indices of the 2D neighbours of cells ``idx`` (a tuple of D index arrays of one shape).
+
+    Returns shape ``idx[0].shape + (2D,)``: move 2a is axis a downwards, 2a+1 upwards; periodic axes
+    wrap; a move off a reflecting end targets the cell itself; off an absorbing end it targets
+    ``-1 - (2a + side)`` (that end's outside value).
+    """
+    shape, d = grid.shape, len(grid.axes)
+    idx = tuple(np.asarray(i, dtype=np.int64) for i in idx)
+    flat = np.ravel_multi_index(idx, shape)
+    targets = np.empty(flat.shape + (2 * d,), dtype=np.int64)
+    for a, ax in enumerate(grid.axes):
+        for side, sign in ((0, -1), (1, +1)):
+            j = idx[a] + sign
+            moved = list(idx)
+            moved[a] = np.mod(j, ax.n)
+            tgt = np.ravel_multi_index(tuple(moved), shape)
+            if not ax.periodic:
+                mode = lo_mode[a] if side == 0 else hi_mode[a]
+                inside = (j >= 0) & (j < ax.n)
+                tgt = np.where(inside, tgt, flat if mode == REFLECT else -1 - (2 * a + side))
+            targets[..., 2 * a + side] = tgt
+    return targets
+
+
+def end_modes(grid: Grid, ends: dict[int, tuple[End, End]] | None = None):
+    """(lo_mode, hi_mode, lo_value, hi_value) per axis: PERIODIC, or the given End (default reflect)."""
+    d = len(grid.axes)
     lo_mode = np.full(d, REFLECT, dtype=np.int64)
     hi_mode = np.full(d, REFLECT, dtype=np.int64)
     lo_value, hi_value = np.zeros(d), np.zeros(d)
@@ -223,45 +257,49 @@ def build_chain(grid: Grid, blocks: list[BlockModel], controls, terminal: np.nda
         if ax.periodic:
             lo_mode[a] = hi_mode[a] = PERIODIC
             continue
-        lo, hi = ends.get(a, (End(), End()))
+        lo, hi = (ends or {}).get(a, (End(), End()))
         lo_mode[a], hi_mode[a] = END_CODES[lo.kind], END_CODES[hi.kind]
         lo_value[a], hi_value[a] = lo.value, hi.value
-    terminal = np.ascontiguousarray(np.broadcast_to(terminal, shape), dtype=bool)
-    tv = np.ascontiguousarray(np.broadcast_to(np.asarray(terminal_value, dtype=float), shape))
-    return Chain(grid, controls, rates, cost, block_of_axis, block_div, block_mod, lo_mode, hi_mode,
-                 lo_value, hi_value, terminal, tv, float(beta))
+    return lo_mode, hi_mode, lo_value, hi_value
 
 
 def chain_law(chain: Chain, policy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The one-step law of every cell under a fixed policy, straight from the rates (no folding).
 
-    Returns (targets (N, 2D) int64, probs (N, 2D), dt (N,)): move 2a is axis a downwards, 2a+1
-    upwards; a reflected move targets the cell itself; a move off an absorbing end targets
-    ``-1 - (2a + side)`` (the outside value of that end). For Monte Carlo of the chain and tests:
-    an implementation independent of the sweep kernels.
+    Returns (targets (N, 2D) int64, probs (N, 2D), dt (N,)), targets as ``neighbour_targets``.
+    For Monte Carlo of the chain and tests: an implementation independent of the sweep kernels.
     """
     grid = chain.grid
     shape, d, n = grid.shape, len(grid.axes), grid.size
     flat = np.arange(n)
     idx = np.unravel_index(flat, shape)
     pol = np.asarray(policy, dtype=np.int64).ravel()
-    targets = np.empty((n, 2 * d), dtype=np.int64)
     lams = np.empty((n, 2 * d))
-    for a, ax in enumerate(grid.axes):
+    for a in range(d):
         ib = chain.block_of_axis[a]
         k = (flat // chain.block_div[ib]) % chain.block_mod[ib]
-        for side, sign in ((0, -1), (1, +1)):
+        for side in (0, 1):
             lams[:, 2 * a + side] = chain.rates[k, pol, a, side]
-            j = idx[a] + sign
-            inside = (j >= 0) & (j < ax.n)
-            jj = np.mod(j, ax.n)
-            moved = list(idx)
-            moved[a] = jj
-            tgt = np.ravel_multi_index(tuple(moved), shape)
-            if not ax.periodic:
-                mode = chain.lo_mode[a] if side == 0 else chain.hi_mode[a]
-                tgt = np.where(inside, tgt, flat if mode == REFLECT else -1 - (2 * a + side))
-            targets[:, 2 * a + side] = tgt
+    targets = neighbour_targets(grid, idx, chain.lo_mode, chain.hi_mode)
     q = lams.sum(axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         return targets, lams / q[:, None], 1.0 / q
+
+
+def local_law(grid: Grid, idx: tuple[np.ndarray, ...], drift, diffusion, lo_mode, hi_mode):
+    """The chain's one-step law at cells ``idx`` for drifts that need not be on the table's
+    control set (the look-ahead controllers' candidates), by the same upwind rates as the chain.
+
+    ``drift[a]`` and ``diffusion[a]`` broadcast to a common shape ``S`` whose trailing dims are
+    ``idx[0].shape`` (e.g. (U, N)). Returns (targets idx-shape + (2D,), probs S + (2D,), dt S).
+    """
+    d = len(grid.axes)
+    shape = np.broadcast_shapes(*(np.shape(b) for b in drift), *(np.shape(s) for s in diffusion),
+                                np.shape(idx[0]))
+    lams = np.empty(shape + (2 * d,))
+    for a, ax in enumerate(grid.axes):
+        lam_m, lam_p = rates_from_drift(np.asarray(drift[a], dtype=float), diffusion[a], ax.step)
+        lams[..., 2 * a] = lam_m
+        lams[..., 2 * a + 1] = lam_p
+    q = lams.sum(axis=-1)
+    return neighbour_targets(grid, idx, lo_mode, hi_mode), lams / q[..., None], 1.0 / q

@@ -10,9 +10,9 @@ import numpy as np
 
 from ..config import InspectionConfig
 from ..grid import Grid
-from ..mca import BlockModel, Chain, build_chain
+from ..mca import Chain, build_chain
 from ..mca.chain import check_memory
-from .relative import relative_drift, relative_grid
+from .relative import RelativeModel, Role, Sector, in_sector, relative_block, relative_grid
 
 EPS = 1e-9  # grid angles are multiples of the step; compare sector edges with a little slack
 
@@ -27,7 +27,7 @@ def sets(cfg: InspectionConfig, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
     t = cfg.model.tail
     near = r <= t.r_max + EPS
     wide_phi, wide_alpha = np.abs(phi) > t.phi_max + EPS, np.abs(alpha) > t.alpha_max + EPS
-    tail = near & ~wide_phi & ~wide_alpha
+    tail = in_sector(r, phi, alpha, -np.inf, t.r_max, t.phi_max, t.alpha_max, EPS)
     if cfg.model.penalty_set == "complement":
         penalty = near & ~tail
     else:  # (9.16) as printed: both angles outside the sector
@@ -35,16 +35,27 @@ def sets(cfg: InspectionConfig, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
     return tail, penalty
 
 
+def model(cfg: InspectionConfig) -> RelativeModel:
+    """Blue's chain model: blue controlled, red's heading a random walk."""
+    m = cfg.model
+    return RelativeModel(m.v_blue, m.v_red, m.sigma_red, m.controls, m.generator)
+
+
+def role(cfg: InspectionConfig, group: str = "/") -> Role:
+    """The single group: blue controlled, tail sector r <= r_max; no collision disc (P is a
+    penalty set of the chain, not a physical collision)."""
+    if group != "/":
+        raise KeyError(group)
+    t = cfg.model.tail
+    return Role(model(cfg), Sector(-np.inf, t.r_max, t.phi_max, t.alpha_max))
+
+
 def chain(cfg: InspectionConfig, grid: Grid) -> Chain:
     """The Markov chain of (9.17): value 0 on the tail sector, M on P, reflective elsewhere."""
-    m = cfg.model
-    controls = np.array(m.controls)
-    check_memory(grid, [grid.size], len(controls))  # before the drift arrays are allocated
-    b_r, b_phi, b_alpha = relative_drift(grid, controls, m.v_blue, m.v_red)
-    var = m.sigma_red ** 2 * (2.0 if m.generator == "text" else 1.0)
-    block = BlockModel(0, 3, (b_r, b_phi, b_alpha), (0.0, 0.0, var), cost=1.0)
+    check_memory(grid, [grid.size], len(cfg.model.controls))  # before the drift arrays are allocated
     tail, penalty = sets(cfg, grid)
-    return build_chain(grid, [block], controls, tail | penalty, np.where(penalty, m.penalty, 0.0))
+    return build_chain(grid, [relative_block(grid, model(cfg))], np.array(cfg.model.controls),
+                       tail | penalty, np.where(penalty, cfg.model.penalty, 0.0))
 
 
 def _cells_text(cells) -> str:

@@ -3,19 +3,65 @@
 State (r, phi, alpha): distance, bearing from self to the other relative to self's heading, and the
 other's heading minus self's. With self at speed ``v_self`` turning at rate u, and the other at
 ``v_other`` with heading noise ``sigma`` (9.11)-(9.13); with roles swapped the speeds swap
-(DESIGN.md errata 1), so one function serves both roles:
+(DESIGN.md errata 1), so one model serves both roles:
 
     b_r     = v_other cos(phi - alpha) - v_self cos(phi)
     b_phi   = -u + (v_self sin(phi) - v_other sin(phi - alpha)) / r
     b_alpha = -u,            diffusion variance rate sigma^2 on alpha only.
+
+The chain reflects at both ends of r (the game goes on beyond R_max; the tables clamp there).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..config import RelativeGridConfig
 from ..grid import Axis, Grid
+from ..mca import BlockModel
+from ..mca.chain import end_modes, local_law
+
+
+@dataclass(frozen=True)
+class RelativeModel:
+    """One role's model: own and other's speeds, the other's heading noise sigma (rad/sqrt(s)),
+    the turn rates (rad/s) the table was solved with, and the generator reading (DESIGN.md
+    errata 2: ``text`` doubles the variance as (6.17)/(9.17) print it)."""
+
+    v_self: float
+    v_other: float
+    sigma_other: float
+    controls: tuple[float, ...]
+    generator: str = "consistent"
+
+    @property
+    def var(self) -> float:
+        """Variance rate of alpha in the chain."""
+        return self.sigma_other ** 2 * (2.0 if self.generator == "text" else 1.0)
+
+
+@dataclass(frozen=True)
+class Sector:
+    """A tail sector (7.14)/(9.7) and the collision radius around the vehicle (0: none)."""
+
+    r_min: float
+    r_max: float
+    phi_max: float
+    alpha_max: float
+    collision: float = 0.0
+
+    def contains(self, r, phi, alpha):
+        return in_sector(r, phi, alpha, self.r_min, self.r_max, self.phi_max, self.alpha_max)
+
+
+@dataclass(frozen=True)
+class Role:
+    """What a simulation needs to know of one table group: its chain model and its sets."""
+
+    model: RelativeModel
+    sector: Sector
 
 
 def relative_grid(g: RelativeGridConfig) -> Grid:
@@ -24,11 +70,41 @@ def relative_grid(g: RelativeGridConfig) -> Grid:
                  Axis.angle("alpha", g.alpha.n)))
 
 
+def in_sector(r, phi, alpha, r_min: float, r_max: float, phi_max: float, alpha_max: float,
+              eps: float = 1e-9):
+    """The tail sector (7.14)/(9.7): r_min < r <= r_max, |phi| <= phi_max, |alpha| <= alpha_max,
+    angles in [-pi, pi) (radians); ``eps`` of slack so grid angles on the edge count as inside."""
+    return ((r > r_min + eps) & (r <= r_max + eps) & (np.abs(phi) <= phi_max + eps)
+            & (np.abs(alpha) <= alpha_max + eps))
+
+
+def relative_drift_at(r, phi, alpha, u, v_self: float, v_other: float):
+    """(b_r, b_phi, b_alpha) of (9.11)-(9.13) at states (r, phi, alpha) for turn rates u; numpy
+    broadcasting over all four."""
+    b_r = v_other * np.cos(phi - alpha) - v_self * np.cos(phi)
+    b_phi = (v_self * np.sin(phi) - v_other * np.sin(phi - alpha)) / r - u
+    return b_r, b_phi, -u + 0.0 * b_r
+
+
 def relative_drift(grid: Grid, controls: np.ndarray, v_self: float, v_other: float):
     """Drifts (b_r, b_phi, b_alpha), each of shape (U, n_r, n_phi, n_alpha), per (9.11)-(9.13)."""
     r, phi, alpha = grid.mesh()
     u = np.asarray(controls, dtype=float)[:, None, None, None]
-    b_r = v_other * np.cos(phi - alpha) - v_self * np.cos(phi)
-    b_phi = (v_self * np.sin(phi) - v_other * np.sin(phi - alpha)) / r
-    shape = (len(controls),) + grid.shape
-    return (np.broadcast_to(b_r, shape), b_phi[None] - u, np.broadcast_to(-u, shape))
+    return tuple(np.broadcast_to(b, (len(controls),) + grid.shape)
+                 for b in relative_drift_at(r, phi, alpha, u, v_self, v_other))
+
+
+def relative_block(grid: Grid, model: RelativeModel) -> BlockModel:
+    """The whole-grid block of the chain: drift per control, variance ``model.var`` on alpha, cost 1."""
+    b = relative_drift(grid, np.array(model.controls), model.v_self, model.v_other)
+    return BlockModel(0, 3, b, (0.0, 0.0, model.var), cost=1.0)
+
+
+def relative_law(grid: Grid, model: RelativeModel, idx: tuple[np.ndarray, ...], u: np.ndarray):
+    """The chain's one-step law at cells ``idx`` (3 index arrays of shape (N,)) for every turn rate
+    in ``u`` (U,), which need not be the table's: (targets (N, 6), probs (U, N, 6), dt (U, N))."""
+    r, phi, alpha = (ax.coords()[i] for ax, i in zip(grid.axes, idx))
+    b = relative_drift_at(r[None], phi[None], alpha[None], np.asarray(u, dtype=float)[:, None],
+                          model.v_self, model.v_other)
+    lo, hi, _, _ = end_modes(grid)
+    return local_law(grid, idx, b, (0.0, 0.0, model.var), lo, hi)

@@ -23,9 +23,9 @@ import numpy as np
 
 from ..config import TailchaseConfig
 from ..grid import Grid
-from ..mca import BlockModel, Chain, build_chain
+from ..mca import Chain, build_chain
 from ..mca.chain import check_memory
-from .relative import relative_drift, relative_grid
+from .relative import RelativeModel, Role, Sector, in_sector, relative_block, relative_grid
 
 EPS = 1e-9
 
@@ -42,27 +42,39 @@ def sets(cfg: TailchaseConfig, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
     """Boolean masks (tail sector (7.14), collision disc (7.15)), the same for either role."""
     r, phi, alpha = grid.mesh()
     t = cfg.model.tail
-    tail = ((r > t.r_min + EPS) & (r <= t.r_max + EPS) & (np.abs(phi) <= t.phi_max + EPS)
-            & (np.abs(alpha) <= t.alpha_max + EPS))
+    tail = in_sector(r, phi, alpha, t.r_min, t.r_max, t.phi_max, t.alpha_max, EPS)
     return tail, r <= t.r_min + EPS
 
 
-def role_chain(cfg: TailchaseConfig, grid: Grid, role: str, avoid: np.ndarray | None = None) -> Chain:
-    """The chain of ``role`` ("blue" or "red") with value 0 on the tail, M on ``avoid``
-    (default: the collision disc)."""
+def role_model(cfg: TailchaseConfig, role: str) -> RelativeModel:
+    """The chain model of ``role`` ("blue" or "red"): self controlled, the other's heading a random
+    walk; red's swaps the speeds (DESIGN.md errata 1)."""
     m = cfg.model
     if role == "blue":
         v_self, v_other, sigma, controls = m.v_blue, m.v_red, m.sigma_red, m.controls_blue
     else:
         v_self, v_other, sigma, controls = m.v_red, m.v_blue, m.sigma_blue, m.controls_red
-    controls = np.array(controls)
-    check_memory(grid, [grid.size], len(controls))
-    b = relative_drift(grid, controls, v_self, v_other)
-    var = sigma ** 2 * (2.0 if m.generator == "text" else 1.0)
-    block = BlockModel(0, 3, b, (0.0, 0.0, var), cost=1.0)
+    return RelativeModel(v_self, v_other, sigma, controls, m.generator)
+
+
+def role(cfg: TailchaseConfig, group: str) -> Role:
+    """The role a table group plays: ``blue`` / ``blue_plain`` (blue controlled) or ``red``."""
+    if group not in ("blue", "blue_plain", "red"):
+        raise KeyError(group)
+    t = cfg.model.tail
+    return Role(role_model(cfg, "red" if group == "red" else "blue"),
+                Sector(t.r_min, t.r_max, t.phi_max, t.alpha_max, collision=t.r_min))
+
+
+def role_chain(cfg: TailchaseConfig, grid: Grid, role: str, avoid: np.ndarray | None = None) -> Chain:
+    """The chain of ``role`` ("blue" or "red") with value 0 on the tail, M on ``avoid``
+    (default: the collision disc)."""
+    model = role_model(cfg, role)
+    check_memory(grid, [grid.size], len(model.controls))
     tail, collision = sets(cfg, grid)
     avoid = collision if avoid is None else avoid
-    return build_chain(grid, [block], controls, tail | avoid, np.where(avoid & ~tail, m.penalty, 0.0))
+    return build_chain(grid, [relative_block(grid, model)], np.array(model.controls), tail | avoid,
+                       np.where(avoid & ~tail, cfg.model.penalty, 0.0))
 
 
 def sample(mask: np.ndarray, fine: Grid, grid: Grid) -> np.ndarray:
@@ -110,6 +122,7 @@ def solve(cfg: TailchaseConfig, progress):
 
     avoid = collision.copy()
     blue = solve_min_time(lambda gg: role_chain(cfg, gg, "blue"), g, cfg.solver, M, progress, "blue")
+    plain = blue
     added, sizes = [], []
     passes = {"none": 0, "once": 1, "iterate": cfg.model.max_iterations}[cfg.model.avoidance]
     converged_iteration = cfg.model.avoidance != "iterate"
@@ -149,6 +162,14 @@ def solve(cfg: TailchaseConfig, progress):
         "red": {"value": red.value.V, "control": red.value.control, "time": red.time.V,
                 "hazard": red.hazard, "avoid": collision, "target": tail},
     }
+    group_attrs = {}
+    if plain is not blue:
+        # blue before any avoidance (u_B^* of section 4.6): duels compare it with u_B^S
+        groups["blue_plain"] = {"value": plain.value.V, "control": plain.value.control,
+                                "time": plain.time.V, "hazard": plain.hazard, "avoid": collision,
+                                "target": tail}
+        solver["blue_plain"] = {"value": plain.value.stats.as_attrs(), "time": plain.time.stats.as_attrs()}
+        group_attrs["blue_plain"] = {"controls": np.array(cfg.model.controls_blue)}
     blue_attrs = {"avoidance": cfg.model.avoidance, "avoidance_passes": len(added),
                   "avoidance_added": np.array(added, dtype=np.int64),
                   "avoidance_size": np.array(sizes, dtype=np.int64),
@@ -158,4 +179,4 @@ def solve(cfg: TailchaseConfig, progress):
                   "controls": np.array(cfg.model.controls_blue)}
     red_attrs = {"controls": np.array(cfg.model.controls_red)}
     return TableData("tailchase", g, groups, solver=solver, attrs={"penalty": M},
-                     group_attrs={"blue": blue_attrs, "red": red_attrs})
+                     group_attrs={"blue": blue_attrs, "red": red_attrs, **group_attrs})

@@ -1,0 +1,124 @@
+"""``dubins-nav simulate``: scenario runs and Monte Carlo studies. Parsing and reporting only."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+simulate_app = typer.Typer(no_args_is_help=True, help="Run scenarios on solved tables: one run with its time "
+                           "series and plots, or a Monte Carlo study (--runs N) with statistics.")
+
+ConfigArg = Annotated[Path, typer.Argument(help="Scenario config (YAML). See configs/README.md.", show_default=False)]
+OutOpt = Annotated[Optional[Path], typer.Option("-o", "--output", help="Output folder \\[default: results/<config name>].")]
+SeedOpt = Annotated[int, typer.Option("--seed", help="Master seed: the same seed gives the same runs.")]
+SetOpt = Annotated[Optional[list[str]], typer.Option("--set", metavar="KEY=VALUE",
+                                                     help="Override a dotted config key, e.g. timing.max_time=100 (repeatable).")]
+RunsOpt = Annotated[int, typer.Option("--runs", min=1, help="Number of runs; above 1 writes a summary row per run and statistics.")]
+WorkersOpt = Annotated[Optional[int], typer.Option("--workers", min=1, help="Local worker processes \\[default: all cores].")]
+SchedOpt = Annotated[Optional[str], typer.Option("--scheduler", help="Dask scheduler address (tcp://host:8786), or 'local' for an in-process cluster; needs the dask extra.")]
+QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar and no table.")]
+
+
+def simulate(name: str, config: Path, output: Optional[Path], seed: int, sets: Optional[list[str]], runs: int,
+             workers: Optional[int], scheduler: Optional[str], quiet: bool) -> None:
+    """Load and check the scenario, run it once or ``runs`` times, and write the outputs."""
+    import numpy as np
+
+    from .. import config as cfgmod
+    from .. import sim
+    from ..sim import montecarlo, output as out_mod, stats
+    from .common import check_dir
+
+    module = sim.get(name)
+    cfg, effective = cfgmod.load_as(config, sets or [], "scenario", sim.registry(), name)
+    outdir = output or Path("results") / config.stem
+    check_dir(outdir)
+    module.prepare(cfg)
+    meta = {"scenario": name, "config": str(config), "overrides": list(sets or []), "seed": seed,
+            "runs": runs, "config_yaml": effective}
+    with out_mod.staged(outdir) as tmp:
+        if runs == 1:
+            result = module.run(cfg, montecarlo.run_seeds(seed, 1)[0], record=True)
+            out_mod.write_rows(tmp / "series.csv", result.series.rows)
+            out_mod.write_rows(tmp / "summary.csv", [{"run": 0, **result.summary}])
+            out_mod.write_json(tmp / "run.json", {**meta, **result.meta})
+            pngs = module.plot_run(result, tmp)
+            if not quiet:
+                typer.echo(", ".join(f"{k}: {_fmt(v)}" for k, v in result.summary.items()))
+        else:
+            rows = _many(module, cfg, runs, seed, workers, scheduler, quiet)
+            out_mod.write_rows(tmp / "summary.csv", rows)
+            agg = stats.aggregate(rows, module.OUTCOMES) + list(getattr(module, "extra_stats", lambda r: [])(rows))
+            out_mod.write_rows(tmp / "aggregate.csv", agg)
+            out_mod.write_json(tmp / "run.json", meta)
+            pngs = getattr(module, "plot_many", lambda r, d: [])(rows, tmp)
+            if not quiet:
+                _print_aggregate(agg, f"{name}: {runs} runs, seed {seed}")
+        names = sorted(p.name for p in tmp.iterdir())
+    if not quiet:
+        typer.echo(f"wrote {outdir}/: {', '.join(names)}")
+
+
+def _many(module, cfg, runs, seed, workers, scheduler, quiet):
+    from ..sim import montecarlo
+
+    if quiet:
+        return _run_many(montecarlo, module, cfg, runs, seed, workers, scheduler, None)
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    with Progress(TextColumn("runs"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  TimeRemainingColumn(), console=Console(file=sys.stderr)) as bar:
+        task = bar.add_task("runs", total=runs)
+        return _run_many(montecarlo, module, cfg, runs, seed, workers, scheduler,
+                         lambda k: bar.advance(task, k))
+
+
+def _run_many(montecarlo, module, cfg, runs, seed, workers, scheduler, on_done):
+    from .common import Fail
+
+    try:
+        return montecarlo.run_many(module.run_one, cfg, runs, seed, workers, scheduler, on_done)
+    except montecarlo.DaskMissing as exc:
+        raise Fail(str(exc)) from None
+    except OSError as exc:
+        if scheduler:
+            raise Fail(f"--scheduler {scheduler}: cannot reach the Dask scheduler ({exc})") from None
+        raise
+
+
+def _fmt(v) -> str:
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+
+def _print_aggregate(agg: list[dict], title: str) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    t = Table("metric", "value", "95% interval", "n", title=title)
+    for a in agg:
+        lo, hi = a["lo"], a["hi"]
+        interval = "" if lo != lo else f"[{lo:.4g}, {hi:.4g}]"
+        t.add_row(a["metric"], _fmt(a["value"]), interval, str(a["n"]))
+    Console(width=None if sys.stdout.isatty() else 120).print(t)
+
+
+def _command(name: str, doc: str):
+    from .common import fail_on_known
+
+    def command(config: ConfigArg, output: OutOpt = None, seed: SeedOpt = 0, set_: SetOpt = None, runs: RunsOpt = 1,
+                workers: WorkersOpt = None, scheduler: SchedOpt = None, quiet: QuietOpt = False) -> None:
+        simulate(name, config, output, seed, set_, runs, workers, scheduler, quiet)
+
+    command.__doc__ = doc
+    command.__name__ = f"simulate_{name}"
+    simulate_app.command(name)(fail_on_known(command))
+
+
+_command("duel", "Section 4.6 duel (Figs. 4.6-4.7): blue and red each on its own tail-chase table, blue with "
+         "or without avoiding unsafe configurations. Outcomes: blue_tail, red_tail, collision, timeout.")
+_command("intercept", "Section 7.5 intercept (Figs. 7.6-7.8): blue among N stochastic reds on the one-step "
+         "look-ahead (7.48)-(7.49). Outcomes: intercept, collision, timeout.")

@@ -1,0 +1,106 @@
+"""Chapter 7's one-step look-ahead over N reds (7.48)-(7.49), and one-on-one table control.
+
+For each candidate turn rate u and each red i, the chain's one-step law at B's cell X_i relative to
+red i (the table's own chain, rebuilt for any u, so candidates may be finer than the table's
+controls) gives
+
+    T_i(u) = dt_i(u) + sum_Y p(Y | X_i, u) T(Y)          expected time to red i's tail
+    H_i(u) = sum_Y p(Y | X_i, u) H(Y)                     (7.49) expected hazard
+
+and the control minimises min_i T_i(u) + sum_i H_i(u) (7.48). For N = 1, T + H = V and this is the
+Bellman step of the table: the look-ahead returns the table's own control.
+
+Reds beyond the table's range (r > R_max) are read on its last row, and their time grows by the
+extra distance over the closing speed (v_self - v_other), so farther reds rank later.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..problems.relative import relative_law
+from .tables import RoleTable
+
+
+def _cells(tbl: RoleTable, rel: np.ndarray, lookup: str):
+    """[(weight (N,), index tuple)] of the cells whose values make the lookup at ``rel`` (N, 3)."""
+    g = tbl.grid
+    if lookup == "nearest":
+        return [(np.ones(len(rel)), g.nearest(rel))]
+    if lookup != "linear":
+        raise ValueError(f"lookup must be 'nearest' or 'linear', not {lookup!r}")
+    brackets = [a.bracket(rel[:, k]) for k, a in enumerate(g.axes)]
+    out = []
+    for corner in range(1 << len(g.axes)):
+        idx, w = [], np.ones(len(rel))
+        for k, (i0, i1, wk) in enumerate(brackets):
+            up = (corner >> k) & 1
+            idx.append(i1 if up else i0)
+            w = w * (wk if up else 1.0 - wk)
+        out.append((w, tuple(idx)))
+    return out
+
+
+def far_time(tbl: RoleTable, r: np.ndarray) -> np.ndarray:
+    """Extra expected time (s) of reds beyond R_max: the gap over the closing speed, (N,)."""
+    m = tbl.role.model
+    gap = np.maximum(np.asarray(r) - tbl.grid.axes[0].hi, 0.0)
+    closing = m.v_self - m.v_other
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(gap > 0, gap / closing if closing > 0 else np.inf, 0.0)
+
+
+def lookahead_terms(tbl: RoleTable, rel: np.ndarray, u: np.ndarray, lookup: str = "nearest"):
+    """(T, H), each (U, N): T_i(u) and H_i(u) above for relative states ``rel`` (N, 3) and candidate
+    turn rates ``u`` (U,) in rad/s."""
+    rel = np.atleast_2d(np.asarray(rel, dtype=float))
+    u = np.asarray(u, dtype=float)
+    T = np.zeros((len(u), len(rel)))
+    H = np.zeros_like(T)
+    Tf, Hf = tbl.time.ravel(), tbl.hazard.ravel()
+    for w, idx in _cells(tbl, rel, lookup):
+        targets, p, dt = relative_law(tbl.grid, tbl.role.model, idx, u)
+        T += w * (dt + np.einsum("unk,nk->un", p, Tf[targets]))
+        H += w * np.einsum("unk,nk->un", p, Hf[targets])
+    return T + far_time(tbl, rel[:, 0]), H
+
+
+@dataclass(frozen=True)
+class Decision:
+    """A look-ahead decision: the turn rate, its index among the candidates, and the cost (7.48)
+    of every candidate (U,)."""
+
+    u: float
+    index: int
+    cost: np.ndarray
+
+
+def lookahead_control(tbl: RoleTable, rel: np.ndarray, u: np.ndarray, lookup: str = "nearest") -> Decision:
+    """(7.48): the candidate minimising min_i T_i(u) + sum_i H_i(u) over reds ``rel`` (N, 3).
+    Ties go to the first candidate in ``u``'s order."""
+    T, H = lookahead_terms(tbl, rel, u, lookup)
+    cost = T.min(axis=1) + H.sum(axis=1)
+    k = int(np.argmin(cost))
+    return Decision(float(np.asarray(u)[k]), k, cost)
+
+
+def table_values(tbl: RoleTable, rel: np.ndarray, lookup: str = "nearest"):
+    """The table's (time, hazard) at relative states ``rel`` (N, 3), each (N,) (times extended
+    beyond R_max as in the look-ahead)."""
+    rel = np.atleast_2d(np.asarray(rel, dtype=float))
+    g = tbl.grid
+    return (g.lookup(tbl.time, rel, lookup) + far_time(tbl, rel[:, 0]), g.lookup(tbl.hazard, rel, lookup))
+
+
+def table_control(tbl: RoleTable, rel: np.ndarray, lookup: str = "nearest") -> np.ndarray:
+    """One-on-one control (rad/s), (N,): the stored control of the nearest cell (the
+    dissertation's way), or with ``linear`` the table control minimising the interpolated
+    one-step cost (a stored control cannot be interpolated meaningfully)."""
+    rel = np.atleast_2d(np.asarray(rel, dtype=float))
+    if lookup == "nearest":
+        return tbl.control[tbl.grid.nearest(rel)]
+    u = np.asarray(tbl.role.model.controls, dtype=float)
+    T, H = lookahead_terms(tbl, rel, u, lookup)
+    return u[np.argmin(T + H, axis=0)]

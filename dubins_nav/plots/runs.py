@@ -1,0 +1,172 @@
+"""Single-run and Monte Carlo plots of the vehicle scenarios; they read the run's CSV and JSON.
+
+``vehicle_run`` draws Figs. 4.6/4.7/7.6-style trajectory snapshots, Fig. 7.7-style expected
+times and hazards (linear and log), and Fig. 7.8-style controls.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from .output import save_png
+
+COLORS = {"B": "tab:blue", "R": "tab:red", "R1": "tab:red", "R2": "tab:green", "R3": "tab:purple",
+          "R4": "tab:gray"}
+
+
+def read_series(path: Path) -> dict[str, dict[str, np.ndarray]]:
+    """series.csv as {agent: {column: float array}} (empty cells -> nan)."""
+    by_agent: dict[str, dict[str, list]] = {}
+    with open(path, newline="") as fh:
+        for row in csv.DictReader(fh):
+            cols = by_agent.setdefault(row["agent"], {})
+            for k, v in row.items():
+                if k == "agent":
+                    continue
+                cols.setdefault(k, []).append(float(v) if v not in ("", None) else np.nan)
+    return {a: {k: np.asarray(v) for k, v in c.items()} for a, c in by_agent.items()}
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _color(name: str, k: int) -> str:
+    return COLORS.get(name, f"C{k % 10}")
+
+
+def _vehicle(ax, x, y, th, color, size):
+    tri = np.array([[1.0, 0.0], [-0.6, 0.5], [-0.6, -0.5]]) * size
+    c, s = np.cos(th), np.sin(th)
+    pts = tri @ np.array([[c, s], [-s, c]]) + [x, y]
+    ax.fill(pts[:, 0], pts[:, 1], color=color, zorder=3)
+
+
+def _tail(ax, x, y, th, sector, color):
+    """The tail sector behind a vehicle (where the chaser must be) and its collision disc."""
+    from matplotlib.patches import Circle, Wedge
+
+    r_in = max(sector["r_min"], 0.0) if np.isfinite(sector["r_min"]) else 0.0
+    deg = np.degrees(th + np.pi)
+    ax.add_patch(Wedge((x, y), sector["r_max"], deg - np.degrees(sector["phi_max"]),
+                       deg + np.degrees(sector["phi_max"]), width=sector["r_max"] - r_in,
+                       color=color, alpha=0.25, lw=0))
+    if sector.get("collision", 0) > 0:
+        ax.add_patch(Circle((x, y), sector["collision"], fill=False, color=color, lw=0.8))
+
+
+def vehicle_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 6) -> list[Path]:
+    """snapshots.png, times.png and controls.png for one duel / intercept run."""
+    plt = _plt()
+    s = read_series(series_csv)
+    agents = list(s)
+    t = s[agents[0]]["time"]
+    sector = meta["sector"]
+    reds = [a for a in agents if meta["agents"].get(a) == "red"]
+    out = []
+
+    # snapshots: the trajectories so far at evenly spaced times, the last at the end
+    xs = np.concatenate([s[a]["x"] for a in agents])
+    ys = np.concatenate([s[a]["y"] for a in agents])
+    pad = 0.1 * max(np.ptp(xs), np.ptp(ys), 0.5)
+    size = 0.03 * max(np.ptp(xs), np.ptp(ys), 0.5)
+    idx = np.unique(np.linspace(0, len(t) - 1, panels).round().astype(int))
+    cols = min(3, len(idx))
+    rows = -(-len(idx) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.9 * rows), squeeze=False)
+    for ax, k in zip(axes.ravel(), idx):
+        for j, a in enumerate(agents):
+            c = _color(a, j)
+            ax.plot(s[a]["x"][:k + 1], s[a]["y"][:k + 1], color=c, lw=1)
+            if meta["agents"].get(a) == "red" or meta["scenario"] == "duel":
+                _tail(ax, s[a]["x"][k], s[a]["y"][k], s[a]["heading"][k], sector, c)
+            _vehicle(ax, s[a]["x"][k], s[a]["y"][k], s[a]["heading"][k], c, size)
+        ax.set_title(f"t = {t[k]:.2f} s", fontsize=9)
+        ax.set_aspect("equal")
+        ax.set_xlim(xs.min() - pad, xs.max() + pad)
+        ax.set_ylim(ys.min() - pad, ys.max() + pad)
+        ax.tick_params(labelsize=7)
+    for ax in axes.ravel()[len(idx):]:
+        ax.axis("off")
+    fig.suptitle(f"{meta['scenario']}: {meta['outcome']}" + (f" ({meta['red']})" if meta.get("red") else "")
+                 + f" at {t[-1]:.2f} s", fontsize=10)
+    fig.tight_layout()
+    out.append(outdir / "snapshots.png")
+    save_png(fig, out[-1])
+    plt.close(fig)
+
+    # expected times and hazards over time
+    if meta["scenario"] == "duel":
+        curves = [(a, s[a]["time"], s[a]["T"], s[a]["H"]) for a in agents]
+        label = {"B": "B to R's tail", "R": "R to B's tail"}
+    else:
+        b = s["B"]
+        curves = [(r, b["time"], b[f"T[{r}]"], b[f"H[{r}]"]) for r in reds]
+        label = {r: r for r in reds}
+    fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
+    for j, (name, tt, T, H) in enumerate(curves):
+        c = _color(name, j)
+        axes[0].plot(tt, T, color=c, label=label.get(name, name))
+        axes[1].semilogy(tt, np.maximum(H, 1e-12), color=c)
+        axes[2].plot(tt, H, color=c)
+    axes[0].set_ylabel("expected time T (s)")
+    finite = np.concatenate([T[np.isfinite(T)] for _, _, T, _ in curves])
+    if finite.size:
+        axes[0].set_ylim(0, min(finite.max(), 3 * np.median(finite) + 1) * 1.05)
+    axes[0].legend(fontsize=8)
+    axes[1].set_ylabel("hazard H (log)")
+    axes[2].set_ylabel("hazard H")
+    axes[2].set_xlabel("time (s)")
+    fig.suptitle("expected times and hazards from the one-on-one tables", fontsize=10)
+    fig.tight_layout()
+    out.append(outdir / "times.png")
+    save_png(fig, out[-1])
+    plt.close(fig)
+
+    # controls
+    fig, ax = plt.subplots(figsize=(7, 3.4))
+    if meta["scenario"] == "duel":
+        for j, a in enumerate(agents):
+            ax.step(s[a]["time"], s[a]["control"], where="post", color=_color(a, j), label=f"u_{a}")
+    else:
+        b = s["B"]
+        for j, r in enumerate(reds):
+            ax.step(b["time"], b[f"u[{r}]"], where="post", color=_color(r, j), lw=0.8, alpha=0.7,
+                    label=f"u_B{r[1:]} (one-on-one)")
+        ax.step(b["time"], b["control"], where="post", color="tab:blue", lw=1.4, label="u_B (7.48)")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("turn rate (rad/s)")
+    ax.legend(fontsize=7, ncol=3)
+    fig.tight_layout()
+    out.append(outdir / "controls.png")
+    save_png(fig, out[-1])
+    plt.close(fig)
+    return out
+
+
+def outcome_histogram(rows: list[dict], outcomes: tuple[str, ...], path: Path) -> list[Path]:
+    """Histogram of the run times per outcome, with each outcome's rate in the legend."""
+    plt = _plt()
+    n = len(rows)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    times = np.array([r["time"] for r in rows], dtype=float)
+    bins = np.linspace(0, times.max() if n else 1, 31)
+    for j, name in enumerate(outcomes):
+        tt = [r["time"] for r in rows if r["outcome"] == name]
+        if tt:
+            ax.hist(tt, bins=bins, alpha=0.6, color=f"C{j}", label=f"{name}: {len(tt)}/{n} ({len(tt) / n:.1%})")
+    ax.set_xlabel("time at the end of the run (s)")
+    ax.set_ylabel("runs")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    save_png(fig, path)
+    plt.close(fig)
+    return [path]

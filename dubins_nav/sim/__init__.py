@@ -1,0 +1,30 @@
+"""Simulation: kinematics, scenarios, the Monte Carlo executor and statistics.
+
+A scenario module (``duel``, ``intercept``, ...) describes one scenario and offers:
+
+- ``CONFIG``: its frozen config dataclass (YAML key ``scenario: <name>``);
+- ``OUTCOMES``: the outcome names its summary rows use;
+- ``prepare(cfg)``: open and check every table it reads (TableError naming the file), in the
+  main process before any run;
+- ``run(cfg, seed_sequence, record) -> engine.RunResult``: one run, reproducible from the seed;
+- ``run_one(cfg, index, seed_sequence) -> dict``: the summary row (picklable, for workers);
+- ``plot_run(result, outdir) -> list[Path]`` and optionally ``plot_many(rows, outdir)``.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+SCENARIOS = ("duel", "intercept")
+
+
+def get(name: str):
+    """The scenario module for ``name`` (imported on demand)."""
+    if name not in SCENARIOS:
+        raise KeyError(name)
+    return importlib.import_module(f"{__name__}.{name}")
+
+
+def registry() -> dict[str, type]:
+    """Scenario name -> config dataclass, for ``config.load_as``."""
+    return {name: get(name).CONFIG for name in SCENARIOS}

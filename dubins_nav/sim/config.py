@@ -1,0 +1,59 @@
+"""Pieces every scenario config shares (built and validated by ``config.build``)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+from ..config import Invalid, spec
+
+
+@dataclass(frozen=True)
+class PoseConfig:
+    """A start pose in the world frame: position and heading (radians; write 90*deg)."""
+
+    x: float = spec(0.0, help="x position")
+    y: float = spec(0.0, help="y position")
+    heading: float = spec(0.0, help="heading from the x axis (radians)")
+
+
+def check_range(key: str, pair: tuple[float, ...], lo: float | None = None) -> None:
+    """A ``[lo, hi]`` pair with lo < hi (and lo >= ``lo`` when given)."""
+    if len(pair) != 2 or not pair[0] < pair[1]:
+        raise Invalid(key, f"got {list(pair)}; expected [lo, hi] with lo < hi")
+    if lo is not None and pair[0] < lo:
+        raise Invalid(key, f"got {list(pair)}; expected lo >= {lo:g}")
+
+
+@dataclass(frozen=True)
+class RelativeStartConfig:
+    """Random starts of the other vehicle(s) relative to blue, drawn uniformly per run: distance r,
+    bearing phi from blue's heading, heading difference alpha (radians). Draws inside a tail
+    sector or collision disc (either way) are redrawn."""
+
+    r: tuple[float, ...] = spec(help="[lo, hi] distance from blue")
+    phi: tuple[float, ...] = spec((-math.pi, math.pi), help="[lo, hi] bearing from blue's heading")
+    alpha: tuple[float, ...] = spec((-math.pi, math.pi), help="[lo, hi] heading minus blue's")
+    count: int = spec(1, ge=1, help="how many (intercept: the number of reds)")
+    separation: float = spec(0.0, ge=0, help="least distance between any two of them")
+
+    def validate(self) -> None:
+        check_range("r", self.r, lo=0.0)
+        check_range("phi", self.phi)
+        check_range("alpha", self.alpha)
+
+
+@dataclass(frozen=True)
+class TimingConfig:
+    """Sample time (the control is held over it; events are checked at its ends) and time limit."""
+
+    sample_time: float = spec(0.1, gt=0, help="seconds between control decisions")
+    max_time: float = spec(300.0, gt=0, help="a run ends as a timeout after this many seconds")
+
+    def validate(self) -> None:
+        if self.sample_time > self.max_time:
+            raise Invalid("sample_time", f"got {self.sample_time:g}; expected <= max_time = {self.max_time:g}")
+
+
+Lookup = Literal["nearest", "linear"]

@@ -1,0 +1,74 @@
+"""What every scenario runner shares: the run record, random relative starts, time series."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..problems.relative import Sector
+from .config import RelativeStartConfig
+from .kinematics import place, relative_state
+
+
+class ScenarioError(RuntimeError):
+    """A scenario that cannot run as configured (e.g. no room for its random starts)."""
+
+
+@dataclass
+class Series:
+    """A run's time series in long form: one row per (time, agent); ``extra`` columns (the
+    controller's numbers, e.g. ``T[R1]``) are filled on the rows of the agent they belong to."""
+
+    rows: list[dict] = field(default_factory=list)
+
+    def add(self, t: float, agent: str, pose, control: float, **extra) -> None:
+        self.rows.append({"time": t, "agent": agent, "x": float(pose[0]), "y": float(pose[1]),
+                          "heading": float(pose[2]), "control": float(control), **extra})
+
+    def columns(self) -> list[str]:
+        cols: dict[str, None] = {}
+        for r in self.rows:
+            cols.update(dict.fromkeys(r))
+        return list(cols)
+
+
+@dataclass
+class RunResult:
+    """One run: its summary row (outcome, time, ...), and its series when recorded."""
+
+    summary: dict
+    series: Series | None = None
+    meta: dict = field(default_factory=dict)
+
+
+def draw_relative_starts(rng: np.random.Generator, start: RelativeStartConfig, blue,
+                         sectors: list[Sector], max_tries: int = 10_000) -> np.ndarray:
+    """``start.count`` poses (count, 3) drawn uniformly in (r, phi, alpha) around ``blue``, redrawn
+    while one lies in a tail sector or collision disc (either way: seen from blue or from it) or
+    nearer than ``start.separation`` to another."""
+    poses = []
+    for _ in range(max_tries):
+        r = rng.uniform(*start.r)
+        phi = rng.uniform(*start.phi)
+        alpha = rng.uniform(*start.alpha)
+        pose = place(blue, r, phi, alpha)
+        if not clear_of_sets(blue, pose, sectors):
+            continue
+        if any(np.hypot(*(pose[:2] - q[:2])) < start.separation for q in poses):
+            continue
+        poses.append(pose)
+        if len(poses) == start.count:
+            return np.array(poses)
+    raise ScenarioError(f"could not place {start.count} starts clear of the sets in {max_tries} draws; "
+                       "widen random_start.r or lower random_start.separation")
+
+
+def clear_of_sets(a, b, sectors: list[Sector]) -> bool:
+    """True when neither pose is in the other's tail sector or collision disc."""
+    for s in sectors:
+        for own, other in ((a, b), (b, a)):
+            r, phi, alpha = relative_state(own, other)
+            if r <= s.collision or s.contains(r, phi, alpha):
+                return False
+    return True
