@@ -19,11 +19,13 @@ SetOpt = Annotated[Optional[list[str]], typer.Option("--set", metavar="KEY=VALUE
 RunsOpt = Annotated[int, typer.Option("--runs", min=1, help="Number of runs; above 1 writes a summary row per run and statistics.")]
 WorkersOpt = Annotated[Optional[int], typer.Option("--workers", min=1, help="Local worker processes \\[default: all cores].")]
 SchedOpt = Annotated[Optional[str], typer.Option("--scheduler", help="Dask scheduler address (tcp://host:8786), or 'local' for an in-process cluster; needs the dask extra.")]
+ReplayOpt = Annotated[Optional[int], typer.Option("--replay", min=0, metavar="K", help="Record run K of the "
+                                                  "Monte Carlo with this --seed (its series and plots), e.g. one found in a summary.csv.")]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar and no table.")]
 
 
 def simulate(name: str, config: Path, output: Optional[Path], seed: int, sets: Optional[list[str]], runs: int,
-             workers: Optional[int], scheduler: Optional[str], quiet: bool) -> None:
+             workers: Optional[int], scheduler: Optional[str], quiet: bool, replay: Optional[int] = None) -> None:
     """Load and check the scenario, run it once or ``runs`` times, and write the outputs."""
     import numpy as np
 
@@ -40,10 +42,12 @@ def simulate(name: str, config: Path, output: Optional[Path], seed: int, sets: O
     meta = {"scenario": name, "config": str(config), "overrides": list(sets or []), "seed": seed,
             "runs": runs, "config_yaml": effective}
     with out_mod.staged(outdir) as tmp:
-        if runs == 1:
-            result = module.run(cfg, montecarlo.run_seeds(seed, 1)[0], record=True)
+        if runs == 1 or replay is not None:
+            k = replay or 0
+            result = module.run(cfg, montecarlo.run_seeds(seed, k + 1)[k], record=True)
             out_mod.write_rows(tmp / "series.csv", result.series.rows)
-            out_mod.write_rows(tmp / "summary.csv", [{"run": 0, **result.summary}])
+            out_mod.write_rows(tmp / "summary.csv", [{"run": k, **result.summary}])
+            meta["replay"] = k
             out_mod.write_json(tmp / "run.json", {**meta, **result.meta})
             pngs = module.plot_run(result, tmp)
             if not quiet:
@@ -110,8 +114,9 @@ def _command(name: str, doc: str):
     from .common import fail_on_known
 
     def command(config: ConfigArg, output: OutOpt = None, seed: SeedOpt = 0, set_: SetOpt = None, runs: RunsOpt = 1,
-                workers: WorkersOpt = None, scheduler: SchedOpt = None, quiet: QuietOpt = False) -> None:
-        simulate(name, config, output, seed, set_, runs, workers, scheduler, quiet)
+                workers: WorkersOpt = None, scheduler: SchedOpt = None, replay: ReplayOpt = None,
+                quiet: QuietOpt = False) -> None:
+        simulate(name, config, output, seed, set_, runs, workers, scheduler, quiet, replay)
 
     command.__doc__ = doc
     command.__name__ = f"simulate_{name}"
@@ -122,3 +127,9 @@ _command("duel", "Section 4.6 duel (Figs. 4.6-4.7): blue and red each on its own
          "or without avoiding unsafe configurations. Outcomes: blue_tail, red_tail, collision, timeout.")
 _command("intercept", "Section 7.5 intercept (Figs. 7.6-7.8): blue among N stochastic reds on the one-step "
          "look-ahead (7.48)-(7.49). Outcomes: intercept, collision, timeout.")
+_command("inspection", "Chapters 6 and 9 (Figs. 9.7-9.11): N blues inspecting M stochastic reds on the min-max "
+         "assignment (9.20), sequential and dynamic (switching rule (9.27)) on the same red trajectories. "
+         "Outcomes: complete, timeout.")
+_command("obstacles", "Chapters 5 and 8 (Figs. 5.5, 5.6, 8.4, 8.5): a UAV to a waypoint among N Brownian obstacles on "
+         "the composed look-ahead (5.38) or (8.38)-(8.41), or flying straight; optional no-control reference "
+         "on the same world. Outcomes: reached, collided, timeout.")

@@ -96,11 +96,18 @@ def table_values(tbl: RoleTable, rel: np.ndarray, lookup: str = "nearest"):
 
 def table_control(tbl: RoleTable, rel: np.ndarray, lookup: str = "nearest") -> np.ndarray:
     """One-on-one control (rad/s), (N,): the stored control of the nearest cell (the
-    dissertation's way), or with ``linear`` the table control minimising the interpolated
-    one-step cost (a stored control cannot be interpolated meaningfully)."""
+    dissertation's way; on a terminal cell - target or avoidance set - where nothing meaningful is
+    stored, the one-step Bellman step), or with ``linear`` the table control minimising the
+    interpolated one-step cost (a stored control cannot be interpolated meaningfully)."""
     rel = np.atleast_2d(np.asarray(rel, dtype=float))
-    if lookup == "nearest":
-        return tbl.control[tbl.grid.nearest(rel)]
     u = np.asarray(tbl.role.model.controls, dtype=float)
+    if lookup == "nearest":
+        cells = tbl.grid.nearest(rel)
+        out = tbl.control[cells].astype(float)
+        terminal = (tbl.target | tbl.avoid)[cells]
+        if terminal.any():  # no stored control means anything there: the one-step Bellman step
+            T, H = lookahead_terms(tbl, rel[terminal], u, lookup)
+            out[terminal] = u[np.argmin(T + H, axis=0)]
+        return out
     T, H = lookahead_terms(tbl, rel, u, lookup)
     return u[np.argmin(T + H, axis=0)]

@@ -15,11 +15,11 @@ from typing import Literal
 import numpy as np
 
 from ..config import spec
-from ..control.lookahead import table_control, table_values
+from ..control.lookahead import table_values
 from ..control.tables import cached_role_table
 from .config import Lookup, PoseConfig, RelativeStartConfig, TimingConfig
-from .engine import RunResult, Series, draw_relative_starts
-from .kinematics import arc_step, heading_noise, relative_state
+from .engine import RunResult, Series, draw_relative_starts, streams
+from .kinematics import relative_state
 
 OUTCOMES = ("blue_tail", "red_tail", "collision", "timeout")
 
@@ -38,6 +38,8 @@ class DuelConfig:
     red_heading_noise: float = spec(0.0, ge=0, help="heading noise added to red (rad/sqrt(s))")
     timing: TimingConfig = spec(TimingConfig())
     lookup: Lookup = spec("nearest", help="table lookup: nearest cell (the dissertation's) or linear")
+    sets: Literal["table", "exact"] = spec("table", help="events by the tables' cells (nearest), as the chains "
+                                           "see them, or by the exact tail sectors and disc")
 
     @property
     def blue_group(self) -> str:
@@ -70,49 +72,38 @@ def plot_many(rows: list[dict], outdir):
 
 def run(cfg: DuelConfig, seed: np.random.SeedSequence, record: bool = False) -> RunResult:
     """One duel from ``seed`` (start draw, then noise, from separate child streams)."""
+    from . import kernels
+
     blue_t = cached_role_table(cfg.table, cfg.blue_group)
     red_t = cached_role_table(cfg.table, "red")
     sector = blue_t.role.sector  # the same sets for both tails (7.14), (7.15)
-    start_rng, noise_rng = (np.random.default_rng(s) for s in seed.spawn(2))
+    start_rng, noise_rng = streams(seed, 2)
     B = np.array([cfg.blue.x, cfg.blue.y, cfg.blue.heading])
     if cfg.random_start is not None:
         R = draw_relative_starts(start_rng, cfg.random_start, B, [sector])[0]
     else:
         R = np.array([cfg.red.x, cfg.red.y, cfg.red.heading])
-    vB, vR = blue_t.role.model.v_self, red_t.role.model.v_self
     dt, steps = cfg.timing.sample_time, int(round(cfg.timing.max_time / cfg.timing.sample_time))
-    series = Series() if record else None
+    noise = np.sqrt(dt) * noise_rng.standard_normal((2, steps))
+    k, code, dmin, trajB, trajR, uB, uR = kernels.duel_loop(
+        B, R, cfg.blue_heading_noise * noise[0], cfg.red_heading_noise * noise[1], dt,
+        kernels.pack(blue_t), kernels.pack(red_t), cfg.lookup == "linear", cfg.sets == "table")
+    outcome = ("timeout", "blue_tail", "red_tail", "collision")[code]
     start_rel = relative_state(B, R)
-    min_dist, outcome, k = start_rel[0], "timeout", 0
-    for k in range(steps + 1):
-        relB, relR = relative_state(B, R), relative_state(R, B)
-        min_dist = min(min_dist, relB[0])
-        if relB[0] <= sector.collision:
-            outcome = "collision"
-        elif sector.contains(*relB):
-            outcome = "blue_tail"
-        elif sector.contains(*relR):
-            outcome = "red_tail"
-        uB = float(table_control(blue_t, relB, cfg.lookup)[0])
-        uR = float(table_control(red_t, relR, cfg.lookup)[0])
-        if series is not None:
-            TB, HB = table_values(blue_t, relB, cfg.lookup)
-            TR, HR = table_values(red_t, relR, cfg.lookup)
-            series.add(k * dt, "B", B, uB, r=relB[0], phi=relB[1], alpha=relB[2], T=TB[0], H=HB[0])
-            series.add(k * dt, "R", R, uR, r=relR[0], phi=relR[1], alpha=relR[2], T=TR[0], H=HR[0])
-        if outcome != "timeout" or k == steps:
-            break
-        B = np.array(arc_step(*B, vB, uB, dt))
-        R = np.array(arc_step(*R, vR, uR, dt))
-        if cfg.blue_heading_noise:
-            B[2] = heading_noise(B[2], cfg.blue_heading_noise, dt, noise_rng)
-        if cfg.red_heading_noise:
-            R[2] = heading_noise(R[2], cfg.red_heading_noise, dt, noise_rng)
-    summary = {"outcome": outcome, "time": k * dt, "min_distance": float(min_dist),
+    summary = {"outcome": outcome, "time": k * dt, "min_distance": float(dmin),
                "start_r": float(start_rel[0]), "start_phi": float(start_rel[1]),
                "start_alpha": float(start_rel[2]), "blue_avoids": int(cfg.blue_avoids)}
     meta = {"scenario": "duel", "agents": {"B": "blue", "R": "red"}, "sector": sector.__dict__,
             "outcome": outcome}
+    series = None
+    if record:
+        series = Series()
+        relB, relR = relative_state(trajB, trajR), relative_state(trajR, trajB)
+        TB, HB = table_values(blue_t, relB, cfg.lookup)
+        TR, HR = table_values(red_t, relR, cfg.lookup)
+        for j in range(k + 1):
+            series.add(j * dt, "B", trajB[j], uB[j], r=relB[j, 0], phi=relB[j, 1], alpha=relB[j, 2], T=TB[j], H=HB[j])
+            series.add(j * dt, "R", trajR[j], uR[j], r=relR[j, 0], phi=relR[j, 1], alpha=relR[j, 2], T=TR[j], H=HR[j])
     return RunResult(summary, series, meta)
 
 

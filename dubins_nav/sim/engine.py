@@ -42,6 +42,13 @@ class RunResult:
     meta: dict = field(default_factory=dict)
 
 
+def streams(seed: np.random.SeedSequence, n: int) -> list[np.random.Generator]:
+    """``n`` independent generators derived from a run's seed without changing it (``spawn``
+    would advance the seed's counter: the same run twice must draw the same numbers)."""
+    return [np.random.default_rng(np.random.SeedSequence(seed.entropy, spawn_key=seed.spawn_key + (k,),
+                                                         pool_size=seed.pool_size)) for k in range(n)]
+
+
 def draw_relative_starts(rng: np.random.Generator, start: RelativeStartConfig, blue,
                          sectors: list[Sector], max_tries: int = 10_000) -> np.ndarray:
     """``start.count`` poses (count, 3) drawn uniformly in (r, phi, alpha) around ``blue``, redrawn

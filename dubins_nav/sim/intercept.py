@@ -16,11 +16,11 @@ from typing import Literal
 import numpy as np
 
 from ..config import Invalid, spec
-from ..control.lookahead import lookahead_control, table_control, table_values
+from ..control.lookahead import table_control, table_values
 from ..control.tables import cached_role_table
 from .config import Lookup, PoseConfig, RelativeStartConfig, TimingConfig
-from .engine import RunResult, Series, draw_relative_starts
-from .kinematics import arc_step, heading_noise, relative_state
+from .engine import RunResult, Series, draw_relative_starts, streams
+from .kinematics import relative_state
 
 OUTCOMES = ("intercept", "collision", "timeout")
 SECTION_7_5_CANDIDATES = tuple(round(-0.5 + 0.1 * k, 10) for k in range(11))
@@ -43,6 +43,8 @@ class InterceptConfig:
     red_speed: float | None = spec(None, gt=0, help="reds' speed (default: the table's v_R)")
     timing: TimingConfig = spec(TimingConfig())
     lookup: Lookup = spec("nearest", help="table lookup: nearest cell (the dissertation's) or linear")
+    sets: Literal["table", "exact"] = spec("table", help="events by the table's cells (nearest), as the chain "
+                                           "sees them, or by the exact tail sector and disc")
 
     def validate(self) -> None:
         if (self.reds is None) == (self.random_start is None):
@@ -74,55 +76,51 @@ def plot_many(rows: list[dict], outdir):
 
 def run(cfg: InterceptConfig, seed: np.random.SeedSequence, record: bool = False) -> RunResult:
     """One intercept from ``seed`` (start draw, then the reds' heading noise, separate streams)."""
+    from . import kernels
+
     tbl = cached_role_table(cfg.table, cfg.group)
     model, sector = tbl.role.model, tbl.role.sector
-    start_rng, noise_rng = (np.random.default_rng(s) for s in seed.spawn(2))
+    start_rng, noise_rng = streams(seed, 2)
     B = np.array([cfg.blue.x, cfg.blue.y, cfg.blue.heading])
     if cfg.random_start is not None:
         R = draw_relative_starts(start_rng, cfg.random_start, B, [sector])
     else:
         R = np.array([[p.x, p.y, p.heading] for p in cfg.reds])
-    n = len(R)
-    names = [f"R{i + 1}" for i in range(n)]
+    names = [f"R{i + 1}" for i in range(len(R))]
     v_red = cfg.red_speed if cfg.red_speed is not None else model.v_other
     sigma = cfg.red_sigma if cfg.red_sigma is not None else model.sigma_other
-    u = np.asarray(cfg.candidates, dtype=float)
     dt, steps = cfg.timing.sample_time, int(round(cfg.timing.max_time / cfg.timing.sample_time))
-    series = Series() if record else None
-    min_dist, outcome, which, k = np.inf, "timeout", -1, 0
-    for k in range(steps + 1):
-        rel = relative_state(B[None], R)
-        min_dist = min(min_dist, float(rel[:, 0].min()))
-        hit = rel[:, 0] <= sector.collision
-        tail = sector.contains(rel[:, 0], rel[:, 1], rel[:, 2])
-        if hit.any():
-            outcome, which = "collision", int(np.argmax(hit))
-        elif tail.any():
-            outcome, which = "intercept", int(np.argmax(tail))
-        if cfg.controller == "lookahead":
-            uB = lookahead_control(tbl, rel, u, cfg.lookup).u
-        else:
-            T, _ = table_values(tbl, rel, cfg.lookup)
-            uB = float(table_control(tbl, rel[[int(np.argmin(T))]], cfg.lookup)[0])
-        if series is not None:
-            T, H = table_values(tbl, rel, cfg.lookup)
-            u_one = table_control(tbl, rel, cfg.lookup)
-            extra = {}
-            for i, nm in enumerate(names):
-                extra.update({f"T[{nm}]": T[i], f"H[{nm}]": H[i], f"u[{nm}]": u_one[i], f"r[{nm}]": rel[i, 0]})
-            series.add(k * dt, "B", B, uB, **extra)
-            for i, nm in enumerate(names):
-                series.add(k * dt, nm, R[i], 0.0)
-        if outcome != "timeout" or k == steps:
-            break
-        B = np.array(arc_step(*B, model.v_self, uB, dt))
-        x, y, th = arc_step(R[:, 0], R[:, 1], R[:, 2], v_red, 0.0, dt)
-        R = np.stack([x, y, heading_noise(th, sigma, dt, noise_rng)], axis=1)
+    # every red's increment at every step, whatever happens: runs differing only in blue's
+    # controller see the same red trajectories (common random numbers)
+    noise = sigma * np.sqrt(dt) * noise_rng.standard_normal((steps, len(R)))
+    k, code, which, dmin, trajB, trajR, ctl = kernels.intercept_loop(
+        B, R, v_red, noise, dt, kernels.pack(tbl), np.asarray(cfg.candidates, dtype=float),
+        0 if cfg.controller == "lookahead" else 1, cfg.lookup == "linear", cfg.sets == "table")
+    outcome = {kernels.NONE: "timeout", kernels.TAIL: "intercept", kernels.COLLISION: "collision"}[code]
     summary = {"outcome": outcome, "time": k * dt, "red": names[which] if which >= 0 else "",
-               "min_distance": float(min_dist), "reds": n}
+               "min_distance": float(dmin), "reds": len(R)}
     meta = {"scenario": "intercept", "agents": {"B": "blue", **{nm: "red" for nm in names}},
             "sector": sector.__dict__, "outcome": outcome, "red": summary["red"]}
+    series = _series(tbl, cfg.lookup, names, dt, trajB, trajR, ctl) if record else None
     return RunResult(summary, series, meta)
+
+
+def _series(tbl, lookup, names, dt, trajB, trajR, ctl) -> Series:
+    """The recorded run: poses and controls, and per red the table's T, H and one-on-one control."""
+    n_t, n_r = trajR.shape[:2]
+    rel = relative_state(np.repeat(trajB[:, None], n_r, axis=1), trajR).reshape(-1, 3)
+    T, H = (a.reshape(n_t, n_r) for a in table_values(tbl, rel, lookup))
+    u_one = table_control(tbl, rel, lookup).reshape(n_t, n_r)
+    series = Series()
+    for k in range(n_t):
+        extra = {}
+        for i, nm in enumerate(names):
+            extra.update({f"T[{nm}]": T[k, i], f"H[{nm}]": H[k, i], f"u[{nm}]": u_one[k, i],
+                          f"r[{nm}]": rel[k * n_r + i, 0]})
+        series.add(k * dt, "B", trajB[k], ctl[k], **extra)
+        for i, nm in enumerate(names):
+            series.add(k * dt, nm, trajR[k, i], 0.0)
+    return series
 
 
 def run_one(cfg: InterceptConfig, index: int, seed: np.random.SeedSequence) -> dict:

@@ -1,0 +1,169 @@
+"""Simulation benchmark: look-ahead decisions per second and Monte Carlo runs per second.
+
+All in this one process (and its workers), against straightforward baselines:
+- decisions: the compiled look-ahead (sim/kernels.py) and the numpy reference
+  (control/lookahead.py) against a plain Python loop over candidates and reds (math module),
+  for 4 and 100 reds, 11 candidates (section 7.5); all three must pick the same control;
+- Monte Carlo: the intercept scenario (4 reds) as run by ``simulate`` (compiled loop, local
+  processes) against a straightforward Python step loop (numpy look-ahead and kinematics, one
+  process); the first runs of both must end alike.
+Writes results/bench_simulation.csv.
+
+    python bench/simulation.py [--table tables/ch7_tailchase.h5] [--runs 200]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from dubins_nav import config  # noqa: E402
+from dubins_nav.control.lookahead import lookahead_control  # noqa: E402
+from dubins_nav.control.tables import load_role_table  # noqa: E402
+from dubins_nav.sim import intercept, kernels  # noqa: E402
+from dubins_nav.sim.engine import draw_relative_starts, streams  # noqa: E402
+from dubins_nav.sim.kinematics import arc_step, relative_state, wrap  # noqa: E402
+from dubins_nav.sim.montecarlo import run_many, run_seeds  # noqa: E402
+
+CAND = [round(-0.5 + 0.1 * k, 10) for k in range(11)]
+
+
+def python_lookahead(tbl, rels, cand, T, H):
+    """(7.48) by plain loops: per candidate, per red, the chain's six moves at the nearest cell
+    (T, H: the tables as flat Python lists)."""
+    g = tbl.grid
+    (ar, ap, aa), (n_r, n_p, n_a) = g.axes, g.shape
+    m = tbl.role.model
+    best, kbest = math.inf, 0
+    for ku, u in enumerate(cand):
+        tmin, hsum = math.inf, 0.0
+        for r, phi, alpha in rels:
+            i = min(max(int(round((r - ar.lo) / ar.step)), 0), n_r - 1)
+            j = int(round((phi - ap.lo) / ap.step)) % n_p
+            k = int(round((alpha - aa.lo) / aa.step)) % n_a
+            rc, pc, ac = ar.lo + i * ar.step, ap.lo + j * ap.step, aa.lo + k * aa.step
+            b = [m.v_other * math.cos(pc - ac) - m.v_self * math.cos(pc),
+                 (m.v_self * math.sin(pc) - m.v_other * math.sin(pc - ac)) / rc - u, -u]
+            h = [ar.step, ap.step, aa.step]
+            dif = [0.0, 0.0, m.var / (2 * aa.step ** 2)]
+            lam = []
+            for a in range(3):
+                lam += [max(-b[a], 0) / h[a] + dif[a], max(b[a], 0) / h[a] + dif[a]]
+            cell = lambda ii, jj, kk: (ii * n_p + jj % n_p) * n_a + kk % n_a  # noqa: E731
+            tg = [cell(i if i == 0 else i - 1, j, k), cell(i if i == n_r - 1 else i + 1, j, k),
+                  cell(i, j - 1, k), cell(i, j + 1, k), cell(i, j, k - 1), cell(i, j, k + 1)]
+            q = sum(lam)
+            t = (1.0 + sum(lam[x] * T[tg[x]] for x in range(6))) / q
+            t += max(r - ar.hi, 0.0) / (m.v_self - m.v_other)
+            tmin = min(tmin, t)
+            hsum += sum(lam[x] * H[tg[x]] for x in range(6)) / q
+        if tmin + hsum < best:
+            best, kbest = tmin + hsum, ku
+    return kbest
+
+
+def bench_decisions(tbl, n_reds, n_states=200, seed=0):
+    rng = np.random.default_rng(seed)
+    states = [np.stack([rng.uniform(0.1, 2.5, n_reds), rng.uniform(-np.pi, np.pi, n_reds),
+                        rng.uniform(-np.pi, np.pi, n_reds)], 1) for _ in range(n_states)]
+    cand = np.array(CAND)
+    tab = kernels.pack(tbl)
+    kernels.lookahead(tab, states[0], cand, False)  # compile (or load the cache) outside the timing
+    out, picks = {}, {}
+    T, H = tbl.time.ravel().tolist(), tbl.hazard.ravel().tolist()
+    for name, fn in (("python loop (baseline)", lambda s: python_lookahead(tbl, s.tolist(), CAND, T, H)),
+                     ("numpy reference", lambda s: lookahead_control(tbl, s, cand).index),
+                     ("compiled (simulate)", lambda s: kernels.lookahead(tab, s, cand, False))):
+        reps = 1 if name.startswith("python") and n_reds > 10 else 3
+        t0 = time.perf_counter()
+        for _ in range(reps):
+            picks[name] = [fn(s) for s in states]
+        out[name] = reps * n_states / (time.perf_counter() - t0)
+    agree = len({tuple(p) for p in picks.values()}) == 1
+    return out, agree
+
+
+def python_intercept(cfg, tbl, seed):
+    """The intercept scenario as a plain step loop over numpy calls (the same seed use as
+    sim/intercept.py, so the runs must end alike)."""
+    start_rng, noise_rng = streams(seed, 2)
+    B = np.array([cfg.blue.x, cfg.blue.y, cfg.blue.heading])
+    R = draw_relative_starts(start_rng, cfg.random_start, B, [tbl.role.sector])
+    dt, steps = cfg.timing.sample_time, int(round(cfg.timing.max_time / cfg.timing.sample_time))
+    noise = tbl.role.model.sigma_other * np.sqrt(dt) * noise_rng.standard_normal((steps, len(R)))
+    s = tbl.role.sector
+    for k in range(steps + 1):
+        rel = relative_state(B[None], R)
+        cells = tbl.grid.nearest(rel)  # the table's sets, as sim/intercept.py's default sets: table
+        if (tbl.grid.axes[0].coords()[cells[0]] <= s.collision + 1e-9).any():
+            return "collision", k * dt
+        if tbl.target[cells].any():
+            return "intercept", k * dt
+        if k == steps:
+            return "timeout", k * dt
+        u = lookahead_control(tbl, rel, np.array(CAND)).u
+        B = np.array(arc_step(*B, tbl.role.model.v_self, u, dt))
+        x, y, th = arc_step(R[:, 0], R[:, 1], R[:, 2], tbl.role.model.v_other, 0.0, dt)
+        R = np.stack([x, y, wrap(th + noise[k])], axis=1)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--table", default=str(ROOT / "tables/ch7_tailchase.h5"))
+    ap.add_argument("--runs", type=int, default=200)
+    ap.add_argument("--baseline-runs", type=int, default=10)
+    ap.add_argument("--workers", type=int, default=os.cpu_count())
+    ap.add_argument("--out", default=str(ROOT / "results/bench_simulation.csv"))
+    args = ap.parse_args()
+    tbl = load_role_table(args.table, "blue")
+    rows = []
+    for n in (4, 100):
+        rate, agree = bench_decisions(tbl, n)
+        base = rate["python loop (baseline)"]
+        for name, r in rate.items():
+            rows.append({"measure": f"look-ahead decisions/s, {n} reds, 11 candidates", "method": name,
+                         "value": r, "ratio_vs_baseline": r / base, "note": f"same picks: {agree}"})
+
+    cfg, _ = config.load_as(ROOT / "configs/ch7_intercept_mc.yaml", [f"table={args.table}"], "scenario",
+                            {"intercept": intercept.InterceptConfig}, "intercept")
+    seeds = run_seeds(1, args.runs)
+    intercept.run(cfg, seeds[0])  # compile / load the cache
+    t0 = time.perf_counter()
+    base_rows = [python_intercept(cfg, tbl, s) for s in seeds[:args.baseline_runs]]
+    base_rate = args.baseline_runs / (time.perf_counter() - t0)
+    one = run_many(intercept.run_one, cfg, args.baseline_runs, seed=1, workers=1)
+    same = all(r["outcome"] == b[0] and abs(r["time"] - b[1]) < 1e-9 for r, b in zip(one, base_rows))
+    t0 = time.perf_counter()
+    run_many(intercept.run_one, cfg, args.runs, seed=1, workers=1)
+    rate1 = args.runs / (time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    run_many(intercept.run_one, cfg, args.runs, seed=1, workers=args.workers)
+    rate_w = args.runs / (time.perf_counter() - t0)
+    for name, r, note in (("python step loop, 1 process (baseline)", base_rate, f"{args.baseline_runs} runs"),
+                          ("simulate, 1 process", rate1, f"{args.runs} runs; same outcomes as baseline: {same}"),
+                          (f"simulate, {args.workers} processes", rate_w, f"{args.runs} runs, incl. worker start")):
+        rows.append({"measure": "intercept Monte Carlo runs/s (4 reds, max 300 s, dt 0.05 s)", "method": name,
+                     "value": r, "ratio_vs_baseline": r / base_rate, "note": note})
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with open(out, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    for r in rows:
+        print(f"{r['measure']:<62} {r['method']:<40} {r['value']:>12.1f} {r['ratio_vs_baseline']:>9.1f}x  {r['note']}")
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
