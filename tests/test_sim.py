@@ -254,3 +254,20 @@ def test_sde_time_to_the_tail_matches_the_table(blue_only_table, start):
     assert 0.65 * T - 4 * se <= mean <= T + 4 * se, (mean, se, T)
     assert sum(r["outcome"] != "intercept" for r in rows) <= 2
     assert tbl.hazard[tbl.grid.nearest(np.array([start]))][0] / tbl.penalty < 0.01
+
+
+def test_scripted_straight_red_is_caught_at_the_closing_speed(blue_only_table):
+    """R scripted on a straight line (no noise) 0.8 ahead of B, both heading +x: B flies straight
+    and enters the exact tail sector when the gap is r_max = 0.4, after (0.8 - 0.4)/(v_B - v_R) = 8 s."""
+    cfg = _intercept(blue_only_table, controller="nearest", red_sigma=0.0, sets="exact",
+                     reds=[{"x": 0.8, "y": 0.0, "heading": 0.0}], timing={"sample_time": 0.01, "max_time": 50})
+    res = intercept.run(cfg, run_seeds(0, 1)[0], record=True)
+    assert res.summary["outcome"] == "intercept"
+    assert res.summary["time"] == pytest.approx(8.0, abs=0.011)
+    # the last row is the arrival, whose cell is terminal (no decision is flown from it)
+    assert all(r["control"] == 0.0 for r in res.series.rows[:-2] if r["agent"] == "B")
+    circle = _intercept(blue_only_table, controller="nearest", red_sigma=0.0, red_turn_rate=0.25,
+                        reds=[{"x": 0.8, "y": 0.0, "heading": 0.0}], timing={"sample_time": 0.05, "max_time": 200})
+    red = [r for r in intercept.run(circle, run_seeds(0, 1)[0], record=True).series.rows if r["agent"] == "R1"]
+    centre_y = 0.05 / 0.25  # v_R / u: the circle's centre is (0.8, 0.2)
+    assert np.allclose([math.hypot(r["x"] - 0.8, r["y"] - centre_y) for r in red], centre_y, atol=1e-9)

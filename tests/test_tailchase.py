@@ -65,6 +65,17 @@ def test_avoidance_set_grows_ends_and_leaves_no_unsafe_cell(small):
     assert left.sum() == 0
 
 
+def test_blue_plain_is_blue_before_avoidance(small):
+    """``blue_plain`` (u_B^* of section 4.6) avoids only the collision disc, and more avoided
+    cells (value M) can only raise blue's cost-to-go."""
+    cfg, data = small
+    plain, blue = data.groups["blue_plain"], data.groups["blue"]
+    _, collision = tailchase.sets(cfg, data.grid)
+    assert np.array_equal(plain["avoid"], collision)
+    assert np.all(blue["value"] >= plain["value"] - 1e-6)
+    assert np.any(blue["value"] > plain["value"] + 1.0)
+
+
 def test_unbounded_times_compare_as_documented():
     Tb = np.array([1.0, np.inf, np.inf, 5.0])
     Tr = np.array([2.0, 3.0, np.inf, np.nan])

@@ -97,7 +97,7 @@ def table_values(tbl: RoleTable, rel: np.ndarray, lookup: str = "nearest"):
 def table_control(tbl: RoleTable, rel: np.ndarray, lookup: str = "nearest") -> np.ndarray:
     """One-on-one control (rad/s), (N,): the stored control of the nearest cell (the
     dissertation's way; on a terminal cell - target or avoidance set - where nothing meaningful is
-    stored, the one-step Bellman step), or with ``linear`` the table control minimising the
+    stored, ``terminal_control``), or with ``linear`` the table control minimising the
     interpolated one-step cost (a stored control cannot be interpolated meaningfully)."""
     rel = np.atleast_2d(np.asarray(rel, dtype=float))
     u = np.asarray(tbl.role.model.controls, dtype=float)
@@ -105,9 +105,21 @@ def table_control(tbl: RoleTable, rel: np.ndarray, lookup: str = "nearest") -> n
         cells = tbl.grid.nearest(rel)
         out = tbl.control[cells].astype(float)
         terminal = (tbl.target | tbl.avoid)[cells]
-        if terminal.any():  # no stored control means anything there: the one-step Bellman step
-            T, H = lookahead_terms(tbl, rel[terminal], u, lookup)
-            out[terminal] = u[np.argmin(T + H, axis=0)]
+        if terminal.any():
+            out[terminal] = terminal_control(tbl, tuple(c[terminal] for c in cells))
         return out
     T, H = lookahead_terms(tbl, rel, u, lookup)
     return u[np.argmin(T + H, axis=0)]
+
+
+def terminal_control(tbl: RoleTable, cells: tuple[np.ndarray, ...]) -> np.ndarray:
+    """Control (rad/s) at terminal cells ``cells`` (index arrays (N,)): the table control whose next
+    cell has the least expected T + H. The step's own dt is left out: next to target cells (T = 0)
+    it would favour the control with the most moves, the hardest turn; ties go to the smallest
+    turn rate."""
+    u = np.asarray(tbl.role.model.controls, dtype=float)
+    targets, p, _ = relative_law(tbl.grid, tbl.role.model, cells, u)
+    V = (tbl.time + tbl.hazard).ravel()
+    Q = np.einsum("unk,nk->un", p, V[targets])
+    tied = Q <= Q.min(axis=0) + 1e-12 * np.abs(Q.min(axis=0))
+    return u[np.argmin(np.where(tied, np.abs(u)[:, None], np.inf), axis=0)]

@@ -4,7 +4,8 @@ B flies the one-step look-ahead (7.48)-(7.49) over all reds on its tail-chase ta
 with the avoidance set), the control searched on ``candidates`` (section 7.5: -0.5 to 0.5 in
 steps of 0.1), or, with ``controller: nearest``, the one-on-one control toward the red of
 smallest expected time (a baseline that ignores the others' hazard). Reds fly straight with
-random-walk headings of the table's sigma_R at the table's v_R. The run ends when B enters a
+random-walk headings of the table's sigma_R at the table's v_R (or, scripted, on a line or a
+circle: ``red_sigma: 0`` and ``red_turn_rate``). The run ends when B enters a
 red's tail (``intercept``), comes within r_min of one (``collision``) or at ``max_time``.
 """
 
@@ -41,6 +42,8 @@ class InterceptConfig:
     random_start: RelativeStartConfig | None = spec(None, help="draw the reds' starts relative to blue per run")
     red_sigma: float | None = spec(None, ge=0, help="reds' heading noise (default: the table's sigma_R)")
     red_speed: float | None = spec(None, gt=0, help="reds' speed (default: the table's v_R)")
+    red_turn_rate: float = spec(0.0, help="reds' fixed turn rate (rad/s): with red_sigma 0, scripted reds on "
+                                         "a straight line (0) or a circle of radius v/u")
     timing: TimingConfig = spec(TimingConfig())
     lookup: Lookup = spec("nearest", help="table lookup: nearest cell (the dissertation's) or linear")
     sets: Literal["table", "exact"] = spec("table", help="events by the table's cells (nearest), as the chain "
@@ -94,7 +97,7 @@ def run(cfg: InterceptConfig, seed: np.random.SeedSequence, record: bool = False
     # controller see the same red trajectories (common random numbers)
     noise = sigma * np.sqrt(dt) * noise_rng.standard_normal((steps, len(R)))
     k, code, which, dmin, trajB, trajR, ctl = kernels.intercept_loop(
-        B, R, v_red, noise, dt, kernels.pack(tbl), np.asarray(cfg.candidates, dtype=float),
+        B, R, v_red, cfg.red_turn_rate, noise, dt, kernels.pack(tbl), np.asarray(cfg.candidates, dtype=float),
         0 if cfg.controller == "lookahead" else 1, cfg.lookup == "linear", cfg.sets == "table")
     outcome = {kernels.NONE: "timeout", kernels.TAIL: "intercept", kernels.COLLISION: "collision"}[code]
     summary = {"outcome": outcome, "time": k * dt, "red": names[which] if which >= 0 else "",

@@ -96,10 +96,11 @@ def event(rel, tab, table_sets):
 
 
 @njit(cache=True)
-def _q_cell(tab, i, j, k, cand, w, t_out, h_out):
+def _q_cell(tab, i, j, k, cand, w, t_out, h_out, run_cost=1.0):
     """Add ``w`` * (T_i(u), H_i(u)) at cell (i, j, k) for every candidate u into t_out, h_out (U,):
     the one-step law of problems/relative.py (upwind rates, r ends reflecting, angles periodic),
-    written out; the trigonometry does not depend on u and is done once."""
+    written out; the trigonometry does not depend on u and is done once. ``run_cost`` 0 drops the
+    step's own time dt from T (the expected T of the next cell)."""
     T, H, lo, step, n, model = tab[0], tab[1], tab[5], tab[6], tab[7], tab[8]
     r = lo[0] + i * step[0]
     phi = lo[1] + j * step[1]
@@ -124,7 +125,7 @@ def _q_cell(tab, i, j, k, cand, w, t_out, h_out):
         l_pm, l_pp = max(-b_phi, 0.0) / step[1], max(b_phi, 0.0) / step[1]
         l_am, l_ap = max(u, 0.0) / step[2] + dif, max(-u, 0.0) / step[2] + dif  # b_alpha = -u
         q = l_rm + l_rp + l_pm + l_pp + l_am + l_ap
-        t_out[ku] += w * (1.0 + l_rm * Trm + l_rp * Trp + l_pm * Tpm + l_pp * Tpp + l_am * Tam + l_ap * Tap) / q
+        t_out[ku] += w * (run_cost + l_rm * Trm + l_rp * Trp + l_pm * Tpm + l_pp * Tpp + l_am * Tam + l_ap * Tap) / q
         h_out[ku] += w * (l_rm * Hrm + l_rp * Hrp + l_pm * Hpm + l_pp * Hpp + l_am * Ham + l_ap * Hap) / q
 
 
@@ -188,20 +189,29 @@ def one_on_one(tab, rel, linear):
         c = (i * n[1] + j) * n[2] + k
         if not tab[11][c]:
             return tab[2][c]
-        # a terminal cell stores no meaningful control: take the one-step Bellman step there
+        # a terminal cell stores no meaningful control: the control whose next cell has the least
+        # expected T + H; dt is left out (next to T = 0 target cells it would favour the control
+        # with the most moves, the hardest turn) and ties go to the smallest turn rate
         t = np.zeros(controls.shape[0])
         h = np.zeros(controls.shape[0])
-        _q_cell(tab, i, j, k, controls, 1.0, t, h)
-        return controls[np.argmin(t + h)]
+        _q_cell(tab, i, j, k, controls, 1.0, t, h, 0.0)
+        q = t + h
+        best = q.min()
+        kbest = -1
+        for ku in range(controls.shape[0]):
+            if q[ku] <= best + 1e-12 * abs(best) and (kbest < 0 or abs(controls[ku]) < abs(controls[kbest])):
+                kbest = ku
+        return controls[kbest]
     t, h = terms(tab, rel, controls, linear)
     return controls[np.argmin(t + h)]
 
 
 @njit(cache=True)
-def intercept_loop(B, R, v_red, noise, dt, tab, cand, controller, linear, table_sets):
+def intercept_loop(B, R, v_red, u_red, noise, dt, tab, cand, controller, linear, table_sets):
     """Blue among N reds until an event or ``noise.shape[0]`` steps.
 
-    B (3,), R (N, 3) start poses; noise (steps, N) standard normals already scaled by sigma*sqrt(dt);
+    B (3,), R (N, 3) start poses; the reds turn at the fixed rate u_red (0: straight) plus their
+    heading noise (steps, N), standard normals already scaled by sigma*sqrt(dt);
     controller 0 = look-ahead over ``cand``, 1 = one-on-one toward the red of least T.
     Returns (steps taken k, outcome, red index, min distance, trajectory of B (steps+1, 3),
     of the reds (steps+1, N, 3), B's controls (steps+1,)).
@@ -240,7 +250,7 @@ def intercept_loop(B, R, v_red, noise, dt, tab, cand, controller, linear, table_
         ctl[k] = u
         arc(B, vB, u, dt)
         for i in range(nr):
-            arc(R[i], v_red, 0.0, dt)
+            arc(R[i], v_red, u_red, dt)
             R[i, 2] = wrap(R[i, 2] + noise[k, i])
     return steps, NONE, -1, dmin, trajB, trajR, ctl
 
