@@ -83,3 +83,139 @@ bench: setup
 
 clean:
 	rm -rf tables figures results
+
+# Chapters 6 and 9: N blues inspect M stochastic reds on the min-max assignment (9.20), sequential vs
+# dynamic re-assignment (9.27) on the same red trajectories. Start poses: configs/ch9_team_*.yaml (our
+# choice, like Figs. 9.7A / 9.10). fig-6.5 also writes fig-6.6 (= Figs. 9.7 / 9.8): seed 29 is a run
+# with two switches before the first inspection, as in the text's example. The studies run 1000 times.
+.PHONY: fig-6.5 fig-9.9 fig-9.11 study-2v3
+TEAM_RUNS ?= 1000
+fig-6.5: tables/ch9_inspection.h5
+	@mkdir -p figures
+	$(CLI) simulate inspection configs/ch9_team_2v3.yaml --seed 29 -o results/fig-6.5 -q
+	cp results/fig-6.5/trajectories_dynamic.png figures/fig-6.5.png
+	cp results/fig-6.5/assignment_dynamic.png figures/fig-6.6.png
+	cp results/fig-6.5/series.csv figures/fig-6.5.csv
+
+fig-9.9: tables/ch9_inspection.h5
+	@mkdir -p figures
+	$(CLI) simulate inspection configs/ch9_team_3v3.yaml --runs $(TEAM_RUNS) --seed 0 -o results/fig-9.9
+	cp results/fig-9.9/study.png figures/fig-9.9.png
+	cp results/fig-9.9/study.csv figures/fig-9.9.csv
+
+fig-9.11: tables/ch9_inspection.h5
+	@mkdir -p figures
+	$(CLI) simulate inspection configs/ch9_team_3v6.yaml --runs $(TEAM_RUNS) --seed 0 -o results/fig-9.11
+	cp results/fig-9.11/study.png figures/fig-9.11.png
+	cp results/fig-9.11/study.csv figures/fig-9.11.csv
+
+# the same study for the illustrative example (2 blues, 3 reds; the text shows no histogram of it)
+study-2v3: tables/ch9_inspection.h5
+	$(CLI) simulate inspection configs/ch9_team_2v3.yaml --runs $(TEAM_RUNS) --seed 0 -o results/study-2v3
+
+figures: fig-6.5 fig-9.9 fig-9.11
+
+# Chapters 5 and 8: a UAV to a waypoint among Brownian obstacles on the composed look-ahead
+# (5.38) / (8.38)-(8.41) (dubins_nav/control/composition.py). Single runs: Figs. 5.5, 5.6, 8.4
+# (fig-8.4 also draws the variant with each obstacle's hazard V_o - T_o in place of V_o:
+# figures/fig-8.4-hazard.png). fig-8.5: the section 8.7 study, STUDY_RUNS runs for each N with the
+# no-control reference on the same worlds, then the table and bar chart (about ten minutes on 2 cores).
+.PHONY: fig-5.5 fig-5.6 fig-8.4 fig-8.5 fig-8.5-hazard bench-obstacles
+PLANAR_TABLES := tables/ch5_waypoint.h5 tables/ch5_obstacle.h5 tables/ch8_waypoint_wind.h5 tables/ch8_obstacle_safe.h5
+tables: $(PLANAR_TABLES)
+tables/ch5_waypoint.h5 tables/ch8_waypoint_wind.h5: tables/%.h5: configs/%.yaml | setup
+	$(CLI) solve waypoint $< -o $@ -q
+tables/ch5_obstacle.h5 tables/ch8_obstacle_safe.h5: tables/%.h5: configs/%.yaml | setup
+	$(CLI) solve obstacle $< -o $@ -q
+
+STUDY_RUNS ?= 1000
+STUDY_WORKERS ?= 2
+define single_run
+	@mkdir -p figures
+	$(CLI) simulate obstacles $(1) -o results/$(2) -q $(3)
+	cp results/$(2)/snapshots.png figures/$(2).png
+	cp results/$(2)/series.csv figures/$(2).csv
+endef
+
+fig-5.5: configs/ch5_fig5.5.yaml tables/ch5_waypoint.h5 tables/ch5_obstacle.h5
+	$(call single_run,$<,fig-5.5)
+
+fig-5.6: configs/ch5_fig5.6.yaml tables/ch5_waypoint.h5 tables/ch5_obstacle.h5
+	$(call single_run,$<,fig-5.6)
+
+fig-8.4: configs/ch8_fig8.4.yaml tables/ch8_waypoint_wind.h5 tables/ch8_obstacle_safe.h5
+	$(call single_run,$<,fig-8.4)
+	$(call single_run,$<,fig-8.4-hazard,--set obstacle_value=hazard)
+
+results/ch8_study_N%/summary.csv: configs/ch8_study.yaml tables/ch8_waypoint_wind.h5 tables/ch8_obstacle_safe.h5 | setup
+	$(CLI) simulate obstacles $< --runs $(STUDY_RUNS) --workers $(STUDY_WORKERS) --seed 85 \
+	    --set random.count=$* -o results/ch8_study_N$* -q
+
+fig-8.5: results/ch8_study_N100/summary.csv results/ch8_study_N200/summary.csv results/ch8_study_N400/summary.csv
+	$(CLI) figures collisions $(patsubst %/summary.csv,%,$^) -o figures/fig-8.5.png --csv results/ch8_collisions.csv
+
+# The same study with each obstacle's hazard V_o - T_o in place of V_o (time counted once, as in (8.12)).
+results/ch8_study_hazard_N%/summary.csv: configs/ch8_study.yaml tables/ch8_waypoint_wind.h5 tables/ch8_obstacle_safe.h5 | setup
+	$(CLI) simulate obstacles $< --runs $(STUDY_RUNS) --workers $(STUDY_WORKERS) --seed 85 \
+	    --set random.count=$* --set obstacle_value=hazard -o results/ch8_study_hazard_N$* -q
+
+fig-8.5-hazard: results/ch8_study_hazard_N100/summary.csv results/ch8_study_hazard_N200/summary.csv results/ch8_study_hazard_N400/summary.csv
+	$(CLI) figures collisions $(patsubst %/summary.csv,%,$^) -o figures/fig-8.5-hazard.png --csv results/ch8_collisions_hazard.csv
+
+bench-obstacles: tables/ch8_waypoint_wind.h5 tables/ch8_obstacle_safe.h5
+	$(BIN)/python bench/obstacles.py
+
+figures: fig-5.5 fig-5.6 fig-8.4 fig-8.5
+
+# Chapters 4 and 7: duels (section 4.6) and intercepts among 4 reds (section 7.5) on the chapter 7
+# tables (tables/ch7_tailchase.h5: groups blue = u_B^S, blue_plain = u_B^*, red = u_R^*).
+# fig-4.6: run DUEL_RUN of the duel Monte Carlo with seed DUEL_SEED, where R takes B's tail when B
+# flies u_B^* (a) and not when B flies u_B^S (b), the same start and noise; fig-4.7: a run in which
+# B on u_B^S takes R's tail after several turns. fig-7.6/7.7/7.8 come from one run.
+.PHONY: fig-4.6 fig-4.7 fig-7.5-vr075 fig-7.6 fig-7.7 fig-7.8 duel-mc intercept-mc bench-sim
+DUEL_SEED ?= 0
+DUEL_RUN ?= 0
+DUEL47_RUN ?= 0
+MC_RUNS ?= 1000
+MC_WORKERS ?= 2
+fig-4.6: configs/ch4_duel_mc.yaml tables/ch7_tailchase.h5
+	@mkdir -p figures
+	$(CLI) simulate duel $< --seed $(DUEL_SEED) --replay $(DUEL_RUN) --set blue_avoids=false -o results/fig-4.6a -q
+	$(CLI) simulate duel $< --seed $(DUEL_SEED) --replay $(DUEL_RUN) --set blue_avoids=true -o results/fig-4.6b -q
+	cp results/fig-4.6a/snapshots.png figures/fig-4.6a.png
+	cp results/fig-4.6a/series.csv figures/fig-4.6a.csv
+	cp results/fig-4.6b/snapshots.png figures/fig-4.6b.png
+	cp results/fig-4.6b/series.csv figures/fig-4.6b.csv
+
+fig-4.7: configs/ch4_duel_mc.yaml tables/ch7_tailchase.h5
+	@mkdir -p figures
+	$(CLI) simulate duel $< --seed $(DUEL_SEED) --replay $(DUEL47_RUN) --set blue_avoids=true -o results/fig-4.7 -q
+	cp results/fig-4.7/snapshots.png figures/fig-4.7.png
+	cp results/fig-4.7/series.csv figures/fig-4.7.csv
+
+fig-7.5-vr075: tables/ch7_tailchase_vr075.h5
+	$(CLI) figures avoid-map $< -o figures/fig-7.5-vr075.png
+
+results/fig-7.6/series.csv: configs/ch7_fig7.6.yaml tables/ch7_tailchase.h5 | setup
+	$(CLI) simulate intercept $< --seed 1 -o results/fig-7.6 -q
+
+fig-7.6 fig-7.7 fig-7.8: results/fig-7.6/series.csv
+	@mkdir -p figures
+	cp results/fig-7.6/snapshots.png figures/fig-7.6.png
+	cp results/fig-7.6/times.png figures/fig-7.7.png
+	cp results/fig-7.6/controls.png figures/fig-7.8.png
+	for f in 7.6 7.7 7.8; do cp results/fig-7.6/series.csv figures/fig-$$f.csv; done
+
+# the chapters' claims as Monte Carlo studies (summary.csv per run, aggregate.csv, outcomes.png)
+duel-mc: configs/ch4_duel_mc.yaml tables/ch7_tailchase.h5
+	$(CLI) simulate duel $< --runs $(MC_RUNS) --workers $(MC_WORKERS) --seed $(DUEL_SEED) --set blue_avoids=true -o results/ch4_duel_avoid
+	$(CLI) simulate duel $< --runs $(MC_RUNS) --workers $(MC_WORKERS) --seed $(DUEL_SEED) --set blue_avoids=false -o results/ch4_duel_plain
+
+intercept-mc: configs/ch7_intercept_mc.yaml tables/ch7_tailchase.h5
+	$(CLI) simulate intercept $< --runs $(MC_RUNS) --workers $(MC_WORKERS) --seed 0 -o results/ch7_intercept_lookahead
+	$(CLI) simulate intercept $< --runs $(MC_RUNS) --workers $(MC_WORKERS) --seed 0 --set controller=nearest -o results/ch7_intercept_nearest
+
+bench-sim: tables/ch7_tailchase.h5
+	$(BIN)/python bench/simulation.py
+
+figures: fig-4.6 fig-4.7 fig-7.5-vr075 fig-7.6 fig-7.7 fig-7.8

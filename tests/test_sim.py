@@ -271,3 +271,19 @@ def test_scripted_straight_red_is_caught_at_the_closing_speed(blue_only_table):
     red = [r for r in intercept.run(circle, run_seeds(0, 1)[0], record=True).series.rows if r["agent"] == "R1"]
     centre_y = 0.05 / 0.25  # v_R / u: the circle's centre is (0.8, 0.2)
     assert np.allclose([math.hypot(r["x"] - 0.8, r["y"] - centre_y) for r in red], centre_y, atol=1e-9)
+
+
+def test_replay_records_run_k_of_the_study(chase_table, tmp_path):
+    import csv
+
+    cfg = tmp_path / "duel.yaml"
+    cfg.write_text(f"scenario: duel\ntable: {chase_table}\nrandom_start: {{r: [0.2, 0.8]}}\n"
+                   "red_heading_noise: 0.3\ntiming: {sample_time: 0.05, max_time: 30}\n")
+    p = cli("simulate", "duel", str(cfg), "--runs", "3", "--seed", "4", "--workers", "1", "-o", str(tmp_path / "mc"), "-q")
+    assert p.returncode == 0, p.stderr
+    p = cli("simulate", "duel", str(cfg), "--replay", "2", "--seed", "4", "-o", str(tmp_path / "one"), "-q")
+    assert p.returncode == 0, p.stderr
+    study = list(csv.DictReader(open(tmp_path / "mc" / "summary.csv")))
+    one = list(csv.DictReader(open(tmp_path / "one" / "summary.csv")))
+    assert one == [study[2]]
+    assert (tmp_path / "mc" / "aggregate.csv").exists() and (tmp_path / "mc" / "outcomes.png").exists()
