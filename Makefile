@@ -172,10 +172,10 @@ figures: fig-5.5 fig-5.6 fig-8.4 fig-8.5
 # fig-4.6: run DUEL_RUN of the duel Monte Carlo with seed DUEL_SEED, where R takes B's tail when B
 # flies u_B^* (a) and not when B flies u_B^S (b), the same start and noise; fig-4.7: a run in which
 # B on u_B^S takes R's tail after several turns. fig-7.6/7.7/7.8 come from one run.
-.PHONY: fig-4.6 fig-4.7 fig-7.5-vr075 fig-7.6 fig-7.7 fig-7.8 duel-mc intercept-mc bench-sim
+.PHONY: fig-4.6 fig-4.7 fig-7.5-vr075 fig-7.6 fig-7.7 fig-7.8 duel-mc duel-mc-vr075 intercept-mc bench-sim
 DUEL_SEED ?= 0
-DUEL_RUN ?= 0
-DUEL47_RUN ?= 0
+DUEL_RUN ?= 48
+DUEL47_RUN ?= 81
 MC_RUNS ?= 1000
 MC_WORKERS ?= 2
 fig-4.6: configs/ch4_duel_mc.yaml tables/ch7_tailchase.h5
@@ -197,7 +197,7 @@ fig-7.5-vr075: tables/ch7_tailchase_vr075.h5
 	$(CLI) figures avoid-map $< -o figures/fig-7.5-vr075.png
 
 results/fig-7.6/series.csv: configs/ch7_fig7.6.yaml tables/ch7_tailchase.h5 | setup
-	$(CLI) simulate intercept $< --seed 1 -o results/fig-7.6 -q
+	$(CLI) simulate intercept $< --seed 5 -o results/fig-7.6 -q
 
 fig-7.6 fig-7.7 fig-7.8: results/fig-7.6/series.csv
 	@mkdir -p figures
@@ -210,6 +210,11 @@ fig-7.6 fig-7.7 fig-7.8: results/fig-7.6/series.csv
 duel-mc: configs/ch4_duel_mc.yaml tables/ch7_tailchase.h5
 	$(CLI) simulate duel $< --runs $(MC_RUNS) --workers $(MC_WORKERS) --seed $(DUEL_SEED) --set blue_avoids=true -o results/ch4_duel_avoid
 	$(CLI) simulate duel $< --runs $(MC_RUNS) --workers $(MC_WORKERS) --seed $(DUEL_SEED) --set blue_avoids=false -o results/ch4_duel_plain
+
+# the more competitive pair of section 7.5 (v_R = 0.075), where the avoidance matters most
+duel-mc-vr075: configs/ch4_duel_mc.yaml tables/ch7_tailchase_vr075.h5
+	$(CLI) simulate duel $< --runs $(MC_RUNS) --workers $(MC_WORKERS) --seed $(DUEL_SEED) --set table=tables/ch7_tailchase_vr075.h5 --set blue_avoids=true -o results/ch4_duel_vr075_avoid
+	$(CLI) simulate duel $< --runs $(MC_RUNS) --workers $(MC_WORKERS) --seed $(DUEL_SEED) --set table=tables/ch7_tailchase_vr075.h5 --set blue_avoids=false -o results/ch4_duel_vr075_plain
 
 intercept-mc: configs/ch7_intercept_mc.yaml tables/ch7_tailchase.h5
 	$(CLI) simulate intercept $< --runs $(MC_RUNS) --workers $(MC_WORKERS) --seed 0 -o results/ch7_intercept_lookahead

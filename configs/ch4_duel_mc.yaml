@@ -16,5 +16,5 @@ blue_heading_noise: sqrt(10*pi/180)
 red_heading_noise: sqrt(10*pi/180)
 timing:
   sample_time: 0.05      # v_B dt = 0.005, a quarter of the table's dr
-  max_time: 300
+  max_time: 1000        # long: mean times to a tail are ~2 min, and ~a third of the runs circle for long
 lookup: nearest

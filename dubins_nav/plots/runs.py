@@ -131,20 +131,20 @@ def vehicle_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 6) -> 
     save_png(fig, out[-1])
     plt.close(fig)
 
-    # controls
-    fig, ax = plt.subplots(figsize=(7, 3.4))
+    # controls: one panel per signal (Fig. 7.8), the look-ahead's u_B on top
     if meta["scenario"] == "duel":
-        for j, a in enumerate(agents):
-            ax.step(s[a]["time"], s[a]["control"], where="post", color=_color(a, j), label=f"u_{a}")
+        signals = [(f"u_{a}", s[a]["time"], s[a]["control"], _color(a, j)) for j, a in enumerate(agents)]
     else:
         b = s["B"]
-        for j, r in enumerate(reds):
-            ax.step(b["time"], b[f"u[{r}]"], where="post", color=_color(r, j), lw=0.8, alpha=0.7,
-                    label=f"u_B{r[1:]} (one-on-one)")
-        ax.step(b["time"], b["control"], where="post", color="tab:blue", lw=1.4, label="u_B (7.48)")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("turn rate (rad/s)")
-    ax.legend(fontsize=7, ncol=3)
+        signals = [("u_B (7.48)", b["time"], b["control"], "tab:blue")]
+        signals += [(f"u_B{r[1:]} (one-on-one to {r})", b["time"], b[f"u[{r}]"], _color(r, j)) for j, r in enumerate(reds)]
+    fig, axes = plt.subplots(len(signals), 1, figsize=(7, 1.3 * len(signals) + 0.8), sharex=True, squeeze=False)
+    for ax, (name, tt, u, c) in zip(axes[:, 0], signals):
+        ax.step(tt, u, where="post", color=c, lw=0.9)
+        ax.set_ylabel(name, fontsize=7, rotation=0, ha="right", va="center")
+        ax.tick_params(labelsize=7)
+    axes[-1, 0].set_xlabel("time (s)")
+    fig.suptitle("turn rates (rad/s)", fontsize=10)
     fig.tight_layout()
     out.append(outdir / "controls.png")
     save_png(fig, out[-1])

@@ -84,9 +84,10 @@ def run(cfg: DuelConfig, seed: np.random.SeedSequence, record: bool = False) -> 
     else:
         R = np.array([cfg.red.x, cfg.red.y, cfg.red.heading])
     dt, steps = cfg.timing.sample_time, int(round(cfg.timing.max_time / cfg.timing.sample_time))
-    noise = np.sqrt(dt) * noise_rng.standard_normal((2, steps))
+    # step-major, so a shorter max_time replays the same first steps
+    noise = np.sqrt(dt) * noise_rng.standard_normal((steps, 2))
     k, code, dmin, trajB, trajR, uB, uR = kernels.duel_loop(
-        B, R, cfg.blue_heading_noise * noise[0], cfg.red_heading_noise * noise[1], dt,
+        B, R, cfg.blue_heading_noise * noise[:, 0], cfg.red_heading_noise * noise[:, 1], dt,
         kernels.pack(blue_t), kernels.pack(red_t), cfg.lookup == "linear", cfg.sets == "table")
     outcome = ("timeout", "blue_tail", "red_tail", "collision")[code]
     start_rel = relative_state(B, R)
