@@ -11,6 +11,7 @@ import pytest
 from dubins_nav.control.assignment import (
     Assignment,
     assignment_cost,
+    cost_lower_bound,
     is_feasible,
     minmax_assignment,
     reassign,
@@ -201,3 +202,42 @@ def test_reassign_sequential_and_dynamic():
         reassign(T3, new, "dynamic", 0.05, 1.649, False)
     with pytest.raises(ValueError, match="mode"):
         reassign(T0, a0, "greedy", 0.05, 1.649, False)  # type: ignore[arg-type]
+
+
+def test_cost_lower_bound_never_exceeds_the_optimum():
+    """cost_lower_bound <= C^o (9.20) on random tables of both cases, with equality for a single blue."""
+    for T in random_tables(seed=99, count=160):
+        lb, opt = cost_lower_bound(T), brute_force(T)[0]
+        assert lb <= opt or (math.isinf(lb) and math.isinf(opt)), (T, lb, opt)
+        if T.shape[0] == 1:
+            assert lb == opt
+
+
+def _reassign_without_shortcut(T, current, p, threshold):
+    """The dynamic step of Fig. 9.5 written plainly: always solve (9.20), then apply (9.27)."""
+    candidate = minmax_assignment(T)
+    if candidate.pairs != current.pairs and should_switch(assignment_cost(T, current.pairs), current.cost,
+                                                          candidate.cost, p, threshold):
+        return candidate, True
+    return current, False
+
+
+def test_reassign_shortcut_changes_no_decision():
+    """reassign skips solving (9.20) when the lower bound already fails (9.27); on random walks of
+    tables (both cases, ties) it makes exactly the decisions of the plain rule."""
+    rng = np.random.default_rng(5)
+    switches = 0
+    for case in range(60):
+        n, m = int(rng.integers(1, 5)), int(rng.integers(1, 5))
+        T = rng.uniform(2.0, 60.0, (n, m))
+        a = b = minmax_assignment(T)
+        for _ in range(40):
+            T = np.maximum(T + rng.normal(0.0, 3.0, T.shape) - 0.5, 0.0)
+            if case % 3 == 0:
+                T = np.round(T)  # ties
+            p = 0.05 if case % 2 else 0.2
+            a, sa = reassign(T, a, "dynamic", p, 1.649, False)
+            b, sb = _reassign_without_shortcut(T, b, p, 1.649)
+            assert (a, sa) == (b, sb)
+            switches += sa
+    assert switches > 20, switches

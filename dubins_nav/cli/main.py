@@ -209,6 +209,11 @@ def figures_control_regions(file: Annotated[Path, typer.Argument(help="Determini
     typer.echo(f"wrote {png} and {csv}")
 
 
+from .collisions import register as _register_collisions  # noqa: E402  (Fig. 8.5)
+
+_register_collisions(figures_app)
+
+
 def main() -> None:
     """Console-script entry point."""
     app(prog_name="dubins-nav")

@@ -22,7 +22,16 @@ What is implemented
   pairs.
 * :func:`should_switch` — the switching rule (9.27) with the threshold of section 9.5.
 * :func:`switching_threshold` — that threshold from a table: its smallest non-zero expected time.
+* :func:`cost_lower_bound` — a cheap lower bound on every feasible cost, so that :func:`reassign` can
+  skip solving (9.20) at the time steps where no assignment could pass (9.27) (an exact shortcut).
 * :func:`reassign` — one re-assignment step of Fig. 9.5, ``mode="sequential"`` or ``"dynamic"``.
+
+Reading Fig. 9.5: its flowchart re-solves (9.20) only at the start or while ``|N_0| < |M_0|``, and
+otherwise goes straight back to the switching rule. But once a red leaves ``M_0`` the assignment in
+force no longer satisfies (9.22) (a blue is left without its red), and the text re-solves after every
+inspection in both cases: "after every inspection of a red by a blue we recompute the optimal
+assignment" (section 9.5 summary), and in section 9.6.1 (2 blues, 2 reds left, ``N_0 >= M_0``) "at the
+beginning of time interval D, a new optimal assignment is computed". :func:`reassign` does that.
 
 How (9.20) is solved, and why not with a MILP solver
 ----------------------------------------------------
@@ -73,6 +82,7 @@ from scipy.sparse.csgraph import maximum_bipartite_matching
 __all__ = [
     "Assignment",
     "assignment_cost",
+    "cost_lower_bound",
     "is_feasible",
     "minmax_assignment",
     "reassign",
@@ -154,6 +164,29 @@ def assignment_cost(T: np.ndarray, pairs: Sequence[tuple[int, int]]) -> float:
         return 0.0
     j, i = np.asarray(pairs, dtype=int).T
     return float(a[j, i].max())
+
+
+def cost_lower_bound(T: np.ndarray) -> float:
+    """A lower bound on the cost (9.26) of every assignment satisfying (9.22), cheap to compute.
+
+    Every blue takes one red, so the cost is at least ``max_j min_i T[j, i]``; if ``N >= M`` every red
+    is covered, so it is also at least ``max_i min_j T[j, i]``. The bound is exact for ``N = 1``.
+    :func:`reassign` uses it to skip solving (9.20) when no assignment could pass (9.27).
+
+    Args:
+        T: (N, M) expected times, seconds (``inf`` allowed), ``N, M >= 1``.
+
+    Returns:
+        The bound, seconds (``inf`` when some blue has only impossible pairs).
+    """
+    a = _as_table(T)
+    n, m = a.shape
+    if n == 0 or m == 0:
+        return 0.0
+    bound = float(a.min(axis=1).max())
+    if n >= m:
+        bound = max(bound, float(a.min(axis=0).max()))
+    return bound
 
 
 def _feasible_at(allowed: np.ndarray) -> bool:
@@ -324,7 +357,8 @@ def reassign(
     * Otherwise, ``mode="dynamic"``: the candidate ``A_m`` is the min-max optimum (9.20) on ``T``; switch to it
       iff :func:`should_switch` with ``C_k(t) = assignment_cost(T, current.pairs)``,
       ``C_k(tau^s) = current.cost`` and ``C_m(t)`` says so (9.27). The optimum is the candidate that
-      maximises the left side of (9.27), so if any assignment passes the rule, it does.
+      maximises the left side of (9.27), so if any assignment passes the rule, it does. (9.20) is not
+      solved when :func:`cost_lower_bound` already fails the rule (then every assignment fails it).
 
     Args:
         T: (N, M) expected times now, seconds (``inf`` for impossible pairs), rows/columns as ``current``.
@@ -350,10 +384,14 @@ def reassign(
                          "pass inspection_happened=True when the sets of blues or reds change")
     if mode == "sequential":
         return current, False
+    ck_now = assignment_cost(a, current.pairs)
+    # (9.27) is monotone in C_m(t) (also in floating point), and C_m(t) >= cost_lower_bound: when even
+    # the bound cannot pass the rule, no assignment can, and solving (9.20) is skipped. Exact shortcut.
+    if not should_switch(ck_now, current.cost, cost_lower_bound(a), p, threshold, threshold_on=threshold_on):
+        return current, False
     candidate = minmax_assignment(a)
     if candidate.pairs == current.pairs:
         return current, False
-    if should_switch(assignment_cost(a, current.pairs), current.cost, candidate.cost, p, threshold,
-                     threshold_on=threshold_on):
+    if should_switch(ck_now, current.cost, candidate.cost, p, threshold, threshold_on=threshold_on):
         return candidate, True
     return current, False

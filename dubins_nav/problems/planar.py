@@ -24,12 +24,20 @@ def planar_grid(r_lo: float, r_hi: float, n_r: int, n_phi: int) -> Grid:
     return Grid((Axis.span("r", r_lo, r_hi, n_r), Axis.angle("phi", n_phi)))
 
 
+def planar_drift_at(r, phi, u, v: float, sigma: float):
+    """Pointwise drifts (b_r, b_phi) and variance rates (s_r, s_phi) of (5.6)-(5.7) / (8.6)-(8.9)
+    at distances ``r``, bearings ``phi`` (to the point) and turn rates ``u``; numpy broadcasting."""
+    r = np.asarray(r, dtype=float)
+    b_r = -v * np.cos(phi) + sigma ** 2 / (2.0 * r)
+    b_phi = v * np.sin(phi) / r - u
+    return (b_r, b_phi), (sigma ** 2 + 0.0 * r, sigma ** 2 / r ** 2)
+
+
 def planar_drift(grid: Grid, controls, v: float, sigma: float):
     """Drifts (b_r, b_phi), each (U, n_r, n_phi), and variance rates (s_r, s_phi) broadcastable
     to that shape, of (5.6)-(5.7) / (8.6)-(8.9)."""
     r, phi = grid.mesh()
     u = np.asarray(controls, dtype=float)[:, None, None]
     shape = (len(u),) + grid.shape
-    b_r = np.broadcast_to(-v * np.cos(phi) + sigma ** 2 / (2.0 * r), shape)
-    b_phi = (v * np.sin(phi) / r)[None] - u
-    return (b_r, b_phi), (sigma ** 2, sigma ** 2 / r ** 2)
+    (b_r, b_phi), (s_r, s_phi) = planar_drift_at(r[None], phi[None], u, v, sigma)
+    return (np.broadcast_to(b_r, shape), np.broadcast_to(b_phi, shape)), (sigma ** 2, s_phi[0])

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import importlib
 
-SCENARIOS = ("duel", "intercept")
+SCENARIOS = ("duel", "intercept", "inspection", "obstacles")
 
 
 def get(name: str):

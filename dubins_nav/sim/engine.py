@@ -42,11 +42,16 @@ class RunResult:
     meta: dict = field(default_factory=dict)
 
 
-def streams(seed: np.random.SeedSequence, n: int) -> list[np.random.Generator]:
-    """``n`` independent generators derived from a run's seed without changing it (``spawn``
+def child_seeds(seed: np.random.SeedSequence, n: int) -> list[np.random.SeedSequence]:
+    """``n`` independent child seeds of a run's seed, derived without changing it (``spawn``
     would advance the seed's counter: the same run twice must draw the same numbers)."""
-    return [np.random.default_rng(np.random.SeedSequence(seed.entropy, spawn_key=seed.spawn_key + (k,),
-                                                         pool_size=seed.pool_size)) for k in range(n)]
+    return [np.random.SeedSequence(seed.entropy, spawn_key=seed.spawn_key + (k,), pool_size=seed.pool_size)
+            for k in range(n)]
+
+
+def streams(seed: np.random.SeedSequence, n: int) -> list[np.random.Generator]:
+    """``n`` independent generators from a run's seed (see ``child_seeds``)."""
+    return [np.random.default_rng(s) for s in child_seeds(seed, n)]
 
 
 def draw_relative_starts(rng: np.random.Generator, start: RelativeStartConfig, blue,

@@ -1,0 +1,112 @@
+"""One planar (r, phi) table of chapters 5 and 8 loaded for the composed controllers.
+
+The chain model (speed, relative noise, ends, running cost, controls) comes from the table's own
+stored config, so a look-ahead uses exactly the chain the table was solved with:
+
+- waypoint (5.15) deterministic or (8.18) wind: value = expected time (s), running cost 1 s,
+  reflective at R_max, target r_w <= R_min (the first row);
+- obstacle ``hazard`` (5.24): value = H, no running cost, absorbing with H = 0 beyond R_max;
+- obstacle ``safe`` (8.31): value = time to the safe configuration + M P(collision), running
+  cost 1 s, reflective at R_max.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ..grid import Grid
+from ..mca.chain import End
+
+PLANAR_PROBLEMS = ("waypoint", "obstacle")
+
+
+@dataclass(frozen=True, eq=False)
+class PlanarTable:
+    """The value of one planar table and its chain.
+
+    ``value`` (n_r, n_phi) float64; ``v`` the vehicle speed; ``sigma`` the relative noise intensity
+    of the chain (sqrt(m/s)); ``hi_end`` what the chain does beyond R_max (the lower end reflects
+    in every planar problem); ``cost`` the running cost rate (1 for time tables, 0 for H);
+    ``controls`` the table's turn rates; ``kind`` waypoint, hazard or safe; ``radius`` the
+    obstacle radius d (obstacle tables) or R_min (waypoint); ``penalty`` M (0 for waypoints);
+    ``sigma_o`` the obstacle's own Brownian intensity (obstacle tables; 0 for waypoints)."""
+
+    grid: Grid
+    value: np.ndarray
+    v: float
+    sigma: float
+    hi_end: End
+    cost: float
+    controls: tuple[float, ...]
+    kind: str
+    radius: float
+    penalty: float
+    u_max: float
+    sigma_o: float = 0.0
+    source: str = ""
+
+    @property
+    def r_max(self) -> float:
+        return self.grid.axes[0].hi
+
+    @cached_property
+    def padded(self) -> np.ndarray:
+        """``value`` with one row below (the reflecting first row: a copy of it), one row above
+        (beyond R_max: a copy of the last row for reflect, the outside value for absorb) and the
+        angle axis wrapped by one column each side: shape (n_r + 2, n_phi + 2). Cell (i, j) of the
+        table is at (i + 1, j + 1)."""
+        v = self.value
+        up = v[-1] if self.hi_end.kind == "reflect" else np.full(v.shape[1], self.hi_end.value)
+        rows = np.vstack([v[:1], v, up[None]])
+        return np.hstack([rows[:, -1:], rows, rows[:, :1]])
+
+
+def load_planar_table(path: str | Path, dataset: str = "value") -> PlanarTable:
+    """The table file ``path`` (TableError if missing or not a waypoint/obstacle table).
+
+    ``dataset="hazard"`` (obstacle tables) loads V - T = M P(collision) of the table's policy
+    instead of its value, with no running cost: the safe table without its time to safety."""
+    from .. import config
+    from ..tables import Table, TableError
+
+    t = Table(path)
+    if t.problem not in PLANAR_PROBLEMS:
+        raise TableError(f"{path}: a {t.problem!r} table; this controller needs a waypoint or obstacle table")
+    cfg = config.build(config.CONFIGS[t.problem], yaml.safe_load(t.attrs["config_yaml"]),
+                       f"{path} (stored config)")
+    m = cfg.model
+    if dataset not in ("value", "hazard") or (dataset == "hazard" and t.problem != "obstacle"):
+        raise TableError(f"{path}: cannot use dataset {dataset!r} (value, or hazard of an obstacle table)")
+    value = t.array(dataset, "/").astype(float)
+    if not np.all(np.isfinite(value)):
+        raise TableError(f"{path}: value has non-finite cells (a deterministic waypoint table whose "
+                         "simulation did not arrive: raise model.max_time and solve again)")
+    if t.problem == "waypoint":
+        kind, sigma, hi_end, cost = "waypoint", m.sigma_w, End("reflect"), 1.0
+        radius, penalty = cfg.grid.r.lo, 0.0
+    else:
+        kind, sigma, radius, penalty = m.model, m.sigma, m.d, m.penalty
+        if m.model == "hazard":
+            hi_end, cost = End("absorb", 0.0), 0.0  # (5.24): H = 0 beyond R_max, no running cost
+        else:
+            hi_end, cost = End("reflect"), 1.0 if dataset == "value" else 0.0
+    sigma_o = float(getattr(m, "sigma_o", 0.0))
+    return PlanarTable(t.grid, value, float(m.v), float(sigma), hi_end, cost, tuple(m.turn_rates), kind,
+                       float(radius), float(penalty), float(m.u_max), sigma_o, str(path))
+
+
+_CACHE: dict[tuple[str, int, str], PlanarTable] = {}
+
+
+def cached_planar_table(path: str | Path, dataset: str = "value") -> PlanarTable:
+    """``load_planar_table`` once per process and file version (Monte Carlo workers reuse it)."""
+    p = Path(path)
+    key = (str(p.resolve()), p.stat().st_mtime_ns if p.exists() else -1, dataset)
+    if key not in _CACHE:
+        _CACHE[key] = load_planar_table(p, dataset)
+    return _CACHE[key]
