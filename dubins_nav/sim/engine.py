@@ -84,3 +84,18 @@ def clear_of_sets(a, b, sectors: list[Sector]) -> bool:
             if r <= s.collision or s.contains(r, phi, alpha):
                 return False
     return True
+
+
+def prepare_role_tables(cfg) -> None:
+    """Open every (file, group) of ``cfg.tables()`` in the main process (TableError names the file)."""
+    from ..control.tables import cached_role_table
+
+    for path, group in cfg.tables():
+        cached_role_table(path, group)
+
+
+def plot_vehicle_run(result: RunResult, outdir):
+    """A duel or intercept run: trajectory snapshots, expected times and hazards, controls."""
+    from ..plots.runs import vehicle_run
+
+    return vehicle_run(outdir / "series.csv", result.meta, outdir)

@@ -20,7 +20,7 @@ from ..config import Invalid, spec
 from ..control.lookahead import table_control, table_values
 from ..control.tables import cached_role_table
 from .config import Lookup, PoseConfig, RelativeStartConfig, TimingConfig
-from .engine import RunResult, Series, draw_relative_starts, streams
+from .engine import RunResult, Series, draw_relative_starts, plot_vehicle_run, prepare_role_tables, streams
 from .kinematics import relative_state
 
 OUTCOMES = ("intercept", "collision", "timeout")
@@ -57,17 +57,8 @@ class InterceptConfig:
         return [(self.table, self.group)]
 
 
-def prepare(cfg) -> None:
-    """Open every table the scenario reads, in the main process (TableError names the file)."""
-    for path, group in cfg.tables():
-        cached_role_table(path, group)
-
-
-def plot_run(result: RunResult, outdir):
-    """Trajectory snapshots, expected times and hazards over time, controls (PNG + CSV)."""
-    from ..plots.runs import vehicle_run
-
-    return vehicle_run(outdir / "series.csv", result.meta, outdir)
+prepare = prepare_role_tables
+plot_run = plot_vehicle_run
 
 
 def plot_many(rows: list[dict], outdir):

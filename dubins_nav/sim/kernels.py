@@ -130,33 +130,55 @@ def _q_cell(tab, i, j, k, cand, w, t_out, h_out, run_cost=1.0):
 
 
 @njit(cache=True)
+def _cells(tab, rel, linear, idx, w):
+    """The cells (idx (8, 3)) and weights (w (8,)) of a lookup at ``rel``: the nearest cell, or the
+    8 corners of multilinear interpolation (grid.Grid.lookup). Returns how many are used."""
+    lo, step, n = tab[5], tab[6], tab[7]
+    if not linear:
+        idx[0, 0] = _index(rel[0], lo[0], step[0], n[0], False)
+        idx[0, 1] = _index(rel[1], lo[1], step[1], n[1], True)
+        idx[0, 2] = _index(rel[2], lo[2], step[2], n[2], True)
+        w[0] = 1.0
+        return 1
+    tr = min(max((rel[0] - lo[0]) / step[0], 0.0), n[0] - 1.0)
+    i0 = min(int(math.floor(tr)), max(n[0] - 2, 0))
+    wr = tr - i0
+    tp = (rel[1] - lo[1]) / step[1]
+    j0 = int(math.floor(tp))
+    wp = tp - j0
+    ta = (rel[2] - lo[2]) / step[2]
+    k0 = int(math.floor(ta))
+    wa = ta - k0
+    for c in range(8):
+        idx[c, 0] = min(i0 + (c & 1), n[0] - 1)
+        idx[c, 1] = (j0 + ((c >> 1) & 1)) % n[1]
+        idx[c, 2] = (k0 + ((c >> 2) & 1)) % n[2]
+        w[c] = (wr if c & 1 else 1 - wr) * (wp if (c >> 1) & 1 else 1 - wp) * (wa if (c >> 2) & 1 else 1 - wa)
+    return 8
+
+
+@njit(cache=True)
+def _far(tab, r):
+    """Extra time beyond R_max at the closing speed (lookahead.far_time)."""
+    lo, step, n, model = tab[5], tab[6], tab[7], tab[8]
+    hi = lo[0] + (n[0] - 1) * step[0]
+    if r <= hi:
+        return 0.0
+    closing = model[0] - model[1]
+    return (r - hi) / closing if closing > 0 else np.inf
+
+
+@njit(cache=True)
 def terms(tab, rel, cand, linear):
     """(T_i(u), H_i(u)) for every candidate u (U,) at a relative state (one red's column of
     lookahead.lookahead_terms)."""
-    lo, step, n, model = tab[5], tab[6], tab[7], tab[8]
     t = np.zeros(cand.shape[0])
     h = np.zeros(cand.shape[0])
-    if not linear:
-        _q_cell(tab, _index(rel[0], lo[0], step[0], n[0], False), _index(rel[1], lo[1], step[1], n[1], True),
-                _index(rel[2], lo[2], step[2], n[2], True), cand, 1.0, t, h)
-    else:
-        tr = min(max((rel[0] - lo[0]) / step[0], 0.0), n[0] - 1.0)
-        i0 = min(int(math.floor(tr)), max(n[0] - 2, 0))
-        wr = tr - i0
-        tp = (rel[1] - lo[1]) / step[1]
-        j0 = int(math.floor(tp))
-        wp = tp - j0
-        ta = (rel[2] - lo[2]) / step[2]
-        k0 = int(math.floor(ta))
-        wa = ta - k0
-        for c in range(8):
-            ww = (wr if c & 1 else 1 - wr) * (wp if (c >> 1) & 1 else 1 - wp) * (wa if (c >> 2) & 1 else 1 - wa)
-            _q_cell(tab, min(i0 + (c & 1), n[0] - 1), (j0 + ((c >> 1) & 1)) % n[1],
-                    (k0 + ((c >> 2) & 1)) % n[2], cand, ww, t, h)
-    hi = lo[0] + (n[0] - 1) * step[0]
-    if rel[0] > hi:
-        closing = model[0] - model[1]
-        t += (rel[0] - hi) / closing if closing > 0 else np.inf
+    idx = np.empty((8, 3), dtype=np.int64)
+    w = np.empty(8)
+    for c in range(_cells(tab, rel, linear, idx, w)):
+        _q_cell(tab, idx[c, 0], idx[c, 1], idx[c, 2], cand, w[c], t, h)
+    t += _far(tab, rel[0])
     return t, h
 
 
@@ -258,34 +280,13 @@ def intercept_loop(B, R, v_red, u_red, noise, dt, tab, cand, controller, linear,
 @njit(cache=True)
 def _table_T(tab, rel, linear):
     """The table's expected time at a state (lookahead.table_values), extended beyond R_max."""
-    lo, step, n, model, T = tab[5], tab[6], tab[7], tab[8], tab[0]
-    if not linear:
-        i = _index(rel[0], lo[0], step[0], n[0], False)
-        j = _index(rel[1], lo[1], step[1], n[1], True)
-        k = _index(rel[2], lo[2], step[2], n[2], True)
-        t = T[(i * n[1] + j) * n[2] + k]
-    else:
-        tr = min(max((rel[0] - lo[0]) / step[0], 0.0), n[0] - 1.0)
-        i0 = min(int(math.floor(tr)), max(n[0] - 2, 0))
-        wr = tr - i0
-        tp = (rel[1] - lo[1]) / step[1]
-        j0 = int(math.floor(tp))
-        wp = tp - j0
-        ta = (rel[2] - lo[2]) / step[2]
-        k0 = int(math.floor(ta))
-        wa = ta - k0
-        t = 0.0
-        for c in range(8):
-            ii = min(i0 + (c & 1), n[0] - 1)
-            jj = (j0 + ((c >> 1) & 1)) % n[1]
-            kk = (k0 + ((c >> 2) & 1)) % n[2]
-            ww = (wr if c & 1 else 1 - wr) * (wp if (c >> 1) & 1 else 1 - wp) * (wa if (c >> 2) & 1 else 1 - wa)
-            t += ww * T[(ii * n[1] + jj) * n[2] + kk]
-    hi = lo[0] + (n[0] - 1) * step[0]
-    if rel[0] > hi:
-        closing = model[0] - model[1]
-        t += (rel[0] - hi) / closing if closing > 0 else np.inf
-    return t
+    T, n = tab[0], tab[7]
+    idx = np.empty((8, 3), dtype=np.int64)
+    w = np.empty(8)
+    t = 0.0
+    for c in range(_cells(tab, rel, linear, idx, w)):
+        t += w[c] * T[(idx[c, 0] * n[1] + idx[c, 1]) * n[2] + idx[c, 2]]
+    return t + _far(tab, rel[0])
 
 
 @njit(cache=True)
