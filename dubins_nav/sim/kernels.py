@@ -169,30 +169,40 @@ def _far(tab, r):
 
 
 @njit(cache=True)
-def terms(tab, rel, cand, linear):
-    """(T_i(u), H_i(u)) for every candidate u (U,) at a relative state (one red's column of
-    lookahead.lookahead_terms)."""
-    t = np.zeros(cand.shape[0])
-    h = np.zeros(cand.shape[0])
-    idx = np.empty((8, 3), dtype=np.int64)
-    w = np.empty(8)
+def _terms_into(tab, rel, cand, linear, idx, w, t, h):
+    """(T_i(u), H_i(u)) for every candidate into t, h (U,), zeroed first; idx, w: scratch."""
+    t[:] = 0.0
+    h[:] = 0.0
     for c in range(_cells(tab, rel, linear, idx, w)):
         _q_cell(tab, idx[c, 0], idx[c, 1], idx[c, 2], cand, w[c], t, h)
     t += _far(tab, rel[0])
+
+
+@njit(cache=True)
+def terms(tab, rel, cand, linear):
+    """(T_i(u), H_i(u)) for every candidate u (U,) at a relative state (one red's column of
+    lookahead.lookahead_terms)."""
+    t = np.empty(cand.shape[0])
+    h = np.empty(cand.shape[0])
+    _terms_into(tab, rel, cand, linear, np.empty((8, 3), dtype=np.int64), np.empty(8), t, h)
     return t, h
 
 
 @njit(cache=True)
 def lookahead(tab, rels, cand, linear):
     """(7.48): index of the candidate minimising min_i T_i(u) + sum_i H_i(u); ties to the first."""
-    tmin = np.full(cand.shape[0], np.inf)
-    hsum = np.zeros(cand.shape[0])
+    n_u = cand.shape[0]
+    tmin = np.full(n_u, np.inf)
+    hsum = np.zeros(n_u)
+    t, h = np.empty(n_u), np.empty(n_u)
+    idx, w = np.empty((8, 3), dtype=np.int64), np.empty(8)
     for i in range(rels.shape[0]):
-        t, h = terms(tab, rels[i], cand, linear)
-        tmin = np.minimum(tmin, t)
-        hsum += h
+        _terms_into(tab, rels[i], cand, linear, idx, w, t, h)
+        for ku in range(n_u):
+            tmin[ku] = min(tmin[ku], t[ku])
+            hsum[ku] += h[ku]
     best, kbest = np.inf, 0
-    for ku in range(cand.shape[0]):
+    for ku in range(n_u):
         if tmin[ku] + hsum[ku] < best:
             best, kbest = tmin[ku] + hsum[ku], ku
     return kbest
