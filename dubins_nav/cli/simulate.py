@@ -32,13 +32,17 @@ def simulate(name: str, config: Path, output: Optional[Path], seed: int, sets: O
     from .. import config as cfgmod
     from .. import sim
     from ..sim import montecarlo, output as out_mod, stats
-    from .common import check_dir
+    from ..tables import TableError
+    from .common import Fail, check_dir
 
     module = sim.get(name)
     cfg, effective = cfgmod.load_as(config, sets or [], "scenario", sim.registry(), name)
     outdir = output or Path("results") / config.stem
     check_dir(outdir)
-    module.prepare(cfg)
+    try:
+        module.prepare(cfg)
+    except TableError as exc:  # name the config that points at the table
+        raise Fail(f"{config}: {exc}") from None
     meta = {"scenario": name, "config": str(config), "overrides": list(sets or []), "seed": seed,
             "runs": runs, "config_yaml": effective}
     with out_mod.staged(outdir) as tmp:

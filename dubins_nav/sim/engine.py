@@ -86,11 +86,14 @@ def clear_of_sets(a, b, sectors: list[Sector]) -> bool:
     return True
 
 
-def prepare_role_tables(cfg) -> None:
-    """Open every (file, group) of ``cfg.tables()`` in the main process (TableError names the file)."""
+def prepare_role_tables(cfg, problem: str = "tailchase") -> None:
+    """Open every (file, group) of ``cfg.tables()`` in the main process, each a ``problem`` table
+    (TableError names the file)."""
     from ..control.tables import cached_role_table
+    from ..tables import Table
 
     for path, group in cfg.tables():
+        Table(path, problem=problem)
         cached_role_table(path, group)
 
 
