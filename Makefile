@@ -11,9 +11,11 @@ CLI    := $(BIN)/dubins-nav
 help:
 	@echo "make demo     set up .venv, solve the demo inspection table, print it, plot its expected time"
 	@echo "make test     set up .venv and run the test suite"
-	@echo "make tables   solve the paper-resolution tables (minutes)"
+	@echo "make tables   solve the paper-resolution tables (about an hour on 2 cores: the tail chase is the long one)"
 	@echo "make figures  every paper figure available so far"
 	@echo "make bench    solver benchmark against a plain numpy value iteration (bench/solver.py)"
+	@echo "make bench-sim bench-obstacles   controller and Monte Carlo throughput against Python loops"
+	@echo "make duel-mc duel-mc-vr075 intercept-mc fig-8.5 fig-9.9 fig-9.11   1000-run studies (results/)"
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
