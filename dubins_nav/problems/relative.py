@@ -83,7 +83,7 @@ def relative_drift_at(r, phi, alpha, u, v_self: float, v_other: float):
     broadcasting over all four."""
     b_r = v_other * np.cos(phi - alpha) - v_self * np.cos(phi)
     b_phi = (v_self * np.sin(phi) - v_other * np.sin(phi - alpha)) / r - u
-    return b_r, b_phi, -u + 0.0 * b_r
+    return b_r, b_phi, np.broadcast_to(-np.asarray(u, dtype=float), np.shape(b_phi))
 
 
 def relative_drift(grid: Grid, controls: np.ndarray, v_self: float, v_other: float):

@@ -26,12 +26,6 @@ class Series:
         self.rows.append({"time": t, "agent": agent, "x": float(pose[0]), "y": float(pose[1]),
                           "heading": float(pose[2]), "control": float(control), **extra})
 
-    def columns(self) -> list[str]:
-        cols: dict[str, None] = {}
-        for r in self.rows:
-            cols.update(dict.fromkeys(r))
-        return list(cols)
-
 
 @dataclass
 class RunResult:
