@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .output import save_csv, save_png
-from .runs import _plt, _tail, _vehicle
+from .runs import _plt, _tail, _vehicle, frame_panels
 
 TEXT_COLUMNS = ("agent", "mode", "target", "assignment")
 BLUE_COLORS = ("tab:blue", "tab:cyan", "navy", "tab:purple", "tab:olive", "tab:brown")
@@ -119,12 +119,7 @@ def _trajectories(mode, agents, meta, events, path: Path, panels: int) -> list[P
             ax.annotate(a, (s["x"][k], s["y"][k]), xytext=(3, -9), textcoords="offset points", fontsize=7, color=c)
         label = agents[blues[0]]["assignment"][k]
         ax.set_title(f"{chr(65 + n_ax)}: t = {t[k]:.1f} s" + (f"   {label}" if label else ""), fontsize=8)
-        ax.set_aspect("equal")
-        ax.set_xlim(xs.min() - pad, xs.max() + pad)
-        ax.set_ylim(ys.min() - pad, ys.max() + pad)
-        ax.tick_params(labelsize=7)
-    for ax in axes.ravel()[len(steps):]:
-        ax.axis("off")
+    frame_panels(axes, len(steps), xs, ys, pad)
     times = ", ".join(f"{e['red']} by {e['blue']} at {e['time']:.1f} s" for e in events["inspections"])
     fig.suptitle(f"{mode} re-assignment: {len(events['switches'])} switches; inspected {times or 'none'}",
                  fontsize=9)

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from .output import save_png
-from .runs import _plt, _vehicle, read_series
+from .runs import _plt, _vehicle, frame_panels, read_series
 
 
 def _world(ax, s, k, d, r_min, obstacles, trails=True):
@@ -51,12 +51,7 @@ def obstacle_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 4) ->
         _world(ax, s, k, d, r_min, obstacles, trails=len(obstacles) <= 30)
         _vehicle(ax, b["x"][k], b["y"][k], b["heading"][k], "tab:blue", size)
         ax.set_title(f"{chr(97 + n)}) t = {t[k]:.1f} s", fontsize=9)
-        ax.set_aspect("equal")
-        ax.set_xlim(xs.min() - pad, xs.max() + pad)
-        ax.set_ylim(ys.min() - pad, ys.max() + pad)
-        ax.tick_params(labelsize=7)
-    for ax in axes.ravel()[len(idx):]:
-        ax.axis("off")
+    frame_panels(axes, len(idx), xs, ys, pad)
     what = {"hazard": "T + sum H (5.38)", "safe": "V_w + sum V_o (8.38)"}.get(meta.get("obstacle_kind"), "")
     if meta.get("obstacle_kind") == "safe" and meta.get("obstacle_value") == "hazard":
         what = "V_w + sum (V_o - T_o) (8.38), time counted once"

@@ -50,6 +50,18 @@ def _vehicle(ax, x, y, th, color, size):
     ax.fill(pts[:, 0], pts[:, 1], color=color, zorder=3)
 
 
+def frame_panels(axes, used: int, xs, ys, pad: float) -> None:
+    """Snapshot panels on one frame: equal aspect, the same limits (all positions ``xs``, ``ys``
+    plus ``pad``), small ticks; panels beyond the first ``used`` are hidden."""
+    for ax in axes.ravel()[:used]:
+        ax.set_aspect("equal")
+        ax.set_xlim(xs.min() - pad, xs.max() + pad)
+        ax.set_ylim(ys.min() - pad, ys.max() + pad)
+        ax.tick_params(labelsize=7)
+    for ax in axes.ravel()[used:]:
+        ax.axis("off")
+
+
 def _tail(ax, x, y, th, sector, color):
     """The tail sector behind a vehicle (where the chaser must be) and its collision disc."""
     from matplotlib.patches import Circle, Wedge
@@ -90,12 +102,7 @@ def vehicle_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 6) -> 
                 _tail(ax, s[a]["x"][k], s[a]["y"][k], s[a]["heading"][k], sector, c)
             _vehicle(ax, s[a]["x"][k], s[a]["y"][k], s[a]["heading"][k], c, size)
         ax.set_title(f"t = {t[k]:.2f} s", fontsize=9)
-        ax.set_aspect("equal")
-        ax.set_xlim(xs.min() - pad, xs.max() + pad)
-        ax.set_ylim(ys.min() - pad, ys.max() + pad)
-        ax.tick_params(labelsize=7)
-    for ax in axes.ravel()[len(idx):]:
-        ax.axis("off")
+    frame_panels(axes, len(idx), xs, ys, pad)
     fig.suptitle(f"{meta['scenario']}: {meta['outcome']}" + (f" ({meta['red']})" if meta.get("red") else "")
                  + f" at {t[-1]:.2f} s", fontsize=10)
     fig.tight_layout()
