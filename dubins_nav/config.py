@@ -275,7 +275,14 @@ def check_tail_fits(grid: "RelativeGridConfig", key: str, inner: float, outer: f
 class SolverConfig:
     """How to solve: tolerance on max |dV| per sweep, limits and accelerations (see README)."""
 
-    tol: float = spec(1e-6, gt=0, help="stop when a sweep changes no value by this much")
+    method: Literal["line", "gauss-seidel", "multigrid"] = spec(
+        "line", help="line: each line of the last (noise) axis solved exactly per sweep; "
+        "gauss-seidel: point sweeps (the reference engine); multigrid: FAS cycles over coarser grids "
+        "with line sweeps (fast on smooth slow modes, see docs/engine.md)")
+    stop: Literal["error", "residual"] = spec(
+        "error", help="error: stop when the estimated error left is below tol; residual: when a "
+        "sweep changes no value by tol (an error estimate 10-10,000x larger on slow problems)")
+    tol: float = spec(1e-6, gt=0, help="tolerance on the error estimate (stop: error) or on max |dV| per sweep")
     time_tol: float | None = spec(None, gt=0, help="tolerance for the expected-time table (default: tol)")
     max_sweeps: int = spec(200_000, ge=1, help="give up (converged = false) after this many sweeps")
     init: Literal["above", "zero"] = spec("above", help="start free cells at the penalty M (above) or 0")

@@ -47,10 +47,43 @@ class MinTime:
         return self.value.V - self.time.V
 
 
+def hierarchy(chain_for: Callable[[Grid], Chain], grid: Grid, time: bool = False,
+              chain: Chain | None = None) -> list:
+    """Operators of the problem on ``grid`` (its ``chain`` when given) and every coarser grid
+    ``coarsen`` gives (finest first), for the multigrid method; of the time chains when ``time``."""
+    from .mca.operator import Operator
+
+    ops, g = [], grid
+    while g is not None:
+        ch = chain if (chain is not None and g is grid) else chain_for(g)
+        ops.append(Operator.of(ch.time_chain() if time else ch))
+        g = coarsen(g)
+    return ops
+
+
+def _solve(chain_for, grid: Grid, solver: SolverConfig, improve: bool, V0, policy, tol: float,
+           progress_cb, time: bool = False, chain: Chain | None = None) -> Result:
+    """One solve on ``grid`` by ``solver.method``: value iteration, or when ``improve`` is False
+    the evaluation of ``policy`` (on the time chain when ``time``)."""
+    if solver.method == "multigrid":
+        from .mca.multigrid import fas_solve
+
+        return fas_solve(hierarchy(chain_for, grid, time, chain), improve, tol, solver.max_sweeps, V0=V0,
+                         policy0=policy, stop=solver.stop, order=solver.order, progress=progress_cb)
+    chain = chain_for(grid) if chain is None else chain
+    if improve:
+        return value_iteration(chain, tol, solver.max_sweeps, V0=V0, policy_sweeps=solver.policy_sweeps,
+                               order=solver.order, extrapolate=solver.extrapolate, progress=progress_cb,
+                               method=solver.method, stop=solver.stop)
+    return policy_evaluation(chain.time_chain() if time else chain, policy, tol, solver.max_sweeps,
+                             V0=V0, order=solver.order, extrapolate=solver.extrapolate,
+                             progress=progress_cb, method=solver.method, stop=solver.stop)
+
+
 def solve_value(chain_for: Callable[[Grid], Chain], grid: Grid, solver: SolverConfig, above: float,
                 progress: SweepProgress, label: str = "value", levels: int | None = None) -> Result:
-    """Value iteration on ``grid``, started from the solution on coarser grids when asked, else
-    from ``above`` or 0 (``solver.init``)."""
+    """Value iteration on ``grid`` by ``solver.method``, started from the solution on coarser grids
+    when asked, else from ``above`` or 0 (``solver.init``)."""
     levels = solver.coarse_levels if levels is None else levels
     V0 = above if solver.init == "above" else 0.0
     chain = chain_for(grid)  # first: a grid too large fails before any coarse solve
@@ -60,9 +93,7 @@ def solve_value(chain_for: Callable[[Grid], Chain], grid: Grid, solver: SolverCo
         V0 = grid.resample(res.V, coarse)
     name = f"{label} {'x'.join(map(str, grid.shape))}"
     with progress.stage(name, solver.max_sweeps, solver.tol) as cb:
-        return value_iteration(chain, solver.tol, solver.max_sweeps, V0=V0,
-                               policy_sweeps=solver.policy_sweeps, order=solver.order,
-                               extrapolate=solver.extrapolate, progress=cb)
+        return _solve(chain_for, grid, solver, True, V0, None, solver.tol, cb, chain=chain)
 
 
 def solve_min_time(chain_for: Callable[[Grid], Chain], grid: Grid, solver: SolverConfig, penalty: float,
@@ -74,11 +105,9 @@ def solve_min_time(chain_for: Callable[[Grid], Chain], grid: Grid, solver: Solve
     start defeats (measured on the 50x36x36 inspection grid)."""
     pre = f"{label} " if label else ""
     value = solve_value(chain_for, grid, solver, penalty, progress, f"{pre}value")
-    tchain = chain_for(grid).time_chain()
     tol = solver.time_tol or solver.tol
     with progress.stage(f"{pre}time {'x'.join(map(str, grid.shape))}", solver.max_sweeps, tol) as cb:
-        time = policy_evaluation(tchain, value.policy, tol, solver.max_sweeps, V0=0.0,
-                                 order=solver.order, extrapolate=solver.extrapolate, progress=cb)
+        time = _solve(chain_for, grid, solver, False, 0.0, value.policy, tol, cb, time=True)
     return MinTime(value, time, grid)
 
 

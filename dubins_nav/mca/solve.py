@@ -28,11 +28,15 @@ class SolverStats:
     converged: bool
     error_estimate: float
     method: str
+    stop: str = "residual"
+    cycles: int = 0
+    work: float = 0.0
 
     def as_attrs(self) -> dict:
         return {"sweeps": self.sweeps, "residual": self.residual, "seconds": self.seconds,
                 "tolerance": self.tolerance, "converged": self.converged,
-                "error_estimate": self.error_estimate, "method": self.method}
+                "error_estimate": self.error_estimate, "method": self.method, "stop": self.stop,
+                "cycles": self.cycles, "work": self.work or float(self.sweeps)}
 
 
 @dataclass(frozen=True)
@@ -145,37 +149,70 @@ class _Extrapolator:
         self.prev_D = D
 
 
+def _sweeper(chain: Chain, method: str, order: str):
+    """The in-place sweep ``(V, policy, improve, forward) -> max |dV|`` of a method."""
+    if method == "gauss-seidel":
+        kernel = kernels.sweep_zebra if _use_zebra(chain, order) else kernels.sweep
+        args = chain.kernel_args
+        return lambda V, policy, improve, forward: kernel(V, policy, improve, *args, forward)
+    if method == "line":
+        from .operator import Operator
+
+        op = Operator.of(chain)
+        zebra = op.zebra_ok(order)
+        f = np.zeros(chain.grid.size)
+        return lambda V, policy, improve, forward: op.relax(V, policy, improve, f, forward, zebra)
+    raise ValueError(f"unknown method {method!r} (gauss-seidel, line)")
+
+
 def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: float, max_sweeps: int,
-         policy_sweeps: int, order: str, progress: Progress | None, method: str,
-         extrapolate: bool) -> Result:
-    kernel = kernels.sweep_zebra if _use_zebra(chain, order) else kernels.sweep
-    args = chain.kernel_args
+         policy_sweeps: int, order: str, progress: Progress | None, method: str, extrapolate: bool,
+         sweep_method: str = "gauss-seidel", stop: str = "residual") -> Result:
+    from .multigrid import error_estimate
+
+    sweep = _sweeper(chain, sweep_method, order)
     free = ~chain.terminal.ravel()
     extra = _Extrapolator(free) if extrapolate else None
     history: list[float] = []
     t0 = time.perf_counter()
-    sweeps, residual, forward = 0, math.inf, True
+    sweeps, residual, forward, jumped = 0, math.inf, True, 0
     while sweeps < max_sweeps:
-        residual = kernel(V, policy, improve, *args, forward)
+        residual = sweep(V, policy, improve, forward)
         sweeps += 1
         forward = not forward
         history.append(residual)
         if progress is not None:
             progress(sweeps, residual)
-        if residual < tol or not math.isfinite(residual):
+        if not math.isfinite(residual):
+            break
+        # stop "error": the change extrapolated with the observed contraction over sweep pairs
+        # (a forward and a backward sweep differ) is below tol, judged only on sweeps since the
+        # last extrapolation jump; "residual": the change itself
+        if stop == "error":
+            since = history[-(sweeps - jumped):] if sweeps > jumped else []
+            if error_estimate(since, lag=2, window=4) < tol:
+                break
+        elif residual < tol:
             break
         for _ in range(policy_sweeps):
-            kernel(V, policy, False, *args, forward)
+            sweep(V, policy, False, forward)
             forward = not forward
         if extra is not None and forward:  # a forward+backward pair has just ended
+            count = extra.count
             extra.after_pair(V, policy, residual)
+            if extra.count != count:  # a jump, or a jump undone: the history restarts here
+                jumped = sweeps
     seconds = time.perf_counter() - t0
-    converged = bool(residual < tol and np.all(np.isfinite(V)))
-    rho = _rate(history)
-    err = residual * rho / (1 - rho) if 0 < rho < 1 else (0.0 if residual == 0 else math.inf)
+    if stop == "error":
+        err = error_estimate(history[-(sweeps - jumped):] if sweeps > jumped else [], lag=2, window=4)
+        converged = bool(err < tol and np.all(np.isfinite(V)))
+    else:
+        converged = bool(residual < tol and np.all(np.isfinite(V)))
+        rho = _rate(history)
+        err = residual * rho / (1 - rho) if 0 < rho < 1 else (0.0 if residual == 0 else math.inf)
     if extra is not None:
         method += f"+extrapolation({extra.count})"
-    stats = SolverStats(sweeps, float(residual), seconds, tol, converged, float(err), method)
+    stats = SolverStats(sweeps, float(residual), seconds, tol, converged, float(err), method, stop=stop)
     shape_t = chain.grid.shape
     pol = policy.reshape(shape_t)
     return Result(V.reshape(shape_t), pol, chain.controls[pol], stats)
@@ -183,27 +220,32 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
 
 def value_iteration(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0: np.ndarray | None = None,
                     policy_sweeps: int = 0, order: str = "auto", extrapolate: bool = False,
-                    progress: Progress | None = None) -> Result:
+                    progress: Progress | None = None, method: str = "gauss-seidel",
+                    stop: str = "residual") -> Result:
     """Minimise over the chain's controls by Gauss-Seidel value iteration.
 
-    Stops when a Bellman sweep changes no value by ``tol`` or more, or after ``max_sweeps``.
-    ``policy_sweeps`` > 0 gives modified policy iteration: that many cheaper fixed-policy sweeps
-    after each Bellman sweep; ``extrapolate`` removes the slowest error mode when it dominates
-    (see _Extrapolator). ``V0``: initial values of free cells (default 0).
+    ``method``: "gauss-seidel" (point sweeps, the reference) or "line" (each line of the last
+    axis solved exactly for the controls the sweep picks, relax.py). Stops when the error
+    estimate (``stop="error"``) or a sweep's max |dV| (``stop="residual"``) is below ``tol``, or
+    after ``max_sweeps``. ``policy_sweeps`` > 0 gives modified policy iteration: that many cheaper
+    fixed-policy sweeps after each Bellman sweep; ``extrapolate`` removes the slowest error mode
+    when it dominates (see _Extrapolator). ``V0``: initial values of free cells (default 0).
     """
     V = _initial(chain, V0)
     policy = (np.zeros(chain.grid.size, dtype=np.int8) if policy0 is None
               else np.ascontiguousarray(policy0, dtype=np.int8).ravel().copy())
-    method = "gauss-seidel" + (f"+mpi{policy_sweeps}" if policy_sweeps else "")
-    return _run(chain, V, policy, True, tol, max_sweeps, policy_sweeps, order, progress, method,
-                extrapolate)
+    name = method + (f"+mpi{policy_sweeps}" if policy_sweeps else "")
+    return _run(chain, V, policy, True, tol, max_sweeps, policy_sweeps, order, progress, name,
+                extrapolate, method, stop)
 
 
 def policy_evaluation(chain: Chain, policy: np.ndarray, tol: float, max_sweeps: int, V0=None,
                       order: str = "auto", extrapolate: bool = False,
-                      progress: Progress | None = None) -> Result:
-    """Value of a fixed policy (grid-shaped control indices): the backward Kolmogorov equation."""
+                      progress: Progress | None = None, method: str = "gauss-seidel",
+                      stop: str = "residual") -> Result:
+    """Value of a fixed policy (grid-shaped control indices): the backward Kolmogorov equation.
+    ``method`` and ``stop`` as in ``value_iteration``."""
     V = _initial(chain, V0)
     pol = np.ascontiguousarray(policy, dtype=np.int8).ravel().copy()
-    return _run(chain, V, pol, False, tol, max_sweeps, 0, order, progress, "gauss-seidel-policy",
-                extrapolate)
+    return _run(chain, V, pol, False, tol, max_sweeps, 0, order, progress, f"{method}-policy",
+                extrapolate, method, stop)

@@ -1,0 +1,147 @@
+"""A chain's Bellman operator in the compact forms the fast kernels sweep (relax.py).
+
+``Operator.of(chain)`` folds the chain's ends and discount once and picks the form:
+- *stencil* for chains of 1 to 3 axes (the blocks' rates summed per cell): per cell and
+  control the neighbour weights W = g lam / (q - g lam_self), the constant C = (c + g s_abs) INV and
+  INV = 1 / (q - g lam_self);
+- *product* for 4-D chains of two blocks of two axes: the rates stay per block cell.
+Both sweep lines along the last axis (relax.py) and evaluate the generator-form residual that the
+multigrid cycle restricts.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from . import relax
+from .chain import PERIODIC, Chain
+
+
+class UnsupportedChain(ValueError):
+    """The chain's layout has no fast kernel (use ``solver.method: gauss-seidel``)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Operator:
+    """A chain ready for line sweeps; ``form`` is "stencil" or "product"; ``data`` the arrays
+    the kernels take after (V, policy, improve, terminal, f)."""
+
+    chain: Chain
+    form: str
+    data: tuple
+
+    @classmethod
+    def of(cls, chain: Chain) -> Operator:
+        grid = chain.grid
+        d = len(grid.axes)
+        n_blocks = len(chain.block_div)
+        terminal, shape4, strides4, periodic4, bst, boa, rates4, blocks4, beta, pad = chain.kernel_args
+        if d <= 3:
+            # per cell: each block's data at the cell's block index, summed over the blocks
+            flat = np.arange(grid.size)
+            kb = [(flat // chain.block_div[b]) % chain.block_mod[b] for b in range(n_blocks)]
+            tot = sum(blocks4[kb[b], :, b, :] for b in range(n_blocks))  # (N, U, 4)
+            q = tot[:, :, 0]
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                g = np.exp(-beta / q) if beta > 0 else np.ones_like(q)
+                den = q - g * tot[:, :, 1]
+                ok = (q > 0) & (den > 1e-15 * q)
+                INV = np.where(ok, 1.0 / np.where(ok, den, 1.0), 0.0)
+                C = np.where(ok, (tot[:, :, 3] + g * tot[:, :, 2]) * INV, math.inf)
+            # padded in front to 3 axes (relax.py): a padded axis has one point and no moves
+            W = np.zeros(q.shape + (6,))
+            for a in range(d):
+                for s in (0, 1):
+                    W[:, :, 2 * (3 - d + a) + s] = g * rates4[kb[chain.block_of_axis[a]], :, pad + a, s] * INV
+            shape3 = np.array((1,) * (3 - d) + grid.shape, dtype=np.int64)
+            per3 = np.array([False] * (3 - d) + [ax.periodic for ax in grid.axes])
+            data = (np.ascontiguousarray(W), np.ascontiguousarray(C), np.ascontiguousarray(INV),
+                    shape3, per3)
+            return cls(chain, "stencil", data)
+        if d == 4 and n_blocks == 2 and list(chain.block_of_axis) == [0, 0, 1, 1]:
+            k0, k1 = grid.shape[0] * grid.shape[1], grid.shape[2] * grid.shape[3]
+            n_u = rates4.shape[1]
+            R0 = np.ascontiguousarray(rates4[:k0, :, 0:2, :].reshape(k0, n_u, 4))
+            R1 = np.ascontiguousarray(rates4[:k1, :, 2:4, :].reshape(k1, n_u, 4))
+            A0 = np.ascontiguousarray(blocks4[:k0, :, 0, :])
+            A1 = np.ascontiguousarray(blocks4[:k1, :, 1, :])
+            per = np.array([chain.lo_mode[a] == PERIODIC for a in range(4)])
+            data = (R0, A0, R1, A1, float(beta), np.array(grid.shape, dtype=np.int64), per)
+            return cls(chain, "product", data)
+        raise UnsupportedChain(
+            f"no fast kernel for a {d}-D chain in {n_blocks} blocks (the fast methods take 1 to 3 "
+            "axes, or 4 axes in two blocks of two); use solver.method: gauss-seidel")
+
+    @property
+    def terminal(self) -> np.ndarray:
+        return self.chain.kernel_args[0]
+
+    def step_scale(self) -> np.ndarray:
+        """Per cell, 1 / (largest total rate over the controls) in seconds: turns generator-unit
+        residuals into value units (0 on terminal cells)."""
+        if self.form == "stencil":
+            with np.errstate(divide="ignore"):
+                qmax = 1.0 / self.data[2].max(axis=1)
+        else:
+            R0, A0, R1, A1 = self.data[:4]
+            qmax = (A0[:, :, 0].max(axis=1)[:, None] + A1[:, :, 0].max(axis=1)[None, :]).ravel()
+        with np.errstate(divide="ignore"):
+            w = np.where(qmax > 0, 1.0 / np.where(qmax > 0, qmax, 1.0), 0.0)
+        w[self.terminal] = 0.0
+        return w
+
+    def zebra_ok(self, order: str) -> bool:
+        """Whether sweeps run in parallel slabs of the first axis (see mca.solve._use_zebra)."""
+        grid = self.chain.grid
+        # slabs of the first axis; a 1-D grid is a single line
+        if order == "lexicographic" or len(grid.axes) < 2:
+            return False
+        n0 = grid.shape[0]
+        ok = n0 >= 4 and not (grid.axes[0].periodic and n0 % 2)
+        if order == "zebra":
+            return ok
+        return ok and grid.size >= 20_000 and numba.get_num_threads() > 1
+
+    @property
+    def line_axes(self) -> tuple[int, ...]:
+        """The axes (of the padded kernel grid) whose lines one sweep visits, the last (noise)
+        axis first: the periodic axes of the stencil form, where turning and circling couple the
+        cells most (measured on the chapter 7 red role, 50x36x36: value + time in 987 + 275 line
+        sweeps over alpha and phi, 1499 + 373 over alpha alone, 803 + 225 adding r lines, whose
+        strided lines cost more than they save; 2784 + 1827 point sweeps); the last axis of the
+        product form."""
+        if self.form == "product":
+            return (3,)
+        shape, periodic = self.data[3], self.data[4]
+        axes = tuple(a for a in (2, 1, 0) if periodic[a] and shape[a] > 2)
+        return axes or (2,)
+
+    def relax(self, V, policy, improve: bool, f, forward: bool, zebra: bool = False) -> float:
+        """One sweep of the line method: lines along each of ``line_axes`` in turn; max |dV|."""
+        return max(self.sweep(V, policy, improve, f, forward, True, zebra, a) for a in self.line_axes)
+
+    def sweep(self, V, policy, improve: bool, f, forward: bool, exact: bool = True,
+              zebra: bool = False, axis: int | None = None) -> float:
+        """One line sweep in place (controls chosen when ``improve``), lines along ``axis``
+        (default the last); returns max |dV|."""
+        term = self.terminal
+        if self.form == "stencil":
+            axis = 2 if axis is None else axis
+            shape = self.data[3]
+            slab = (0 if axis != 0 else 1) if shape[0 if axis != 0 else 1] > 1 else (2 if axis != 2 else 1)
+            zebra = zebra and shape[slab] >= 4 and not (self.data[4][slab] and shape[slab] % 2)
+            kernel = relax.sweep_stencil_zebra if zebra else relax.sweep_stencil
+            return kernel(V, policy, improve, term, f, *self.data, axis, forward, exact)
+        kernel = relax.sweep_product_zebra if zebra else relax.sweep_product
+        return kernel(V, policy, improve, term, f, *self.data, forward, exact)
+
+    def residual(self, V, policy, improve: bool, f, out=None) -> np.ndarray:
+        """``f - F(V)`` per cell in generator units (cost per second); 0 on terminal cells."""
+        out = np.empty_like(V) if out is None else out
+        kernel = relax.residual_stencil if self.form == "stencil" else relax.residual_product
+        kernel(V, policy, improve, self.terminal, f, *self.data, out)
+        return out

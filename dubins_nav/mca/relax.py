@@ -1,0 +1,426 @@
+"""numba kernels of the fast engine: Gauss-Seidel *line* relaxation, specialised by operator form.
+
+The update of a free cell x under control u, in the form the kernels store it (see operator.py):
+
+    B_u(x) = (c_u - f(x) + g (s_abs + sum_y lam_u(x, y) V(y))) / (q_u - g lam_self),   g = exp(-beta/q_u)
+
+``f`` is a per-cell source (0 for the problem itself; the coarse-grid equations of the multigrid
+cycle carry one, docs/engine.md). ``V = min_u B_u`` is the Bellman update of the chain; in
+generator units the same equation reads ``F(V) = min_u [c_u + g(s_abs + sum lam V) - (q_u - g
+lam_self) V] = f``, which is what ``residual_*`` evaluate.
+
+*Line relaxation.* Cells are visited a line at a time along the grid's last axis (the periodic
+noise angle in every problem). A pass over the line picks each cell's control from the current
+values (point Gauss-Seidel), then the line is solved *exactly* for those controls:
+
+    x_j - a-_j x_{j-1} - a+_j x_{j+1} = rhs_j      (periodic: cyclic, by Thomas + Sherman-Morrison)
+
+with rhs_j the contribution of the cells off the line. Stiff angular noise (lam_alpha >> the
+other rates) is what point Gauss-Seidel cannot converge; inside the line it is solved exactly.
+
+Two storage forms, one kernel family each:
+- *stencil*: a chain whose rates form a single block over all axes (2-D planar and 3-D relative
+  problems): per cell and control the neighbour weights ``W``, the constant ``C`` and
+  ``INV = 1/(q - g lam_self)``.
+- *product* (4-D, two blocks of two axes): rates per block cell and control, summed in the kernel,
+  because per-cell storage of a 50 M-cell grid would not fit in memory.
+
+Parallel sweeps update even slabs of the first axis at once, then odd ones ("zebra"): a slab
+reads only itself and its two neighbours, so the result does not depend on the thread count.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .kernels import _around
+
+
+# ---------------------------------------------------------------- tridiagonal line solves
+
+@njit(cache=True, inline="always")
+def _thomas(am, ap, d_first, d_last, rhs, x, cp, n):
+    """Solve x_j - am_j x_{j-1} - ap_j x_{j+1} = rhs_j (am_0, ap_{n-1} unused), diagonal 1 except
+    ``d_first`` and ``d_last``; returns False on a vanishing pivot."""
+    m = d_first
+    if abs(m) < 1e-300:
+        return False
+    cp[0] = -ap[0] / m
+    x[0] = rhs[0] / m
+    for j in range(1, n):
+        dj = d_last if j == n - 1 else 1.0
+        m = dj + am[j] * cp[j - 1]
+        if abs(m) < 1e-14:
+            return False
+        cp[j] = -ap[j] / m if j < n - 1 else 0.0
+        x[j] = (rhs[j] + am[j] * x[j - 1]) / m
+    for j in range(n - 2, -1, -1):
+        x[j] -= cp[j] * x[j + 1]
+    return True
+
+
+@njit(cache=True)
+def solve_line(am, ap, rhs, x, periodic, cp, z, u):
+    """Solve the line system ``x_j - am_j x_{j-1} - ap_j x_{j+1} = rhs_j`` into ``x``; periodic
+    lines couple x_0 and x_{n-1} through am_0 and ap_{n-1} (Sherman-Morrison on the cyclic
+    system, both right-hand sides in one elimination). Returns False when the system is singular
+    (a closed loop with no way out)."""
+    n = am.shape[0]
+    if not periodic or n < 3:
+        return _thomas(am, ap, 1.0, 1.0, rhs, x, cp, n)
+    # A = T + w v^T with corners A[0, n-1] = -am_0, A[n-1, 0] = -ap_{n-1}; w = (gamma, 0.., alpha)
+    alpha_c = -ap[n - 1]
+    beta_c = -am[0]
+    gamma = -1.0
+    m = 1.0 - gamma
+    cp[0] = -ap[0] / m
+    x[0] = rhs[0] / m
+    z[0] = gamma / m
+    for j in range(1, n):
+        dj = 1.0 - alpha_c * beta_c / gamma if j == n - 1 else 1.0
+        m = dj + am[j] * cp[j - 1]
+        if abs(m) < 1e-14:
+            return False
+        cp[j] = -ap[j] / m if j < n - 1 else 0.0
+        x[j] = (rhs[j] + am[j] * x[j - 1]) / m
+        z[j] = ((alpha_c if j == n - 1 else 0.0) + am[j] * z[j - 1]) / m
+    for j in range(n - 2, -1, -1):
+        x[j] -= cp[j] * x[j + 1]
+        z[j] -= cp[j] * z[j + 1]
+    den = 1.0 + z[0] + beta_c * z[n - 1] / gamma
+    if abs(den) < 1e-14:
+        return False
+    fact = (x[0] + beta_c * x[n - 1] / gamma) / den
+    for j in range(n):
+        x[j] -= fact * z[j]
+    return True
+
+
+@njit(cache=True, inline="always")
+def _finish_line(V, terminal, base, stride, n, exact, periodic, am, ap, rhs, old, x, cp, z, u):
+    """After the point pass over one line (cells base + k stride): solve it exactly (when asked)
+    and return max |dV| over the line."""
+    if exact:
+        ok = solve_line(am, ap, rhs, x, periodic, cp, z, u)
+        if ok:
+            for k in range(n):
+                if not (x[k] == x[k]) or abs(x[k]) == math.inf:
+                    ok = False
+                    break
+        if ok:
+            for k in range(n):
+                if not terminal[base + k * stride]:
+                    V[base + k * stride] = x[k]
+    res = 0.0
+    for k in range(n):
+        d = abs(V[base + k * stride] - old[k])
+        if d > res or d != d:
+            res = d if d == d else math.inf
+    return res
+
+
+# ---------------------------------------------------------------- stencil form (single block)
+# Grids of 1 to 3 axes are padded in front to 3 (a padded axis has one point and zero weights), so
+# one kernel with its neighbours written out serves them all: W is (N, U, 6), moves 2a and 2a+1
+# along padded axis a; lines run along axis 2.
+
+@njit(cache=True, inline="always")
+def _stencil_backup(i, u, fi, V, W, C, INV, m0, p0, m1, p1, m2, p2):
+    return (C[i, u] - fi * INV[i, u] + W[i, u, 0] * V[m0] + W[i, u, 1] * V[p0]
+            + W[i, u, 2] * V[m1] + W[i, u, 3] * V[p1] + W[i, u, 4] * V[m2] + W[i, u, 5] * V[p2])
+
+
+@njit(cache=True, error_model="numpy")
+def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, axis, l0, l1,
+                   forward, exact):
+    """Lines l0..l1-1 along ``axis`` (of the padded 3-D grid); line l runs over ``axis`` at the
+    l-th combination of the other two indices in C order."""
+    n0, n1, n2 = shape[0], shape[1], shape[2]
+    st = (n1 * n2, n2, 1)
+    c0, c1, c2 = periodic[0], periodic[1], periodic[2]
+    ob = 0 if axis != 0 else 1          # the other two axes, in order
+    oc = 2 if axis != 2 else 1
+    n = shape[axis]
+    nc = shape[oc]
+    sa = st[axis]
+    n_u = C.shape[1]
+    wm = 2 * axis
+    wp = 2 * axis + 1
+    am = np.zeros(n)
+    ap = np.zeros(n)
+    rhs = np.zeros(n)
+    old = np.zeros(n)
+    x = np.zeros(n)
+    cp = np.zeros(n)
+    z = np.zeros(n)
+    uu = np.zeros(n)
+    res = 0.0
+    for t in range(l1 - l0):
+        line = l0 + t if forward else l1 - 1 - t
+        jb = line // nc
+        jc = line % nc
+        base = jb * st[ob] + jc * st[oc]
+        for q in range(n):
+            k = q if forward else n - 1 - q
+            i = base + k * sa
+            old[k] = V[i]
+            if terminal[i]:
+                am[k] = 0.0
+                ap[k] = 0.0
+                rhs[k] = V[i]
+                continue
+            if axis == 0:
+                j0, j1, j2 = k, jb, jc
+            elif axis == 1:
+                j0, j1, j2 = jb, k, jc
+            else:
+                j0, j1, j2 = jb, jc, k
+            m0, p0 = _around(i, j0, n0, st[0], c0)
+            m1, p1 = _around(i, j1, n1, n2, c1)
+            m2, p2 = _around(i, j2, n2, 1, c2)
+            fi = f[i]
+            if improve:
+                best = math.inf
+                bu = policy[i]
+                for u in range(n_u):
+                    val = _stencil_backup(i, u, fi, V, W, C, INV, m0, p0, m1, p1, m2, p2)
+                    if val < best:
+                        best = val
+                        bu = u
+                policy[i] = bu
+            else:
+                best = _stencil_backup(i, policy[i], fi, V, W, C, INV, m0, p0, m1, p1, m2, p2)
+            u = policy[i]
+            am[k] = W[i, u, wm]
+            ap[k] = W[i, u, wp]
+            if axis == 0:
+                rhs[k] = best - am[k] * V[m0] - ap[k] * V[p0]
+            elif axis == 1:
+                rhs[k] = best - am[k] * V[m1] - ap[k] * V[p1]
+            else:
+                rhs[k] = best - am[k] * V[m2] - ap[k] * V[p2]
+            V[i] = best
+        d = _finish_line(V, terminal, base, sa, n, exact, periodic[axis], am, ap, rhs, old, x, cp,
+                         z, uu)
+        if d > res or d != d:
+            res = d
+    return res
+
+
+@njit(cache=True, error_model="numpy")
+def sweep_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, axis, forward, exact):
+    """One serial line sweep of the stencil form, lines along ``axis`` of the padded 3-D grid,
+    forward or backward; returns max |dV|.
+
+    V, f: (N,) float64; policy: (N,) int8; terminal: (N,) bool; W: (N, U, 6); C, INV: (N, U);
+    shape: (3,) int64 padded grid shape; periodic: (3,) bool. ``exact`` False: point sweeps."""
+    return _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, axis, 0,
+                          V.shape[0] // shape[axis], forward, exact)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def sweep_stencil_zebra(V, policy, improve, terminal, f, W, C, INV, shape, periodic, axis, forward,
+                        exact):
+    """Parallel line sweep: even slabs of the first axis other than ``axis`` with more than one
+    point, then odd ones (same result for any thread count). Arguments as ``sweep_stencil``."""
+    # lines are numbered in C order of the two other axes: a slab of the outer one (ob) is a run
+    # of consecutive line numbers
+    ob = 0 if axis != 0 else 1
+    oc = 2 if axis != 2 else 1
+    if shape[ob] > 1:
+        n_slabs, lines = shape[ob], shape[oc]
+    else:
+        n_slabs, lines = shape[oc], 1
+    res = 0.0
+    for q in range(2):
+        parity = q if forward else 1 - q
+        n_half = (n_slabs - parity + 1) // 2
+        part = np.zeros(n_half)
+        for t in prange(n_half):
+            j = 2 * t + parity
+            part[t] = _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic,
+                                     axis, j * lines, (j + 1) * lines, forward, exact)
+        for t in range(n_half):
+            if part[t] > res or part[t] != part[t]:
+                res = part[t]
+    return res
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def residual_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, out):
+    """``out = f - F(V)`` per cell (0 on terminal cells), F in generator units (per second):
+    F_u = (B_u - V) / INV_u with B_u the update without source; min over u when ``improve``."""
+    n0, n1, n = shape[0], shape[1], shape[2]
+    s0, s1 = n1 * n, n
+    n_u = C.shape[1]
+    for line in prange(n0 * n1):
+        j1 = line % n1
+        j0 = line // n1
+        for j2 in range(n):
+            i = line * n + j2
+            if terminal[i]:
+                out[i] = 0.0
+                continue
+            m0, p0 = _around(i, j0, n0, s0, periodic[0])
+            m1, p1 = _around(i, j1, n1, s1, periodic[1])
+            m2, p2 = _around(i, j2, n, 1, periodic[2])
+            best = math.inf
+            for u in range(n_u):
+                if not improve and u != policy[i]:
+                    continue
+                if INV[i, u] <= 0.0:
+                    continue
+                val = (_stencil_backup(i, u, 0.0, V, W, C, INV, m0, p0, m1, p1, m2, p2) - V[i]) / INV[i, u]
+                if val < best:
+                    best = val
+            out[i] = f[i] - best if best < math.inf else 0.0
+
+
+# ---------------------------------------------------------------- product form (4-D, blocks 2+2)
+
+@njit(cache=True, inline="always")
+def _product_backup(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, m3, p3, R0, A0, R1, A1, beta):
+    """(B_u, a-, a+, den) at one cell: the update without the line's own terms split out."""
+    q = A0[k0, u, 0] + A1[k1, u, 0]
+    if q <= 0.0:
+        return math.inf, 0.0, 0.0, 0.0
+    g = math.exp(-beta / q) if beta > 0.0 else 1.0
+    den = q - g * (A0[k0, u, 1] + A1[k1, u, 1])
+    if den <= 1e-15 * q:
+        return math.inf, 0.0, 0.0, 0.0
+    s = (A0[k0, u, 2] + A1[k1, u, 2]
+         + R0[k0, u, 0] * V[m0] + R0[k0, u, 1] * V[p0] + R0[k0, u, 2] * V[m1] + R0[k0, u, 3] * V[p1]
+         + R1[k1, u, 0] * V[m2] + R1[k1, u, 1] * V[p2] + R1[k1, u, 2] * V[m3] + R1[k1, u, 3] * V[p3])
+    c = A0[k0, u, 3] + A1[k1, u, 3] - fi
+    return (c + g * s) / den, g * R1[k1, u, 2] / den, g * R1[k1, u, 3] / den, den
+
+
+@njit(cache=True, error_model="numpy")
+def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic, l0, l1,
+                   forward, exact):
+    n0, n1, n2, n3 = shape[0], shape[1], shape[2], shape[3]
+    s0, s1, s2 = n1 * n2 * n3, n2 * n3, n3
+    n_u = A0.shape[1]
+    am = np.zeros(n3)
+    ap = np.zeros(n3)
+    rhs = np.zeros(n3)
+    old = np.zeros(n3)
+    x = np.zeros(n3)
+    cp = np.zeros(n3)
+    z = np.zeros(n3)
+    uu = np.zeros(n3)
+    res = 0.0
+    for t in range(l1 - l0):
+        line = l0 + t if forward else l1 - 1 - t
+        j2 = line % n2
+        j1 = (line // n2) % n1
+        j0 = line // (n1 * n2)
+        k0 = j0 * n1 + j1
+        base = line * n3
+        for q in range(n3):
+            j3 = q if forward else n3 - 1 - q
+            i = base + j3
+            old[j3] = V[i]
+            if terminal[i]:
+                am[j3] = 0.0
+                ap[j3] = 0.0
+                rhs[j3] = V[i]
+                continue
+            k1 = j2 * n3 + j3
+            m0, p0 = _around(i, j0, n0, s0, periodic[0])
+            m1, p1 = _around(i, j1, n1, s1, periodic[1])
+            m2, p2 = _around(i, j2, n2, s2, periodic[2])
+            m3, p3 = _around(i, j3, n3, 1, periodic[3])
+            fi = f[i]
+            if improve:
+                best = math.inf
+                bu = policy[i]
+                bm = 0.0
+                bp = 0.0
+                for u in range(n_u):
+                    val, a_m, a_p, _ = _product_backup(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, m3,
+                                                       p3, R0, A0, R1, A1, beta)
+                    if val < best:
+                        best, bu, bm, bp = val, u, a_m, a_p
+                policy[i] = bu
+            else:
+                best, bm, bp, _ = _product_backup(policy[i], k0, k1, fi, V, m0, p0, m1, p1, m2, p2,
+                                                  m3, p3, R0, A0, R1, A1, beta)
+            am[j3] = bm
+            ap[j3] = bp
+            rhs[j3] = best - bm * V[m3] - bp * V[p3]
+            V[i] = best
+        d = _finish_line(V, terminal, base, 1, n3, exact, periodic[3], am, ap, rhs, old, x, cp, z, uu)
+        if d > res or d != d:
+            res = d
+    return res
+
+
+@njit(cache=True, error_model="numpy")
+def sweep_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic, forward,
+                  exact):
+    """One serial line sweep of the product form (4-D, lines along axis 3); max |dV|.
+
+    R_b: (K_b, U, 4) in-grid rates of block b's two axes (lam-, lam+ of its first axis, then its
+    second); A_b: (K_b, U, 4) = (q, reflected rate, absorbed rate * outside value, running cost);
+    shape: (4,) int64; periodic: (4,) bool."""
+    return _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic, 0,
+                          V.shape[0] // shape[3], forward, exact)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def sweep_product_zebra(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic,
+                        forward, exact):
+    """Parallel line sweep of the product form: even slabs of axis 0, then odd ones."""
+    n_slabs = shape[0]
+    lines = shape[1] * shape[2]
+    res = 0.0
+    for q in range(2):
+        parity = q if forward else 1 - q
+        n_half = (n_slabs - parity + 1) // 2
+        part = np.zeros(n_half)
+        for t in prange(n_half):
+            j = 2 * t + parity
+            part[t] = _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
+                                     periodic, j * lines, (j + 1) * lines, forward, exact)
+        for t in range(n_half):
+            if part[t] > res or part[t] != part[t]:
+                res = part[t]
+    return res
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def residual_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic, out):
+    """``out = f - F(V)`` per cell of the product form (0 on terminal cells), generator units."""
+    n0, n1, n2, n3 = shape[0], shape[1], shape[2], shape[3]
+    s0, s1, s2 = n1 * n2 * n3, n2 * n3, n3
+    n_u = A0.shape[1]
+    for line in prange(V.shape[0] // n3):
+        j2 = line % n2
+        j1 = (line // n2) % n1
+        j0 = line // (n1 * n2)
+        k0 = j0 * n1 + j1
+        for j3 in range(n3):
+            i = line * n3 + j3
+            if terminal[i]:
+                out[i] = 0.0
+                continue
+            k1 = j2 * n3 + j3
+            m0, p0 = _around(i, j0, n0, s0, periodic[0])
+            m1, p1 = _around(i, j1, n1, s1, periodic[1])
+            m2, p2 = _around(i, j2, n2, s2, periodic[2])
+            m3, p3 = _around(i, j3, n3, 1, periodic[3])
+            best = math.inf
+            for u in range(n_u):
+                if not improve and u != policy[i]:
+                    continue
+                val, _, _, den = _product_backup(u, k0, k1, 0.0, V, m0, p0, m1, p1, m2, p2, m3, p3,
+                                                 R0, A0, R1, A1, beta)
+                if den > 0.0:
+                    val = (val - V[i]) * den
+                    if val < best:
+                        best = val
+            out[i] = f[i] - best if best < math.inf else 0.0

@@ -1,0 +1,302 @@
+"""Every solver method on problems with known answers, against each other, and honest stopping.
+
+The reference is plain Gauss-Seidel (``solver.method: gauss-seidel``, the engine the project
+started from); ``line`` solves each line of the periodic axes exactly per sweep (mca/relax.py);
+``multigrid`` runs FAS cycles over coarser grids with line sweeps (mca/multigrid.py).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numba
+import numpy as np
+import pytest
+
+from dubins_nav import config
+from dubins_nav.config import SolverConfig
+from dubins_nav.grid import Axis, Grid
+from dubins_nav.mca import BlockModel, End, build_chain
+from dubins_nav.mca.multigrid import error_estimate
+from dubins_nav.mca.relax import solve_line
+from dubins_nav.pipeline import _solve, solve_min_time
+from dubins_nav.progress import SweepProgress
+from dubins_nav.problems import inspection, tailchase
+
+from conftest import ROOT, SMALL_INSPECTION
+from test_engine_analytic import MU, S, L, exact_exit
+
+METHODS = ["gauss-seidel", "line", "multigrid"]
+
+
+def solve(chain_for, grid, method, tol, improve=True, V0=None, policy=None, max_sweeps=10**6,
+          stop="residual", time=False):
+    """A solve through the pipeline's dispatch, as ``dubins-nav solve`` runs it."""
+    cfg = SolverConfig(method=method, stop=stop, tol=tol, max_sweeps=max_sweeps)
+    return _solve(chain_for, grid, cfg, improve, V0, policy, tol, None, time=time)
+
+
+def brownian(n, cost, right_value):
+    def chain_for(g):
+        m = g.axes[0].n
+        term = np.zeros(m, bool)
+        term[[0, -1]] = True
+        tv = np.zeros(m)
+        tv[-1] = right_value
+        blk = BlockModel(0, 1, (np.full((1, m), MU),), (np.full((1, m), S),), cost=cost)
+        return build_chain(g, [blk], [0.0], term, tv)
+    return chain_for, Grid((Axis.span("x", 0.0, L, n),))
+
+
+# ---------------------------------------------------------------- the analytic suite, every method
+
+@pytest.mark.parametrize("method", METHODS)
+def test_exit_time_and_probability_match_closed_form(method):
+    chain_for, g = brownian(81, 1.0, 0.0)
+    T = solve(chain_for, g, method, 1e-11)
+    chain_for, g = brownian(81, 0.0, 1.0)
+    P = solve(chain_for, g, method, 1e-12)
+    T_exact, P_exact = exact_exit(g.axes[0].coords())
+    assert T.stats.converged and P.stats.converged
+    assert np.max(np.abs(T.V - T_exact)) < 0.03   # first order in h (test_engine_analytic)
+    assert np.max(np.abs(P.V - P_exact)) < 0.006
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_pure_drift_travel_time_is_exact(method):
+    b = 0.7
+
+    def chain_for(g):
+        n = g.axes[0].n
+        term = np.zeros(n, bool)
+        term[0] = True
+        return build_chain(g, [BlockModel(0, 1, (np.full((1, n), -b),), (0.0,), cost=1.0)], [0.0], term, 0.0)
+    g = Grid((Axis.span("x", 0.0, 1.0, 51),))
+    res = solve(chain_for, g, method, 1e-12)
+    assert np.max(np.abs(res.V - g.axes[0].coords() / b)) < 1e-9
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_discount_gives_the_closed_form_of_a_pure_drift(method):
+    b, beta = 1.0, 0.5
+
+    def chain_for(g):
+        n = g.axes[0].n
+        term = np.zeros(n, bool)
+        term[0] = True
+        blk = BlockModel(0, 1, (np.full((1, n), -b),), (0.0,), cost=1.0)
+        return build_chain(g, [blk], [0.0], term, 0.0, beta=beta)
+    g = Grid((Axis.span("x", 0.0, 1.0, 201),))
+    res = solve(chain_for, g, method, 1e-12)
+    x = g.axes[0].coords()
+    assert res.stats.converged
+    assert np.max(np.abs(res.V - (1 - np.exp(-beta * x / b)) / beta)) < 2e-3
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_absorbing_end_uses_outside_value(method):
+    b = 2.0
+
+    def chain_for(g):
+        n = g.axes[0].n
+        blk = BlockModel(0, 1, (np.full((1, n), b),), (0.0,), cost=1.0)
+        return build_chain(g, [blk], [0.0], np.zeros(n, bool), 0.0, ends={0: (End(), End("absorb", 5.0))})
+    g = Grid((Axis.span("x", 0.0, 1.0, 21),))
+    res = solve(chain_for, g, method, 1e-12)
+    h = g.axes[0].step
+    assert np.max(np.abs(res.V - (5.0 + (1.0 - g.axes[0].coords() + h) / b))) < 1e-9
+
+
+@pytest.mark.parametrize("method", ["gauss-seidel", "line"])
+def test_two_block_product_problem_equals_its_one_dimensional_factor(method):
+    """x: the Brownian exit problem; y: a periodic axis with its own drift and noise that never
+    ends the game, in a block of its own: the 2-D table equals the 1-D one in every y row."""
+    n, m = 41, 12
+    chain_for1, g1 = brownian(n, 1.0, 0.0)
+    T1 = solve(chain_for1, g1, "gauss-seidel", 1e-11).V
+    g = Grid((g1.axes[0], Axis.angle("y", m)))
+    term = np.zeros((n, m), bool)
+    term[[0, -1], :] = True
+    bx = BlockModel(0, 1, (np.full((1, n), MU),), (np.full((1, n), S),), cost=1.0)
+    y = g.axes[1].coords()
+    by = BlockModel(1, 2, (np.sin(y)[None, :] + 0.3,), (np.full((1, m), 0.2),))
+    res = solve(lambda gg: build_chain(gg, [bx, by], [0.0], term, 0.0), g, method, 1e-11)
+    assert res.stats.converged
+    assert np.max(np.abs(res.V - T1[:, None])) < 1e-7
+
+
+def four_d_chain(g, beta=0.0):
+    """A 4-D product chain (blocks (x1, y1) | (x2, y2)): Brownian exit on x1 at both ends, the
+    other axes periodic with drift and noise that never end the game, controls that only move
+    the angles. Its exit time in x1 is the 1-D one in every other coordinate."""
+    n0, n1, n2, n3 = g.shape
+    y1, y3 = g.axes[1].coords(), g.axes[3].coords()
+    u = np.array([-0.5, 0.5])
+    b0 = BlockModel(0, 2, (np.full((2, n0, n1), MU), np.broadcast_to(u[:, None, None] + np.sin(y1), (2, n0, n1))),
+                    (np.full((2, n0, n1), S), 0.1), cost=1.0)
+    b1 = BlockModel(2, 4, (np.broadcast_to(0.2 + 0 * y3, (2, n2, n3)),
+                           np.broadcast_to(-u[:, None, None] + np.cos(y3), (2, n2, n3))), (0.05, 0.3))
+    term = np.zeros(g.shape, bool)
+    term[[0, -1]] = True
+    return build_chain(g, [b0, b1], u, term, 0.0, beta=beta)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_four_dimensional_product_chain_reduces_to_its_exit_factor(method):
+    n = 21
+    chain_for1, g1 = brownian(n, 1.0, 0.0)
+    T1 = solve(chain_for1, g1, "gauss-seidel", 1e-11).V
+    g = Grid((g1.axes[0], Axis.angle("y1", 8), Axis.angle("x2", 8), Axis.angle("y2", 16)))
+    res = solve(four_d_chain, g, method, 1e-10)
+    assert res.stats.converged
+    assert np.max(np.abs(res.V - T1[:, None, None, None])) < 1e-7
+
+
+# ---------------------------------------------------------------- methods agree on real problems
+
+@pytest.fixture(scope="module")
+def inspection_small():
+    cfg, _ = config.load(ROOT / "configs/ch9_inspection.yaml", SMALL_INSPECTION)
+    return cfg, inspection.grid(cfg)
+
+
+@pytest.mark.parametrize("method", ["line", "multigrid"])
+def test_methods_give_gauss_seidels_inspection_tables(inspection_small, method):
+    cfg, g = inspection_small
+    M = cfg.model.penalty
+
+    def chain_for(gg):
+        return inspection.chain(cfg, gg)
+    ref = solve(chain_for, g, "gauss-seidel", 1e-10, V0=M)
+    res = solve(chain_for, g, method, 1e-9, V0=M)
+    assert res.stats.converged
+    assert np.max(np.abs(res.V - ref.V)) < 1e-6 * M
+    # controls agree except at near-ties (cells where another control is within 1e-6 of the best)
+    assert np.mean(res.policy != ref.policy) < 0.005
+    Tref = solve(chain_for, g, "gauss-seidel", 1e-10, improve=False, V0=0.0, policy=ref.policy, time=True)
+    T = solve(chain_for, g, method, 1e-9, improve=False, V0=0.0, policy=ref.policy, time=True)
+    assert np.max(np.abs(T.V - Tref.V)) < 1e-6
+
+
+def test_line_method_solves_chapter_4_noise_that_point_gauss_seidel_cannot():
+    """sigma = 10 (chapter 4): the alpha diffusion rate dwarfs the rest, so point sweeps stall;
+    the line method converges, and its table satisfies the Bellman equation."""
+    cfg, _ = config.load(ROOT / "configs/ch4_tailchase.yaml",
+                         ["grid.r.points=16", "grid.phi.step=30*deg", "grid.alpha.step=30*deg",
+                          "model.avoidance=none"])
+    g = tailchase.grid(cfg)
+
+    def chain_for(gg):
+        return tailchase.role_chain(cfg, gg, "red")
+    M = cfg.model.penalty
+    point = solve(chain_for, g, "gauss-seidel", 1e-6, V0=M, max_sweeps=2000)
+    line = solve(chain_for, g, "line", 1e-6, V0=M, max_sweeps=2000)
+    assert not point.stats.converged
+    assert line.stats.converged and line.stats.sweeps < 500
+    ch = chain_for(g)
+    check = solve(lambda gg: ch, g, "gauss-seidel", 1e-300, V0=line.V, max_sweeps=1)
+    assert check.stats.residual < 1e-5  # one more exact Bellman sweep moves no value by more
+
+
+# ---------------------------------------------------------------- honest stopping
+
+def small_redrole():
+    cfg, _ = config.load(ROOT / "configs/ch7_tailchase.yaml",
+                         ["grid.r.points=16", "grid.phi.step=30*deg", "grid.alpha.step=30*deg",
+                          "model.avoidance=none"])
+    return cfg, tailchase.grid(cfg), lambda gg: tailchase.role_chain(cfg, gg, "red")
+
+
+@pytest.mark.parametrize("method", ["gauss-seidel", "line", "multigrid"])
+@pytest.mark.parametrize("problem", ["fast-mixing inspection", "slow-mixing red role"])
+def test_error_estimate_is_not_below_the_actual_error(method, problem, inspection_small):
+    """Stop on the estimate at tol and compare with a solve converged 1e4 x tighter."""
+    if problem.startswith("fast"):
+        cfg, g = inspection_small
+        chain_for = lambda gg: inspection.chain(cfg, gg)  # noqa: E731
+    else:
+        cfg, g, chain_for = small_redrole()
+    M, tol = cfg.model.penalty, 1e-4
+    ref = solve(chain_for, g, "line", tol * 1e-4, V0=M, stop="error")
+    res = solve(chain_for, g, method, tol, V0=M, stop="error")
+    actual = np.max(np.abs(res.V - ref.V))
+    assert res.stats.converged and res.stats.stop == "error"
+    assert actual <= res.stats.error_estimate <= tol
+    Tref = solve(chain_for, g, "line", tol * 1e-4, improve=False, V0=0.0, policy=ref.policy, time=True,
+                 stop="error")
+    T = solve(chain_for, g, method, tol, improve=False, V0=0.0, policy=ref.policy, time=True, stop="error")
+    assert np.max(np.abs(T.V - Tref.V)) <= T.stats.error_estimate <= tol
+
+
+def test_error_estimate_waits_for_a_steady_contraction():
+    assert error_estimate([1.0, 0.5]) == np.inf           # too few steps to know the rate
+    assert error_estimate([1.0, 0.5, 0.25, 0.125]) == pytest.approx(0.125)
+    assert error_estimate([1.0, 0.9, 1.2, 1.1]) == np.inf   # not contracting
+    assert error_estimate([3.0, 2.0, 1.0, 0.0]) == 0.0
+
+
+def test_cells_that_cannot_reach_the_target_are_reported_unconverged():
+    """An undiscounted problem with a closed region (a periodic axis the chain can never leave
+    on the rows it cannot exit from) has no finite expected time there: every method must say
+    that it did not converge instead of returning a table."""
+    n, m = 12, 8
+    g = Grid((Axis.span("x", 0.0, 1.0, n), Axis.angle("y", m)))
+    x = g.axes[0].coords()
+
+    def chain_for(gg):
+        drift_x = np.where(x < 0.5, -1.0, 0.0)[None, :, None] * np.ones((1, n, m))
+        blk = BlockModel(0, 2, (drift_x, np.full((1, n, m), 0.5)), (0.0, 0.1), cost=1.0)
+        term = np.zeros((n, m), bool)
+        term[0] = True
+        return build_chain(gg, [blk], [0.0], term, 0.0)
+    for method in ("gauss-seidel", "line"):
+        res = solve(chain_for, g, method, 1e-8, max_sweeps=3000, stop="error")
+        assert not res.stats.converged
+
+
+# ---------------------------------------------------------------- kernels
+
+def test_cyclic_line_solve_matches_a_dense_solve():
+    rng = np.random.default_rng(3)
+    n = 9
+    am, ap = rng.uniform(0, 0.45, n), rng.uniform(0, 0.45, n)
+    rhs = rng.normal(size=n)
+    x = np.zeros(n)
+    assert solve_line(am, ap, rhs, x, True, np.zeros(n), np.zeros(n), np.zeros(n))
+    A = np.eye(n)
+    for j in range(n):
+        A[j, (j - 1) % n] -= am[j]
+        A[j, (j + 1) % n] -= ap[j]
+    assert np.max(np.abs(A @ x - rhs)) < 1e-12
+    # a closed loop with no way out is singular and refused
+    assert not solve_line(np.full(n, 0.5), np.full(n, 0.5), rhs, x, True, np.zeros(n), np.zeros(n),
+                          np.zeros(n))
+
+
+def test_parallel_line_sweeps_do_not_depend_on_the_thread_count(inspection_small):
+    from dubins_nav.mca.operator import Operator
+
+    cfg, g = inspection_small
+    op = Operator.of(inspection.chain(cfg, g))
+    out = []
+    before = numba.get_num_threads()
+    for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
+        numba.set_num_threads(threads)
+        V = np.full(g.size, cfg.model.penalty)
+        V[op.terminal] = 0.0
+        pol = np.zeros(g.size, np.int8)
+        for k in range(6):
+            op.relax(V, pol, True, np.zeros(g.size), k % 2 == 0, zebra=True)
+        out.append(V.copy())
+    numba.set_num_threads(before)
+    assert np.array_equal(out[0], out[-1])
+
+
+def test_tables_store_method_stop_and_estimate(inspection_small):
+    cfg, g = inspection_small
+    scfg = dataclasses.replace(cfg.solver, method="line", stop="error", tol=1e-6)
+    sol = solve_min_time(lambda gg: inspection.chain(cfg, gg), g, scfg, cfg.model.penalty,
+                         SweepProgress(quiet=True))
+    attrs = sol.value.stats.as_attrs()
+    assert attrs["method"].startswith("line") and attrs["stop"] == "error"
+    assert 0 < attrs["error_estimate"] < 1e-6 and attrs["sweeps"] > 0
