@@ -3,7 +3,7 @@ problem: tailchase
 model:
   v_blue: 0.1
   v_red: 0.05
-  sigma_red: 10              # sigma_R = sigma_B = 10 as section 4.6 states (DESIGN.md errata 3)
+  sigma_red: 10              # sigma_R = sigma_B = 10 as section 4.6 states (docs/model.md#noise-by-chapter)
   sigma_blue: 10
   controls_blue: [-0.5, 0.0, 0.5]  # chapter 4 gives no turn-rate bound: chapter 7's
   controls_red: [-0.5, 0.0, 0.5]

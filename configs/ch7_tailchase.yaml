@@ -4,7 +4,7 @@ problem: tailchase
 model:
   v_blue: 0.1
   v_red: 0.05
-  sigma_red: sqrt(10*pi/180)     # sigma_R = sigma_B = sqrt(10 pi/180) (DESIGN.md errata 3)
+  sigma_red: sqrt(10*pi/180)     # sigma_R = sigma_B = sqrt(10 pi/180) (docs/model.md#noise-by-chapter)
   sigma_blue: sqrt(10*pi/180)
   controls_blue: [-0.5, 0.0, 0.5]
   controls_red: [-0.5, 0.0, 0.5] # the text gives no bound for R: the same as B's
@@ -15,7 +15,7 @@ model:
     alpha_max: 20*deg
   penalty: 1.0e4
   avoidance: iterate
-grid:                            # 100 points over [0.05, 2.04], 5-degree angles (DESIGN.md errata 4)
+grid:                            # 100 points over [0.05, 2.04], 5-degree angles (docs/model.md#tail-sectors-and-grids)
   r: {lo: 0.05, hi: 2.04, points: 100}
   phi: {step: 5*deg}
   alpha: {step: 5*deg}

@@ -6,7 +6,7 @@ model:
   v: 0.1                 # section 8.7
   u_max: 0.5
   sigma_o: 0.038         # obstacle noise, sqrt(m/s)
-  sigma_w: 0.001         # wind; relative noise sqrt(sigma_o^2 + sigma_w^2) (DESIGN.md errata 6)
+  sigma_w: 0.001         # wind; relative noise sqrt(sigma_o^2 + sigma_w^2) (docs/model.md#noises-add-in-variance)
   d: 0.1
   penalty: 1.0e4         # M (section 8.7)
   controls: [-0.5, 0.0, 0.5]

@@ -1,5 +1,5 @@
 # Chapter 8, section 8.4 (Fig. 8.2): minimum expected time to the waypoint disc r_w <= R_min
-# under Brownian wind, (8.6)-(8.7), (8.18), diagonal diffusion (DESIGN.md errata 5).
+# under Brownian wind, (8.6)-(8.7), (8.18), diagonal diffusion (docs/model.md#diagonal-diffusion).
 problem: waypoint
 model:
   model: wind

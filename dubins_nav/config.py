@@ -500,7 +500,7 @@ class ObstacleModelConfig:
 
     hazard (section 5.4): H of (5.24), M on r_o <= d, no running cost, H = 0 beyond R_max;
     safe (section 8.5): expected time to the safe configuration (8.32) with M on collision (8.31).
-    The relative noise is sqrt(sigma_o^2 + sigma_w^2) (DESIGN.md errata 6)."""
+    The relative noise is sqrt(sigma_o^2 + sigma_w^2) (docs/model.md#noises-add-in-variance)."""
 
     model: Literal["hazard", "safe"] = spec(help="collision hazard (5.24) or safe configuration (8.31)")
     v: float = spec(gt=0, help="vehicle speed")
@@ -522,7 +522,7 @@ class ObstacleModelConfig:
 
     @property
     def sigma(self) -> float:
-        """Relative noise intensity: independent noises add in variance (DESIGN.md errata 6)."""
+        """Relative noise intensity: independent noises add in variance (docs/model.md#noises-add-in-variance)."""
         return math.sqrt(self.sigma_o ** 2 + self.sigma_w ** 2)
 
 

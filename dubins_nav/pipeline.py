@@ -43,7 +43,7 @@ class MinTime:
 
     @property
     def hazard(self) -> np.ndarray:
-        """H = V - T (DESIGN.md): M times the probability of ending in the penalty set."""
+        """H = V - T (docs/model.md#time-hazard-probability): M times the probability of ending in the penalty set."""
         return self.value.V - self.time.V
 
 

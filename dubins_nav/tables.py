@@ -1,6 +1,6 @@
 """The HDF5 table format: written atomically, read lazily, validated on open.
 
-Layout (DESIGN.md, "Tables"): root attributes ``format``, ``format_version``, ``problem``,
+Layout (docs/model.md#table-format): root attributes ``format``, ``format_version``, ``problem``,
 ``config_yaml`` (the effective config), ``config_source`` (the input file's text), ``overrides``,
 ``dubins_nav_version``, ``created``; one 1-D coordinate dataset per grid axis at the root, marked as
 an HDF5 dimension scale with ``periodic``, ``units``, ``lo``, ``step`` attributes; one group per

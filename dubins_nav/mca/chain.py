@@ -1,8 +1,8 @@
 """The locally consistent Markov chain of a problem: rates per block of axes, ends, terminal sets.
 
 A problem describes its controlled diffusion by per-axis drift ``b_a(x, u)`` and diffusion variance
-rate ``s_a(x)``. When each axis's drift depends only on its own block of axes (DESIGN.md, "Product
-structure"), rates are stored per block cell and per control, never per full-grid cell:
+rate ``s_a(x)``. When each axis's drift depends only on its own block of axes (docs/model.md#product-structure),
+rates are stored per block cell and per control, never per full-grid cell:
 
     lam_a+ = max(b_a, 0)/h_a + s_a/(2 h_a^2)      lam_a- = max(-b_a, 0)/h_a + s_a/(2 h_a^2)
     Q = sum_a (lam_a+ + lam_a-),   dt = 1/Q,   p(x -> x +- h_a e_a) = lam_a+- dt

@@ -1,6 +1,6 @@
 """numba kernels: one in-place Gauss-Seidel sweep of the Bellman or the fixed-policy update.
 
-The update of a free cell x under control u (DESIGN.md, "The engine"):
+The update of a free cell x under control u (docs/model.md#the-chain):
 
     V(x) = c(x,u) dt + g sum_y p(y|x,u) V(y),        dt = 1/Q,  g = exp(-beta dt)
 

@@ -2,7 +2,7 @@
 
 The object (waypoint or obstacle) sits at the origin and the vehicle, heading +x, is placed at
 each point p = (x, y) of the plane: r = |p| and phi = atan2(-y, -x) (the bearing *to* the object
-relative to the heading, DESIGN.md errata 8), as the captions of Figs. 8.2 and 8.3 describe
+relative to the heading, docs/model.md#bearing-to-the-object), as the captions of Figs. 8.2 and 8.3 describe
 ("various UAVs pointing towards the right"). Values are read by nearest cell; points beyond
 R_max or inside R_min are left blank.
 """

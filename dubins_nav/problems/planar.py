@@ -1,14 +1,14 @@
 """Relative kinematics of a Dubins vehicle and a point (waypoint or obstacle), chapters 5 and 8.
 
-State (r, phi): distance to the point and bearing *to* it relative to the heading (DESIGN.md
-errata 8). For a vehicle at speed v turning at rate u with isotropic Brownian relative motion of
-intensity sigma (obstacle (5.4)-(5.5), wind (8.1)-(8.2), or both, errata 6), Ito's formula gives
+State (r, phi): distance to the point and bearing *to* it relative to the heading (docs/model.md#bearing-to-the-object).
+For a vehicle at speed v turning at rate u with isotropic Brownian relative motion of
+intensity sigma (obstacle (5.4)-(5.5), wind (8.1)-(8.2), or both, docs/model.md#noises-add-in-variance), Ito's formula gives
 (5.6)-(5.7), (8.6)-(8.9):
 
     b_r   = -v cos(phi) + sigma^2 / (2 r)        variance rate sigma^2
     b_phi =  v sin(phi) / r - u                  variance rate sigma^2 / r^2
 
-with independent noises on r and phi, so the diffusion is diagonal (DESIGN.md errata 5: no cross
+with independent noises on r and phi, so the diffusion is diagonal (docs/model.md#diagonal-diffusion: no cross
 terms n_r n_phi).
 """
 

@@ -3,7 +3,7 @@
 State (r, phi, alpha): distance, bearing from self to the other relative to self's heading, and the
 other's heading minus self's. With self at speed ``v_self`` turning at rate u, and the other at
 ``v_other`` with heading noise ``sigma`` (9.11)-(9.13); with roles swapped the speeds swap
-(DESIGN.md errata 1), so one model serves both roles:
+(docs/model.md#swapped-speeds), so one model serves both roles:
 
     b_r     = v_other cos(phi - alpha) - v_self cos(phi)
     b_phi   = -u + (v_self sin(phi) - v_other sin(phi - alpha)) / r
@@ -27,8 +27,8 @@ from ..mca.chain import end_modes, local_law
 @dataclass(frozen=True)
 class RelativeModel:
     """One role's model: own and other's speeds, the other's heading noise sigma (rad/sqrt(s)),
-    the turn rates (rad/s) the table was solved with, and the generator reading (DESIGN.md
-    errata 2: ``text`` doubles the variance as (6.17)/(9.17) print it)."""
+    the turn rates (rad/s) the table was solved with, and the generator reading (docs/model.md#one-half-in-the-generator:
+    ``text`` doubles the variance as (6.17)/(9.17) print it)."""
 
     v_self: float
     v_other: float

@@ -2,14 +2,14 @@
 take B's tail first.
 
 Both roles use the relative kinematics of ``relative.py``: blue's table with (own, other) speeds
-(v_B, v_R) and R's heading noise, red's with (v_R, v_B) and B's heading noise (DESIGN.md errata
-1). Target: the tail sector (7.14); collision disc (7.15) r <= r_min, worth M. The unsafe set is
+(v_B, v_R) and R's heading noise, red's with (v_R, v_B) and B's heading noise (docs/model.md#swapped-speeds).
+Target: the tail sector (7.14); collision disc (7.15) r <= r_min, worth M. The unsafe set is
 where red's expected time to blue's tail, read through the role swap (7.37), is shorter than
 blue's expected time to red's tail; it joins blue's avoidance set, and blue is solved again
 (Fig. 4.5 once, or Fig. 7.3 until no cell is added).
 
 The tables' expected times are to the end of the game under the policy (T = 0 on every terminal
-cell, DESIGN.md), so near the collision disc red's table measures the time to *collide*. For the
+cell, docs/model.md#time-hazard-probability), so near the collision disc red's table measures the time to *collide*. For the
 threat, red's time must be the time to blue's tail: a red cell whose chain reaches the tail with
 probability below ``model.reach_probability`` (P = 1 - hazard/M) never reaches it under red's
 policy, and its time is unbounded. Blue's side is blue's plain expected time (its game also ends
@@ -48,7 +48,7 @@ def sets(cfg: TailchaseConfig, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
 
 def role_model(cfg: TailchaseConfig, role: str) -> RelativeModel:
     """The chain model of ``role`` ("blue" or "red"): self controlled, the other's heading a random
-    walk; red's swaps the speeds (DESIGN.md errata 1)."""
+    walk; red's swaps the speeds (docs/model.md#swapped-speeds)."""
     m = cfg.model
     if role == "blue":
         v_self, v_other, sigma, controls = m.v_blue, m.v_red, m.sigma_red, m.controls_blue

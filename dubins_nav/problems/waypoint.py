@@ -35,7 +35,7 @@ def target(cfg: WaypointConfig, grid: Grid) -> np.ndarray:
 
 
 def chain(cfg: WaypointConfig, grid: Grid) -> Chain:
-    """The Markov chain of (8.24)-(8.27) with diagonal diffusion (DESIGN.md errata 5)."""
+    """The Markov chain of (8.24)-(8.27) with diagonal diffusion (docs/model.md#diagonal-diffusion)."""
     m = cfg.model
     controls = np.array(m.turn_rates)
     check_memory(grid, [grid.size], len(controls))

@@ -1,4 +1,4 @@
-"""Kinematics of the simulated agents (DESIGN.md, "Simulation").
+"""Kinematics of the simulated agents (docs/model.md#simulation-kinematics).
 
 World frame: x, y in the tables' length unit, heading theta in radians from the x axis. A
 controlled Dubins vehicle holds its turn rate u over a sample time and moves along the exact arc;
