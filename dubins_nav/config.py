@@ -44,8 +44,20 @@ _BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
            ast.Div: operator.truediv, ast.Pow: operator.pow}
 
 
+MAX_EXPRESSION = 200   # characters: a config number is a short formula, not a program
+# times and penalties are summed in float64 and stored in float32: a number beyond these
+# magnitudes (M = 1e300 overflows to inf) gives a table of inf or noise, so the validator refuses it
+MAX_MAGNITUDE = 1e12
+MIN_MAGNITUDE = 1e-15
+MAX_INT = 10 ** 12     # whole numbers (points, sweeps, counts) beyond this are never meant
+MAX_CONFIG_BYTES = 1 << 20
+
+
 def eval_number(text: str) -> float:
-    """Evaluate a small arithmetic expression safely (no names but pi, deg, e and a few functions)."""
+    """Evaluate a small arithmetic expression safely (no names but pi, deg, e and a few functions).
+    ValueError for anything else, including expressions over MAX_EXPRESSION characters."""
+    if len(text) > MAX_EXPRESSION:
+        raise ValueError(text)
 
     def ev(node):
         if isinstance(node, ast.Expression):
@@ -65,7 +77,10 @@ def eval_number(text: str) -> float:
             return _FUNCS[node.func.id](ev(node.args[0]))
         raise ValueError(text)
 
-    return float(ev(ast.parse(text.strip(), mode="eval")))
+    try:
+        return float(ev(ast.parse(text.strip(), mode="eval")))
+    except (RecursionError, MemoryError):  # deeply nested brackets
+        raise ValueError(text) from None
 
 
 # ---------------------------------------------------------------- checks carried in field metadata
@@ -112,13 +127,15 @@ def _convert(tp, value, key: str, source: str):
         return _convert(inner[0], value, key, source)
     if origin is Literal:
         if value not in args:
-            raise ConfigError(source, key, f"got {value!r}; expected one of {', '.join(map(repr, args))}")
+            raise ConfigError(source, key, f"got {_short(value)}; expected one of {', '.join(map(repr, args))}")
         return value
     if dataclasses.is_dataclass(tp):
         return build(tp, value, source, key)
     if origin is tuple:
         if not isinstance(value, (list, tuple)):
-            raise ConfigError(source, key, f"got {value!r}; expected a list")
+            raise ConfigError(source, key, f"got {_short(value)}; expected a list")
+        if len(value) > 10_000:
+            raise ConfigError(source, key, f"got a list of {len(value)} items; expected at most 10000")
         item = args[0]
         out = tuple(_convert(item, v, f"{key}[{i}]", source) for i, v in enumerate(value))
         if len(out) == 0:
@@ -132,27 +149,42 @@ def _convert(tp, value, key: str, source: str):
         elif isinstance(value, str):
             try:
                 v = eval_number(value)
-            except (ValueError, SyntaxError, ZeroDivisionError, OverflowError):
-                raise ConfigError(source, key, f"got {value!r}; expected a number or an expression "
-                                  "of pi, deg, sqrt, ...") from None
+            except (ValueError, TypeError, SyntaxError, ZeroDivisionError, OverflowError):
+                raise ConfigError(source, key, f"got {_short(value)}; expected a number or an expression "
+                                  f"of pi, deg, sqrt, ... (at most {MAX_EXPRESSION} characters)") from None
         else:
-            raise ConfigError(source, key, f"got {value!r}; expected a number")
+            raise ConfigError(source, key, f"got {_short(value)}; expected a number")
         if not math.isfinite(v):
-            raise ConfigError(source, key, f"got {value!r}; expected a finite number")
+            raise ConfigError(source, key, f"got {_short(value)}; expected a finite number")
+        if abs(v) > MAX_MAGNITUDE or 0 < abs(v) < MIN_MAGNITUDE:
+            raise ConfigError(source, key, f"got {_short(value)}; expected 0 or a magnitude between "
+                              f"{MIN_MAGNITUDE:g} and {MAX_MAGNITUDE:g} (beyond them float arithmetic "
+                              "loses the result)")
         return v
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(source, key, f"got {value!r}; expected a whole number")
+            raise ConfigError(source, key, f"got {_short(value)}; expected a whole number")
+        if abs(value) > MAX_INT:
+            raise ConfigError(source, key, f"got {_short(value)}; expected a whole number of at most {MAX_INT:.0e}")
         return value
     if tp is bool:
         if not isinstance(value, bool):
-            raise ConfigError(source, key, f"got {value!r}; expected true or false")
+            raise ConfigError(source, key, f"got {_short(value)}; expected true or false")
         return value
     if tp is str:
         if not isinstance(value, str):
-            raise ConfigError(source, key, f"got {value!r}; expected a string")
+            raise ConfigError(source, key, f"got {_short(value)}; expected a string")
+        if len(value) > 4096 or "\0" in value:
+            raise ConfigError(source, key, f"got {_short(value)}; expected a string of at most 4096 "
+                              "characters without NUL")
         return value
     raise TypeError(f"unsupported config type {tp!r} at {key}")
+
+
+def _short(value) -> str:
+    """``repr(value)`` cut to one readable line (error messages stay one line)."""
+    text = repr(value).replace("\n", " ")
+    return text if len(text) <= 80 else text[:60] + f"... ({len(text)} characters)"
 
 
 def build(cls, data, source: str, prefix: str = ""):
@@ -161,14 +193,15 @@ def build(cls, data, source: str, prefix: str = ""):
     if data is None:
         data = {}
     if not isinstance(data, dict):
-        raise ConfigError(source, where, f"got {data!r}; expected a mapping of keys")
+        raise ConfigError(source, where, f"got {_short(data)}; expected a mapping of keys")
     hints = typing.get_type_hints(cls)
     flds = [f for f in dataclasses.fields(cls) if f.init]
     names = [f.name for f in flds]
     dot = f"{prefix}." if prefix else ""
     for k in data:
         if k not in names:
-            raise ConfigError(source, f"{dot}{k}", f"unknown key; expected one of {', '.join(names)}")
+            raise ConfigError(source, f"{dot}{_short(k) if not isinstance(k, str) or len(k) > 80 else k}",
+                              f"unknown key; expected one of {', '.join(names)}")
     kwargs = {}
     for f in flds:
         key = f"{dot}{f.name}"
@@ -180,7 +213,7 @@ def build(cls, data, source: str, prefix: str = ""):
         value = _convert(hints[f.name], data[f.name], key, source)
         if isinstance(value, (int, float)) and not isinstance(value, bool) and not _check_bounds(
                 value, f.metadata):
-            raise ConfigError(source, key, f"got {data[f.name]!r}; expected a value {_bounds_text(f.metadata)}")
+            raise ConfigError(source, key, f"got {_short(data[f.name])}; expected a value {_bounds_text(f.metadata)}")
         kwargs[f.name] = value
     obj = cls(**kwargs)
     validate = getattr(obj, "validate", None)
@@ -208,20 +241,30 @@ def read_yaml(path: str | Path) -> dict:
     path = Path(path)
     src = str(path)
     try:
+        if path.is_file() and path.stat().st_size > MAX_CONFIG_BYTES:
+            raise ConfigError(src, "", f"{path.stat().st_size} bytes; expected a config of at most "
+                              f"{MAX_CONFIG_BYTES} bytes")
         text = path.read_text()
     except FileNotFoundError:
         raise ConfigError(src, "", "no such file") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
         raise ConfigError(src, "", f"cannot read the file ({exc.__class__.__name__})") from None
+    data = parse_yaml(text, src)
+    if not isinstance(data, dict):
+        raise ConfigError(src, "", "expected a YAML mapping (key: value lines) at the top level")
+    return data
+
+
+def parse_yaml(text: str, src: str):
+    """``yaml.safe_load(text)``; ConfigError naming ``src`` for invalid or absurdly nested YAML."""
     try:
-        data = yaml.safe_load(text)
+        return yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         raise ConfigError(src, "", f"not valid YAML{where}") from None
-    if not isinstance(data, dict):
-        raise ConfigError(src, "", "expected a YAML mapping (key: value lines) at the top level")
-    return data
+    except (RecursionError, MemoryError):
+        raise ConfigError(src, "", "YAML nested too deeply") from None
 
 
 def apply_overrides(data: dict, sets: list[str]) -> dict:
@@ -241,6 +284,8 @@ def apply_overrides(data: dict, sets: list[str]) -> dict:
             value = yaml.safe_load(text) if text.strip() else ""
         except yaml.YAMLError:
             value = text
+        except (RecursionError, MemoryError):
+            raise ConfigError("--set", key, "value nested too deeply") from None
         node = data
         for i, p in enumerate(parts[:-1]):
             nxt = node.get(p)
@@ -566,10 +611,10 @@ def load_as(path: str | Path, sets: list[str] | None, kind: str, registry: dict[
     found = data.get(kind)
     if name is not None and found is None:
         data[kind] = found = name
-    if found not in registry:
-        raise ConfigError(src, kind, f"got {found!r}; expected one of {', '.join(registry)}")
+    if not isinstance(found, str) or found not in registry:
+        raise ConfigError(src, kind, f"got {_short(found)}; expected one of {', '.join(registry)}")
     if name is not None and found != name:
-        raise ConfigError(src, kind, f"got {found!r}; this command {'solves' if kind == 'problem' else 'runs'} {name!r}")
+        raise ConfigError(src, kind, f"got {_short(found)}; this command {'solves' if kind == 'problem' else 'runs'} {name!r}")
     set_keys = {s.split("=", 1)[0].strip() for s in sets or []}
     try:
         cfg = build(registry[found], data, src)

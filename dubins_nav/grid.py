@@ -89,7 +89,7 @@ class Grid:
 
     @property
     def size(self) -> int:
-        return int(np.prod(self.shape, dtype=np.int64))
+        return math.prod(self.shape)  # a Python int: no int64 wrap-around for absurd grids
 
     @property
     def names(self) -> tuple[str, ...]:

@@ -55,8 +55,11 @@ def write(path: str | Path, data: TableData, config_yaml: str, config_source: st
     """Write ``data`` to ``path`` atomically (temporary name in the same folder, then rename)."""
     import h5py
 
+    from .atomic import clean_stale, tmp_path, write_failure
+
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    clean_stale(path)
+    tmp = tmp_path(path)
     try:
         with h5py.File(tmp, "w") as f:
             f.attrs.update({"format": FORMAT, "format_version": FORMAT_VERSION, "problem": data.problem,
@@ -88,10 +91,25 @@ def write(path: str | Path, data: TableData, config_yaml: str, config_source: st
                     if stats:
                         ds.attrs.update({f"solver_{k}": _attr(v) for k, v in stats.items()})
         os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise write_failure(path, exc) from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
     return path
+
+
+def is_table(path: str | Path) -> bool:
+    """True when ``path`` is an HDF5 file that dubins-nav wrote (its ``format`` attribute):
+    the only existing file ``solve -o`` replaces without --force."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            return _plain(f.attrs.get("format")) == FORMAT
+    except Exception:  # anything unreadable is not ours
+        return False
 
 
 class Table:
@@ -103,45 +121,90 @@ class Table:
         self.path = Path(path)
         if not self.path.exists():
             raise TableError(f"{self.path}: no such table file")
+        if not self.path.is_file():
+            raise TableError(f"{self.path}: not a file; expected a table (.h5)")
         try:
             f = h5py.File(self.path, "r")
         except OSError:
             raise TableError(f"{self.path}: not an HDF5 file (or damaged)") from None
-        with f:
-            fmt = f.attrs.get("format")
-            if fmt != FORMAT:
-                raise TableError(f"{self.path}: not a dubins-nav table (format attribute {fmt!r})")
-            ver = int(f.attrs.get("format_version", -1))
-            if ver != FORMAT_VERSION:
-                raise TableError(f"{self.path}: table format version {ver}, but this dubins-nav "
-                                 f"({__version__}) reads version {FORMAT_VERSION}; solve it again")
-            self.attrs = {k: _plain(v) for k, v in f.attrs.items()}
-            self.problem = str(self.attrs["problem"])
-            if problem is not None and self.problem != problem:
-                raise TableError(f"{self.path}: a {self.problem!r} table, expected {problem!r}")
-            axes = []
-            for ds in _root_scales(f):
-                a = ds.attrs
-                axes.append(Axis(ds.name.strip("/"), float(a["lo"]), float(a["step"]), ds.shape[0],
-                                 bool(a["periodic"]), str(a["units"])))
-            self.grid = Grid(tuple(axes))
-            self.datasets: dict[str, list[str]] = {}
-            self.solver: dict[str, dict[str, dict]] = {}
-            self.group_attrs: dict[str, dict] = {}
-            for gname, grp in [("/", f)] + [(k, v) for k, v in f.items() if isinstance(v, h5py.Group)]:
-                names = [k for k, v in grp.items() if isinstance(v, h5py.Dataset) and v.ndim == len(axes)]
-                if not names:
-                    continue
-                for n in names:
-                    if grp[n].shape != self.grid.shape:
-                        raise TableError(f"{self.path}: {gname}/{n} has shape {grp[n].shape}, "
-                                         f"but the axes give {self.grid.shape}")
-                self.datasets[gname] = names
-                if gname != "/":  # the root's attributes are self.attrs
-                    self.group_attrs[gname] = {k: _plain(v) for k, v in grp.attrs.items()}
-                self.solver[gname] = {n: {k[7:]: _plain(v) for k, v in grp[n].attrs.items()
-                                          if k.startswith("solver_")} for n in names}
+        try:
+            with f:
+                self._read(f, problem)
+        except TableError:
+            raise
+        except Exception as exc:  # a damaged file: h5py, numpy and attribute errors of any kind
+            raise TableError(f"{self.path}: damaged table ({_reason(exc)}); solve it again") from None
+        self._check_consistent()
         self._cache: dict[tuple[str, str], np.ndarray] = {}
+
+    def _read(self, f, problem: str | None) -> None:
+        import h5py
+
+        fmt = _plain(f.attrs.get("format"))
+        if fmt != FORMAT:
+            raise TableError(f"{self.path}: not a dubins-nav table (format attribute {fmt!r})")
+        ver = int(f.attrs.get("format_version", -1))
+        if ver != FORMAT_VERSION:
+            raise TableError(f"{self.path}: table format version {ver}, but this dubins-nav "
+                             f"({__version__}) reads version {FORMAT_VERSION}; solve it again")
+        self.attrs = {k: _plain(v) for k, v in f.attrs.items()}
+        for k in ("problem", "config_yaml"):
+            if not isinstance(self.attrs.get(k), str):
+                raise TableError(f"{self.path}: damaged table (attribute {k!r} missing or not a "
+                                 "string); solve it again")
+        self.problem = self.attrs["problem"]
+        if problem is not None and self.problem != problem:
+            raise TableError(f"{self.path}: a {self.problem!r} table, expected {problem!r}")
+        axes = []
+        for ds in _root_scales(f):
+            a = ds.attrs
+            axes.append(Axis(ds.name.strip("/"), float(a["lo"]), float(a["step"]), ds.shape[0],
+                             bool(a["periodic"]), str(a["units"])))
+        self.grid = Grid(tuple(axes))
+        self.datasets: dict[str, list[str]] = {}
+        self.solver: dict[str, dict[str, dict]] = {}
+        self.group_attrs: dict[str, dict] = {}
+        for gname, grp in [("/", f)] + [(k, v) for k, v in f.items() if isinstance(v, h5py.Group)]:
+            names = [k for k, v in grp.items() if isinstance(v, h5py.Dataset) and v.ndim == len(axes)]
+            if not names:
+                continue
+            for n in names:
+                if grp[n].shape != self.grid.shape:
+                    raise TableError(f"{self.path}: {gname}/{n} has shape {grp[n].shape}, "
+                                     f"but the axes give {self.grid.shape}")
+            self.datasets[gname] = names
+            if gname != "/":  # the root's attributes are self.attrs
+                self.group_attrs[gname] = {k: _plain(v) for k, v in grp.attrs.items()}
+            self.solver[gname] = {n: {k[7:]: _plain(v) for k, v in grp[n].attrs.items()
+                                      if k.startswith("solver_")} for n in names}
+        if not self.datasets:
+            raise TableError(f"{self.path}: damaged table (no datasets over the grid); solve it again")
+
+    def _check_consistent(self) -> None:
+        """The stored config must be a valid config of the table's problem whose grid is the
+        table's grid (axes, points, spacing): a table is checked on every load."""
+        import yaml
+
+        from . import config
+        from .problems import PROBLEMS, get
+
+        if self.problem not in PROBLEMS or self.problem not in config.CONFIGS:
+            raise TableError(f"{self.path}: a {self.problem!r} table, which this dubins-nav "
+                             f"({__version__}) does not know (it knows {', '.join(PROBLEMS)})")
+        src = f"{self.path} (stored config)"
+        try:
+            data = yaml.safe_load(self.attrs["config_yaml"])
+            cfg = config.build(config.CONFIGS[self.problem], data, src)
+        except config.ConfigError as exc:
+            raise TableError(f"{exc} (a damaged table; solve it again)") from None
+        except Exception as exc:  # YAML errors, recursion: a scrambled attribute
+            raise TableError(f"{src}: damaged table ({_reason(exc)}); solve it again") from None
+        expected = get(self.problem).grid(cfg)
+        if not _same_grid(expected, self.grid):
+            raise TableError(f"{self.path}: damaged table: its stored config gives the grid "
+                             f"{_grid_text(expected)}, but its arrays have {_grid_text(self.grid)}; "
+                             "solve it again")
+        self.config = cfg
 
     def array(self, name: str, group: str = "/") -> np.ndarray:
         """Dataset ``name`` of ``group`` as a float32 array of the grid's shape."""
@@ -152,15 +215,43 @@ class Table:
             if name not in self.datasets.get(group, []):
                 raise TableError(f"{self.path}: no dataset {name!r} in group {group!r} "
                                  f"(has {', '.join(self.datasets.get(group, [])) or 'nothing'})")
-            with h5py.File(self.path, "r") as f:
-                self._cache[key] = (f if group == "/" else f[group])[name][...]
+            try:
+                with h5py.File(self.path, "r") as f:
+                    arr = (f if group == "/" else f[group])[name][...]
+            except Exception as exc:
+                raise TableError(f"{self.path}: damaged table ({group}/{name}: {_reason(exc)}); "
+                                 "solve it again") from None
+            if arr.dtype.kind not in "fiub":
+                raise TableError(f"{self.path}: damaged table ({group}/{name} has dtype {arr.dtype}, "
+                                 "expected numbers)")
+            if arr.dtype.kind == "f" and np.isnan(arr).any():
+                # no solver writes NaN (an unreached cell is inf): the file was damaged
+                raise TableError(f"{self.path}: damaged table ({group}/{name} has "
+                                 f"{int(np.isnan(arr).sum())} NaN cells); solve it again")
+            self._cache[key] = arr
         return self._cache[key]
 
-    def check_config(self, config_yaml: str) -> None:
-        """Refuse a table solved from another effective config."""
-        if self.attrs.get("config_yaml") != config_yaml:
-            raise TableError(f"{self.path}: solved from a different config; solve it again "
-                             "(`dubins-nav tables info` shows the one it was solved from)")
+    def check_all(self) -> None:
+        """Read every dataset (``array``'s checks): TableError for the first damaged one."""
+        for g, names in self.datasets.items():
+            for n in names:
+                self.array(n, g)
+
+
+def _reason(exc: BaseException) -> str:
+    text = str(exc).splitlines()[0][:160] if str(exc) else ""
+    return f"{exc.__class__.__name__}: {text}" if text else exc.__class__.__name__
+
+
+def _same_grid(a: Grid, b: Grid) -> bool:
+    if a.shape != b.shape or a.names != b.names:
+        return False
+    return all(x.periodic == y.periodic and np.isclose(x.lo, y.lo, rtol=1e-9, atol=1e-12)
+               and np.isclose(x.step, y.step, rtol=1e-6, atol=1e-12) for x, y in zip(a.axes, b.axes))
+
+
+def _grid_text(g: Grid) -> str:
+    return " x ".join(f"{ax.name} {ax.n}" for ax in g.axes)
 
 
 def _root_scales(f):

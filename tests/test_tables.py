@@ -4,9 +4,21 @@ import h5py
 import numpy as np
 import pytest
 
+from conftest import ROOT
 from dubins_nav import tables
+from dubins_nav.atomic import OutputError
 from dubins_nav.grid import Axis, Grid
 from dubins_nav.tables import Table, TableData, TableError
+
+# the stored config must give the table's grid (checked on every load): 7 x 8 x 8
+CONFIG_SETS = ["grid.r.points=7", "grid.phi.points=8", "grid.phi.step=null", "grid.alpha.points=8",
+               "grid.alpha.step=null", "model.tail.r_max=0.3"]
+
+
+def _yaml(tag: str = "") -> str:
+    from dubins_nav import config
+
+    return config.load(ROOT / "configs/demo/inspection.yaml", CONFIG_SETS)[1] + (f"# {tag}\n" if tag else "")
 
 
 def _data():
@@ -21,7 +33,7 @@ def _data():
 
 def test_round_trip_keeps_axes_arrays_and_solver_stats(tmp_path):
     data = _data()
-    path = tables.write(tmp_path / "t.h5", data, "problem: inspection\n", overrides=["a=1"])
+    path = tables.write(tmp_path / "t.h5", data, _yaml(), overrides=["a=1"])
     t = Table(path, problem="inspection")
     assert t.grid == data.grid
     for name, arr in data.groups["/"].items():
@@ -29,7 +41,7 @@ def test_round_trip_keeps_axes_arrays_and_solver_stats(tmp_path):
         assert got.dtype in (np.float32, np.int8) and got.shape == data.grid.shape
         assert np.max(np.abs(got - arr.astype(np.float32))) == 0.0
     assert t.solver["/"]["value"]["sweeps"] == 12 and t.solver["/"]["value"]["converged"] == 1
-    assert t.attrs["config_yaml"] == "problem: inspection\n" and t.attrs["overrides"] == "a=1"
+    assert t.attrs["config_yaml"] == _yaml() and t.attrs["overrides"] == "a=1"
     assert abs(t.attrs["min_nonzero_time"] - 0.37) < 1e-12
     with h5py.File(path) as f:  # plain h5py sees dimension scales with their attributes
         assert f["value"].dims[1][0].name == "/phi" and f["phi"].attrs["periodic"] == 1
@@ -47,23 +59,23 @@ def test_crash_during_write_leaves_no_file(tmp_path, monkeypatch):
         return original(self, name, *args, **kwargs)
 
     monkeypatch.setattr(h5py.Group, "create_dataset", failing)
-    with pytest.raises(OSError, match="simulated"):
-        tables.write(tmp_path / "t.h5", data, "x")
+    with pytest.raises(OutputError, match="t.h5: cannot write"):
+        tables.write(tmp_path / "t.h5", data, _yaml())
     assert list(tmp_path.iterdir()) == []
 
 
 def test_failed_rewrite_keeps_the_previous_table(tmp_path, monkeypatch):
-    path = tables.write(tmp_path / "t.h5", _data(), "first")
+    path = tables.write(tmp_path / "t.h5", _data(), _yaml("first"))
     monkeypatch.setattr(h5py.Group, "create_dataset", lambda *a, **k: (_ for _ in ()).throw(OSError("boom")))
-    with pytest.raises(OSError):
-        tables.write(path, _data(), "second")
+    with pytest.raises(OutputError):
+        tables.write(path, _data(), _yaml("second"))
     monkeypatch.undo()
-    assert Table(path).attrs["config_yaml"] == "first"
+    assert Table(path).attrs["config_yaml"] == _yaml("first")
     assert [p.name for p in tmp_path.iterdir()] == ["t.h5"]
 
 
 def test_wrong_format_version_is_refused_with_a_clear_message(tmp_path):
-    path = tables.write(tmp_path / "t.h5", _data(), "x")
+    path = tables.write(tmp_path / "t.h5", _data(), _yaml())
     with h5py.File(path, "a") as f:
         f.attrs["format_version"] = 99
     with pytest.raises(TableError, match="format version 99.*reads version 1"):
@@ -80,17 +92,21 @@ def test_other_files_are_refused(tmp_path):
         Table(tmp_path / "b.h5")
     with pytest.raises(TableError, match="no such table"):
         Table(tmp_path / "missing.h5")
-    path = tables.write(tmp_path / "t.h5", _data(), "x")
+    path = tables.write(tmp_path / "t.h5", _data(), _yaml())
     with pytest.raises(TableError, match="expected 'tailchase'"):
         Table(path, problem="tailchase")
-    with pytest.raises(TableError, match="different config"):
-        Table(path).check_config("y")
+
+
+def test_a_table_whose_stored_config_disagrees_with_its_arrays_is_refused(tmp_path):
+    path = tables.write(tmp_path / "t.h5", _data(), _yaml().replace("points: 7", "points: 9"))
+    with pytest.raises(TableError, match="stored config gives the grid r 9 x phi 8 x alpha 8, but its arrays have r 7"):
+        Table(path)
 
 
 def test_xarray_opens_the_table_with_coordinates(tmp_path):
     xr = pytest.importorskip("xarray")
     pytest.importorskip("h5netcdf")
-    path = tables.write(tmp_path / "t.h5", _data(), "x")
+    path = tables.write(tmp_path / "t.h5", _data(), _yaml())
     ds = xr.open_dataset(path, engine="h5netcdf")
     assert ds["value"].dims == ("r", "phi", "alpha")
     assert np.allclose(ds["r"].values, _data().grid.axes[0].coords())

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from .common import Fail, check_writable, fail_on_known
+from .common import Fail, ForceOpt, fail_on_known, guard_file
 
 FoldersArg = Annotated[list[Path], typer.Argument(help="Study folders written by `dubins-nav simulate obstacles "
                                                    "CONFIG --runs N` with random placement and the reference "
@@ -17,21 +17,28 @@ CsvOpt = Annotated[Path, typer.Option("--csv", help="CSV to write (one row per N
 
 
 def collisions(folders: FoldersArg, output: PngOpt = Path("figures/fig-8.5.png"),
-               csv: CsvOpt = Path("results/ch8_collisions.csv")) -> None:
+               csv: CsvOpt = Path("results/ch8_collisions.csv"), force: ForceOpt = False) -> None:
     """Fig. 8.5: collision probability of the composed control and of the no-control reference
     (95% Wilson intervals) per obstacle count, with (8.44), the timeouts and the per-interval
     no-control rate, as a table and a bar chart."""
-    from ..plots.obstacles import collision_study
+    from ..plots.obstacles import COLLISION_COLUMNS, collision_study
+    from ..plots.output import batch, csv_has_columns, is_figure
 
     for f in folders:
         if not (f / "summary.csv").is_file() or not (f / "run.json").is_file():
             raise Fail(f"{f}: no summary.csv and run.json; run `dubins-nav simulate obstacles CONFIG --runs N -o {f}` first")
-    check_writable(output)
-    check_writable(csv)
+    inputs = [p for f in folders for p in (f, f / "summary.csv", f / "run.json")]
+    guard_file(output, ours=is_figure, what="figure", inputs=inputs, force=force, suffix=".png")
+    guard_file(csv, ours=lambda p: csv_has_columns(p, COLLISION_COLUMNS), what="collision table (CSV)",
+               inputs=inputs + [output], force=force, suffix=".csv")
     try:
-        png, out = collision_study(folders, output, csv)
+        with batch():
+            png, out = collision_study(folders, output, csv)
     except ValueError as exc:
         raise Fail(str(exc)) from None
+    except (KeyError, IndexError, TypeError) as exc:  # a summary.csv or run.json edited by hand
+        raise Fail(f"{', '.join(map(str, folders))}: a damaged study folder ({exc.__class__.__name__}: "
+                   f"{exc}); run the study again") from None
     typer.echo(f"wrote {png} and {out}")
 
 

@@ -14,7 +14,7 @@ from typing import Annotated, Optional
 import typer
 
 from .. import __version__
-from .common import Fail, check_writable as _check_writable, fail_on_known as _fail_on_known
+from .common import Fail, ForceOpt, fail_on_known as _fail_on_known, guard_file as _guard_file
 from .simulate import simulate_app
 
 app = typer.Typer(no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False,
@@ -61,18 +61,34 @@ ThreadsOpt = Annotated[Optional[int], typer.Option("--threads", help="Threads fo
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bars and no summary.")]
 
 
+def _table_output(out: Path, inputs, force: bool) -> Path:
+    from ..tables import is_table
+
+    return _guard_file(out, ours=is_table, what="table", inputs=inputs, force=force)
+
+
+def _figure_outputs(out: Path, table: Path, force: bool) -> None:
+    """The figure's PNG and the CSV beside it, by the output rule; the table is the input."""
+    from ..plots.output import is_figure, is_figure_csv
+
+    _guard_file(out, ours=is_figure, what="figure", inputs=[table], force=force, suffix=".png")
+    _guard_file(out.with_suffix(".csv"), ours=is_figure_csv, what="figure's CSV", inputs=[table], force=force)
+
+
 def _solve(problem: str, config: Path, output: Optional[Path], sets: Optional[list[str]],
-           threads: Optional[int], quiet: bool) -> None:
+           threads: Optional[int], quiet: bool, force: bool = False) -> None:
     from .. import config as cfgmod
 
     cfg, effective = cfgmod.load(config, sets or [], problem=problem)
     out = output or Path("tables") / f"{config.stem}.h5"
-    _check_writable(out)
+    _table_output(out, [config], force)
     _set_threads(threads)
 
     from .. import tables
-    from ..problems import get
+    from ..problems import check_memory, get
     from ..progress import SweepProgress
+
+    check_memory(problem, cfg)  # before anything grid-sized exists
 
     progress = SweepProgress(quiet=quiet)
     try:
@@ -80,7 +96,8 @@ def _solve(problem: str, config: Path, output: Optional[Path], sets: Optional[li
     finally:
         progress.close()
     out.parent.mkdir(parents=True, exist_ok=True)
-    tables.write(out, data, effective, config_source=config.read_text(), overrides=list(sets or []))
+    tables.write(out, data, effective, config_source=config.read_text(errors="replace"),
+                 overrides=list(sets or []))
     if not quiet:
         from .report import print_info
 
@@ -94,51 +111,55 @@ def _solve(problem: str, config: Path, output: Optional[Path], sets: Optional[li
 @solve_app.command("inspection")
 @_fail_on_known
 def solve_inspection(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
-                     quiet: QuietOpt = False) -> None:
+                     quiet: QuietOpt = False, force: ForceOpt = False) -> None:
     """Chapter 6/9 inspection: blue enters a red's tail sector in minimum expected time, avoiding
     the penalty set. Writes value, control, time, hazard (and the target/penalty masks)."""
-    _solve("inspection", config, output, set_, threads, quiet)
+    _solve("inspection", config, output, set_, threads, quiet, force)
 
 
 @solve_app.command("tailchase")
 @_fail_on_known
 def solve_tailchase(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
-                    quiet: QuietOpt = False) -> None:
+                    quiet: QuietOpt = False, force: ForceOpt = False) -> None:
     """Chapters 4/7 tail chase: groups `blue` (value, control, time, hazard, avoid) and `red`
     (value, control, time), with blue avoiding configurations from which red reaches its tail
     first (model.avoidance: none | once | iterate)."""
-    _solve("tailchase", config, output, set_, threads, quiet)
+    _solve("tailchase", config, output, set_, threads, quiet, force)
 
 
 @solve_app.command("waypoint")
 @_fail_on_known
 def solve_waypoint(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
-                   quiet: QuietOpt = False) -> None:
+                   quiet: QuietOpt = False, force: ForceOpt = False) -> None:
     """Chapters 5/8 waypoint: time to the disc r_w <= R_min. model.model = deterministic: the
     analytic feedback (5.15) simulated from every cell; wind: the stochastic problem (8.18).
     Writes value, control, time (and the target mask)."""
-    _solve("waypoint", config, output, set_, threads, quiet)
+    _solve("waypoint", config, output, set_, threads, quiet, force)
 
 
 @solve_app.command("obstacle")
 @_fail_on_known
 def solve_obstacle(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
-                   quiet: QuietOpt = False) -> None:
+                   quiet: QuietOpt = False, force: ForceOpt = False) -> None:
     """Chapters 5/8 obstacle: model.model = hazard: H of (5.24), absorbing at R_max; safe: time to
     the safe configuration (8.32) with M on collision. Writes value, control, time, hazard,
     probability (= hazard / M) and the masks."""
-    _solve("obstacle", config, output, set_, threads, quiet)
+    _solve("obstacle", config, output, set_, threads, quiet, force)
 
 
 @tables_app.command("info")
 @_fail_on_known
 def tables_info(file: Annotated[Path, typer.Argument(help="Table file (.h5).", show_default=False)],
                 config: Annotated[bool, typer.Option("--config/--no-config", help="Show the effective config.")] = True) -> None:
-    """Axes, datasets with their ranges, solver statistics and the config a table was solved from."""
+    """Axes, datasets with their ranges, solver statistics and the config a table was solved from.
+    A damaged table (unreadable datasets, NaN cells, a stored config that disagrees with the
+    arrays) is reported as one error line with exit code 2."""
     from ..tables import Table
     from .report import print_info
 
-    print_info(Table(file), show_config=config)
+    t = Table(file)
+    t.check_all()
+    print_info(t, show_config=config)
 
 
 @figures_app.command("time-map")
@@ -146,15 +167,19 @@ def tables_info(file: Annotated[Path, typer.Argument(help="Table file (.h5).", s
 def figures_time_map(file: Annotated[Path, typer.Argument(help="Table file of a relative (r, phi, alpha) problem.", show_default=False)],
                      output: Annotated[Optional[Path], typer.Option("-o", "--output", help="PNG to write \\[default: figures/<table name>-time.png].")] = None,
                      dataset: Annotated[str, typer.Option(help="Dataset to map.")] = "time",
-                     group: Annotated[str, typer.Option(help="Group of the dataset.")] = "/") -> None:
+                     group: Annotated[str, typer.Option(help="Group of the dataset.")] = "/",
+                     force: ForceOpt = False) -> None:
     """Map of a relative table's minimum over the controlled vehicle's heading, in the other
     vehicle's frame (at the centre, pointing right), like Fig. 4.2; writes the CSV behind it too."""
     from ..plots.maps import relative_min_map
     from ..tables import Table
 
+    from ..plots.output import batch
+
     out = output or Path("figures") / f"{file.stem}-{dataset}.png"
-    _check_writable(out)
-    png, csv = relative_min_map(Table(file), out, dataset=dataset, group=group)
+    _figure_outputs(out, file, force)
+    with batch():
+        png, csv = relative_min_map(Table(file), out, dataset=dataset, group=group)
     typer.echo(f"wrote {png} and {csv}")
 
 
@@ -162,15 +187,19 @@ def figures_time_map(file: Annotated[Path, typer.Argument(help="Table file of a 
 @_fail_on_known
 def figures_avoid_map(file: Annotated[Path, typer.Argument(help="Tail-chase table file.", show_default=False)],
                       output: Annotated[Optional[Path], typer.Option("-o", "--output", help="PNG to write \\[default: figures/<table name>-avoid.png].")] = None,
-                      group: Annotated[str, typer.Option(help="Group holding the `avoid` mask.")] = "blue") -> None:
+                      group: Annotated[str, typer.Option(help="Group holding the `avoid` mask.")] = "blue",
+                      force: ForceOpt = False) -> None:
     """Fig. 7.5: blue's avoidance set projected on the plane of red's frame, with red's tail
     sector and collision disc; writes the CSV behind it too."""
     from ..plots.maps import avoid_map
     from ..tables import Table
 
+    from ..plots.output import batch
+
     out = output or Path("figures") / f"{file.stem}-avoid.png"
-    _check_writable(out)
-    png, csv = avoid_map(Table(file, problem="tailchase"), out, group=group)
+    _figure_outputs(out, file, force)
+    with batch():
+        png, csv = avoid_map(Table(file, problem="tailchase"), out, group=group)
     typer.echo(f"wrote {png} and {csv}")
 
 
@@ -180,32 +209,40 @@ def figures_planar_map(file: Annotated[Path, typer.Argument(help="Table file of 
                        output: Annotated[Optional[Path], typer.Option("-o", "--output", help="PNG to write \\[default: figures/<table name>-<dataset>.png].")] = None,
                        dataset: Annotated[str, typer.Option(help="Dataset to map.")] = "value",
                        title: Annotated[Optional[str], typer.Option(help="Plot title.")] = None,
-                       log: Annotated[bool, typer.Option("--log", help="Log colour scale (hazards).")] = False) -> None:
+                       log: Annotated[bool, typer.Option("--log", help="Log colour scale (hazards).")] = False,
+                       force: ForceOpt = False) -> None:
     """Figs. 5.3, 5.4, 8.2, 8.3: a waypoint/obstacle table projected onto the plane, the object at
     the origin and the vehicle heading right at each point; writes the CSV behind it too."""
     from ..plots.planar import planar_map
     from ..tables import Table
 
+    from ..plots.output import batch
+
     out = output or Path("figures") / f"{file.stem}-{dataset}.png"
-    _check_writable(out)
+    _figure_outputs(out, file, force)
     t = Table(file)
     if t.problem not in ("waypoint", "obstacle"):
         raise Fail(f"{file}: a {t.problem} table; planar-map needs a waypoint or obstacle table")
-    png, csv = planar_map(t, out, dataset=dataset, title=title, log=log)
+    with batch():
+        png, csv = planar_map(t, out, dataset=dataset, title=title, log=log)
     typer.echo(f"wrote {png} and {csv}")
 
 
 @figures_app.command("control-regions")
 @_fail_on_known
 def figures_control_regions(file: Annotated[Path, typer.Argument(help="Deterministic waypoint table file.", show_default=False)],
-                            output: Annotated[Optional[Path], typer.Option("-o", "--output", help="PNG to write \\[default: figures/<table name>-control.png].")] = None) -> None:
+                            output: Annotated[Optional[Path], typer.Option("-o", "--output", help="PNG to write \\[default: figures/<table name>-control.png].")] = None,
+                            force: ForceOpt = False) -> None:
     """Fig. 5.2: the control regions of (5.15) and their switching curves, projected onto the plane."""
     from ..plots.planar import control_regions
     from ..tables import Table
 
+    from ..plots.output import batch
+
     out = output or Path("figures") / f"{file.stem}-control.png"
-    _check_writable(out)
-    png, csv = control_regions(Table(file, problem="waypoint"), out)
+    _figure_outputs(out, file, force)
+    with batch():
+        png, csv = control_regions(Table(file, problem="waypoint"), out)
     typer.echo(f"wrote {png} and {csv}")
 
 
@@ -214,10 +251,44 @@ from .collisions import register as _register_collisions  # noqa: E402  (Fig. 8.
 _register_collisions(figures_app)
 
 
+def run(argv: list[str] | None = None) -> int:
+    """Run the command line on ``argv`` (default: sys.argv[1:]) and return the exit code. Usage
+    errors (a bad option value, a missing argument) print one ``error:`` line like every other
+    error, with exit code 2."""
+    try:  # typer >= 0.20 carries its own copy of click
+        from typer._click import exceptions as cx
+    except ImportError:  # pragma: no cover
+        from click import exceptions as cx
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    threads = os.environ.get("NUMBA_NUM_THREADS")
+    if threads is not None and not (threads.strip().isdigit() and 1 <= int(threads) <= 4096):
+        typer.echo(f"error: NUMBA_NUM_THREADS: got {threads!r}; expected a whole number from 1 to 4096 "
+                   "(or unset it)", err=True)
+        return 2
+    try:
+        rv = app(args=argv, prog_name="dubins-nav", standalone_mode=False)
+    except cx.NoArgsIsHelpError as exc:
+        typer.echo(exc.ctx.get_help() if exc.ctx else "", err=False)
+        return 0
+    except cx.UsageError as exc:
+        where = f"{exc.ctx.command_path}: " if exc.ctx else ""
+        hint = f" (see {exc.ctx.command_path} --help)" if exc.ctx else ""
+        typer.echo("error: " + " ".join(f"{where}{exc.format_message()}{hint}".split()), err=True)
+        return 2
+    except typer.Abort:
+        typer.echo("interrupted; nothing was written", err=True)
+        return 130
+    except cx.ClickException as exc:
+        typer.echo("error: " + " ".join(exc.format_message().split()), err=True)
+        return 2
+    return rv if isinstance(rv, int) else 0
+
+
 def main() -> None:
     """Console-script entry point."""
-    app(prog_name="dubins-nav")
+    sys.exit(run())
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    main()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 from typing import Annotated, Optional
@@ -13,19 +14,29 @@ simulate_app = typer.Typer(no_args_is_help=True, help="Run scenarios on solved t
 
 ConfigArg = Annotated[Path, typer.Argument(help="Scenario config (YAML). See configs/README.md.", show_default=False)]
 OutOpt = Annotated[Optional[Path], typer.Option("-o", "--output", help="Output folder \\[default: results/<config name>].")]
-SeedOpt = Annotated[int, typer.Option("--seed", help="Master seed: the same seed gives the same runs.")]
+MAX_RUNS = 1_000_000  # rows are held in memory and written as one CSV: a study, not a data lake
+MAX_SEED = 2 ** 63 - 1
+SeedOpt = Annotated[int, typer.Option("--seed", min=0, max=MAX_SEED, help="Master seed (0 to 2**63 - 1): "
+                                      "the same seed gives the same runs.")]
 SetOpt = Annotated[Optional[list[str]], typer.Option("--set", metavar="KEY=VALUE",
                                                      help="Override a dotted config key, e.g. timing.max_time=100 (repeatable).")]
-RunsOpt = Annotated[int, typer.Option("--runs", min=1, help="Number of runs; above 1 writes a summary row per run and statistics.")]
-WorkersOpt = Annotated[Optional[int], typer.Option("--workers", min=1, help="Local worker processes \\[default: all cores].")]
+RunsOpt = Annotated[int, typer.Option("--runs", min=1, max=MAX_RUNS, help=f"Number of runs (1 to {MAX_RUNS:,}); above 1 "
+                                      "writes a summary row per run and statistics.")]
+WorkersOpt = Annotated[Optional[int], typer.Option("--workers", min=1, help="Local worker processes, at most the "
+                                                   "number of cores \\[default: all cores].")]
 SchedOpt = Annotated[Optional[str], typer.Option("--scheduler", help="Dask scheduler address (tcp://host:8786), or 'local' for an in-process cluster; needs the dask extra.")]
-ReplayOpt = Annotated[Optional[int], typer.Option("--replay", min=0, metavar="K", help="Record run K of the "
-                                                  "Monte Carlo with this --seed (its series and plots), e.g. one found in a summary.csv.")]
+ReplayOpt = Annotated[Optional[int], typer.Option("--replay", min=0, max=MAX_RUNS - 1, metavar="K", help="Record run K "
+                                                  f"(0 to {MAX_RUNS - 1:,}) of the Monte Carlo with this --seed (its series "
+                                                  "and plots), e.g. one found in a summary.csv.")]
+ForceOpt = Annotated[bool, typer.Option("--force", help="Write into an existing folder that dubins-nav did not "
+                                        "write (new files added, nothing removed); a folder of an older run is "
+                                        "always replaced whole.")]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar and no table.")]
 
 
 def simulate(name: str, config: Path, output: Optional[Path], seed: int, sets: Optional[list[str]], runs: int,
-             workers: Optional[int], scheduler: Optional[str], quiet: bool, replay: Optional[int] = None) -> None:
+             workers: Optional[int], scheduler: Optional[str], quiet: bool, replay: Optional[int] = None,
+             force: bool = False) -> None:
     """Load and check the scenario, run it once or ``runs`` times, and write the outputs."""
     import numpy as np
 
@@ -33,22 +44,26 @@ def simulate(name: str, config: Path, output: Optional[Path], seed: int, sets: O
     from .. import sim
     from ..sim import montecarlo, output as out_mod, stats
     from ..tables import TableError
-    from .common import Fail, check_dir
+    from .common import Fail, guard_folder
 
     module = sim.get(name)
     cfg, effective = cfgmod.load_as(config, sets or [], "scenario", sim.registry(), name)
     outdir = output or Path("results") / config.stem
-    check_dir(outdir)
+    cores = os.cpu_count() or 1
+    if workers is not None and workers > cores:
+        raise Fail(f"--workers {workers}: expected 1 to {cores} (the number of cores here)")
+    whole = guard_folder(outdir, ours=out_mod.is_run_folder, what="simulate output folder",
+                         inputs=[config, *input_files(cfg)], force=force)
     try:
         module.prepare(cfg)
     except TableError as exc:  # name the config that points at the table
         raise Fail(f"{config}: {exc}") from None
     meta = {"scenario": name, "config": str(config), "overrides": list(sets or []), "seed": seed,
             "runs": runs, "config_yaml": effective}
-    with out_mod.staged(outdir) as tmp:
+    with out_mod.staged(outdir, whole) as tmp:
         if runs == 1 or replay is not None:
             k = replay or 0
-            result = module.run(cfg, montecarlo.run_seeds(seed, k + 1)[k], record=True)
+            result = module.run(cfg, montecarlo.run_seed(seed, k), record=True)
             out_mod.write_rows(tmp / "series.csv", result.series.rows)
             out_mod.write_rows(tmp / "summary.csv", [{"run": k, **result.summary}])
             meta["replay"] = k
@@ -68,6 +83,31 @@ def simulate(name: str, config: Path, output: Optional[Path], seed: int, sets: O
         names = sorted(p.name for p in tmp.iterdir())
     if not quiet:
         typer.echo(f"wrote {outdir}/: {', '.join(names)}")
+
+
+def input_files(cfg) -> list[Path]:
+    """Every file a scenario config names (its tables): strings of the config tree that are paths
+    of existing files. A new scenario's tables are found the same way, with no list to keep."""
+    import dataclasses
+
+    found: list[Path] = []
+
+    def walk(v):
+        if dataclasses.is_dataclass(v):
+            for f in dataclasses.fields(v):
+                walk(getattr(v, f.name))
+        elif isinstance(v, (tuple, list)):
+            for x in v:
+                walk(x)
+        elif isinstance(v, str) and v and len(v) < 4096:
+            try:
+                if Path(v).is_file():
+                    found.append(Path(v))
+            except (OSError, ValueError):
+                pass
+
+    walk(cfg)
+    return found
 
 
 def _many(module, cfg, runs, seed, workers, scheduler, quiet):
@@ -119,8 +159,8 @@ def _command(name: str, doc: str):
 
     def command(config: ConfigArg, output: OutOpt = None, seed: SeedOpt = 0, set_: SetOpt = None, runs: RunsOpt = 1,
                 workers: WorkersOpt = None, scheduler: SchedOpt = None, replay: ReplayOpt = None,
-                quiet: QuietOpt = False) -> None:
-        simulate(name, config, output, seed, set_, runs, workers, scheduler, quiet, replay)
+                quiet: QuietOpt = False, force: ForceOpt = False) -> None:
+        simulate(name, config, output, seed, set_, runs, workers, scheduler, quiet, replay, force)
 
     command.__doc__ = doc
     command.__name__ = f"simulate_{name}"

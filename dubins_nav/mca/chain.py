@@ -167,11 +167,18 @@ def available_bytes() -> int:
 
 def check_memory(grid: Grid, block_cells: list[int], n_controls: int, fraction: float = 0.8) -> int:
     """Refuse (GridTooLarge) a chain that needs more than ``fraction`` of available memory."""
-    need, have = chain_bytes(grid, block_cells, n_controls), available_bytes()
+    return check_bytes(chain_bytes(grid, block_cells, n_controls), grid, f"{n_controls} controls", fraction)
+
+
+def check_bytes(need: int, grid: Grid, what: str = "", fraction: float = 0.8) -> int:
+    """Refuse (GridTooLarge) ``need`` bytes for work on ``grid`` beyond ``fraction`` of the memory
+    available; ``what`` adds to the message (e.g. the number of controls). Returns ``need``."""
+    have = available_bytes()
     if need > fraction * have:
+        extra = f", {what}" if what else ""
         raise GridTooLarge(
-            f"grid {'x'.join(map(str, grid.shape))} ({grid.size:,} cells, {n_controls} controls) needs "
-            f"about {need / 2**30:.2f} GiB, but only {have / 2**30:.2f} GiB is available; "
+            f"grid {'x'.join(map(str, grid.shape))} ({grid.size:,} cells{extra}) needs "
+            f"about {need / 2**30:.3g} GiB, but only {have / 2**30:.2f} GiB is available; "
             "use fewer points (--set grid.<axis>.points=...)")
     return need
 

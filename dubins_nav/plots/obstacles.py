@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .output import save_png
+from .output import save_png, save_rows
 from .runs import _plt, _vehicle, frame_panels, read_series
 
 
@@ -156,11 +156,13 @@ def collision_table(folders: list[Path]) -> list[dict]:
     return table
 
 
+# the header columns by which ``figures collisions`` recognises a CSV it wrote (--csv is replaced)
+COLLISION_COLUMNS = {"N", "p_controlled", "p_no_control", "p_8_44"}
+
+
 def collision_study(folders: list[Path], png: Path, csv_path: Path) -> tuple[Path, Path]:
     """Fig. 8.5: the table (controlled vs no-control with 95% intervals, (8.44), timeouts) and a bar
     chart of the collision rates with their intervals; writes ``csv_path`` (one row per N)."""
-    from ..sim.output import write_rows
-
     table = sorted(collision_table(folders), key=lambda r: r["N"])
     plt = _plt()
     fig = plt.figure(figsize=(11, 5.2))
@@ -206,7 +208,5 @@ def collision_study(folders: list[Path], png: Path, csv_path: Path) -> tuple[Pat
     save_png(fig, png)
     plt.close(fig)
     csv_path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = csv_path.with_name(f".{csv_path.name}.tmp")
-    write_rows(tmp, table)
-    tmp.replace(csv_path)
+    save_rows(csv_path, table)
     return png, csv_path

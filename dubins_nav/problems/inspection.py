@@ -11,7 +11,7 @@ import numpy as np
 from ..config import InspectionConfig
 from ..grid import Grid
 from ..mca import Chain, build_chain
-from ..mca.chain import check_memory
+from ..mca.chain import chain_bytes, check_memory
 from .relative import RelativeModel, Role, Sector, in_sector, relative_block, relative_grid
 
 EPS = 1e-9  # grid angles are multiples of the step; compare sector edges with a little slack
@@ -19,6 +19,12 @@ EPS = 1e-9  # grid angles are multiples of the step; compare sector edges with a
 
 def grid(cfg: InspectionConfig) -> Grid:
     return relative_grid(cfg.grid)
+
+
+def memory_bytes(cfg: InspectionConfig) -> int:
+    """Peak bytes of the solve: the chain and one solve (``chain_bytes``)."""
+    g = grid(cfg)
+    return chain_bytes(g, [g.size], len(cfg.model.controls))
 
 
 def sets(cfg: InspectionConfig, grid: Grid) -> tuple[np.ndarray, np.ndarray]:

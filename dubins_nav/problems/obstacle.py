@@ -19,7 +19,7 @@ import numpy as np
 from ..config import ObstacleConfig
 from ..grid import Grid
 from ..mca import BlockModel, Chain, End, build_chain
-from ..mca.chain import check_memory
+from ..mca.chain import chain_bytes, check_memory
 from .planar import planar_drift, planar_grid
 
 EPS = 1e-9
@@ -28,6 +28,12 @@ EPS = 1e-9
 def grid(cfg: ObstacleConfig) -> Grid:
     g = cfg.grid
     return planar_grid(g.r.lo, g.r.hi, g.r.points, g.phi.n)
+
+
+def memory_bytes(cfg: ObstacleConfig) -> int:
+    """Peak bytes of the solve: the chain and one solve (``chain_bytes``)."""
+    g = grid(cfg)
+    return chain_bytes(g, [g.size], len(cfg.model.turn_rates))
 
 
 def sets(cfg: ObstacleConfig, grid: Grid) -> tuple[np.ndarray, np.ndarray]:

@@ -24,7 +24,7 @@ import numpy as np
 from ..config import TailchaseConfig
 from ..grid import Grid
 from ..mca import Chain, build_chain
-from ..mca.chain import check_memory
+from ..mca.chain import chain_bytes, check_memory
 from .relative import RelativeModel, Role, Sector, in_sector, relative_block, relative_grid
 
 EPS = 1e-9
@@ -36,6 +36,15 @@ class NoControl(RuntimeError):
 
 def grid(cfg: TailchaseConfig) -> Grid:
     return relative_grid(cfg.grid)
+
+
+def memory_bytes(cfg: TailchaseConfig) -> int:
+    """Peak bytes of the solve: one chain and solve (``chain_bytes``) plus the results kept across
+    the avoidance passes (red's, blue's and blue's plain V, T, hazard and policy, the swapped
+    times and the masks: about 14 float64 arrays over the grid)."""
+    g = grid(cfg)
+    m = cfg.model
+    return chain_bytes(g, [g.size], max(len(m.controls_blue), len(m.controls_red))) + 14 * 8 * g.size
 
 
 def sets(cfg: TailchaseConfig, grid: Grid) -> tuple[np.ndarray, np.ndarray]:

@@ -16,7 +16,7 @@ import numpy as np
 from ..config import WaypointConfig
 from ..grid import Grid
 from ..mca import BlockModel, Chain, build_chain
-from ..mca.chain import check_memory
+from ..mca.chain import chain_bytes, check_memory
 from . import dubins
 from .planar import planar_drift, planar_grid
 
@@ -26,6 +26,16 @@ EPS = 1e-9
 def grid(cfg: WaypointConfig) -> Grid:
     g = cfg.grid
     return planar_grid(g.r.lo, g.r.hi, g.r.points, g.phi.n)
+
+
+def memory_bytes(cfg: WaypointConfig) -> int:
+    """Peak bytes of the solve: the chain and one solve (wind), or the simulation of (5.15) from
+    every cell at once (deterministic: about 24 float64 arrays over the grid in
+    ``dubins.simulate_feedback`` and ``dubins.feedback``)."""
+    g = grid(cfg)
+    if cfg.model.model == "deterministic":
+        return 24 * 8 * g.size
+    return chain_bytes(g, [g.size], len(cfg.model.turn_rates))
 
 
 def target(cfg: WaypointConfig, grid: Grid) -> np.ndarray:

@@ -25,6 +25,12 @@ def run_seeds(master: int, runs: int) -> list[np.random.SeedSequence]:
     return np.random.SeedSequence(master).spawn(runs)
 
 
+def run_seed(master: int, k: int) -> np.random.SeedSequence:
+    """Run ``k``'s seed alone, equal to ``run_seeds(master, n)[k]`` for any n > k, without making
+    the k seeds before it (``--replay K`` costs nothing for a large K)."""
+    return np.random.SeedSequence(master, spawn_key=(k,))
+
+
 def _run_chunk(fn: RunFn, cfg, items: list[tuple[int, np.random.SeedSequence]]) -> list[dict]:
     return [fn(cfg, i, s) for i, s in items]
 
@@ -60,17 +66,53 @@ def run_many(fn: RunFn, cfg, runs: int, seed: int, workers: int | None = None,
     ctx = multiprocessing.get_context("spawn")
     chunks = _chunks(runs, seeds, workers * 8)
     rows: dict[int, dict] = {}
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_quiet_worker) as pool:
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_quiet_worker,
+                               initargs=(os.getpid(),))
+    try:
         futures = [pool.submit(_run_chunk, fn, cfg, c) for c in chunks]
         for fut in as_completed(futures):
             for row in fut.result():
                 rows[row["run"]] = row
             on_done(len(fut.result()))
+    except BaseException:
+        # Ctrl-C, SIGTERM or a failed run: stop the workers now rather than let them finish
+        _stop(pool)
+        raise
+    pool.shutdown(wait=True)
     return [rows[i] for i in range(runs)]
 
 
-def _quiet_worker() -> None:
+def _stop(pool) -> None:
+    procs = list(getattr(pool, "_processes", {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    for p in procs:
+        p.join(timeout=5)
+        if p.is_alive():
+            p.kill()
+
+
+def _quiet_worker(parent: int | None = None) -> None:
+    import signal
+    import threading
+
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+    # Ctrl-C reaches the whole process group: the parent alone handles it and stops the workers
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if parent is not None:
+        threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+
+
+def _watch_parent(parent: int, every: float = 0.5) -> None:
+    """Exit this worker once its parent is gone (killed with SIGKILL, it cannot stop us): a
+    spawn worker is re-parented then, so its parent pid changes."""
+    import time
+
+    while os.getppid() == parent:
+        time.sleep(every)
+    os._exit(1)
 
 
 def _run_dask(fn, cfg, runs, seeds, scheduler, on_done) -> list[dict]:

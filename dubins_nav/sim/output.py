@@ -7,7 +7,6 @@ import csv
 import json
 import os
 import shutil
-import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -38,16 +37,50 @@ def write_json(path: Path, data: dict) -> Path:
     return path
 
 
+def is_run_folder(path: Path) -> bool:
+    """True when ``path`` is a folder a simulate command wrote (its run.json names a scenario) or an
+    empty folder: the folders ``simulate -o`` replaces whole without --force."""
+    path = Path(path)
+    if not path.is_dir():
+        return False
+    try:
+        if not any(path.iterdir()):
+            return True
+        meta = json.loads((path / "run.json").read_text())
+    except (OSError, ValueError, UnicodeDecodeError):
+        return False
+    return isinstance(meta, dict) and isinstance(meta.get("scenario"), str)
+
+
 @contextmanager
-def staged(outdir: Path):
-    """Yield a temporary folder next to ``outdir``; on success move its files into ``outdir``
-    (replacing files of the same name), on failure delete it."""
+def staged(outdir: Path, whole: bool = True):
+    """Yield a temporary folder ``.NAME.tmp-PID`` next to ``outdir``; on success it becomes
+    ``outdir``: replacing a folder ``whole`` (an older run's files do not survive), or, with
+    ``whole=False`` (a forced folder dubins-nav did not write), moving the files into it. On
+    failure it is deleted; leftovers of killed runs are removed by ``atomic.clean_stale``."""
+    from ..atomic import clean_stale, tmp_path, write_failure
+
+    outdir = Path(outdir)
     outdir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{outdir.name}.tmp-", dir=outdir.parent))
+    clean_stale(outdir)
+    tmp = tmp_path(outdir)
+    old = tmp_path(outdir, "old")
+    tmp.mkdir()
     try:
         yield tmp
-        outdir.mkdir(parents=True, exist_ok=True)
-        for f in sorted(tmp.iterdir()):
-            os.replace(f, outdir / f.name)
+        if not whole:
+            outdir.mkdir(parents=True, exist_ok=True)
+            for f in sorted(tmp.iterdir()):
+                os.replace(f, outdir / f.name)
+        elif outdir.exists():
+            os.rename(outdir, old)  # two renames: the folder is never half old, half new
+            os.rename(tmp, outdir)
+        else:
+            os.rename(tmp, outdir)
+    except OSError as exc:
+        if old.exists() and not outdir.exists():
+            os.rename(old, outdir)
+        raise write_failure(outdir, exc) from None
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+        shutil.rmtree(old, ignore_errors=True)
