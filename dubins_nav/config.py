@@ -48,7 +48,7 @@ MAX_EXPRESSION = 200   # characters: a config number is a short formula, not a p
 # times and penalties are summed in float64 and stored in float32: a number beyond these
 # magnitudes (M = 1e300 overflows to inf) gives a table of inf or noise, so the validator refuses it
 MAX_MAGNITUDE = 1e12
-MIN_MAGNITUDE = 1e-15
+MIN_POSITIVE = 1e-15  # for fields that must be > 0 (speeds, steps, tolerances): 1/h^2 stays finite
 MAX_INT = 10 ** 12     # whole numbers (points, sweeps, counts) beyond this are never meant
 MAX_CONFIG_BYTES = 1 << 20
 
@@ -156,10 +156,9 @@ def _convert(tp, value, key: str, source: str):
             raise ConfigError(source, key, f"got {_short(value)}; expected a number")
         if not math.isfinite(v):
             raise ConfigError(source, key, f"got {_short(value)}; expected a finite number")
-        if abs(v) > MAX_MAGNITUDE or 0 < abs(v) < MIN_MAGNITUDE:
-            raise ConfigError(source, key, f"got {_short(value)}; expected 0 or a magnitude between "
-                              f"{MIN_MAGNITUDE:g} and {MAX_MAGNITUDE:g} (beyond them float arithmetic "
-                              "loses the result)")
+        if abs(v) > MAX_MAGNITUDE:
+            raise ConfigError(source, key, f"got {_short(value)}; expected a magnitude of at most "
+                              f"{MAX_MAGNITUDE:g} (beyond it float arithmetic loses the result)")
         return v
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
@@ -214,6 +213,9 @@ def build(cls, data, source: str, prefix: str = ""):
         if isinstance(value, (int, float)) and not isinstance(value, bool) and not _check_bounds(
                 value, f.metadata):
             raise ConfigError(source, key, f"got {_short(data[f.name])}; expected a value {_bounds_text(f.metadata)}")
+        if isinstance(value, float) and f.metadata.get("gt") == 0 and value < MIN_POSITIVE:
+            raise ConfigError(source, key, f"got {_short(data[f.name])}; expected a value >= {MIN_POSITIVE:g} "
+                              "(smaller positive values overflow the chain's rates)")
         kwargs[f.name] = value
     obj = cls(**kwargs)
     validate = getattr(obj, "validate", None)

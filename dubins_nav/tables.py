@@ -84,7 +84,7 @@ def write(path: str | Path, data: TableData, config_yaml: str, config_source: st
                         raise ValueError(f"{gname}/{name}: shape {arr.shape} is not the grid's {data.grid.shape}")
                     dtype = np.int8 if arr.dtype == bool else np.float32
                     ds = grp.create_dataset(name, data=arr.astype(dtype), compression="gzip",
-                                            compression_opts=4, shuffle=True)
+                                            compression_opts=4, shuffle=True, fletcher32=True)
                     for k, sc in enumerate(scales):
                         ds.dims[k].attach_scale(sc)
                     stats = data.solver.get(gname, {}).get(name)

@@ -43,3 +43,34 @@ def small_inspection_solution(small_inspection):
     sol = solve_min_time(lambda g: inspection.chain(cfg, g), grid, cfg.solver, cfg.model.penalty,
                          SweepProgress(quiet=True))
     return cfg, grid, inspection.chain(cfg, grid), sol
+
+
+# tiny grids of the demo configs (every table under a second): the hostile-input tests' inputs
+TINY = {"inspection": ["grid.r.points=12", "grid.phi.step=30*deg", "grid.alpha.step=30*deg",
+                       "solver.coarse_levels=0"],
+        "tailchase": ["grid.r.points=12", "grid.phi.step=30*deg", "grid.alpha.step=30*deg",
+                      "model.tail.phi_max=30*deg", "model.tail.alpha_max=30*deg", "model.tail.r_max=0.4",
+                      "solver.coarse_levels=0"],
+        "waypoint": ["grid.r.points=12", "grid.phi.step=30*deg", "solver.coarse_levels=0"],
+        "obstacle": ["grid.r.points=12", "grid.phi.step=30*deg", "solver.coarse_levels=0"]}
+
+
+def run_cli(*args: str) -> int:
+    """The command line in this process (``dubins_nav.cli.main.run``): its exit code."""
+    from dubins_nav.cli.main import run
+
+    return run([str(a) for a in args])
+
+
+@pytest.fixture(scope="session")
+def tiny_tables(tmp_path_factory):
+    """{problem: path} of tiny tables solved from configs/demo/*.yaml, made once per session."""
+    out = tmp_path_factory.mktemp("tiny_tables")
+    paths = {}
+    for problem, sets in TINY.items():
+        paths[problem] = out / f"{problem}.h5"
+        args = ["solve", problem, ROOT / f"configs/demo/{problem}.yaml", "-o", paths[problem], "-q"]
+        for s in sets:
+            args += ["--set", s]
+        assert run_cli(*args) == 0, problem
+    return paths
