@@ -199,7 +199,8 @@ def build(cls, data, source: str, prefix: str = ""):
     dot = f"{prefix}." if prefix else ""
     for k in data:
         if k not in names:
-            raise ConfigError(source, f"{dot}{_short(k) if not isinstance(k, str) or len(k) > 80 else k}",
+            shown = k if isinstance(k, str) and k.isprintable() and len(k) <= 80 else _short(k)
+            raise ConfigError(source, f"{dot}{shown}",
                               f"unknown key; expected one of {', '.join(names)}")
     kwargs = {}
     for f in flds:

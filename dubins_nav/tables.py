@@ -179,6 +179,11 @@ class Table:
                                       if k.startswith("solver_")} for n in names}
         if not self.datasets:
             raise TableError(f"{self.path}: damaged table (no datasets over the grid); solve it again")
+        for where, attrs in [("/", self.attrs), *self.group_attrs.items()]:
+            _check_numbers(self.path, where, attrs, NUMERIC_ATTRS)
+        for g, per in self.solver.items():
+            for n, stats in per.items():
+                _check_numbers(self.path, f"{g}/{n} solver_", stats, NUMERIC_STATS)
 
     def _check_consistent(self) -> None:
         """The stored config must be a valid config of the table's problem whose grid is the
@@ -204,6 +209,10 @@ class Table:
             raise TableError(f"{self.path}: damaged table: its stored config gives the grid "
                              f"{_grid_text(expected)}, but its arrays have {_grid_text(self.grid)}; "
                              "solve it again")
+        M = getattr(getattr(cfg, "model", None), "penalty", None)
+        if isinstance(M, float) and "penalty" in self.attrs and not np.isclose(self.attrs["penalty"], M, rtol=1e-9):
+            raise TableError(f"{self.path}: damaged table: attribute penalty = {self.attrs['penalty']:g}, but "
+                             f"its stored config has model.penalty = {M:g}; solve it again")
         self.config = cfg
 
     def array(self, name: str, group: str = "/") -> np.ndarray:
@@ -236,6 +245,20 @@ class Table:
         for g, names in self.datasets.items():
             for n in names:
                 self.array(n, g)
+
+
+# attributes code reads as numbers (controllers, plots, reports): a string there is damage
+NUMERIC_ATTRS = {"penalty", "rho_min", "sigma", "min_nonzero_time", "min_nonzero_time_to_tail", "avoid_fraction",
+                 "avoid_fraction_free", "avoidance_passes", "avoidance_final"}
+NUMERIC_STATS = {"sweeps", "residual", "seconds", "tolerance", "converged", "error_estimate"}
+
+
+def _check_numbers(path: Path, where: str, attrs: dict, names: set[str]) -> None:
+    for k in names & set(attrs):
+        v = attrs[k]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or v != v:
+            raise TableError(f"{path}: damaged table (attribute {where.rstrip('/') + ' ' if where != '/' else ''}"
+                             f"{k} = {str(v)[:40]!r}, expected a number); solve it again")
 
 
 def _reason(exc: BaseException) -> str:

@@ -12,6 +12,11 @@ from rich.table import Table as RichTable
 def _fmt(v) -> str:
     if isinstance(v, float):
         return f"{v:.6g}"
+    if isinstance(v, np.ndarray):
+        try:
+            return ", ".join(f"{x:g}" for x in v.ravel())
+        except (TypeError, ValueError):
+            return ", ".join(map(str, v.ravel()))
     return str(v)
 
 
@@ -22,14 +27,17 @@ def print_info(table, show_config: bool = True, console: Console | None = None) 
     # piped output (files, CI logs) gets a width that keeps every column readable
     con = console or Console(width=None if sys.stdout.isatty() else 160)
     a = table.attrs
-    con.print(f"[bold]{table.path}[/bold]: {a['problem']} table, format {a['format']} "
-              f"v{a['format_version']}, dubins-nav {a['dubins_nav_version']}, created {a['created']}")
-    if a.get("overrides"):
-        con.print(f"overrides: {a['overrides'].replace(chr(10), ', ')}")
+    # informative attributes may be missing from a table written by hand: '?' rather than a crash
+    con.print(f"[bold]{table.path}[/bold]: {a['problem']} table, format {a.get('format', '?')} "
+              f"v{a.get('format_version', '?')}, dubins-nav {a.get('dubins_nav_version', '?')}, "
+              f"created {a.get('created', '?')}", markup=True, highlight=False)
+    overrides = a.get("overrides")
+    if isinstance(overrides, str) and overrides:
+        con.print(f"overrides: {overrides.replace(chr(10), ', ')}", markup=False)
     axes = RichTable("axis", "points", "from", "to", "step", "periodic", "units", title="grid")
     for ax in table.grid.axes:
-        axes.add_row(ax.name, str(ax.n), f"{ax.lo:.6g}", f"{ax.hi:.6g}", f"{ax.step:.6g}",
-                     "yes" if ax.periodic else "no", ax.units)
+        axes.add_row(str(ax.name), str(ax.n), f"{ax.lo:.6g}", f"{ax.hi:.6g}", f"{ax.step:.6g}",
+                     "yes" if ax.periodic else "no", str(ax.units))
     con.print(axes)
     ds = RichTable("group", "dataset", "min", "max", "sweeps", "residual", "error est.", "seconds",
                    "converged", title=f"datasets ({'x'.join(map(str, table.grid.shape))} cells)")
@@ -40,7 +48,7 @@ def print_info(table, show_config: bool = True, console: Console | None = None) 
             lo, hi = (f"{fin.min():.6g}", f"{fin.max():.6g}") if fin.size else ("-", "-")
             s = table.solver.get(g, {}).get(n, {})
             conv = "" if not s else ("yes" if s.get("converged") else "[red]NO[/red]")
-            ds.add_row(g, n, lo, hi, _fmt(s.get("sweeps", "")), _fmt(s.get("residual", "")),
+            ds.add_row(str(g), str(n), lo, hi, _fmt(s.get("sweeps", "")), _fmt(s.get("residual", "")),
                        _fmt(s.get("error_estimate", "")), _fmt(s.get("seconds", "")), conv)
     con.print(ds)
     skip = {"format", "format_version", "problem", "config_yaml", "config_source", "overrides",
@@ -48,12 +56,10 @@ def print_info(table, show_config: bool = True, console: Console | None = None) 
     for k, v in a.items():
         if k in skip:
             continue
-        if isinstance(v, np.ndarray):
-            v = ", ".join(f"{x:g}" for x in v.ravel())
-        con.print(f"{k}: {_fmt(v)}")
+        con.print(f"{k}: {_fmt(v)}", markup=False)
     for g, ga in table.group_attrs.items():
         for k, v in ga.items():
-            con.print(f"{g} {k}: {_fmt(v)}")
+            con.print(f"{g} {k}: {_fmt(v)}", markup=False)
     if show_config:
         con.print("[bold]effective config[/bold]:")
         con.print(a["config_yaml"], markup=False, highlight=False)
