@@ -52,7 +52,11 @@ def _attr(v):
 
 def write(path: str | Path, data: TableData, config_yaml: str, config_source: str = "",
           overrides: list[str] | None = None) -> Path:
-    """Write ``data`` to ``path`` atomically (temporary name in the same folder, then rename)."""
+    """Write ``data`` to ``path`` atomically: the HDF5 file is built in memory, written to a
+    temporary name in the same folder and renamed. Building it in memory keeps a full disk an
+    ordinary OSError of one write (HDF5's own write errors leave half-closed objects behind)."""
+    import io
+
     import h5py
 
     from .atomic import clean_stale, tmp_path, write_failure
@@ -61,7 +65,8 @@ def write(path: str | Path, data: TableData, config_yaml: str, config_source: st
     clean_stale(path)
     tmp = tmp_path(path)
     try:
-        with h5py.File(tmp, "w") as f:
+        buf = io.BytesIO()
+        with h5py.File(buf, "w") as f:
             f.attrs.update({"format": FORMAT, "format_version": FORMAT_VERSION, "problem": data.problem,
                             "config_yaml": config_yaml, "config_source": config_source,
                             "overrides": "\n".join(overrides or []), "dubins_nav_version": __version__,
@@ -90,6 +95,10 @@ def write(path: str | Path, data: TableData, config_yaml: str, config_source: st
                     stats = data.solver.get(gname, {}).get(name)
                     if stats:
                         ds.attrs.update({f"solver_{k}": _attr(v) for k, v in stats.items()})
+        with open(tmp, "wb") as fh:
+            fh.write(buf.getbuffer())
+            fh.flush()
+            os.fsync(fh.fileno())
         os.replace(tmp, path)
     except OSError as exc:
         tmp.unlink(missing_ok=True)
