@@ -19,7 +19,12 @@ def get(name: str):
 def check_memory(name: str, cfg) -> int:
     """Refuse (``GridTooLarge``) a solve of problem ``name`` whose ``memory_bytes`` estimate does not
     fit in the memory available, before anything grid-sized exists. Returns the estimate (bytes)."""
-    from ..mca.chain import check_bytes
+    from ..mca.chain import chain_bytes, check_bytes
 
     module = get(name)
-    return check_bytes(module.memory_bytes(cfg), module.grid(cfg))
+    grid = module.grid(cfg)
+    estimate = getattr(module, "memory_bytes", None)
+    # a problem without its own estimate gets a generous one: one chain over the whole grid
+    # with 8 controls, plus 16 float64 arrays over the grid for the problem's own sets and results
+    need = estimate(cfg) if estimate else chain_bytes(grid, [grid.size], 8) + 16 * 8 * grid.size
+    return check_bytes(need, grid)
