@@ -267,6 +267,12 @@ case("sim-obstacles-obstacle-missing", ["simulate", "obstacles", SIM["obstacles"
                                         *_sets("waypoint_table={waypoint}", "obstacle_table={tmp}/none.h5")],
      [SIM["obstacles"].name, "obstacle_table", "none.h5"])
 
+case("sim-duel-steps-unbounded", [*D, *_sets("table={tailchase}", "timing.max_time=1e11")], [SIM["duel"].name, "timing.max_time"])
+case("sim-obstacles-count-huge", ["simulate", "obstacles", ROOT / "configs/ch8_study.yaml", "-o", "{tmp}/out",
+                                  *_sets("waypoint_table={waypoint}", "obstacle_table={obstacle}", "random.count=1000000000")],
+     ["ch8_study.yaml", "random.count"])
+case("sim-duel-table-is-folder", [*D, *_sets("table={tmp}")], [SIM["duel"].name, "not a file"])
+
 # ---------------------------------------------------------------- tables info
 TI = ["tables", "info", "{tmp}/d.h5"]
 case("info-missing", ["tables", "info", "{tmp}/none.h5"], ["none.h5", "no such table"])
@@ -305,6 +311,7 @@ case("fig-table-nan", [*TM, "{tmp}/d.h5", "-o", "{tmp}/m.png"], ["d.h5", "NaN"],
 case("fig-table-scrambled", [*TM, "{tmp}/d.h5", "-o", "{tmp}/m.png"], ["d.h5", "time"], _scramble("time"))
 case("fig-dataset-missing", [*TM, "{inspection}", "-o", "{tmp}/m.png", "--dataset", "nope"], ["inspection.h5", "nope"])
 case("fig-group-missing", [*TM, "{inspection}", "-o", "{tmp}/m.png", "--group", "green"], ["inspection.h5", "green"])
+case("fig-time-map-on-planar", [*TM, "{waypoint}", "-o", "{tmp}/m.png"], ["waypoint.h5", "(r, phi, alpha)"])
 case("fig-avoid-on-inspection", ["figures", "avoid-map", "{inspection}", "-o", "{tmp}/m.png"], ["inspection.h5", "tailchase"])
 case("fig-avoid-group", ["figures", "avoid-map", "{tailchase}", "-o", "{tmp}/m.png", "--group", "green"], ["tailchase.h5", "green"])
 case("fig-planar-on-inspection", ["figures", "planar-map", "{inspection}", "-o", "{tmp}/m.png"], ["inspection.h5", "planar-map"])

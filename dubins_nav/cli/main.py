@@ -178,8 +178,12 @@ def figures_time_map(file: Annotated[Path, typer.Argument(help="Table file of a 
 
     out = output or Path("figures") / f"{file.stem}-{dataset}.png"
     _figure_outputs(out, file, force)
+    t = Table(file)
+    if t.grid.names != ("r", "phi", "alpha"):
+        raise Fail(f"{file}: a {t.problem} table over ({', '.join(t.grid.names)}); time-map needs a relative "
+                   "(r, phi, alpha) table (planar-map draws (r, phi) tables)")
     with batch():
-        png, csv = relative_min_map(Table(file), out, dataset=dataset, group=group)
+        png, csv = relative_min_map(t, out, dataset=dataset, group=group)
     typer.echo(f"wrote {png} and {csv}")
 
 

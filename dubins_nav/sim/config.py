@@ -44,6 +44,9 @@ class RelativeStartConfig:
         check_range("alpha", self.alpha)
 
 
+MAX_STEPS = 1_000_000  # samples per run (the paper's longest runs take 30,000)
+
+
 @dataclass(frozen=True)
 class TimingConfig:
     """Sample time (the control is held over it; events are checked at its ends) and time limit."""
@@ -54,6 +57,10 @@ class TimingConfig:
     def validate(self) -> None:
         if self.sample_time > self.max_time:
             raise Invalid("sample_time", f"got {self.sample_time:g}; expected <= max_time = {self.max_time:g}")
+        if self.max_time / self.sample_time > MAX_STEPS:
+            raise Invalid("max_time", f"got {self.max_time:g} s at sample_time {self.sample_time:g} s, "
+                          f"{self.max_time / self.sample_time:.3g} steps; expected at most {MAX_STEPS:,} steps "
+                          "per run (runs preallocate their steps)")
 
 
 Lookup = Literal["nearest", "linear"]

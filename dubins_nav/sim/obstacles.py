@@ -84,7 +84,7 @@ class RandomConfig:
     the waypoint (``waypoint``) uniform in the area, redrawn while within R_min of the UAV (not in
     T (8.10))."""
 
-    count: int = spec(ge=0, help="number of obstacles N")
+    count: int = spec(ge=0, le=100_000, help="number of obstacles N (at most 100,000; the study's largest is 400)")
     area: AreaConfig = spec(AreaConfig(), help="the area (the UAV's start at its centre in section 8.7)")
     clear_start: bool = spec(True, help="no obstacle overlaps the UAV at the start")
     waypoint: bool = spec(True, help="draw the waypoint uniformly in the area too")
