@@ -172,7 +172,7 @@ SOLVE_VALUES = {
 }
 for problem, values in SOLVE_VALUES.items():
     for setting, key in values:
-        needles = ([key, "GiB", "grid.<axis>.points"] if key.startswith("grid ") else [key] if key.startswith("--set")
+        needles = ([CFG[problem].name, key, "GiB", "grid.<axis>.points"] if key.startswith("grid ") else [key] if key.startswith("--set")
                    else [CFG[problem].name, key])
         case(f"solve-{problem}-{setting[:40]}", ["solve", problem, CFG[problem], "-o", "{tmp}/out.h5",
                                                 *_sets(setting)], needles)
@@ -253,6 +253,9 @@ case("sim-intercept-table-waypoint", ["simulate", "intercept", SIM["intercept"],
      [SIM["intercept"].name, "waypoint.h5", "waypoint"])
 case("sim-intercept-group-missing", ["simulate", "intercept", SIM["intercept"], "-o", "{tmp}/out",
                                      *_sets("table={tailchase}", "group=green")], ["tailchase.h5", "green"])
+case("sim-intercept-starts-impossible", ["simulate", "intercept", SIM["intercept"], "-o", "{tmp}/out",
+                                         *_sets("table={tailchase}", "random_start.count=100000")],
+     [SIM["intercept"].name, "random_start"])
 case("sim-intercept-start-range", ["simulate", "intercept", SIM["intercept"], "-o", "{tmp}/out",
                                    *_sets("table={tailchase}", "random_start.r=[2,1]")],
      [SIM["intercept"].name, "random_start.r"])

@@ -85,14 +85,21 @@ def _solve(problem: str, config: Path, output: Optional[Path], sets: Optional[li
     _set_threads(threads)
 
     from .. import tables
+    from ..mca.chain import GridTooLarge
     from ..problems import check_memory, get
+    from ..problems.tailchase import NoControl
     from ..progress import SweepProgress
 
-    check_memory(problem, cfg)  # before anything grid-sized exists
+    try:
+        check_memory(problem, cfg)  # before anything grid-sized exists
+    except GridTooLarge as exc:
+        raise Fail(f"{config}: grid: {exc}") from None
 
     progress = SweepProgress(quiet=quiet)
     try:
         data = get(problem).solve(cfg, progress)
+    except (GridTooLarge, NoControl) as exc:  # name the config, like every other error
+        raise Fail(f"{config}: {exc}") from None
     finally:
         progress.close()
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -38,11 +38,10 @@ def simulate(name: str, config: Path, output: Optional[Path], seed: int, sets: O
              workers: Optional[int], scheduler: Optional[str], quiet: bool, replay: Optional[int] = None,
              force: bool = False) -> None:
     """Load and check the scenario, run it once or ``runs`` times, and write the outputs."""
-    import numpy as np
-
     from .. import config as cfgmod
     from .. import sim
-    from ..sim import montecarlo, output as out_mod, stats
+    from ..sim import output as out_mod
+    from ..sim.engine import ScenarioError
     from ..tables import TableError
     from .common import Fail, guard_folder
 
@@ -55,9 +54,18 @@ def simulate(name: str, config: Path, output: Optional[Path], seed: int, sets: O
     whole = guard_folder(outdir, ours=out_mod.is_run_folder, what="simulate output folder",
                          inputs=[config, *input_files(cfg)], force=force)
     try:
-        module.prepare(cfg)
-    except TableError as exc:  # name the config that points at the table
+        _simulate(module, name, config, cfg, effective, outdir, whole, seed, sets, runs, workers, scheduler,
+                  quiet, replay)
+    except (TableError, ScenarioError) as exc:  # name the config that points at the table or starts
         raise Fail(f"{config}: {exc}") from None
+
+
+def _simulate(module, name, config, cfg, effective, outdir, whole, seed, sets, runs, workers, scheduler, quiet,
+              replay) -> None:
+    """The runs and their outputs, staged into ``outdir`` (see ``sim.output.staged``)."""
+    from ..sim import montecarlo, output as out_mod, stats
+
+    module.prepare(cfg)
     meta = {"scenario": name, "config": str(config), "overrides": list(sets or []), "seed": seed,
             "runs": runs, "config_yaml": effective}
     with out_mod.staged(outdir, whole) as tmp:
