@@ -244,10 +244,12 @@ def read_yaml(path: str | Path) -> dict:
     path = Path(path)
     src = str(path)
     try:
-        if path.is_file() and path.stat().st_size > MAX_CONFIG_BYTES:
-            raise ConfigError(src, "", f"{path.stat().st_size} bytes; expected a config of at most "
+        with open(path, "rb") as fh:  # bounded: a device such as /dev/zero never ends
+            raw = fh.read(MAX_CONFIG_BYTES + 1)
+        if len(raw) > MAX_CONFIG_BYTES:
+            raise ConfigError(src, "", f"more than {MAX_CONFIG_BYTES} bytes; expected a config of at most "
                               f"{MAX_CONFIG_BYTES} bytes")
-        text = path.read_text()
+        text = raw.decode("utf-8")
     except FileNotFoundError:
         raise ConfigError(src, "", "no such file") from None
     except (OSError, UnicodeDecodeError, ValueError) as exc:

@@ -187,6 +187,7 @@ case("config-nested-deep", [*I, "{tmp}/bad.yaml"], ["bad.yaml", "nested"], _writ
 case("config-binary", [*I, "{tmp}/bad.yaml"], ["bad.yaml", "cannot read"], _write("bad.yaml", b"\xff\xfe\x00bin"))
 case("config-a-folder", [*I, "{tmp}/sub"], ["sub", "cannot read"], lambda tmp, T: (tmp / "sub").mkdir())
 case("config-too-large", [*I, "{tmp}/big.yaml"], ["big.yaml", "bytes"], _write("big.yaml", "# x\n" * 300_000))
+case("config-endless-device", [*I, "/dev/zero"], ["/dev/zero", "bytes"])
 case("config-tab", [*I, "{tmp}/bad.yaml"], ["bad.yaml", "line 2"], _write("bad.yaml", "problem: inspection\n\tmodel: 1\n"))
 case("config-problem-list", [*I, "{tmp}/bad.yaml"], ["bad.yaml", "problem"], _write("bad.yaml", "problem: [1]\n"))
 case("config-number-key", [*I, "{tmp}/bad.yaml"], ["bad.yaml", "1", "unknown key"],
@@ -327,6 +328,8 @@ case("fig-collisions-csv-foreign", ["figures", "collisions", "{tmp}/study", "-o"
      ["c.csv", "--force"], _all(_study, _write("c.csv", "name,grade\nx,1\n")))
 case("fig-collisions-csv-is-input", ["figures", "collisions", "{tmp}/study", "-o", "{tmp}/c.png", "--csv",
                                      "{tmp}/study/summary.csv"], ["summary.csv", "input"], _study)
+case("fig-collisions-bad-run-json", ["figures", "collisions", "{tmp}/study", "-o", "{tmp}/c.png", "--csv", "{tmp}/c.csv"],
+     ["study", "damaged"], _all(_study, _write("study/run.json", '{"scenario":')))
 case("fig-collisions-damaged-study", ["figures", "collisions", "{tmp}/study", "-o", "{tmp}/c.png", "--csv", "{tmp}/c.csv"],
      ["study", "random placement"], _study)
 

@@ -34,12 +34,24 @@ def collisions(folders: FoldersArg, output: PngOpt = Path("figures/fig-8.5.png")
     try:
         with batch():
             png, out = collision_study(folders, output, csv)
-    except ValueError as exc:
-        raise Fail(str(exc)) from None
-    except (KeyError, IndexError, TypeError) as exc:  # a summary.csv or run.json edited by hand
-        raise Fail(f"{', '.join(map(str, folders))}: a damaged study folder ({exc.__class__.__name__}: "
-                   f"{exc}); run the study again") from None
+    except (ValueError, KeyError, IndexError, TypeError) as exc:  # also a summary.csv or run.json edited by hand
+        msg = str(exc)
+        if not any(str(f) in msg for f in folders):
+            msg = f"{_damaged(folders)}: a damaged study folder ({exc.__class__.__name__}: {msg}); run the study again"
+        raise Fail(msg) from None
     typer.echo(f"wrote {png} and {out}")
+
+
+def _damaged(folders: list[Path]) -> str:
+    """The first folder that ``collision_table`` cannot read on its own (all of them if none)."""
+    from ..plots.obstacles import collision_table
+
+    for f in folders:
+        try:
+            collision_table([f])
+        except Exception:  # any failure marks the culprit; the caller reports it
+            return str(f)
+    return ", ".join(map(str, folders))
 
 
 def register(app: typer.Typer) -> None:
