@@ -284,5 +284,5 @@ def test_start_inside_a_tail_sector_is_one_clear_line(small_table, tmp_path):
     res = cli("simulate", "inspection", str(cfg), "-o", str(tmp_path / "out"), "-q")
     lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
     assert res.returncode == 2 and len(lines) == 1, res.stderr
-    assert lines[0].startswith("error: blues[0], reds[0]: B1 starts inside R1's tail sector"), lines
+    assert lines[0].startswith(f"error: {cfg}: blues[0], reds[0]: B1 starts inside R1's tail sector"), lines
     assert not (tmp_path / "out").exists()
