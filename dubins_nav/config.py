@@ -549,6 +549,9 @@ class ObstacleConfig:
 
 CONFIGS: dict[str, type] = {"inspection": InspectionConfig, "tailchase": TailchaseConfig,
                             "waypoint": WaypointConfig, "obstacle": ObstacleConfig}
+from .problems.navigation import NavigationConfig  # noqa: E402  (chapter 11: the schema lives beside its model)
+
+CONFIGS["navigation"] = NavigationConfig
 
 
 def load(path: str | Path, sets: list[str] | None = None, problem: str | None = None):

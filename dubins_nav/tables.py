@@ -80,8 +80,8 @@ def write(path: str | Path, data: TableData, config_yaml: str, config_source: st
                     if arr.shape != data.grid.shape:
                         raise ValueError(f"{gname}/{name}: shape {arr.shape} is not the grid's {data.grid.shape}")
                     dtype = np.int8 if arr.dtype == bool else np.float32
-                    ds = grp.create_dataset(name, data=arr.astype(dtype), compression="gzip",
-                                            compression_opts=4, shuffle=True)
+                    ds = grp.create_dataset(name, data=np.asarray(arr, dtype=dtype), chunks=chunk_shape(arr.shape, np.dtype(dtype).itemsize),
+                                            compression="gzip", compression_opts=4, shuffle=True)
                     for k, sc in enumerate(scales):
                         ds.dims[k].attach_scale(sc)
                     stats = data.solver.get(gname, {}).get(name)
@@ -92,6 +92,21 @@ def write(path: str | Path, data: TableData, config_yaml: str, config_source: st
         tmp.unlink(missing_ok=True)
         raise
     return path
+
+
+def chunk_shape(shape: tuple[int, ...], itemsize: int, target: int = 2**20) -> tuple[int, ...] | None:
+    """HDF5 chunks of whole trailing axes, about ``target`` bytes each (one r_w row of a 4-D table is
+    a handful of chunks); None (contiguous) for arrays smaller than one chunk."""
+    if int(np.prod(shape, dtype=np.int64)) * itemsize <= target:
+        return None
+    chunks, size = list(shape), int(np.prod(shape, dtype=np.int64)) * itemsize
+    for a in range(len(shape)):
+        if size <= target:
+            break
+        inner = size // shape[a]
+        chunks[a] = max(1, min(shape[a], target // max(inner, 1)))
+        size = inner * chunks[a]
+    return tuple(chunks)
 
 
 class Table:

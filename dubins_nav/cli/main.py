@@ -130,6 +130,16 @@ def solve_obstacle(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None
     _solve("obstacle", config, output, set_, threads, quiet)
 
 
+@solve_app.command("navigation")
+@_fail_on_known
+def solve_navigation(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
+                     quiet: QuietOpt = False) -> None:
+    """Chapter 11 waypoint and one Brownian obstacle on (r_w, phi_w, r_o, phi_o): value V (M on
+    r_o <= d, 0 on r_w <= R_min), control, expected time T, hazard H = V - T and P = H/M. Prints
+    the memory estimate first and refuses a grid that does not fit."""
+    _solve("navigation", config, output, set_, threads, quiet)
+
+
 @tables_app.command("info")
 @_fail_on_known
 def tables_info(file: Annotated[Path, typer.Argument(help="Table file (.h5).", show_default=False)],

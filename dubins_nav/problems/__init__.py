@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import importlib
 
-PROBLEMS = ("inspection", "tailchase", "waypoint", "obstacle")
+from .. import config  # noqa: F401  (first: it registers the schemas that live beside their problems)
+
+PROBLEMS = ("inspection", "tailchase", "waypoint", "obstacle", "navigation")
 
 
 def get(name: str):

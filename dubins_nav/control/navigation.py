@@ -1,0 +1,241 @@
+"""Chapter 11 controllers over N obstacles, each read from the one 4-D navigation table.
+
+Every obstacle i gives the 4-D state x_i = (r_w, phi_w, r_o^i, phi_o^i) (11.17): the same waypoint
+part, its own obstacle part, and (11.55) the same table for all. Controllers:
+
+- ``max_hazard`` (11.56): the table's control at the obstacle of the largest hazard H(x_i);
+- ``lookahead``: one step, the action minimising V_upper (11.57) of the predicted state;
+- ``bfs``, ``dfs``, ``bfsc``: the multi-step search (11.58)-(11.63) up to ``n_max`` steps
+  (Appendix E; kernels in ``control.search``).
+
+The predicted state of a node is the chain's mean motion over one decision step (the drift of
+(11.13)-(11.16) times the step; the obstacles' mean positions stay put). When no sequence within
+n_max lowers V_upper the search *fails* (the text's "ask for help"): the decision says so and
+carries the first action of the least V_upper found, which the vehicle flies meanwhile.
+
+``reference_decide`` is a plain-Python implementation of the same searches (queues, recursion and
+``Grid.lookup``), slow and obviously correct; tests check the compiled ones against it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..grid import Grid
+
+SEARCHES = ("bfs", "dfs", "bfsc")
+CONTROLLERS = ("max_hazard", "lookahead") + SEARCHES
+
+
+@dataclass(frozen=True, eq=False)
+class NavigationTable:
+    """The arrays and model of a navigation table: ``value``, ``hazard``, ``control`` (float32,
+    grid-shaped; hazard/control None unless loaded), speed v (m/s), u_max (rad/s), sigma_o, d, R_min,
+    M and the chain's turn rates."""
+
+    grid: Grid
+    value: np.ndarray
+    hazard: np.ndarray | None
+    control: np.ndarray | None
+    v: float
+    u_max: float
+    sigma_o: float
+    d: float
+    r_min: float
+    penalty: float
+    controls: tuple[float, ...]
+    source: str = ""
+
+    def axes_arrays(self):
+        """(lo, step, n, periodic) of the 4 axes for the kernels."""
+        ax = self.grid.axes
+        return (np.array([a.lo for a in ax]), np.array([a.step for a in ax]),
+                np.array([a.n for a in ax], dtype=np.int64), np.array([a.periodic for a in ax]))
+
+
+def load_navigation_table(path: str | Path, hazard: bool = False) -> NavigationTable:
+    """Open a navigation table (TableError if missing or another problem's); ``hazard`` also loads
+    the hazard and control arrays (the max-hazard controller's)."""
+    from ..tables import Table, TableError
+
+    t = Table(path, problem="navigation")
+    a = t.attrs
+    value = t.array("value")
+    if not np.all(np.isfinite(value)):
+        raise TableError(f"{path}: value has non-finite cells; solve it again")
+    H = t.array("hazard") if hazard else None
+    C = t.array("control") if hazard else None
+    return NavigationTable(t.grid, value, H, C, float(a["v"]), float(a["u_max"]), float(a["sigma_o"]),
+                           float(a["d"]), float(a["r_min"]), float(a["penalty"]),
+                           tuple(float(x) for x in np.ravel(a["controls"])), str(path))
+
+
+_CACHE: dict[tuple[str, int, bool], NavigationTable] = {}
+
+
+def cached_navigation_table(path: str | Path, hazard: bool = False) -> NavigationTable:
+    """``load_navigation_table`` once per process and file version (Monte Carlo workers reuse it)."""
+    p = Path(path)
+    key = (str(p.resolve()), p.stat().st_mtime_ns if p.exists() else -1, hazard)
+    if key not in _CACHE:
+        _CACHE[key] = load_navigation_table(p, hazard)
+    return _CACHE[key]
+
+
+@dataclass(frozen=True)
+class Decision:
+    """One decision: turn rate u (rad/s); depth of the accepted sequence (0 for the one-step and
+    max-hazard controllers' no-search decisions); failed: no sequence within n_max lowered V_upper
+    ("ask for help"; u is then the first action of the least V_upper found); V_upper at the
+    current state and of the chosen node; nodes evaluated; the max-hazard obstacle (-1: none)."""
+
+    u: float
+    depth: int
+    failed: bool
+    v_upper: float
+    v_best: float
+    nodes: int
+    obstacle: int = -1
+
+
+def decide(table: NavigationTable, controller: str, rw: float, pw: float, ro: np.ndarray, po: np.ndarray,
+           actions: np.ndarray, ds: float, n_max: int, linear: bool = True) -> Decision:
+    """The controller's decision for the waypoint at (rw, pw) and obstacles at (ro, po) (N,) seen
+    from the UAV (distances m, bearings rad, to the object from the heading); ``actions`` the turn
+    rates searched, ``ds`` the decision step (s), ``n_max`` the search depth."""
+    from . import search
+
+    lo, step, n, periodic = table.axes_arrays()
+    ro = np.ascontiguousarray(ro, dtype=float)
+    po = np.ascontiguousarray(po, dtype=float)
+    if controller == "max_hazard":
+        if table.hazard is None or table.control is None:
+            raise ValueError("max_hazard needs the table loaded with hazard=True")
+        i, _ = search.max_hazard(table.hazard, lo, step, n, periodic, linear, rw, pw, ro, po)
+        r_o, p_o = (ro[i], po[i]) if i >= 0 else (table.grid.axes[2].hi, -math.pi)
+        idx = table.grid.nearest(np.array([rw, pw, r_o, p_o]))
+        v0 = search.v_upper(table.value, lo, step, n, periodic, linear, rw, pw, ro, po)
+        return Decision(float(table.control[idx]), 0, False, v0, v0, 0, int(i))
+    fn = {"lookahead": search.bfs, "bfs": search.bfs, "dfs": search.dfs, "bfsc": search.bfsc}[controller]
+    depth_max = 1 if controller == "lookahead" else n_max
+    acts = np.ascontiguousarray(actions, dtype=float)
+    a, depth, failed, v0, best, nodes = fn(table.value, lo, step, n, periodic, linear, rw, pw, ro, po, acts,
+                                           ds, table.v, table.sigma_o ** 2, depth_max)
+    if controller == "lookahead":  # no acceptance test: the least V_upper one step ahead
+        depth, failed = 0, False
+    return Decision(float(acts[a]), int(depth), bool(failed), float(v0), float(best), int(nodes))
+
+
+def tree_nodes(p: int, n_max: int) -> int:
+    """(.7): nodes of the full search tree, p + p^2 + ... + p^n_max (39 for 3 and 3, 3905 for 5 and 5)."""
+    return sum(p ** j for j in range(1, n_max + 1))
+
+
+# ---------------------------------------------------------------- plain-Python reference
+
+@dataclass(frozen=True)
+class _State:
+    rw: float
+    pw: float
+    ro: np.ndarray
+    po: np.ndarray
+
+
+def _wrap(a):
+    return np.mod(np.asarray(a, dtype=float) + math.pi, 2 * math.pi) - math.pi
+
+
+def reference_predict(s: _State, u: float, ds: float, v: float, sigma_o: float) -> _State:
+    """The chain's mean motion over ds under u, per (11.13)-(11.16) (numpy)."""
+    rw = max(s.rw + ds * (-v * math.cos(s.pw)), 1e-9)
+    pw = float(_wrap(s.pw + ds * (v * math.sin(s.pw) / s.rw - u)))
+    ro = np.maximum(s.ro + ds * (-v * np.cos(s.po) + 0.5 * sigma_o ** 2 / s.ro), 1e-9)
+    po = _wrap(s.po + ds * (v * np.sin(s.po) / s.ro - u))
+    return _State(rw, pw, ro, po)
+
+
+def reference_v_upper(table: NavigationTable, s: _State, method: str) -> float:
+    """(11.57) by ``Grid.lookup``."""
+    if len(s.ro) == 0:
+        pts = np.array([[s.rw, s.pw, table.grid.axes[2].hi, -math.pi]])
+    else:
+        pts = np.column_stack([np.full(len(s.ro), s.rw), np.full(len(s.ro), s.pw), s.ro, s.po])
+    return float(np.max(table.grid.lookup(table.value, pts, method)))
+
+
+def reference_decide(table: NavigationTable, controller: str, rw, pw, ro, po, actions, ds: float,
+                     n_max: int, linear: bool = True) -> Decision:
+    """The searches of ``decide`` written plainly: BFS with a queue level by level, DFS by
+    recursion, BFSC by predicting each constant sequence from the root."""
+    method = "linear" if linear else "nearest"
+    root = _State(float(rw), float(pw), np.asarray(ro, dtype=float), np.asarray(po, dtype=float))
+    acts = [float(a) for a in actions]
+    score = lambda s: reference_v_upper(table, s, method)  # noqa: E731
+    step = lambda s, u: reference_predict(s, u, ds, table.v, table.sigma_o)  # noqa: E731
+    v0 = score(root)
+    best = [math.inf, 0]  # least V_upper seen and its first action (the failure fallback)
+    nodes = [0]
+
+    def seen(val, first):
+        nodes[0] += 1
+        if val < best[0]:
+            best[0], best[1] = val, first
+
+    if controller in ("bfs", "lookahead"):
+        depth_max = 1 if controller == "lookahead" else n_max
+        level = deque([(root, [])])
+        for depth in range(1, depth_max + 1):
+            nxt = deque()
+            while level:
+                s, seq = level.popleft()
+                for a in range(len(acts)):
+                    nxt.append((step(s, acts[a]), seq + [a]))
+            scored = [(score(s), seq) for s, seq in nxt]
+            for val, seq in scored:
+                seen(val, seq[0])
+            val, seq = min(scored, key=lambda t: t[0])  # first of the least (stable)
+            if val < v0:
+                if controller == "lookahead":
+                    return Decision(acts[seq[0]], 0, False, v0, val, nodes[0])
+                return Decision(acts[seq[0]], depth, False, v0, val, nodes[0])
+            level = nxt
+        if controller == "lookahead":
+            return Decision(acts[best[1]], 0, False, v0, best[0], nodes[0])
+        return Decision(acts[best[1]], depth_max, True, v0, best[0], nodes[0])
+    if controller == "dfs":
+        def visit(s, seq):
+            for a in range(len(acts)):
+                child, cseq = step(s, acts[a]), seq + [a]
+                val = score(child)
+                seen(val, cseq[0])
+                if val < v0:
+                    return val, cseq
+                if len(cseq) < n_max:
+                    found = visit(child, cseq)
+                    if found is not None:
+                        return found
+            return None
+
+        found = visit(root, [])
+        if found is not None:
+            return Decision(acts[found[1][0]], len(found[1]), False, v0, found[0], nodes[0])
+        return Decision(acts[best[1]], n_max, True, v0, best[0], nodes[0])
+    if controller == "bfsc":
+        for depth in range(1, n_max + 1):
+            vals = []
+            for a in range(len(acts)):
+                s = root
+                for _ in range(depth):
+                    s = step(s, acts[a])
+                vals.append(score(s))
+                seen(vals[-1], a)
+            a = int(np.argmin(vals))
+            if vals[a] < v0:
+                return Decision(acts[a], depth, False, v0, vals[a], nodes[0])
+        return Decision(acts[best[1]], n_max, True, v0, best[0], nodes[0])
+    raise ValueError(f"controller must be one of {CONTROLLERS}, not {controller!r}")

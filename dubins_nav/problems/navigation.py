@@ -1,0 +1,204 @@
+"""Chapter 11: a Dubins UAV reaching a waypoint while avoiding one Brownian obstacle, state
+(r_w, phi_w, r_o, phi_o), the problem (11.21)-(11.33).
+
+The state is a product of two blocks: the waypoint's (r_w, phi_w) and the obstacle's (r_o, phi_o).
+Each block's drift depends on the control and its own two axes only (11.13)-(11.16), so the chain
+stores rates per block cell (72 x 101 per block at the paper's resolution), never per 4-D cell:
+
+    b_rw = -v cos(phi_w)            b_phiw = v sin(phi_w) / r_w - u      no noise (11.21)
+    b_ro = -v cos(phi_o) + sigma_o^2 / (2 r_o)   variance sigma_o^2
+    b_phio = v sin(phi_o) / r_o - u              variance sigma_o^2 / r_o^2
+
+Bearings are *to* the object from the heading, as in chapters 5 and 8 (``planar.py``): (11.11)
+writes the bearing from the waypoint, but the drift (11.14) is that of the bearing to it. The
+Ito term sigma_w^2 / (2 r_w) of (11.13) is dropped: the waypoint has no noise in (11.21) (the
+noise vector is [0, n_o]), and an Ito correction without the noise it comes from would be a drift
+the waypoint does not have. See docs/navigation.md.
+
+Cost (11.29)-(11.30): 1 s per second, V = M on the collision set r_o <= d (11.19), V = 0 on the
+target set r_w <= R_min (11.18, the first r_w row); a cell in both counts as a collision. Both r
+ends reflect (the dissertation's V(R_max) = V(R_max - dr)). The expected time T (11.36) is the
+policy evaluation of V's policy with T = 0 on both sets, H = V - T (11.37) and P = H / M (11.40).
+
+Memory: 52.9 M cells at the paper's resolution. Nothing here builds a 4-D coordinate mesh; the
+sets are broadcast from 1-D masks, the solve runs with no coarse grids (their resampling would
+build full meshes) and the table is written in float32.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from ..config import AngleAxisConfig, Invalid, RadialAxisConfig, SolverConfig, check_turn_rates, spec, turn_rates
+from ..grid import Axis, Grid
+
+EPS = 1e-9
+
+
+# ---------------------------------------------------------------- the schema (registered in config.CONFIGS)
+
+@dataclass(frozen=True)
+class NavigationModelConfig:
+    """Chapter 11 (11.21)-(11.33): reach r_w <= R_min (= grid.r_w.lo) and avoid r_o <= d."""
+
+    v: float = spec(gt=0, help="UAV speed (m/s); 0.1 in section 11.5")
+    u_max: float = spec(gt=0, help="largest turn rate (rad/s); 1 in section 11.5")
+    sigma_o: float = spec(gt=0, help="obstacle Brownian intensity (sqrt(m/s)) of (11.4)-(11.5)")
+    d: float = spec(gt=0, help="obstacle radius: collision when r_o <= d (11.9)")
+    penalty: float = spec(1e4, gt=0, help="terminal cost M of a collision (11.30)")
+    controls: tuple[float, ...] | None = spec(None, help="turn rates of the chain (default [-u_max, 0, u_max])")
+
+    def validate(self) -> None:
+        check_turn_rates(self.controls, self.u_max)
+
+    @property
+    def turn_rates(self) -> tuple[float, ...]:
+        return turn_rates(self.controls, self.u_max)
+
+
+@dataclass(frozen=True)
+class NavigationGridConfig:
+    """The (r_w, phi_w, r_o, phi_o) grid of (.6): both distances from R_min to R_max inclusive."""
+
+    r_w: RadialAxisConfig
+    phi_w: AngleAxisConfig
+    r_o: RadialAxisConfig
+    phi_o: AngleAxisConfig
+
+
+@dataclass(frozen=True)
+class NavigationConfig:
+    """``dubins-nav solve navigation``: the chapter 11 waypoint-and-obstacle table (V, control, T, H, P)."""
+
+    problem: Literal["navigation"]
+    model: NavigationModelConfig = spec(help="the model (11.21)-(11.33)")
+    grid: NavigationGridConfig = spec(help="the 4-D grid")
+    solver: SolverConfig = spec(SolverConfig(coarse_levels=0))
+    memory_fraction: float = spec(0.8, gt=0, le=1, help="refuse a solve whose estimated peak memory exceeds "
+                                  "this fraction of the memory available")
+
+    def validate(self) -> None:
+        g, m = self.grid, self.model
+        if m.d < g.r_o.lo:
+            raise Invalid("model.d", f"got {m.d:g}; expected >= grid.r_o.lo = {g.r_o.lo:g} (the collision "
+                          "set must hold at least the first r_o row)")
+        if m.d >= g.r_o.hi:
+            raise Invalid("model.d", f"got {m.d:g}; expected a radius below grid.r_o.hi = {g.r_o.hi:g}")
+        if self.solver.coarse_levels != 0:
+            raise Invalid("solver.coarse_levels", f"got {self.solver.coarse_levels}; expected 0: the "
+                          "coarse-to-fine start resamples through full 4-D coordinate meshes")
+
+
+# ---------------------------------------------------------------- the model
+
+def grid(cfg: NavigationConfig) -> Grid:
+    """The 4-D grid (r_w, phi_w, r_o, phi_o): distances in m, bearings in rad on [-pi, pi)."""
+    g = cfg.grid
+    return Grid((Axis.span("r_w", g.r_w.lo, g.r_w.hi, g.r_w.points, "m"), Axis.angle("phi_w", g.phi_w.n),
+                 Axis.span("r_o", g.r_o.lo, g.r_o.hi, g.r_o.points, "m"), Axis.angle("phi_o", g.phi_o.n)))
+
+
+def masks(cfg: NavigationConfig, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
+    """(target, collision) as broadcastable 4-D masks of shapes (n_rw,1,1,1) and (1,1,n_ro,1):
+    r_w <= R_min (11.18) and r_o <= d (11.19)."""
+    r_w, r_o = grid.axes[0].coords(), grid.axes[2].coords()
+    target = (r_w <= cfg.grid.r_w.lo + EPS)[:, None, None, None]
+    collision = (r_o <= cfg.model.d + EPS)[None, None, :, None]
+    return target, collision
+
+
+def blocks(cfg: NavigationConfig, grid: Grid):
+    """The two BlockModels: waypoint (axes 0-1, cost 1 s/s, no noise) and obstacle (axes 2-3)."""
+    from ..mca import BlockModel
+    from .planar import planar_drift
+
+    m = cfg.model
+    controls = np.array(m.turn_rates)
+    wgrid, ogrid = Grid(grid.axes[:2]), Grid(grid.axes[2:])
+    (b_rw, b_pw), _ = planar_drift(wgrid, controls, m.v, 0.0)
+    (b_ro, b_po), (s_ro, s_po) = planar_drift(ogrid, controls, m.v, m.sigma_o)
+    return [BlockModel(0, 2, (b_rw, b_pw), (0.0, 0.0), cost=1.0),
+            BlockModel(2, 4, (b_ro, b_po), (s_ro, s_po), cost=0.0)]
+
+
+def chain(cfg: NavigationConfig, grid: Grid):
+    """The chain of (.3)-(.5) on the product of the two blocks (reflecting r ends)."""
+    from ..mca import build_chain
+
+    target, collision = masks(cfg, grid)
+    return build_chain(grid, blocks(cfg, grid), np.array(cfg.model.turn_rates), target | collision,
+                       np.where(collision, cfg.model.penalty, 0.0))
+
+
+# ---------------------------------------------------------------- memory
+
+# Bytes per 4-D cell at the peak of ``solve`` (measured against peak RSS in docs/navigation.md):
+# the chain's terminal mask and value (1 + 8), the time chain's terminal value (8), V, its
+# policy and control values (8 + 1 + 8), T (8), the extrapolation's copies of the free values
+# (prev, difference, previous difference, saved and the products: 5 x 8), the stopping mask (1).
+PER_CELL = 1 + 8 + 8 + 8 + 1 + 8 + 8 + 5 * 8 + 1
+PER_CELL_PLAIN = PER_CELL - 5 * 8
+PER_CELL_WRITE = 8 + 8 + 8 + 1 + 5 * 4  # V, T, control, policy and the float32 outputs
+
+
+def memory_bytes(cfg: NavigationConfig, grid: Grid) -> int:
+    """Estimated peak bytes of ``solve``: per-cell arrays (see PER_CELL) plus the per-block rates."""
+    from ..mca.chain import chain_bytes
+
+    per = max(PER_CELL if cfg.solver.extrapolate else PER_CELL_PLAIN, PER_CELL_WRITE)
+    k = max(int(np.prod(grid.shape[:2])), int(np.prod(grid.shape[2:])))
+    rates = chain_bytes(Grid(grid.axes[:2]), [k], len(cfg.model.turn_rates)) if k else 0
+    return grid.size * per + rates + 256 * 2**20  # + interpreter, numpy, numba, h5py (measured ~230 MB)
+
+
+def check_memory(cfg: NavigationConfig, grid: Grid) -> tuple[int, int]:
+    """(needed, available) bytes; GridTooLarge when needed exceeds ``cfg.memory_fraction`` of available."""
+    from ..mca.chain import GridTooLarge, available_bytes
+
+    need, have = memory_bytes(cfg, grid), available_bytes()
+    if need > cfg.memory_fraction * have:
+        raise GridTooLarge(
+            f"grid {'x'.join(map(str, grid.shape))} ({grid.size:,} cells, {len(cfg.model.turn_rates)} controls) "
+            f"needs about {need / 2**30:.2f} GiB, but only {have / 2**30:.2f} GiB is available "
+            f"(memory_fraction {cfg.memory_fraction:g}); use fewer points (--set grid.r_o.points=...)")
+    return need, have
+
+
+# ---------------------------------------------------------------- the solve
+
+def solve(cfg: NavigationConfig, progress):
+    """Solve (11.32) and (11.36); TableData with value, control, time, hazard and probability (float32)."""
+    from ..pipeline import solve_min_time
+    from ..tables import TableData
+
+    g = grid(cfg)
+    need, have = check_memory(cfg, g)
+    progress.log(f"navigation {'x'.join(map(str, g.shape))} = {g.size:,} cells, "
+                 f"{len(cfg.model.turn_rates)} controls: about {need / 2**30:.2f} GiB at the peak "
+                 f"({have / 2**30:.2f} GiB available)")
+    built: dict[Grid, object] = {}
+
+    def chain_for(gg: Grid):
+        # solve_min_time asks for the chain twice (value, then time): build it once
+        if gg not in built:
+            built.clear()
+            built[gg] = chain(cfg, gg)
+        return built[gg]
+
+    M = cfg.model.penalty
+    sol = solve_min_time(chain_for, g, cfg.solver, M, progress)
+    built.clear()
+    f32 = np.float32
+    V, T = sol.value.V.astype(f32), sol.time.V.astype(f32)
+    control = sol.value.control.astype(f32)
+    stats = {"value": sol.value.stats.as_attrs(), "time": sol.time.stats.as_attrs()}
+    del sol
+    H = V - T  # (11.37), float32
+    arrays = {"value": V, "control": control, "time": T, "hazard": H, "probability": H / f32(M)}
+    m = cfg.model
+    attrs = {"controls": np.array(m.turn_rates), "penalty": M, "sigma_o": m.sigma_o, "d": m.d,
+             "r_min": cfg.grid.r_w.lo, "v": m.v, "u_max": m.u_max}
+    return TableData("navigation", g, {"/": arrays}, solver={"/": stats}, attrs=attrs)

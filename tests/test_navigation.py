@@ -1,0 +1,196 @@
+"""Chapter 11: the 4-D waypoint-and-obstacle table and its controllers, against known answers.
+
+All on the demo grid (16 x 18 x 16 x 18) or smaller: the obstacle-free table equals the 2-D
+waypoint table, H / M equals the chain's hit probability, Monte Carlo of the chain matches P and T
+(Theorem 2), the compiled searches equal the plain-Python reference, (.7) counts the full tree.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, cli
+
+DEMO = ROOT / "configs/demo/navigation.yaml"
+
+
+@pytest.fixture(scope="session")
+def nav_cfg():
+    from dubins_nav import config
+
+    cfg, effective = config.load(DEMO, ["solver.tol=1e-8"])
+    return cfg, effective
+
+
+@pytest.fixture(scope="session")
+def nav_table(nav_cfg, tmp_path_factory):
+    """(config, TableData, path) of the demo navigation table."""
+    from dubins_nav import tables
+    from dubins_nav.problems import navigation
+    from dubins_nav.progress import SweepProgress
+
+    cfg, effective = nav_cfg
+    data = navigation.solve(cfg, SweepProgress(quiet=True))
+    path = tmp_path_factory.mktemp("nav") / "demo_navigation.h5"
+    tables.write(path, data, effective)
+    return cfg, data, path
+
+
+def test_obstacle_free_table_is_the_planar_waypoint_table():
+    """With no collision cells the obstacle block only adds self-consistent moves: the 4-D value
+    equals the 2-D waypoint problem's (8.18) with sigma_w = 0 in every obstacle cell (to the solver
+    tolerance; times are ~20 s)."""
+    from dubins_nav import config
+    from dubins_nav.mca import value_iteration
+    from dubins_nav.problems import navigation, waypoint
+
+    cfg, _ = config.load(DEMO, ["grid.r_w.points=10", "grid.r_o.points=8", "grid.phi_w.step=30*deg",
+                                "grid.phi_o.step=45*deg"])
+    free = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, d=0.0))  # no r_o <= d cell
+    g4 = navigation.grid(free)
+    res4 = value_iteration(navigation.chain(free, g4), 1e-10, 100_000)
+    wcfg, _ = config.load(ROOT / "configs/demo/waypoint.yaml", [
+        "model.model=wind", "model.sigma_w=0", "model.u_max=1", "model.controls=[-1, 0, 1]",
+        "grid.r.points=10", "grid.phi.step=30*deg"])
+    g2 = waypoint.grid(wcfg)
+    res2 = value_iteration(waypoint.chain(wcfg, g2), 1e-10, 100_000)
+    assert res4.stats.converged and res2.stats.converged
+    assert float(res2.V.max()) > 15.0
+    err = np.abs(res4.V - res2.V[:, :, None, None]).max()
+    assert err < 1e-6, err
+
+
+def test_hazard_over_M_is_the_chains_hit_probability(nav_cfg, nav_table):
+    """(11.40) on the chain: H / M = V/M - T/M equals the policy evaluation of the probability of
+    ending in r_o <= d (cost 0, 1 on collision, 0 on the target) to 1e-5."""
+    from dubins_nav.mca import policy_evaluation
+    from dubins_nav.problems import navigation
+
+    cfg, data, _ = nav_table
+    g = navigation.grid(cfg)
+    ch = navigation.chain(cfg, g)
+    _, collision = navigation.masks(cfg, g)
+    pchain = dataclasses.replace(ch, cost=np.zeros_like(ch.cost),
+                                 terminal_value=np.ascontiguousarray(np.broadcast_to(collision, g.shape), dtype=float))
+    controls = np.array(cfg.model.turn_rates)
+    policy = np.abs(data.groups["/"]["control"][..., None] - controls).argmin(axis=-1).astype(np.int8)
+    P = policy_evaluation(pchain, policy, 1e-10, 200_000, V0=0.0)
+    assert P.stats.converged
+    prob = data.groups["/"]["probability"]
+    assert 0.2 < float(prob[~(ch.terminal)].max()) <= 1.0
+    assert np.abs(prob - P.V).max() < 1e-5
+
+
+def test_theorem2_monte_carlo_of_the_chain_matches_P_and_T(nav_cfg, nav_table):
+    """Theorem 2 on the chain: from cells whose P = H/M lies in (0.1, 0.9), 3000 runs of the chain
+    under the table's policy end in the collision set with frequency P (within 4.5 binomial standard
+    errors: all five cells pass with probability > 0.9999 if P is right) and every run ends in one of
+    the two sets (the probabilities sum to one); the mean time matches T within 4.5 standard errors."""
+    from dubins_nav.mca.montecarlo import simulate_chain
+    from dubins_nav.problems import navigation
+
+    cfg, data, _ = nav_table
+    g = navigation.grid(cfg)
+    ch = navigation.chain(cfg, g)
+    _, collision = navigation.masks(cfg, g)
+    coll = np.broadcast_to(collision, g.shape).ravel()
+    controls = np.array(cfg.model.turn_rates)
+    policy = np.abs(data.groups["/"]["control"][..., None] - controls).argmin(axis=-1).astype(np.int8)
+    P, T = data.groups["/"]["probability"], data.groups["/"]["time"]
+    cells = np.argwhere((P > 0.1) & (P < 0.9) & ~ch.terminal)
+    rng = np.random.default_rng(3)
+    picks = cells[rng.choice(len(cells), 5, replace=False)]
+    n = 3000
+    for k, cell in enumerate(picks):
+        times, ends = simulate_chain(ch, policy, tuple(cell), n, seed=11 + k)
+        assert np.all(ends >= 0) and np.all(ch.terminal.ravel()[ends])  # absorbed, never cut
+        hit = coll[ends].mean()
+        p = float(P[tuple(cell)])
+        assert abs(hit - p) < 4.5 * np.sqrt(p * (1 - p) / n), (cell, hit, p)
+        t = float(T[tuple(cell)])
+        assert abs(times.mean() - t) < 4.5 * times.std() / np.sqrt(n), (cell, times.mean(), t)
+
+
+def test_compiled_searches_equal_the_reference(nav_table):
+    """BFS, DFS, BFSC and the one-step look-ahead: the numba kernels and the plain-Python reference
+    give the same decision (action, depth, failure, node count; values to 1e-9) on 150 random
+    scenes of 0-7 obstacles, nearest and linear lookups."""
+    from dubins_nav.control import navigation as nav
+
+    _, _, path = nav_table
+    t = nav.load_navigation_table(path)
+    rng = np.random.default_rng(5)
+    acts = np.array([-1.0, 0.0, 1.0])
+    failures = 0
+    for _ in range(150):
+        N = int(rng.integers(0, 8))
+        rw, pw = rng.uniform(0.1, 2.0), rng.uniform(-np.pi, np.pi)
+        ro, po = rng.uniform(0.12, 2.2, N), rng.uniform(-np.pi, np.pi, N)
+        for c in ("lookahead",) + nav.SEARCHES:
+            for linear in (True, False):
+                a = nav.decide(t, c, rw, pw, ro, po, acts, 0.1, 3, linear)
+                b = nav.reference_decide(t, c, rw, pw, ro, po, acts, 0.1, 3, linear)
+                assert (a.u, a.depth, a.failed, a.nodes) == (b.u, b.depth, b.failed, b.nodes), (c, a, b)
+                assert abs(a.v_best - b.v_best) <= 1e-9 * max(1.0, abs(b.v_best))
+                failures += a.failed
+    assert failures > 0  # the failure path was exercised too
+
+
+def test_failed_search_visits_the_whole_tree(nav_table):
+    """(.7): a search that fails evaluates p + ... + p^n_max nodes (39 for 3 actions and
+    n_max = 3; BFSC only the p n_max constant sequences), and reports failure."""
+    from dubins_nav.control import navigation as nav
+
+    assert nav.tree_nodes(3, 3) == 39 and nav.tree_nodes(5, 5) == 3905
+    _, _, path = nav_table
+    t = nav.load_navigation_table(path)
+    acts = np.array([-1.0, 0.0, 1.0])
+    # boxed in: obstacles all around at the collision radius' edge, none of the sequences helps
+    po = np.linspace(-np.pi, np.pi, 12, endpoint=False)
+    ro = np.full(12, 0.12)
+    for c, want in (("bfs", 39), ("dfs", 39), ("bfsc", 9)):
+        d = nav.decide(t, c, 1.0, 0.0, ro, po, acts, 0.1, 3)
+        assert d.failed and d.nodes == want and d.depth == 3, (c, d)
+
+
+def test_max_hazard_takes_the_tables_control_at_the_worst_obstacle(nav_table):
+    """(11.56): the decision is the control table at the nearest cell of the obstacle of the largest H."""
+    from dubins_nav.control import navigation as nav
+
+    _, data, path = nav_table
+    t = nav.load_navigation_table(path, hazard=True)
+    ro, po = np.array([1.5, 0.4, 0.9]), np.array([0.3, 0.2, -2.0])
+    d = nav.decide(t, "max_hazard", 1.2, 0.5, ro, po, np.array([-1.0, 0.0, 1.0]), 0.1, 3, linear=False)
+    H = [t.hazard[t.grid.nearest(np.array([1.2, 0.5, r, p]))] for r, p in zip(ro, po)]
+    i = int(np.argmax(H))
+    assert d.obstacle == i
+    assert d.u == float(data.groups["/"]["control"][t.grid.nearest(np.array([1.2, 0.5, ro[i], po[i]]))])
+
+
+def test_cli_solve_refuses_a_grid_too_large_and_bad_config(tmp_path):
+    """Memory is estimated before allocation: a too-small allowance refuses with one line, exit 2,
+    no table; a collision radius inside the first r_o row is a config error naming the key."""
+    out = tmp_path / "nav.h5"
+    p = cli("solve", "navigation", str(DEMO), "-o", str(out), "--set", "memory_fraction=1e-9")
+    assert p.returncode == 2 and p.stderr.startswith("error: grid 16x18x16x18") and "GiB" in p.stderr
+    assert "Traceback" not in p.stderr and not out.exists()
+    p = cli("solve", "navigation", str(DEMO), "-o", str(out), "--set", "model.d=0.01")
+    assert p.returncode == 2 and "model.d" in p.stderr and not out.exists()
+    p = cli("solve", "navigation", str(DEMO), "-o", str(out), "--set", "solver.coarse_levels=2")
+    assert p.returncode == 2 and "solver.coarse_levels" in p.stderr
+
+
+def test_memory_estimate_of_the_paper_grid():
+    """The paper grid's 52.9 M cells: the estimate counts every per-cell array of the solve (about
+    91 bytes a cell, 4.7 GiB with the extrapolation; docs/navigation.md compares it with RSS)."""
+    from dubins_nav import config
+    from dubins_nav.problems import navigation
+
+    cfg, _ = config.load(ROOT / "configs/ch11_navigation.yaml")
+    g = navigation.grid(cfg)
+    assert g.shape == (101, 72, 101, 72) and g.size == 52_881_984
+    need = navigation.memory_bytes(cfg, g)
+    assert 4.0 * 2**30 < need < 6.0 * 2**30
