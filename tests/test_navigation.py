@@ -133,7 +133,7 @@ def test_compiled_searches_equal_the_reference(nav_table):
             for linear in (True, False):
                 a = nav.decide(t, c, rw, pw, ro, po, acts, 0.1, 3, linear)
                 b = nav.reference_decide(t, c, rw, pw, ro, po, acts, 0.1, 3, linear)
-                assert (a.u, a.depth, a.failed, a.nodes) == (b.u, b.depth, b.failed, b.nodes), (c, a, b)
+                assert (a.u_search, a.depth, a.failed, a.nodes) == (b.u_search, b.depth, b.failed, b.nodes), (c, a, b)
                 assert abs(a.v_best - b.v_best) <= 1e-9 * max(1.0, abs(b.v_best))
                 failures += a.failed
     assert failures > 0  # the failure path was exercised too
@@ -194,3 +194,70 @@ def test_memory_estimate_of_the_paper_grid():
     assert g.shape == (101, 72, 101, 72) and g.size == 52_881_984
     need = navigation.memory_bytes(cfg, g)
     assert 4.0 * 2**30 < need < 6.0 * 2**30
+
+
+# ---------------------------------------------------------------- the scenario (section 11.5)
+
+def _study_cfg(path, *sets):
+    from dubins_nav import config, sim
+
+    cfg, _ = config.load_as(ROOT / "configs/ch11_study.yaml", [f"table={path}", "timing.max_time=6",
+                            "random.counts=[2, 5]", *sets], "scenario", sim.registry(), "navigation")
+    return cfg
+
+
+def test_study_runs_are_reproducible_with_common_random_numbers(nav_table):
+    """The same seed gives the same row; the compared searches see the same world and the same
+    obstacle motion (their recorded obstacle positions agree while both fly); run k places
+    counts[k % 2] obstacles."""
+    from dubins_nav.sim import navigation as scen
+    from dubins_nav.sim.engine import child_seeds
+    from dubins_nav.sim.montecarlo import run_seeds
+
+    _, _, path = nav_table
+    cfg = _study_cfg(path)
+    seeds = run_seeds(7, 2)
+    a, b = scen.run(cfg, seeds[1]).summary, scen.run(cfg, seeds[1]).summary
+    assert a == b and a["obstacles"] == 5 and scen.run(cfg, seeds[0]).summary["obstacles"] == 2
+    assert {"outcome_bfs", "outcome_dfs", "outcome_bfsc"} <= set(a)
+    s = scen.setup(cfg)
+    world, noise_seed = child_seeds(seeds[1], 2)
+    X, W, O = scen.initial_world(cfg, 5, np.random.default_rng(world))
+    noise = np.random.default_rng(noise_seed).standard_normal((60, 5, 2))
+    f1 = scen.fly(cfg, s, "bfs", X, W, O, noise, record=True)
+    f2 = scen.fly(cfg, s, "dfs", X, W, O, noise, record=True)
+    o1 = [(r["time"], r["x"], r["y"]) for r in f1.series.rows if r["agent"] == "O3"]
+    o2 = [(r["time"], r["x"], r["y"]) for r in f2.series.rows if r["agent"] == "O3"]
+    k = min(len(o1), len(o2)) - 1  # the last row is each flight's own end time
+    assert k >= 10 and o1[:k] == o2[:k]
+
+
+def test_cli_simulate_navigation_single_run_and_study(nav_table, tmp_path):
+    """A single run writes the series (V_upper, depth, failed) and the two PNGs; a 4-run study
+    writes study.csv with one row per (controller, N) and the collision rates' Wilson intervals."""
+    import csv
+
+    _, _, path = nav_table
+    out = tmp_path / "one"
+    p = cli("simulate", "navigation", str(ROOT / "configs/ch11_fig11.4.yaml"), "--set", f"table={path}",
+            "--set", "search.actions=[-1, 0, 1]", "--set", "timing.max_time=3", "-o", str(out), "-q")
+    assert p.returncode == 0, p.stderr
+    assert {"series.csv", "snapshots.png", "search.png", "summary.csv", "run.json"} <= {f.name for f in out.iterdir()}
+    rows = list(csv.DictReader(open(out / "series.csv")))
+    b = [r for r in rows if r["agent"] == "B" and r["V_upper"] != ""]
+    assert len(b) >= 25 and {"depth", "failed", "nodes"} <= set(b[0])
+    assert len({(r["x"], r["y"]) for r in rows if r["agent"] == "O1"}) == 1  # stationary
+    out = tmp_path / "study"
+    p = cli("simulate", "navigation", str(ROOT / "configs/ch11_study.yaml"), "--set", f"table={path}",
+            "--set", "timing.max_time=4", "--set", "random.counts=[2, 6]", "--runs", "4", "--workers", "1",
+            "-o", str(out), "-q")
+    assert p.returncode == 0, p.stderr
+    study = list(csv.DictReader(open(out / "study.csv")))
+    assert [(r["controller"], r["N"], r["runs"]) for r in study] == [
+        (c, n, "2") for c in ("bfs", "dfs", "bfsc") for n in ("2", "6")]
+    for r in study:
+        assert 0.0 <= float(r["lo"]) <= float(r["p_collided"]) <= float(r["hi"]) <= 1.0
+    assert (out / "study.png").exists()
+    p = cli("simulate", "navigation", str(ROOT / "configs/ch11_study.yaml"), "--set", "table=nowhere.h5", "-o",
+            str(tmp_path / "x"), "-q")
+    assert p.returncode == 2 and "nowhere.h5" in p.stderr and "Traceback" not in p.stderr

@@ -137,3 +137,6 @@ _command("inspection", "Chapters 6 and 9 (Figs. 9.7-9.11): N blues inspecting M 
 _command("obstacles", "Chapters 5 and 8 (Figs. 5.5, 5.6, 8.4, 8.5): a UAV to a waypoint among N Brownian obstacles on "
          "the composed look-ahead (5.38) or (8.38)-(8.41), or flying straight; optional no-control reference "
          "on the same world. Outcomes: reached, collided, timeout.")
+_command("navigation", "Chapter 11 (Figs. 11.3-11.8): a UAV to a waypoint among N obstacles on the 4-D navigation "
+         "table: multi-step search BFS / DFS / BFSC (11.57)-(11.63), one-step look-ahead or max-hazard (11.56); "
+         "failed searches ('ask for help') are counted. Outcomes: reached, collided, timeout.")

@@ -11,7 +11,10 @@ part, its own obstacle part, and (11.55) the same table for all. Controllers:
 The predicted state of a node is the chain's mean motion over one decision step (the drift of
 (11.13)-(11.16) times the step; the obstacles' mean positions stay put). When no sequence within
 n_max lowers V_upper the search *fails* (the text's "ask for help"): the decision says so and
-carries the first action of the least V_upper found, which the vehicle flies meanwhile.
+carries the first action of the least V_upper found (``u_search``). The vehicle cannot stop, so
+while it waits for help it flies the max-hazard control (11.56): the single-obstacle optimal control
+for the most hazardous obstacle, which Theorem 1 makes safe for that obstacle (the least-V_upper
+action was measured to fly straight into the wall of Fig. 11.4: every action raises V_upper there).
 
 ``reference_decide`` is a plain-Python implementation of the same searches (queues, recursion and
 ``Grid.lookup``), slow and obviously correct; tests check the compiled ones against it.
@@ -91,8 +94,9 @@ def cached_navigation_table(path: str | Path, hazard: bool = False) -> Navigatio
 class Decision:
     """One decision: turn rate u (rad/s); depth of the accepted sequence (0 for the one-step and
     max-hazard controllers' no-search decisions); failed: no sequence within n_max lowered V_upper
-    ("ask for help"; u is then the first action of the least V_upper found); V_upper at the
-    current state and of the chosen node; nodes evaluated; the max-hazard obstacle (-1: none)."""
+    ("ask for help"; u is then the max-hazard control when the table has it); V_upper at the
+    current state and of the chosen node; nodes evaluated; the max-hazard obstacle (-1: none);
+    u_search: the search's own choice (on failure the first action of the least V_upper found)."""
 
     u: float
     depth: int
@@ -101,6 +105,7 @@ class Decision:
     v_best: float
     nodes: int
     obstacle: int = -1
+    u_search: float = math.nan
 
 
 def decide(table: NavigationTable, controller: str, rw: float, pw: float, ro: np.ndarray, po: np.ndarray,
@@ -114,13 +119,9 @@ def decide(table: NavigationTable, controller: str, rw: float, pw: float, ro: np
     ro = np.ascontiguousarray(ro, dtype=float)
     po = np.ascontiguousarray(po, dtype=float)
     if controller == "max_hazard":
-        if table.hazard is None or table.control is None:
-            raise ValueError("max_hazard needs the table loaded with hazard=True")
-        i, _ = search.max_hazard(table.hazard, lo, step, n, periodic, linear, rw, pw, ro, po)
-        r_o, p_o = (ro[i], po[i]) if i >= 0 else (table.grid.axes[2].hi, -math.pi)
-        idx = table.grid.nearest(np.array([rw, pw, r_o, p_o]))
+        u, i = _max_hazard(table, lo, step, n, periodic, linear, rw, pw, ro, po)
         v0 = search.v_upper(table.value, lo, step, n, periodic, linear, rw, pw, ro, po)
-        return Decision(float(table.control[idx]), 0, False, v0, v0, 0, int(i))
+        return Decision(u, 0, False, v0, v0, 0, i, u)
     fn = {"lookahead": search.bfs, "bfs": search.bfs, "dfs": search.dfs, "bfsc": search.bfsc}[controller]
     depth_max = 1 if controller == "lookahead" else n_max
     acts = np.ascontiguousarray(actions, dtype=float)
@@ -128,7 +129,21 @@ def decide(table: NavigationTable, controller: str, rw: float, pw: float, ro: np
                                            ds, table.v, table.sigma_o ** 2, depth_max)
     if controller == "lookahead":  # no acceptance test: the least V_upper one step ahead
         depth, failed = 0, False
-    return Decision(float(acts[a]), int(depth), bool(failed), float(v0), float(best), int(nodes))
+    u, i = float(acts[a]), -1
+    if failed and table.control is not None:
+        u, i = _max_hazard(table, lo, step, n, periodic, linear, rw, pw, ro, po)
+    return Decision(u, int(depth), bool(failed), float(v0), float(best), int(nodes), i, float(acts[a]))
+
+
+def _max_hazard(table, lo, step, n, periodic, linear, rw, pw, ro, po) -> tuple[float, int]:
+    """(11.56): the table's control (nearest cell) at the obstacle of the largest hazard, and its index."""
+    from . import search
+
+    if table.hazard is None or table.control is None:
+        raise ValueError("max_hazard needs the table loaded with hazard=True")
+    i, _ = search.max_hazard(table.hazard, lo, step, n, periodic, linear, rw, pw, ro, po)
+    r_o, p_o = (ro[i], po[i]) if i >= 0 else (table.grid.axes[2].hi, -math.pi)
+    return float(table.control[table.grid.nearest(np.array([rw, pw, r_o, p_o]))]), int(i)
 
 
 def tree_nodes(p: int, n_max: int) -> int:
@@ -171,7 +186,8 @@ def reference_v_upper(table: NavigationTable, s: _State, method: str) -> float:
 def reference_decide(table: NavigationTable, controller: str, rw, pw, ro, po, actions, ds: float,
                      n_max: int, linear: bool = True) -> Decision:
     """The searches of ``decide`` written plainly: BFS with a queue level by level, DFS by
-    recursion, BFSC by predicting each constant sequence from the root."""
+    recursion, BFSC by predicting each constant sequence from the root (no failure fallback:
+    compare ``u_search``)."""
     method = "linear" if linear else "nearest"
     root = _State(float(rw), float(pw), np.asarray(ro, dtype=float), np.asarray(po, dtype=float))
     acts = [float(a) for a in actions]
@@ -201,12 +217,12 @@ def reference_decide(table: NavigationTable, controller: str, rw, pw, ro, po, ac
             val, seq = min(scored, key=lambda t: t[0])  # first of the least (stable)
             if val < v0:
                 if controller == "lookahead":
-                    return Decision(acts[seq[0]], 0, False, v0, val, nodes[0])
-                return Decision(acts[seq[0]], depth, False, v0, val, nodes[0])
+                    return Decision(acts[seq[0]], 0, False, v0, val, nodes[0], -1, acts[seq[0]])
+                return Decision(acts[seq[0]], depth, False, v0, val, nodes[0], -1, acts[seq[0]])
             level = nxt
         if controller == "lookahead":
-            return Decision(acts[best[1]], 0, False, v0, best[0], nodes[0])
-        return Decision(acts[best[1]], depth_max, True, v0, best[0], nodes[0])
+            return Decision(acts[best[1]], 0, False, v0, best[0], nodes[0], -1, acts[best[1]])
+        return Decision(acts[best[1]], depth_max, True, v0, best[0], nodes[0], -1, acts[best[1]])
     if controller == "dfs":
         def visit(s, seq):
             for a in range(len(acts)):
@@ -223,8 +239,8 @@ def reference_decide(table: NavigationTable, controller: str, rw, pw, ro, po, ac
 
         found = visit(root, [])
         if found is not None:
-            return Decision(acts[found[1][0]], len(found[1]), False, v0, found[0], nodes[0])
-        return Decision(acts[best[1]], n_max, True, v0, best[0], nodes[0])
+            return Decision(acts[found[1][0]], len(found[1]), False, v0, found[0], nodes[0], -1, acts[found[1][0]])
+        return Decision(acts[best[1]], n_max, True, v0, best[0], nodes[0], -1, acts[best[1]])
     if controller == "bfsc":
         for depth in range(1, n_max + 1):
             vals = []
@@ -236,6 +252,6 @@ def reference_decide(table: NavigationTable, controller: str, rw, pw, ro, po, ac
                 seen(vals[-1], a)
             a = int(np.argmin(vals))
             if vals[a] < v0:
-                return Decision(acts[a], depth, False, v0, vals[a], nodes[0])
-        return Decision(acts[best[1]], n_max, True, v0, best[0], nodes[0])
+                return Decision(acts[a], depth, False, v0, vals[a], nodes[0], -1, acts[a])
+        return Decision(acts[best[1]], n_max, True, v0, best[0], nodes[0], -1, acts[best[1]])
     raise ValueError(f"controller must be one of {CONTROLLERS}, not {controller!r}")
