@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -54,6 +55,7 @@ class NavigationTable:
     controls: tuple[float, ...]
     source: str = ""
 
+    @cached_property
     def axes_arrays(self):
         """(lo, step, n, periodic) of the 4 axes for the kernels."""
         ax = self.grid.axes
@@ -115,7 +117,7 @@ def decide(table: NavigationTable, controller: str, rw: float, pw: float, ro: np
     rates searched, ``ds`` the decision step (s), ``n_max`` the search depth."""
     from . import search
 
-    lo, step, n, periodic = table.axes_arrays()
+    lo, step, n, periodic = table.axes_arrays
     ro = np.ascontiguousarray(ro, dtype=float)
     po = np.ascontiguousarray(po, dtype=float)
     if controller == "max_hazard":

@@ -77,12 +77,42 @@ def value_at(V, lo, step, n, periodic, linear, x0, x1, x2, x3):
 @njit(cache=True)
 def v_upper(V, lo, step, n, periodic, linear, rw, pw, ro, po):
     """(11.57): the largest value over the obstacles; with none, the value with one obstacle at
-    R_max straight behind (the table's least-influence cell)."""
+    R_max straight behind (the table's least-influence cell). The waypoint's brackets are shared
+    by all obstacles (computed once; the sums are those of ``value_at``)."""
     if ro.shape[0] == 0:
         return value_at(V, lo, step, n, periodic, linear, rw, pw, lo[2] + (n[2] - 1) * step[2], -math.pi)
     best = -math.inf
+    if not linear:
+        i0 = _nearest(rw, lo[0], step[0], n[0], periodic[0])
+        i1 = _nearest(pw, lo[1], step[1], n[1], periodic[1])
+        for i in range(ro.shape[0]):
+            val = V[i0, i1, _nearest(ro[i], lo[2], step[2], n[2], periodic[2]),
+                    _nearest(po[i], lo[3], step[3], n[3], periodic[3])]
+            if val > best:
+                best = val
+        return best
+    # the waypoint corners' weights ((1 w0') w1') and offsets, once per node: the products and
+    # the corner order below are those of value_at, so the result is the same to the last bit
+    a0, b0, w0 = _bracket(rw, lo[0], step[0], n[0], periodic[0])
+    a1, b1, w1 = _bracket(pw, lo[1], step[1], n[1], periodic[1])
+    s0, s1, s2 = n[1] * n[2] * n[3], n[2] * n[3], n[3]
+    W01 = np.empty(4)
+    off01 = np.empty(4, dtype=np.int64)
+    for c in range(4):
+        u0, u1 = c & 1, (c >> 1) & 1
+        W01[c] = (1.0 * (w0 if u0 else 1.0 - w0)) * (w1 if u1 else 1.0 - w1)
+        off01[c] = (b0 if u0 else a0) * s0 + (b1 if u1 else a1) * s1
+    Vf = V.reshape(-1)
     for i in range(ro.shape[0]):
-        val = value_at(V, lo, step, n, periodic, linear, rw, pw, ro[i], po[i])
+        a2, b2, w2 = _bracket(ro[i], lo[2], step[2], n[2], periodic[2])
+        a3, b3, w3 = _bracket(po[i], lo[3], step[3], n[3], periodic[3])
+        val = 0.0
+        for c23 in range(4):
+            u2, u3 = c23 & 1, (c23 >> 1) & 1
+            x2, x3 = (w2 if u2 else 1.0 - w2), (w3 if u3 else 1.0 - w3)
+            off23 = (b2 if u2 else a2) * s2 + (b3 if u3 else a3)
+            for c in range(4):
+                val = val + ((W01[c] * x2) * x3) * Vf[off01[c] + off23]
         if val > best:
             best = val
     return best
