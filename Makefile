@@ -226,3 +226,53 @@ bench-sim: tables/ch7_tailchase.h5
 	$(BIN)/python bench/simulation.py
 
 figures: fig-4.6 fig-4.7 fig-7.5-vr075 fig-7.6 fig-7.7 fig-7.8
+
+# Chapter 11: the 4-D waypoint-and-obstacle table (101 x 72 x 101 x 72 = 52.9 M cells, about 4.5
+# GiB; hours with today's engine) and its scenarios. NAV_TABLE picks the table the figures use:
+# `make tables/ch11_navigation_small.h5` solves a 41 x 36 x 41 x 36 one in about a minute for
+# trying them (make fig-11.6 NAV_TABLE=tables/ch11_navigation_small.h5 NAV_RUNS=50).
+# Figs. 11.6-11.8: NAV_RUNS runs per noise level, run k with N = 2, 4, ..., 50 as k mod 25 (5000 =
+# 200 per N), each flying BFS, DFS and BFSC on the same world and obstacle motion; study-11-full
+# repeats it with the text's full search (n_max = 5, 5 actions).
+.PHONY: fig-11.3 fig-11.4 fig-11.5 fig-11.6 fig-11.7 fig-11.8 study-11-full bench-navigation
+NAV_TABLE ?= tables/ch11_navigation.h5
+NAV_RUNS ?= 5000
+NAV_WORKERS ?= 2
+tables/ch11_navigation.h5: configs/ch11_navigation.yaml | setup
+	$(CLI) solve navigation $< -o $@
+tables/ch11_navigation_small.h5: configs/ch11_navigation.yaml | setup
+	$(CLI) solve navigation $< -o $@ -q --set grid.r_w.points=41 --set grid.r_o.points=41 \
+	    --set grid.phi_w.step=10*deg --set grid.phi_o.step=10*deg --set solver.tol=1e-4
+
+fig-11.3 fig-11.4 fig-11.5: fig-%: configs/ch11_fig%.yaml $(NAV_TABLE)
+	@mkdir -p figures
+	$(CLI) simulate navigation $< --seed 0 --set table=$(NAV_TABLE) -o results/$@ -q
+	cp results/$@/snapshots.png figures/$@.png
+	cp results/$@/search.png figures/$@-search.png
+	cp results/$@/series.csv figures/$@.csv
+
+results/ch11_study_s%/summary.csv: configs/ch11_study.yaml $(NAV_TABLE) | setup
+	$(CLI) simulate navigation $< --runs $(NAV_RUNS) --workers $(NAV_WORKERS) --seed 116 \
+	    --set obstacle_sigma=$* --set table=$(NAV_TABLE) -o results/ch11_study_s$*
+
+define nav_study_figure
+	@mkdir -p figures
+	cp $(dir $<)study.png figures/$@.png
+	cp $(dir $<)study.csv figures/$@.csv
+endef
+fig-11.6: results/ch11_study_s0.039/summary.csv
+	$(nav_study_figure)
+fig-11.7: results/ch11_study_s0.0273/summary.csv
+	$(nav_study_figure)
+fig-11.8: results/ch11_study_s0.0039/summary.csv
+	$(nav_study_figure)
+
+study-11-full: configs/ch11_study.yaml $(NAV_TABLE)
+	$(CLI) simulate navigation $< --runs $(NAV_RUNS) --workers $(NAV_WORKERS) --seed 116 \
+	    --set table=$(NAV_TABLE) --set search.n_max=5 --set "search.actions=[-1, -0.5, 0, 0.5, 1]" \
+	    -o results/ch11_study_full_s0.039
+
+bench-navigation: $(NAV_TABLE)
+	$(BIN)/python bench/navigation.py --table $(NAV_TABLE)
+
+figures: fig-11.3 fig-11.4 fig-11.5 fig-11.6 fig-11.7 fig-11.8

@@ -12,7 +12,7 @@ search: {controller: bfs, n_max: 3, actions: [-1.0, 0.0, 1.0]}
 compare: [dfs, bfsc]
 vehicle: {x: -1.5, y: 0.0, heading: 0.0}
 waypoint: {x: 0.0, y: 0.0}
-timing: {sample_time: 0.1, max_time: 120.0}
+timing: {sample_time: 0.1, max_time: 60.0}   # 4x the direct flight (15 s); wandering runs end as timeouts
 random:
   counts: [2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30, 32, 34, 36, 38, 40, 42, 44, 46, 48, 50]
   area: {x: [-2.5, 1.0], y: [-1.75, 1.75]}
