@@ -232,20 +232,29 @@ def test_study_runs_are_reproducible_with_common_random_numbers(nav_table):
     assert k >= 10 and o1[:k] == o2[:k]
 
 
-def test_cli_simulate_navigation_single_run_and_study(nav_table, tmp_path):
-    """A single run writes the series (V_upper, depth, failed) and the two PNGs; a 4-run study
-    writes study.csv with one row per (controller, N) and the collision rates' Wilson intervals."""
+def test_single_run_series_and_plots_then_cli_study(nav_table, tmp_path):
+    """A single run records per step V_upper, the depth used and failures, the obstacles stay put
+    when stationary, and plot_run writes the two PNGs; a 4-run CLI study writes study.csv with one
+    row per (controller, N) and the collision rates' Wilson intervals; a missing table is one line."""
     import csv
 
+    from dubins_nav import config, sim
+    from dubins_nav.sim import navigation as scen
+    from dubins_nav.sim.montecarlo import run_seeds
+    from dubins_nav.sim.output import write_rows
+
     _, _, path = nav_table
+    cfg, _ = config.load_as(ROOT / "configs/ch11_fig11.4.yaml", [f"table={path}", "search.actions=[-1, 0, 1]",
+                            "timing.max_time=3"], "scenario", sim.registry(), "navigation")
+    res = scen.run(cfg, run_seeds(0, 1)[0], record=True)
     out = tmp_path / "one"
-    p = cli("simulate", "navigation", str(ROOT / "configs/ch11_fig11.4.yaml"), "--set", f"table={path}",
-            "--set", "search.actions=[-1, 0, 1]", "--set", "timing.max_time=3", "-o", str(out), "-q")
-    assert p.returncode == 0, p.stderr
-    assert {"series.csv", "snapshots.png", "search.png", "summary.csv", "run.json"} <= {f.name for f in out.iterdir()}
-    rows = list(csv.DictReader(open(out / "series.csv")))
-    b = [r for r in rows if r["agent"] == "B" and r["V_upper"] != ""]
+    out.mkdir()
+    write_rows(out / "series.csv", res.series.rows)
+    assert {p.name for p in scen.plot_run(res, out)} == {"snapshots.png", "search.png"}
+    rows = res.series.rows
+    b = [r for r in rows if r["agent"] == "B" and "V_upper" in r]
     assert len(b) >= 25 and {"depth", "failed", "nodes"} <= set(b[0])
+    assert res.summary["failures"] == sum(r["failed"] for r in b)
     assert len({(r["x"], r["y"]) for r in rows if r["agent"] == "O1"}) == 1  # stationary
     out = tmp_path / "study"
     p = cli("simulate", "navigation", str(ROOT / "configs/ch11_study.yaml"), "--set", f"table={path}",
