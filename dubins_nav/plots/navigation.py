@@ -82,7 +82,7 @@ def study_plot(table: list[dict], path: Path, sigma_o: float | None = None) -> l
         p = np.array([r["p_collided"] for r in rows]) * 100
         lo = np.array([r["lo"] for r in rows]) * 100
         hi = np.array([r["hi"] for r in rows]) * 100
-        ax.errorbar(N, p, yerr=[p - lo, hi - p], fmt="o-", ms=3.5, lw=1, capsize=2,
+        ax.errorbar(N, p, yerr=[np.maximum(p - lo, 0), np.maximum(hi - p, 0)], fmt="o-", ms=3.5, lw=1, capsize=2,
                     color=STUDY_COLORS.get(c, f"C{j}"), label=c.upper())
     runs = sorted({r["runs"] for r in table})
     sig = f", sigma_o = {sigma_o:g}" if sigma_o is not None else ""
