@@ -270,3 +270,25 @@ def test_single_run_series_and_plots_then_cli_study(nav_table, tmp_path):
     p = cli("simulate", "navigation", str(ROOT / "configs/ch11_study.yaml"), "--set", "table=nowhere.h5", "-o",
             str(tmp_path / "x"), "-q")
     assert p.returncode == 2 and "nowhere.h5" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_compiled_flight_loop_equals_the_python_loop(nav_table):
+    """The compiled step loop (Monte Carlo) and the recorded Python loop fly the same flight: same
+    outcome, steps, failures and depth, times to 1e-9 s, on 6 study worlds for every controller."""
+    from dubins_nav.sim import navigation as scen
+    from dubins_nav.sim.engine import child_seeds
+    from dubins_nav.sim.montecarlo import run_seeds
+
+    _, _, path = nav_table
+    cfg = _study_cfg(path, "random.counts=[3, 12]")
+    s = scen.setup(cfg)
+    for k, seed in enumerate(run_seeds(3, 6)):
+        n = scen.obstacle_count(cfg, k)
+        world, noise_seed = child_seeds(seed, 2)
+        X, W, O = scen.initial_world(cfg, n, np.random.default_rng(world))
+        noise = np.random.default_rng(noise_seed).standard_normal((60, n, 2))
+        for c in ("bfs", "dfs", "bfsc", "lookahead", "max_hazard"):
+            a = scen.fly(cfg, s, c, X, W, O, noise, record=True)
+            b = scen.fly(cfg, s, c, X, W, O, noise, record=False)
+            assert (a.outcome, a.steps, a.failures, a.max_depth) == (b.outcome, b.steps, b.failures, b.max_depth), (k, c)
+            assert abs(a.time - b.time) < 1e-9 and abs(a.min_distance - b.min_distance) < 1e-12

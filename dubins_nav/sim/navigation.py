@@ -168,8 +168,11 @@ class Flight:
 def fly(cfg: NavigationScenarioConfig, s: Setup, controller: str, X, W, O, noise: np.ndarray,
         record: bool = False) -> Flight:
     """Fly ``controller`` from the world (X, W, O) with the obstacles' unit normal increments
-    ``noise`` (steps, N, 2) until an event or ``timing.max_time``."""
+    ``noise`` (steps, N, 2) until an event or ``timing.max_time``. Unrecorded flights run the
+    compiled loop (``navigation_loop``, the same steps); recorded ones this Python loop."""
     t_ = s.table
+    if not record:
+        return _fly_compiled(cfg, s, controller, X, W, O, noise)
     dt, n_steps = cfg.timing.sample_time, noise.shape[0]
     d, r_min, v = t_.d, t_.r_min, t_.v
     linear = cfg.search.lookup == "linear"
@@ -181,12 +184,12 @@ def fly(cfg: NavigationScenarioConfig, s: Setup, controller: str, X, W, O, noise
     dist0 = np.hypot(O[:, 0] - X[0], O[:, 1] - X[1])
     min_dist = float(dist0.min()) if n else math.inf
     outcome = "collided" if n and dist0.min() <= d else (
-        "reached" if math.hypot(W[0] - X[0], W[1] - X[1]) <= r_min else "timeout")
+        "reached" if float(np.hypot(W[0] - X[0], W[1] - X[1])) <= r_min else "timeout")
     t, k, failures, max_depth = 0.0, 0, 0, 0
     while outcome == "timeout" and k < n_steps:
         dx, dy = O[:, 0] - X[0], O[:, 1] - X[1]
         ro, po = np.hypot(dx, dy), wrap(np.arctan2(dy, dx) - X[2])
-        rw = math.hypot(W[0] - X[0], W[1] - X[1])
+        rw = float(np.hypot(W[0] - X[0], W[1] - X[1]))  # C hypot, as the compiled loop
         pw = float(wrap(math.atan2(W[1] - X[1], W[0] - X[0]) - X[2]))
         dec = decide(t_, controller, rw, pw, ro, po, s.actions, dt, cfg.search.n_max, linear)
         failures += dec.failed
@@ -224,6 +227,20 @@ def fly(cfg: NavigationScenarioConfig, s: Setup, controller: str, X, W, O, noise
         for i, nm in enumerate(names):
             series.add(t, nm, (O[i, 0], O[i, 1], 0.0), 0.0)
     return Flight(outcome, t, k, failures, max_depth, min_dist, series)
+
+
+def _fly_compiled(cfg: NavigationScenarioConfig, s: Setup, controller: str, X, W, O, noise) -> Flight:
+    from .navigation_loop import CODES, OUTCOME_NAMES, fly_loop
+
+    t_ = s.table
+    lo, step, n, periodic = t_.axes_arrays
+    dt = cfg.timing.sample_time
+    out, t, k, failures, depth, dmin = fly_loop(
+        t_.value, t_.hazard, t_.control, lo, step, n, periodic, cfg.search.lookup == "linear", CODES[controller],
+        s.actions, cfg.search.n_max, float(X[0]), float(X[1]), float(X[2]), float(W[0]), float(W[1]),
+        np.ascontiguousarray(O, dtype=float).reshape(-1, 2), noise, s.sigma_o * math.sqrt(dt), dt, t_.d, t_.r_min,
+        t_.v, t_.sigma_o ** 2, cfg.substeps)
+    return Flight(OUTCOME_NAMES[out], float(t), int(k), int(failures), int(depth), float(dmin), None)
 
 
 def run(cfg: NavigationScenarioConfig, seed: np.random.SeedSequence, record: bool = False) -> RunResult:

@@ -1,0 +1,163 @@
+"""The chapter 11 flight loop compiled: the same steps as ``sim.navigation.fly`` (decide, the exact
+arc, Brownian obstacles, the swept event check) without the per-step Python, for Monte Carlo
+studies. ``fly`` keeps the Python loop for recorded single runs; tests check both agree.
+
+The arithmetic follows ``sim.kinematics.arc_step`` and ``sim.culling.swept_contact`` term by term.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..control import search
+
+TWO_PI = 2.0 * math.pi
+CODES = {"bfs": 0, "dfs": 1, "bfsc": 2, "lookahead": 3, "max_hazard": 4}
+OUTCOME_NAMES = ("timeout", "reached", "collided")
+
+
+@njit(cache=True, inline="always")
+def _wrap(a):
+    return (a + math.pi) % TWO_PI - math.pi
+
+
+@njit(cache=True)
+def _arc(x, y, th, v, u, dt):
+    """``kinematics.arc_step`` for one time."""
+    du = u * dt
+    half = 0.5 * du
+    if abs(du) < 1e-9:
+        length = v * dt
+    else:
+        length = v * dt * np.sinc(half / np.pi)
+    mid = th + half
+    return x + length * math.cos(mid), y + length * math.sin(mid), _wrap(th + du)
+
+
+@njit(cache=True)
+def _first_contact(d0x, d0y, d1x, d1y, radius):
+    """``culling.first_contact`` for one segment (nan: none)."""
+    ex, ey = d1x - d0x, d1y - d0y
+    a = ex * ex + ey * ey
+    b = 2.0 * (d0x * ex + d0y * ey)
+    c = (d0x * d0x + d0y * d0y) - radius * radius
+    if c <= 0:
+        return 0.0
+    disc = b * b - 4.0 * a * c
+    if disc >= 0 and a > 0:
+        tau = (-b - math.sqrt(max(disc, 0.0))) / (2.0 * a)
+        if 0 <= tau <= 1:
+            return tau
+    return math.nan
+
+
+@njit(cache=True)
+def _swept(px, py, sx, sy, ex, ey, radius):
+    """``culling.swept_contact`` for one object moving linearly from (sx, sy) to (ex, ey)."""
+    s = px.shape[0] - 1
+    for j in range(s):
+        f0, f1 = j / s, (j + 1) / s
+        tau = _first_contact(sx + f0 * (ex - sx) - px[j], sy + f0 * (ey - sy) - py[j],
+                             sx + f1 * (ex - sx) - px[j + 1], sy + f1 * (ey - sy) - py[j + 1], radius)
+        if tau == tau:
+            return (j + tau) / s
+    return math.nan
+
+
+@njit(cache=True)
+def _max_hazard_u(H, C, lo, step, n, periodic, linear, rw, pw, ro, po):
+    i, _ = search.max_hazard(H, lo, step, n, periodic, linear, rw, pw, ro, po)
+    if i >= 0:
+        r_o, p_o = ro[i], po[i]
+    else:
+        r_o, p_o = lo[2] + (n[2] - 1) * step[2], -math.pi
+    return C[search._nearest(rw, lo[0], step[0], n[0], periodic[0]), search._nearest(pw, lo[1], step[1], n[1], periodic[1]),
+             search._nearest(r_o, lo[2], step[2], n[2], periodic[2]), search._nearest(p_o, lo[3], step[3], n[3], periodic[3])]
+
+
+@njit(cache=True)
+def fly_loop(V, H, C, lo, step, n, periodic, linear, code, actions, n_max, x0, y0, th0, wx, wy, O0, noise,
+             scale, dt, d, r_min, v, sig2, substeps):
+    """One flight; returns (outcome 0 timeout / 1 reached / 2 collided, time, steps, failures,
+    largest depth, least obstacle distance)."""
+    N = O0.shape[0]
+    Ox, Oy = O0[:, 0].copy(), O0[:, 1].copy()
+    x, y, th = x0, y0, th0
+    ro, po = np.empty(N), np.empty(N)
+    min_dist = math.inf
+    outcome = 0
+    for i in range(N):
+        r = math.hypot(Ox[i] - x, Oy[i] - y)
+        min_dist = min(min_dist, r)
+    if N and min_dist <= d:
+        outcome = 2
+    elif math.hypot(wx - x, wy - y) <= r_min:
+        outcome = 1
+    t, k, failures, max_depth = 0.0, 0, 0, 0
+    px, py = np.empty(substeps + 1), np.empty(substeps + 1)
+    O1x, O1y = np.empty(N), np.empty(N)
+    while outcome == 0 and k < noise.shape[0]:
+        for i in range(N):
+            dx, dy = Ox[i] - x, Oy[i] - y
+            ro[i] = math.hypot(dx, dy)
+            po[i] = _wrap(math.atan2(dy, dx) - th)
+        rw = math.hypot(wx - x, wy - y)
+        pw = _wrap(math.atan2(wy - y, wx - x) - th)
+        failed, depth = False, 0
+        if code == 4:
+            u = _max_hazard_u(H, C, lo, step, n, periodic, linear, rw, pw, ro, po)
+        else:
+            nm = 1 if code == 3 else n_max
+            if code == 1:
+                a, depth, failed, _, _, _ = search.dfs(V, lo, step, n, periodic, linear, rw, pw, ro, po, actions,
+                                                       dt, v, sig2, nm)
+            elif code == 2:
+                a, depth, failed, _, _, _ = search.bfsc(V, lo, step, n, periodic, linear, rw, pw, ro, po, actions,
+                                                        dt, v, sig2, nm)
+            else:
+                a, depth, failed, _, _, _ = search.bfs(V, lo, step, n, periodic, linear, rw, pw, ro, po, actions,
+                                                       dt, v, sig2, nm)
+            if code == 3:
+                depth, failed = 0, False
+            u = actions[a]
+            if failed:
+                u = _max_hazard_u(H, C, lo, step, n, periodic, linear, rw, pw, ro, po)
+        failures += failed
+        max_depth = max(max_depth, depth)
+        for i in range(N):
+            min_dist = min(min_dist, ro[i])
+        big = 0.0
+        for i in range(N):
+            if scale > 0:
+                O1x[i] = Ox[i] + scale * noise[k, i, 0]
+                O1y[i] = Oy[i] + scale * noise[k, i, 1]
+                big = max(big, abs(O1x[i] - Ox[i]), abs(O1y[i] - Oy[i]))
+            else:
+                O1x[i], O1y[i] = Ox[i], Oy[i]
+        S = 1 if u == 0.0 else substeps
+        for j in range(S + 1):
+            px[j], py[j], th_j = _arc(x, y, th, v, u, dt * (j / S))
+        reach = d + v * dt + (big * 1.5 if N and scale > 0 else 0.0)
+        hit_o = math.nan
+        for i in range(N):
+            if ro[i] <= reach:
+                tau = _swept(px[:S + 1], py[:S + 1], Ox[i], Oy[i], O1x[i], O1y[i], d)
+                if tau == tau and not (hit_o <= tau):
+                    hit_o = tau
+        tau_w = math.nan
+        if rw <= r_min + v * dt:
+            tau_w = _swept(px[:S + 1], py[:S + 1], wx, wy, wx, wy, r_min)
+        k += 1
+        if hit_o == hit_o and (tau_w != tau_w or hit_o <= tau_w):
+            outcome, t = 2, t + hit_o * dt
+        elif tau_w == tau_w:
+            outcome, t = 1, t + tau_w * dt
+        else:
+            t += dt
+        x, y, th = px[S], py[S], th_j
+        for i in range(N):
+            Ox[i], Oy[i] = O1x[i], O1y[i]
+    return outcome, t, k, failures, max_depth, min_dist
