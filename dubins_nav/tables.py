@@ -80,7 +80,8 @@ def write(path: str | Path, data: TableData, config_yaml: str, config_source: st
                     if arr.shape != data.grid.shape:
                         raise ValueError(f"{gname}/{name}: shape {arr.shape} is not the grid's {data.grid.shape}")
                     dtype = np.int8 if arr.dtype == bool else np.float32
-                    ds = grp.create_dataset(name, data=np.asarray(arr, dtype=dtype), chunks=chunk_shape(arr.shape, np.dtype(dtype).itemsize),
+                    ds = grp.create_dataset(name, data=np.asarray(arr, dtype=dtype),
+                                            chunks=chunk_shape(arr.shape, np.dtype(dtype).itemsize),
                                             compression="gzip", compression_opts=4, shuffle=True)
                     for k, sc in enumerate(scales):
                         ds.dims[k].attach_scale(sc)

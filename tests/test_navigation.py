@@ -290,5 +290,6 @@ def test_compiled_flight_loop_equals_the_python_loop(nav_table):
         for c in ("bfs", "dfs", "bfsc", "lookahead", "max_hazard"):
             a = scen.fly(cfg, s, c, X, W, O, noise, record=True)
             b = scen.fly(cfg, s, c, X, W, O, noise, record=False)
-            assert (a.outcome, a.steps, a.failures, a.max_depth) == (b.outcome, b.steps, b.failures, b.max_depth), (k, c)
+            same = (a.outcome, a.steps, a.failures, a.max_depth) == (b.outcome, b.steps, b.failures, b.max_depth)
+            assert same, (k, c, a, b)
             assert abs(a.time - b.time) < 1e-9 and abs(a.min_distance - b.min_distance) < 1e-12

@@ -44,7 +44,8 @@ Controller = Literal["bfs", "dfs", "bfsc", "lookahead", "max_hazard"]
 class SearchConfig:
     """The controller and its search (11.57)-(11.63)."""
 
-    controller: Controller = spec("bfsc", help="bfs, dfs, bfsc (Appendix E), lookahead (one step) or max_hazard (11.56)")
+    controller: Controller = spec("bfsc", help="bfs, dfs, bfsc (Appendix E), lookahead (one step) or "
+                                  "max_hazard (11.56)")
     n_max: int = spec(3, ge=1, le=8, help="largest search depth (steps of timing.sample_time)")
     actions: tuple[float, ...] | None = spec(None, help="turn rates searched (default the table's controls)")
     lookup: Literal["linear", "nearest"] = spec("linear", help="table lookup: multilinear or nearest cell")

@@ -74,8 +74,10 @@ def _max_hazard_u(H, C, lo, step, n, periodic, linear, rw, pw, ro, po):
         r_o, p_o = ro[i], po[i]
     else:
         r_o, p_o = lo[2] + (n[2] - 1) * step[2], -math.pi
-    return C[search._nearest(rw, lo[0], step[0], n[0], periodic[0]), search._nearest(pw, lo[1], step[1], n[1], periodic[1]),
-             search._nearest(r_o, lo[2], step[2], n[2], periodic[2]), search._nearest(p_o, lo[3], step[3], n[3], periodic[3])]
+    return C[search._nearest(rw, lo[0], step[0], n[0], periodic[0]),
+             search._nearest(pw, lo[1], step[1], n[1], periodic[1]),
+             search._nearest(r_o, lo[2], step[2], n[2], periodic[2]),
+             search._nearest(p_o, lo[3], step[3], n[3], periodic[3])]
 
 
 @njit(cache=True)
