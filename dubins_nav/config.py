@@ -549,6 +549,7 @@ class ObstacleConfig:
 
 CONFIGS: dict[str, type] = {"inspection": InspectionConfig, "tailchase": TailchaseConfig,
                             "waypoint": WaypointConfig, "obstacle": ObstacleConfig}
+CONFIGS["tracking"] = __import__("dubins_nav.problems.tracking", fromlist=["TrackingConfig"]).TrackingConfig
 
 
 def load(path: str | Path, sets: list[str] | None = None, problem: str | None = None):

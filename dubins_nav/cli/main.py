@@ -130,6 +130,17 @@ def solve_obstacle(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None
     _solve("obstacle", config, output, set_, threads, quiet)
 
 
+@solve_app.command("tracking")
+@_fail_on_known
+def solve_tracking(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
+                   quiet: QuietOpt = False) -> None:
+    """Chapter 10 tracking: orbit a Brownian target at distance d, discounted (10.16)-(10.24).
+    table = shadow: the 4-D (r_T, phi_T, r_o, phi_o) table with V = M on r_o <= D (prints its
+    memory and time estimate first, refuses a grid that does not fit); orbit: (r_T, phi_T)
+    alone, the circumnavigation baseline. Writes value and control."""
+    _solve("tracking", config, output, set_, threads, quiet)
+
+
 @tables_app.command("info")
 @_fail_on_known
 def tables_info(file: Annotated[Path, typer.Argument(help="Table file (.h5).", show_default=False)],

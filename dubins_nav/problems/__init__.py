@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import importlib
 
-PROBLEMS = ("inspection", "tailchase", "waypoint", "obstacle")
+PROBLEMS = ("inspection", "tailchase", "waypoint", "obstacle", "tracking")
 
 
 def get(name: str):

@@ -1,0 +1,21 @@
+# Chapter 10 at the text's resolution (section 10.6): 200 x 360 x 100 x 126 = 907,200,000 cells
+# (phi_o: 126 points, 0.0499 rad, the nearest to the text's 0.05 rad that divides 2 pi). The
+# same model as configs/ch10_tracking.yaml. `dubins-nav solve tracking` prints the memory and
+# time estimate and refuses it on a machine without the memory (about 40 GiB).
+problem: tracking
+table: shadow
+model:
+  v: 10.0
+  u_max: 0.3
+  d: 50.0
+  beta: 0.2
+  sigma_T: 1.0
+  sigma_o: 2.0
+  D: 5.0
+  penalty: 1.0e+4
+grid:
+  r_T: {lo: 10.0, hi: 90.0, points: 200}
+  phi_T: {step: 1*deg}
+  r_o: {lo: 2.5, hi: 102.5, points: 100}
+  phi_o: {points: 126}
+solver: {tol: 1.0e-3, coarse_levels: 0, extrapolate: false}

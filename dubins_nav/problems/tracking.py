@@ -1,0 +1,217 @@
+"""Chapter 10: orbit a Brownian ground target at distance d while avoiding one Brownian obstacle.
+
+State (r_T, phi_T, r_o, phi_o): distance and bearing (from the UAV's heading) to the target and to
+one shadow-describing obstacle, both bearings *to* the object (as in chapter 5). Ito's formula on
+(10.3)-(10.11) gives (10.18)-(10.21), the same planar kinematics per object (``planar.py``):
+
+    b_r = -v cos(phi) + sigma^2 / (2 r),   b_phi = v sin(phi) / r - u,
+    variance rates sigma^2 on r and sigma^2 / r^2 on phi (diagonal: independent noises),
+
+with sigma_T for the target block and sigma_o for the obstacle block. Each block's drift depends
+only on its own two axes, so the chain has two product blocks and never stores per-cell rates.
+
+``table: shadow`` solves the discounted problem (10.16)-(10.24): running cost (r_T - d)^2 (m^2),
+discount rate beta (1/s), V = M on r_o <= D. Discounting multiplies the continuation,
+V = min_u [c dt + exp(-beta dt) sum_y p V(y)] (the text's (10.24) discounts the running cost
+instead); with M > max (r_T - d)^2 / beta the penalty dominates every running cost.
+``table: orbit`` solves the same on (r_T, phi_T) alone: the circumnavigation controller that
+ignores shadows (the baseline of Figs. 10.5 and 10.7). Both reflect at the r ends (the text's
+V(R_max) = V(R_max - dr)); beyond r_o's grid the obstacle is out of range.
+
+Scales (docs/tracking.md): everything in metres and seconds, v = 10 m/s, u_max = 0.3 rad/s
+(turn radius 33 m), so d must exceed 33 m to be flyable.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from ..config import AngleAxisConfig, Invalid, RadialAxisConfig, SolverConfig, check_turn_rates, spec, turn_rates
+from ..grid import Axis, Grid
+
+EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class TrackingModelConfig:
+    """(10.16)-(10.24): the UAV, the target, the obstacle, the cost and the discount."""
+
+    v: float = spec(10.0, gt=0, help="UAV speed (m/s)")
+    u_max: float = spec(0.3, gt=0, help="largest turn rate (rad/s)")
+    controls: tuple[float, ...] | None = spec(None, help="turn rates of the chain (default [-u_max, 0, u_max])")
+    d: float = spec(50.0, gt=0, help="desired orbit distance to the target (m)")
+    beta: float = spec(0.2, gt=0, help="discount rate (1/s) of (10.16)")
+    sigma_T: float = spec(1.0, ge=0, help="target Brownian intensity (m/sqrt(s)), (10.4)-(10.5)")
+    sigma_o: float = spec(2.0, ge=0, help="obstacle Brownian intensity (m/sqrt(s)), (10.6)-(10.7)")
+    D: float = spec(5.0, gt=0, help="obstacle radius (m): V = M on r_o <= D (10.17)")
+    penalty: float = spec(1e4, gt=0, help="terminal cost M of (10.17)")
+
+    def validate(self) -> None:
+        check_turn_rates(self.controls, self.u_max)
+
+    @property
+    def turn_rates(self) -> tuple[float, ...]:
+        return turn_rates(self.controls, self.u_max)
+
+
+@dataclass(frozen=True)
+class TrackingGridConfig:
+    """The (r_T, phi_T[, r_o, phi_o]) grid; r_o and phi_o only for ``table: shadow``."""
+
+    r_T: RadialAxisConfig
+    phi_T: AngleAxisConfig
+    r_o: RadialAxisConfig | None = spec(None, help="obstacle distance axis (m)")
+    phi_o: AngleAxisConfig | None = spec(None, help="obstacle bearing axis")
+
+
+@dataclass(frozen=True)
+class TrackingConfig:
+    """``dubins-nav solve tracking``: the chapter 10 tables (value and control)."""
+
+    problem: Literal["tracking"]
+    model: TrackingModelConfig
+    grid: TrackingGridConfig
+    table: Literal["shadow", "orbit"] = spec(
+        "shadow", help="shadow: the 4-D table (10.24); orbit: (r_T, phi_T) alone, the baseline")
+    solver: SolverConfig = spec(SolverConfig())
+
+    def validate(self) -> None:
+        m, g = self.model, self.grid
+        if not g.r_T.lo < m.d < g.r_T.hi:
+            raise Invalid("model.d", f"got {m.d:g}; expected inside grid.r_T ({g.r_T.lo:g}, {g.r_T.hi:g})")
+        if m.d <= m.v / m.u_max:
+            raise Invalid("model.d", f"got {m.d:g} m; expected more than the turn radius v / u_max = "
+                          f"{m.v / m.u_max:g} m (no orbit is flyable inside it)")
+        worst = max(g.r_T.hi - m.d, m.d - g.r_T.lo) ** 2 / m.beta
+        if m.penalty <= worst:
+            raise Invalid("model.penalty", f"got {m.penalty:g}; expected more than max (r_T - d)^2 / beta "
+                          f"= {worst:g}, the most discounted running cost, so entering a shadow never pays")
+        if self.table == "orbit":
+            return
+        if g.r_o is None or g.phi_o is None:
+            raise Invalid("grid.r_o", "missing; table: shadow needs grid.r_o and grid.phi_o")
+        if not g.r_o.lo <= m.D < g.r_o.hi:
+            raise Invalid("model.D", f"got {m.D:g}; expected grid.r_o.lo = {g.r_o.lo:g} <= D < grid.r_o.hi "
+                          f"= {g.r_o.hi:g} (the penalty set must hold the first row)")
+        if self.solver.coarse_levels > 0:
+            raise Invalid("solver.coarse_levels", f"got {self.solver.coarse_levels}; expected 0 for the 4-D "
+                          "table (the coarse-to-fine start resamples through full 4-D coordinate meshes)")
+
+
+def grid(cfg: TrackingConfig) -> Grid:
+    """The table's grid: (r_T, phi_T) for ``orbit``, (r_T, phi_T, r_o, phi_o) for ``shadow``."""
+    g = cfg.grid
+    axes = [Axis.span("r_T", g.r_T.lo, g.r_T.hi, g.r_T.points, "m"), Axis.angle("phi_T", g.phi_T.n)]
+    if cfg.table == "shadow":
+        axes += [Axis.span("r_o", g.r_o.lo, g.r_o.hi, g.r_o.points, "m"), Axis.angle("phi_o", g.phi_o.n)]
+    return Grid(tuple(axes))
+
+
+def _planar_block(start: int, r_axis: Axis, phi_axis: Axis, controls: np.ndarray, v: float, sigma: float,
+                  cost):
+    """One object's block of (10.18)-(10.21) on its own (r, phi) axes: drift (U, n_r, n_phi)."""
+    from ..mca import BlockModel
+    from .planar import planar_drift_at
+
+    r, phi = np.meshgrid(r_axis.coords(), phi_axis.coords(), indexing="ij")
+    u = controls[:, None, None]
+    (b_r, b_phi), (s_r, s_phi) = planar_drift_at(r[None], phi[None], u, v, sigma)
+    return BlockModel(start, start + 2, (b_r, b_phi), (s_r, s_phi), cost=cost(r)[None])
+
+
+def chain(cfg: TrackingConfig, g: Grid):
+    """The discounted chain of (10.24) (two blocks) or of the orbit table (one block)."""
+    from ..mca import build_chain
+
+    m = cfg.model
+    controls = np.array(m.turn_rates)
+    check(cfg, g)
+    blocks = [_planar_block(0, g.axes[0], g.axes[1], controls, m.v, m.sigma_T, lambda r: (r - m.d) ** 2)]
+    if len(g.axes) == 2:
+        return build_chain(g, blocks, controls, False, 0.0, beta=m.beta)
+    blocks.append(_planar_block(2, g.axes[2], g.axes[3], controls, m.v, m.sigma_o, lambda r: 0.0 * r))
+    hit = (g.axes[2].coords() <= m.D + EPS)[None, None, :, None]
+    return build_chain(g, blocks, controls, hit, m.penalty, beta=m.beta)
+
+
+# ---------------------------------------------------------------- memory and time before a solve
+
+# The sweep's cost per cell and control, measured on the development machine (1 thread, the
+# generic 4-axis kernel, 41x72x41x72 grid, 2 cores under a load of ~4.7): 1.44 s a sweep; see
+# docs/tracking.md. Used for the estimate only.
+NS_PER_CELL_CONTROL = 55.0
+
+
+def solve_bytes(g: Grid, n_controls: int, extrapolate: bool) -> int:
+    """Peak bytes of a tracking solve: per cell the terminal mask and value (9), V (8), policy and
+    masks (3), the control values and two float32 outputs (16), and the free values copied by
+    the extrapolation (up to 6 x 8) or by the initial fill (8); plus the per-block rates (as the
+    engine's estimate counts them, small)."""
+    per_cell = 9 + 8 + 3 + 16 + (48 if extrapolate else 8)
+    d = len(g.axes)
+    blocks = [g.axes[k].n * g.axes[k + 1].n for k in range(0, d, 2)]
+    per_block_cell = n_controls * 8 * (3 * d + 16 + len(blocks))
+    return g.size * per_cell + max(blocks) * per_block_cell
+
+
+def discount_sweeps(cfg: TrackingConfig, g: Grid) -> int:
+    """An upper estimate of the sweeps value iteration needs: the discount alone contracts by
+    exp(-beta dt) per step, so ln(M / tol) / (beta dt) with dt = 1/Q at a typical cell (Q summed
+    over both blocks at the median rates). Gauss-Seidel usually needs fewer."""
+    m = cfg.model
+    q = 0.0
+    for k in range(0, len(g.axes), 2):
+        r, phi = np.meshgrid(g.axes[k].coords(), g.axes[k + 1].coords(), indexing="ij")
+        sigma = m.sigma_T if k == 0 else m.sigma_o
+        hr, hp = g.axes[k].step, g.axes[k + 1].step
+        rate = (np.abs(-m.v * np.cos(phi) + sigma ** 2 / (2 * r)) / hr + sigma ** 2 / hr ** 2
+                + np.abs(m.v * np.sin(phi) / r) / hp + sigma ** 2 / (r * hp) ** 2)
+        q += float(np.median(rate))
+    return int(math.ceil(math.log(max(m.penalty, 1.0) / cfg.solver.tol) * q / m.beta))
+
+
+def check(cfg: TrackingConfig, g: Grid) -> int:
+    """Refuse (GridTooLarge) a grid whose solve would not fit in memory; returns the bytes."""
+    from ..mca.chain import GridTooLarge, available_bytes
+
+    need, have = solve_bytes(g, len(cfg.model.turn_rates), cfg.solver.extrapolate), available_bytes()
+    if need > 0.8 * have:
+        raise GridTooLarge(
+            f"grid: {'x'.join(map(str, g.shape))} ({g.size:,} cells) needs about {need / 2**30:.1f} GiB, "
+            f"but only {have / 2**30:.1f} GiB is available; expected fewer points "
+            "(--set grid.<axis>.points=...)")
+    return need
+
+
+def estimate(cfg: TrackingConfig, g: Grid) -> str:
+    """The line printed before a solve: cells, memory, seconds per sweep and the sweep bound."""
+    import numba
+
+    n_u = len(cfg.model.turn_rates)
+    need = solve_bytes(g, n_u, cfg.solver.extrapolate)
+    per_sweep = g.size * n_u * NS_PER_CELL_CONTROL * 1e-9 / max(1, numba.get_num_threads())
+    bound = discount_sweeps(cfg, g)
+    sweeps = min(bound, cfg.solver.max_sweeps)
+    return (f"tracking {cfg.table} {'x'.join(map(str, g.shape))}: {g.size:,} cells x {n_u} controls, "
+            f"about {need / 2**30:.2f} GiB; about {per_sweep:.2f} s a sweep; the discount bounds the "
+            f"sweeps by about {bound:,}; {sweeps:,} sweeps would take about {per_sweep * sweeps / 3600:.2f} h")
+
+
+def solve(cfg: TrackingConfig, progress):
+    """TableData with value and control (and the penalty mask of the 4-D table)."""
+    from ..pipeline import solve_value
+    from ..tables import TableData
+
+    g = grid(cfg)
+    progress.log(estimate(cfg, g))
+    check(cfg, g)
+    m = cfg.model
+    res = solve_value(lambda gg: chain(cfg, gg), g, cfg.solver, m.penalty, progress, f"{cfg.table} value")
+    arrays = {"value": res.V, "control": res.control}
+    attrs = {"table": cfg.table, "controls": np.array(m.turn_rates), "penalty": m.penalty, "beta": m.beta,
+             "d": m.d, "D": m.D, "v": m.v, "u_max": m.u_max}
+    return TableData("tracking", g, {"/": arrays}, solver={"/": {"value": res.stats.as_attrs()}}, attrs=attrs)
