@@ -43,3 +43,20 @@ def small_inspection_solution(small_inspection):
     sol = solve_min_time(lambda g: inspection.chain(cfg, g), grid, cfg.solver, cfg.model.penalty,
                          SweepProgress(quiet=True))
     return cfg, grid, inspection.chain(cfg, grid), sol
+
+
+@pytest.fixture(scope="session")
+def tracking_tables(tmp_path_factory):
+    """(shadow table path, orbit table path) solved from configs/demo/tracking.yaml (chapter 10)."""
+    from dubins_nav import config, tables
+    from dubins_nav.problems import tracking
+    from dubins_nav.progress import SweepProgress
+
+    folder = tmp_path_factory.mktemp("tracking")
+    paths = []
+    for kind in ("shadow", "orbit"):
+        cfg, effective = config.load(ROOT / "configs/demo/tracking.yaml", [f"table={kind}"])
+        path = folder / f"demo_{kind}.h5"
+        tables.write(path, tracking.solve(cfg, SweepProgress(quiet=True)), effective)
+        paths.append(path)
+    return tuple(paths)
