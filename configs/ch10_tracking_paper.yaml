@@ -8,7 +8,8 @@ model:
   v: 10.0
   u_max: 0.3
   d: 50.0
-  beta: 0.2
+  beta: 0.1
+  unit: 50.0
   sigma_T: 1.0
   sigma_o: 2.0
   D: 5.0

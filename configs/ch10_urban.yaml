@@ -1,4 +1,4 @@
-# Chapter 10 (Figs. 10.4-10.7): a UAV at 80 m orbits a ground target that drives along streets
+# Chapter 10 (Fig. 10.4 and the base of 10.6, 10.7): a UAV at 80 m orbits a ground target that drives along streets
 # among 11 buildings (our layout, like Fig. 10.4: streets along y = 0, +-90 and x = 0, 120 m).
 # Tables: `make tables/ch10_tracking.h5 tables/ch10_orbit.h5` (configs/ch10_tracking.yaml).
 scenario: urban
@@ -24,3 +24,4 @@ target:
   speed: 4.5           # m/s along the path (about 158 s to its end)
 uav:
   start: {x: -200.0, y: -50.0, heading: 0.0}
+shadow_times: [0.0, 60.0]   # Fig. 10.4 (b), (c): the target at the path's start and near the centre

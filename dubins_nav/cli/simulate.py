@@ -137,3 +137,6 @@ _command("inspection", "Chapters 6 and 9 (Figs. 9.7-9.11): N blues inspecting M 
 _command("obstacles", "Chapters 5 and 8 (Figs. 5.5, 5.6, 8.4, 8.5): a UAV to a waypoint among N Brownian obstacles on "
          "the composed look-ahead (5.38) or (8.38)-(8.41), or flying straight; optional no-control reference "
          "on the same world. Outcomes: reached, collided, timeout.")
+_command("urban", "Chapter 10 (Figs. 10.4-10.7): a UAV orbits a ground target among buildings, on the orbit table "
+         "(ignores shadows) and the shadow-avoiding control (10.27), from the same start. With `count` and "
+         "--runs: the percent of time in shadow per number of buildings (Fig. 10.7). Outcome: done.")

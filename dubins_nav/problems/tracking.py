@@ -10,10 +10,11 @@ one shadow-describing obstacle, both bearings *to* the object (as in chapter 5).
 with sigma_T for the target block and sigma_o for the obstacle block. Each block's drift depends
 only on its own two axes, so the chain has two product blocks and never stores per-cell rates.
 
-``table: shadow`` solves the discounted problem (10.16)-(10.24): running cost (r_T - d)^2 (m^2),
-discount rate beta (1/s), V = M on r_o <= D. Discounting multiplies the continuation,
+``table: shadow`` solves the discounted problem (10.16)-(10.24): running cost ((r_T - d) / L)^2
+(lengths in the unit L, 50 m by default, so that M = 1e4 dominates a turn-away's cost), discount
+rate beta (1/s), V = M on r_o <= D. Discounting multiplies the continuation,
 V = min_u [c dt + exp(-beta dt) sum_y p V(y)] (the text's (10.24) discounts the running cost
-instead); with M > max (r_T - d)^2 / beta the penalty dominates every running cost.
+instead); with M > max ((r_T - d) / L)^2 / beta the penalty dominates every running cost.
 ``table: orbit`` solves the same on (r_T, phi_T) alone: the circumnavigation controller that
 ignores shadows (the baseline of Figs. 10.5 and 10.7). Both reflect at the r ends (the text's
 V(R_max) = V(R_max - dr)); beyond r_o's grid the obstacle is out of range.
@@ -44,7 +45,9 @@ class TrackingModelConfig:
     u_max: float = spec(0.3, gt=0, help="largest turn rate (rad/s)")
     controls: tuple[float, ...] | None = spec(None, help="turn rates of the chain (default [-u_max, 0, u_max])")
     d: float = spec(50.0, gt=0, help="desired orbit distance to the target (m)")
-    beta: float = spec(0.2, gt=0, help="discount rate (1/s) of (10.16)")
+    beta: float = spec(0.1, gt=0, help="discount rate (1/s) of (10.16)")
+    unit: float = spec(50.0, gt=0, help="length unit L (m) of the running cost ((r_T - d) / L)^2; the "
+                       "text's obstacle numbers (D = 0.1, r_o up to 2.04) read in units of d = 50 m")
     sigma_T: float = spec(1.0, ge=0, help="target Brownian intensity (m/sqrt(s)), (10.4)-(10.5)")
     sigma_o: float = spec(2.0, ge=0, help="obstacle Brownian intensity (m/sqrt(s)), (10.6)-(10.7)")
     D: float = spec(5.0, gt=0, help="obstacle radius (m): V = M on r_o <= D (10.17)")
@@ -86,9 +89,9 @@ class TrackingConfig:
         if m.d <= m.v / m.u_max:
             raise Invalid("model.d", f"got {m.d:g} m; expected more than the turn radius v / u_max = "
                           f"{m.v / m.u_max:g} m (no orbit is flyable inside it)")
-        worst = max(g.r_T.hi - m.d, m.d - g.r_T.lo) ** 2 / m.beta
+        worst = (max(g.r_T.hi - m.d, m.d - g.r_T.lo) / m.unit) ** 2 / m.beta
         if m.penalty <= worst:
-            raise Invalid("model.penalty", f"got {m.penalty:g}; expected more than max (r_T - d)^2 / beta "
+            raise Invalid("model.penalty", f"got {m.penalty:g}; expected more than max ((r_T - d) / L)^2 / beta "
                           f"= {worst:g}, the most discounted running cost, so entering a shadow never pays")
         if self.table == "orbit":
             return
@@ -130,7 +133,7 @@ def chain(cfg: TrackingConfig, g: Grid):
     m = cfg.model
     controls = np.array(m.turn_rates)
     check(cfg, g)
-    blocks = [_planar_block(0, g.axes[0], g.axes[1], controls, m.v, m.sigma_T, lambda r: (r - m.d) ** 2)]
+    blocks = [_planar_block(0, g.axes[0], g.axes[1], controls, m.v, m.sigma_T, lambda r: ((r - m.d) / m.unit) ** 2)]
     if len(g.axes) == 2:
         return build_chain(g, blocks, controls, False, 0.0, beta=m.beta)
     blocks.append(_planar_block(2, g.axes[2], g.axes[3], controls, m.v, m.sigma_o, lambda r: 0.0 * r))

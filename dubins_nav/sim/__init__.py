@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import importlib
 
-SCENARIOS = ("duel", "intercept", "inspection", "obstacles")
+SCENARIOS = ("duel", "intercept", "inspection", "obstacles", "urban")
 
 
 def get(name: str):
