@@ -243,10 +243,13 @@ def fly(cfg: UrbanConfig, s: Setup, used: np.ndarray, X0: np.ndarray, track: np.
     return {"in_shadow": flags, "r_T": dist, "escapes": escapes}, series
 
 
-def run(cfg: UrbanConfig, seed: np.random.SeedSequence, record: bool = False, index: int = 0) -> RunResult:
-    """One run from ``seed`` (run ``index`` of a study picks its N_B): buildings, start and target
-    noise each from their own child stream."""
+def run(cfg: UrbanConfig, seed: np.random.SeedSequence, record: bool = False, index: int | None = None) -> RunResult:
+    """One run from ``seed``: buildings, start and target noise each from their own child stream.
+    Run ``index`` of a study picks its N_B; by default the index is the seed's own (run k's seed
+    from ``montecarlo.run_seeds`` has spawn key (k,)), so ``--replay K`` repeats run K exactly."""
     s = setup(cfg)
+    if index is None:
+        index = int(seed.spawn_key[-1]) if seed.spawn_key else 0
     b_seed, x_seed, t_seed = child_seeds(seed, 3)
     used = choose_buildings(cfg, index, np.random.default_rng(b_seed))
     n_steps = max(1, int(round(duration(cfg) / cfg.timing.sample_time)))
