@@ -4,7 +4,9 @@ The shadow-avoiding control (10.25)-(10.27): evaluate the one 4-D table V(r_T, p
 for every shadow obstacle i and fly the table's control of the obstacle of largest value (the
 control minimises that obstacle's value: min_u max_i V). Inside a shadow, or when that largest
 value is the penalty M (an obstacle within D), fly the escape pure pursuit (10.28) towards the
-target, whose position no shadow covers. Obstacles beyond the table's r_o range do not matter;
+target, whose position no shadow covers. Beyond the tables' r_T range (where a reflecting chain
+knows nothing of the way back) both controllers fly that pursuit too. Obstacles beyond the table's
+r_o range do not matter;
 with none in range the orbit table flies. The orbit (circumnavigation) controller is the 2-D
 table on (r_T, phi_T) alone: the baseline that ignores shadows.
 
@@ -106,8 +108,11 @@ def _lookup(table: TrackingTable, points: np.ndarray, method: str) -> tuple[np.n
 
 
 def orbit_control(orbit: TrackingTable, pose, target, method: str = "nearest") -> Decision:
-    """The circumnavigation control: the orbit table's control at the target's (r_T, phi_T)."""
+    """The circumnavigation control: the orbit table's control at the target's (r_T, phi_T);
+    beyond the table's r_T range, the pure pursuit (10.28) back towards it."""
     r, phi = relative(pose, target)
+    if r > orbit.grid.axes[0].hi:
+        return Decision(escape_control(float(phi), orbit.u_max), "escape")
     _, u = _lookup(orbit, np.array([[r, phi]]), method)
     return Decision(float(np.clip(u[0], -orbit.u_max, orbit.u_max)), "orbit")
 
@@ -118,7 +123,7 @@ def shadow_avoiding_control(avoid: TrackingTable, orbit: TrackingTable, pose, ta
     obstacles (N, 2) within the table's range; the escape (10.28) when ``in_shadow`` or that value
     is M; the orbit table when no obstacle is in range."""
     r_T, phi_T = relative(pose, target)
-    if in_shadow:
+    if in_shadow or r_T > avoid.grid.axes[0].hi:
         return Decision(escape_control(float(phi_T), avoid.u_max), "escape")
     r_o, phi_o = relative(pose, obstacles) if len(obstacles) else (np.zeros(0), np.zeros(0))
     near = np.flatnonzero(r_o <= avoid.r_o_max)

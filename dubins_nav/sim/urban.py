@@ -90,7 +90,8 @@ class UrbanConfig:
     uav: UavConfig = spec(help="the UAV's start")
     altitude: float = spec(80.0, gt=0, help="the UAV's altitude h (m)")
     h_min: float = spec(10.0, gt=0, help="building points below this height are not used (m)")
-    reach: float = spec(200.0, gt=0, help="shadow obstacles farther than this from the target are dropped (m)")
+    reach: float = spec(200.0, gt=0, help="shadow obstacles farther than this from the target are dropped "
+                        "(m); at least a UAV's distance plus the table's r_o range")
     spacing: float | None = spec(None, gt=0, help="obstacle spacing along the shadow edges (m); "
                                  "default one diameter, 2 D of the table")
     use: tuple[int, ...] | None = spec(None, help="indices of the buildings used (default all)")
@@ -221,7 +222,9 @@ def fly(cfg: UrbanConfig, s: Setup, used: np.ndarray, X0: np.ndarray, track: np.
         T = track[k]
         sh = compute_shadows(pts, T, cfg.altitude)
         need_obs = "avoid" in cfg.controllers or record
-        obs = shadow_obstacles(sh, s.spacing, cfg.reach) if need_obs else np.zeros((0, 2))
+        # the obstacles the tables can see from every UAV, also when one has fallen far behind
+        far = max(float(np.hypot(*(X[c][:2] - T))) for c in cfg.controllers) + s.avoid.r_o_max
+        obs = shadow_obstacles(sh, s.spacing, max(cfg.reach, far)) if need_obs else np.zeros((0, 2))
         poses = np.array([X[c][:2] for c in cfg.controllers])
         inside = sh.contains(poses)
         if record:
