@@ -226,3 +226,45 @@ bench-sim: tables/ch7_tailchase.h5
 	$(BIN)/python bench/simulation.py
 
 figures: fig-4.6 fig-4.7 fig-7.5-vr075 fig-7.6 fig-7.7 fig-7.8
+
+# Chapter 10: a UAV orbits a ground target among buildings and avoids their shadows (10.27) on the
+# 4-D tracking table, against the orbit table that ignores them (configs/ch10_*.yaml, docs/tracking.md).
+# The 4-D table (configs/ch10_tracking.yaml) prints its memory and time estimate first; the orbit
+# table is the (r_T, phi_T) problem of the same model at the text's resolution (seconds).
+# fig-10.7: URBAN_RUNS runs, N_B = 1..8 cycled (400 = the text's 50 per N_B), both controllers.
+.PHONY: fig-10.4 fig-10.5 fig-10.6 fig-10.7 bench-shadows
+CH10_TABLES := tables/ch10_tracking.h5 tables/ch10_orbit.h5
+URBAN_RUNS ?= 400
+tables: $(CH10_TABLES)
+tables/ch10_tracking.h5: configs/ch10_tracking.yaml | setup
+	$(CLI) solve tracking $< -o $@
+tables/ch10_orbit.h5: configs/ch10_tracking.yaml | setup
+	$(CLI) solve tracking $< -o $@ -q --set table=orbit --set solver.coarse_levels=2 \
+	    --set grid.r_T.points=321 --set grid.phi_T.step=1*deg  # 0.5 m, 1 degree
+
+define urban_run
+	@mkdir -p figures
+	$(CLI) simulate urban $(1) -o results/$(2) -q
+	cp results/$(2)/$(3) figures/$(2).png
+	cp results/$(2)/series.csv figures/$(2).csv
+endef
+
+fig-10.4: configs/ch10_urban.yaml $(CH10_TABLES)
+	$(call urban_run,$<,fig-10.4,shadows.png)
+
+fig-10.5: configs/ch10_fig10.5.yaml $(CH10_TABLES)
+	$(call urban_run,$<,fig-10.5,snapshots.png)
+
+fig-10.6: configs/ch10_fig10.6.yaml $(CH10_TABLES)
+	$(call urban_run,$<,fig-10.6,snapshots.png)
+
+fig-10.7: configs/ch10_fig10.7.yaml $(CH10_TABLES)
+	@mkdir -p figures
+	$(CLI) simulate urban $< --runs $(URBAN_RUNS) --workers $(STUDY_WORKERS) --seed 107 -o results/fig-10.7
+	cp results/fig-10.7/study.png figures/fig-10.7.png
+	cp results/fig-10.7/study.csv figures/fig-10.7.csv
+
+bench-shadows: setup
+	$(BIN)/python bench/shadows.py
+
+figures: fig-10.4 fig-10.5 fig-10.6 fig-10.7

@@ -1,7 +1,7 @@
 # Chapter 10 at the text's resolution (section 10.6): 200 x 360 x 100 x 126 = 907,200,000 cells
-# (phi_o: 126 points, 0.0499 rad, the nearest to the text's 0.05 rad that divides 2 pi). The
-# same model as configs/ch10_tracking.yaml. `dubins-nav solve tracking` prints the memory and
-# time estimate and refuses it on a machine without the memory (about 40 GiB).
+# (phi_o: 126 points, 0.0499 rad, the nearest to the text's 0.05 rad that divides 2 pi), r_T on
+# the text's [10, 90] m. The model of configs/ch10_tracking.yaml. `dubins-nav solve tracking`
+# prints the memory and time estimate and refuses it on a machine without the memory (~37 GiB).
 problem: tracking
 table: shadow
 model:
@@ -9,9 +9,9 @@ model:
   u_max: 0.3
   d: 50.0
   beta: 0.1
-  unit: 50.0
-  sigma_T: 1.0
-  sigma_o: 2.0
+  unit: 1.0
+  sigma_T: 2.5
+  sigma_o: 1.95
   D: 5.0
   penalty: 1.0e+4
 grid:

@@ -2,8 +2,9 @@
 
 The shadow-avoiding control (10.25)-(10.27): evaluate the one 4-D table V(r_T, phi_T, r_i, phi_i)
 for every shadow obstacle i and fly the table's control of the obstacle of largest value (the
-control minimises that obstacle's value: min_u max_i V). Inside a shadow, or when that largest
-value is the penalty M (an obstacle within D), fly the escape pure pursuit (10.28) towards the
+control minimises that obstacle's value: min_u max_i V). Inside a shadow, or when an obstacle is
+within D (the text's "max V = M": V = M on the penalty set; the running cost (r_T - d)^2 can carry
+V above M elsewhere, so the test is on the set itself), fly the escape pure pursuit (10.28) to the
 target, whose position no shadow covers. Beyond the tables' r_T range (where a reflecting chain
 knows nothing of the way back) both controllers fly that pursuit too. Obstacles beyond the table's
 r_o range do not matter;
@@ -132,6 +133,8 @@ def shadow_avoiding_control(avoid: TrackingTable, orbit: TrackingTable, pose, ta
     pts = np.column_stack([np.full(len(near), r_T), np.full(len(near), phi_T), r_o[near], phi_o[near]])
     V, U = _lookup(avoid, pts, method)
     i = int(np.argmax(V))
-    if V[i] >= avoid.penalty * (1 - 1e-6):
-        return Decision(escape_control(float(phi_T), avoid.u_max), "escape", float(V[i]), int(near[i]))
+    hit = np.flatnonzero(r_o[near] <= avoid.D)
+    if len(hit):  # "max V = M": an obstacle in the penalty set (V = M there)
+        k = int(hit[0])
+        return Decision(escape_control(float(phi_T), avoid.u_max), "escape", float(avoid.penalty), int(near[k]))
     return Decision(float(np.clip(U[i], -avoid.u_max, avoid.u_max)), "avoid", float(V[i]), int(near[i]))

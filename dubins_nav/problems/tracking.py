@@ -11,10 +11,11 @@ with sigma_T for the target block and sigma_o for the obstacle block. Each block
 only on its own two axes, so the chain has two product blocks and never stores per-cell rates.
 
 ``table: shadow`` solves the discounted problem (10.16)-(10.24): running cost ((r_T - d) / L)^2
-(lengths in the unit L, 50 m by default, so that M = 1e4 dominates a turn-away's cost), discount
-rate beta (1/s), V = M on r_o <= D. Discounting multiplies the continuation,
+(L = 1 m by default: (r_T - d)^2 in m^2 as the text writes it), discount rate beta (1/s),
+V = M on r_o <= D. Discounting multiplies the continuation,
 V = min_u [c dt + exp(-beta dt) sum_y p V(y)] (the text's (10.24) discounts the running cost
-instead); with M > max ((r_T - d) / L)^2 / beta the penalty dominates every running cost.
+instead). M = 1e4 is then worth a few seconds of a large miss of the orbit: the UAV risks a
+shadow edge rather than lose the target, which kept it out of shadows best (docs/tracking.md).
 ``table: orbit`` solves the same on (r_T, phi_T) alone: the circumnavigation controller that
 ignores shadows (the baseline of Figs. 10.5 and 10.7). Both reflect at the r ends (the text's
 V(R_max) = V(R_max - dr)); beyond r_o's grid the obstacle is out of range.
@@ -46,10 +47,11 @@ class TrackingModelConfig:
     controls: tuple[float, ...] | None = spec(None, help="turn rates of the chain (default [-u_max, 0, u_max])")
     d: float = spec(50.0, gt=0, help="desired orbit distance to the target (m)")
     beta: float = spec(0.1, gt=0, help="discount rate (1/s) of (10.16)")
-    unit: float = spec(50.0, gt=0, help="length unit L (m) of the running cost ((r_T - d) / L)^2; the "
-                       "text's obstacle numbers (D = 0.1, r_o up to 2.04) read in units of d = 50 m")
-    sigma_T: float = spec(1.0, ge=0, help="target Brownian intensity (m/sqrt(s)), (10.4)-(10.5)")
-    sigma_o: float = spec(2.0, ge=0, help="obstacle Brownian intensity (m/sqrt(s)), (10.6)-(10.7)")
+    unit: float = spec(1.0, gt=0, help="length unit L (m) of the running cost ((r_T - d) / L)^2; 1 m: "
+                       "(r_T - d)^2 in m^2 as (10.16) writes it (docs/tracking.md: larger L made the UAV "
+                       "shun every shadow edge and lose the target)")
+    sigma_T: float = spec(2.5, ge=0, help="target Brownian intensity (m/sqrt(s)), (10.4)-(10.5)")
+    sigma_o: float = spec(1.95, ge=0, help="obstacle Brownian intensity (m/sqrt(s)), (10.6)-(10.7)")
     D: float = spec(5.0, gt=0, help="obstacle radius (m): V = M on r_o <= D (10.17)")
     penalty: float = spec(1e4, gt=0, help="terminal cost M of (10.17)")
 
@@ -89,10 +91,6 @@ class TrackingConfig:
         if m.d <= m.v / m.u_max:
             raise Invalid("model.d", f"got {m.d:g} m; expected more than the turn radius v / u_max = "
                           f"{m.v / m.u_max:g} m (no orbit is flyable inside it)")
-        worst = (max(g.r_T.hi - m.d, m.d - g.r_T.lo) / m.unit) ** 2 / m.beta
-        if m.penalty <= worst:
-            raise Invalid("model.penalty", f"got {m.penalty:g}; expected more than max ((r_T - d) / L)^2 / beta "
-                          f"= {worst:g}, the most discounted running cost, so entering a shadow never pays")
         if self.table == "orbit":
             return
         if g.r_o is None or g.phi_o is None:
