@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ..geometry.shadows import compute_shadows, shadow_obstacles
-from .output import save_csv, save_png
+from .output import save_png
 from .runs import _plt, _vehicle, frame_panels, read_series
 
 COLORS = {"orbit": "tab:blue", "avoid": "tab:red"}
