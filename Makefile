@@ -230,7 +230,7 @@ figures: fig-4.6 fig-4.7 fig-7.5-vr075 fig-7.6 fig-7.7 fig-7.8
 # Chapter 10: a UAV orbits a ground target among buildings and avoids their shadows (10.27) on the
 # 4-D tracking table, against the orbit table that ignores them (configs/ch10_*.yaml, docs/tracking.md).
 # The 4-D table (configs/ch10_tracking.yaml) prints its memory and time estimate first; the orbit
-# table is the (r_T, phi_T) problem of the same model at the text's resolution (seconds).
+# table is the (r_T, phi_T) problem of the same model on a finer grid (0.5 m, 1 degree; seconds).
 # fig-10.7: URBAN_RUNS runs, N_B = 1..8 cycled (400 = the text's 50 per N_B), both controllers.
 .PHONY: fig-10.4 fig-10.5 fig-10.6 fig-10.7 bench-shadows
 CH10_TABLES := tables/ch10_tracking.h5 tables/ch10_orbit.h5
@@ -240,7 +240,7 @@ tables/ch10_tracking.h5: configs/ch10_tracking.yaml | setup
 	$(CLI) solve tracking $< -o $@
 tables/ch10_orbit.h5: configs/ch10_tracking.yaml | setup
 	$(CLI) solve tracking $< -o $@ -q --set table=orbit --set solver.coarse_levels=2 \
-	    --set grid.r_T.points=321 --set grid.phi_T.step=1*deg  # 0.5 m, 1 degree
+	    --set grid.r_T.points=321 --set grid.phi_T.step=1*deg
 
 define urban_run
 	@mkdir -p figures
