@@ -606,9 +606,12 @@ class ObstacleConfig:
 
 CONFIGS: dict[str, type] = {"inspection": InspectionConfig, "tailchase": TailchaseConfig,
                             "waypoint": WaypointConfig, "obstacle": ObstacleConfig}
-from .problems.navigation import NavigationConfig  # noqa: E402  (chapter 11: the schema lives beside its model)
+# chapters 10 and 11: the schemas live beside their models
+from .problems.navigation import NavigationConfig  # noqa: E402
+from .problems.tracking import TrackingConfig  # noqa: E402
 
 CONFIGS["navigation"] = NavigationConfig
+CONFIGS["tracking"] = TrackingConfig
 
 
 def load(path: str | Path, sets: list[str] | None = None, problem: str | None = None):

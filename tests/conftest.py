@@ -74,3 +74,20 @@ def tiny_tables(tmp_path_factory):
             args += ["--set", s]
         assert run_cli(*args) == 0, problem
     return paths
+
+
+@pytest.fixture(scope="session")
+def tracking_tables(tmp_path_factory):
+    """(shadow table path, orbit table path) solved from configs/demo/tracking.yaml (chapter 10)."""
+    from dubins_nav import config, tables
+    from dubins_nav.problems import tracking
+    from dubins_nav.progress import SweepProgress
+
+    folder = tmp_path_factory.mktemp("tracking")
+    paths = []
+    for kind in ("shadow", "orbit"):
+        cfg, effective = config.load(ROOT / "configs/demo/tracking.yaml", [f"table={kind}"])
+        path = folder / f"demo_{kind}.h5"
+        tables.write(path, tracking.solve(cfg, SweepProgress(quiet=True)), effective)
+        paths.append(path)
+    return tuple(paths)

@@ -188,3 +188,6 @@ _command("obstacles", "Chapters 5 and 8 (Figs. 5.5, 5.6, 8.4, 8.5): a UAV to a w
 _command("navigation", "Chapter 11 (Figs. 11.3-11.8): a UAV to a waypoint among N obstacles on the 4-D navigation "
          "table: multi-step search BFS / DFS / BFSC (11.57)-(11.63), one-step look-ahead or max-hazard (11.56); "
          "failed searches ('ask for help') are counted. Outcomes: reached, collided, timeout.")
+_command("urban", "Chapter 10 (Figs. 10.4-10.7): a UAV orbits a ground target among buildings, on the orbit table "
+         "(ignores shadows) and the shadow-avoiding control (10.27), from the same start. With `count` and "
+         "--runs: the percent of time in shadow per number of buildings (Fig. 10.7). Outcome: done.")

@@ -8,7 +8,7 @@ import importlib
 
 from .. import config  # noqa: F401  (first: it registers the schemas that live beside their problems)
 
-PROBLEMS = ("inspection", "tailchase", "waypoint", "obstacle", "navigation")
+PROBLEMS = ("inspection", "tailchase", "waypoint", "obstacle", "navigation", "tracking")
 
 
 def get(name: str):

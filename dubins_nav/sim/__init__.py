@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import importlib
 
-SCENARIOS = ("duel", "intercept", "inspection", "obstacles", "navigation")
+SCENARIOS = ("duel", "intercept", "inspection", "obstacles", "navigation", "urban")
 
 
 def get(name: str):
