@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 CLI    := $(BIN)/dubins-nav
 
-.PHONY: setup demo test tables bench figures clean fig-9-map fig-4.2 fig-4.3 fig-7.5 \
+.PHONY: setup demo test tables bench figures clean fig-9-map fig-4.2 fig-4.3 fig-4.2-ch7noise fig-4.3-ch7noise fig-7.5 \
         fig-5.2 fig-5.3 fig-5.4 fig-8.2 fig-8.3
 .DEFAULT_GOAL := help
 
@@ -38,25 +38,31 @@ tables/ch9_inspection.h5: configs/ch9_inspection.yaml | setup
 tables/ch7_tailchase.h5 tables/ch7_tailchase_vr075.h5 tables/ch4_tailchase.h5: tables/%.h5: configs/%.yaml | setup
 	$(CLI) solve tailchase $< -o $@
 
-# Figs. 4.2 and 4.3 show the time-optimal tables before any avoidance. Chapter 4's sigma = 10
-# makes the alpha diffusion so stiff (dt ~ 1e-4 s) that Gauss-Seidel is hopeless (measured: 95,000
-# sweeps on 50 x 36 x 36 still at max|dV| 1.4e-2), so these two maps use chapter 7's noise,
-# sigma = sqrt(10 pi/180), the same speeds and sets, on a 50 x 36 x 36 grid (about a minute).
+# Figs. 4.2 and 4.3 show the time-optimal tables before any avoidance (groups blue_plain and red)
+# of chapter 4's own noise, sigma = 10: the alpha diffusion is so stiff (dt ~ 1e-4 s) that point
+# Gauss-Seidel never converges; the line method solves the whole table, both roles and the
+# avoidance pass, at 100 x 72 x 72 in about two minutes on one thread (docs/engine.md).
+# fig-4.2-ch7noise / fig-4.3-ch7noise: the same maps with chapter 7's noise sqrt(10 pi/180).
 FIG4_SETS := --set model.avoidance=none --set grid.r.points=50 --set grid.phi.step=10*deg --set grid.alpha.step=10*deg
-tables/fig4_tailchase.h5: configs/ch7_tailchase.yaml | setup
+tables/fig4_tailchase_ch7noise.h5: configs/ch7_tailchase.yaml | setup
 	$(CLI) solve tailchase $< -o $@ $(FIG4_SETS)
 
-# tables/ch4_tailchase.h5 (sigma = 10) is left out of `make tables`: it takes hours (see above)
-tables: tables/ch9_inspection.h5 tables/ch7_tailchase.h5 tables/ch7_tailchase_vr075.h5 $(PLANAR_TABLES)
+tables: tables/ch9_inspection.h5 tables/ch7_tailchase.h5 tables/ch7_tailchase_vr075.h5 tables/ch4_tailchase.h5 $(PLANAR_TABLES)
 
 fig-9-map: tables/ch9_inspection.h5
 	$(CLI) figures time-map $< -o figures/fig-9-inspection-time.png
 
-fig-4.2: tables/fig4_tailchase.h5
-	$(CLI) figures time-map $< --group blue -o figures/fig-4.2.png
+fig-4.2: tables/ch4_tailchase.h5
+	$(CLI) figures time-map $< --group blue_plain -o figures/fig-4.2.png
 
-fig-4.3: tables/fig4_tailchase.h5
+fig-4.3: tables/ch4_tailchase.h5
 	$(CLI) figures time-map $< --group red -o figures/fig-4.3.png
+
+fig-4.2-ch7noise: tables/fig4_tailchase_ch7noise.h5
+	$(CLI) figures time-map $< --group blue -o figures/fig-4.2-ch7noise.png
+
+fig-4.3-ch7noise: tables/fig4_tailchase_ch7noise.h5
+	$(CLI) figures time-map $< --group red -o figures/fig-4.3-ch7noise.png
 
 fig-7.5: tables/ch7_tailchase.h5
 	$(CLI) figures avoid-map $< -o figures/fig-7.5.png
@@ -78,7 +84,7 @@ fig-8.2: tables/ch8_waypoint_wind.h5
 fig-8.3: tables/ch8_obstacle_safe.h5
 	$(CLI) figures planar-map $< --dataset value --log -o figures/fig-8.3.png --title "Fig. 8.3: value to the safe configuration (8.31)"
 
-figures: fig-9-map fig-4.2 fig-4.3 fig-7.5 fig-5.2 fig-5.3 fig-5.4 fig-8.2 fig-8.3
+figures: fig-9-map fig-4.2 fig-4.3 fig-4.2-ch7noise fig-4.3-ch7noise fig-7.5 fig-5.2 fig-5.3 fig-5.4 fig-8.2 fig-8.3
 
 bench: setup
 	$(BIN)/python bench/solver.py
@@ -169,18 +175,19 @@ bench-obstacles: tables/ch8_waypoint_wind.h5 tables/ch8_obstacle_safe.h5
 
 figures: fig-5.5 fig-5.6 fig-8.4 fig-8.5
 
-# Chapters 4 and 7: duels (section 4.6) and intercepts among 4 reds (section 7.5) on the chapter 7
-# tables (tables/ch7_tailchase.h5: groups blue = u_B^S, blue_plain = u_B^*, red = u_R^*).
+# Chapters 4 and 7: duels (section 4.6) and intercepts among 4 reds (section 7.5); the single-run
+# figures on the chapter 7 tables (tables/ch7_tailchase.h5: groups blue = u_B^S, blue_plain = u_B^*,
+# red = u_R^*), whose runs were chosen there (with sigma = 10 every heading is a random walk).
 # fig-4.6: run DUEL_RUN of the duel Monte Carlo with seed DUEL_SEED, where R takes B's tail when B
 # flies u_B^* (a) and not when B flies u_B^S (b), the same start and noise; fig-4.7: a run in which
 # B on u_B^S takes R's tail after several turns. fig-7.6/7.7/7.8 come from one run.
-.PHONY: fig-4.6 fig-4.7 fig-7.5-vr075 fig-7.6 fig-7.7 fig-7.8 duel-mc duel-mc-vr075 intercept-mc bench-sim
+.PHONY: fig-4.6 fig-4.7 fig-7.5-vr075 fig-7.6 fig-7.7 fig-7.8 duel-mc duel-mc-ch7noise duel-mc-vr075 intercept-mc bench-sim
 DUEL_SEED ?= 0
 DUEL_RUN ?= 48
 DUEL47_RUN ?= 81
 MC_RUNS ?= 1000
 MC_WORKERS ?= 2
-fig-4.6: configs/ch4_duel_mc.yaml tables/ch7_tailchase.h5
+fig-4.6: configs/ch4_duel_mc_ch7noise.yaml tables/ch7_tailchase.h5
 	@mkdir -p figures
 	$(CLI) simulate duel $< --seed $(DUEL_SEED) --replay $(DUEL_RUN) --set blue_avoids=false -o results/fig-4.6a -q
 	$(CLI) simulate duel $< --seed $(DUEL_SEED) --replay $(DUEL_RUN) --set blue_avoids=true -o results/fig-4.6b -q
@@ -189,7 +196,7 @@ fig-4.6: configs/ch4_duel_mc.yaml tables/ch7_tailchase.h5
 	cp results/fig-4.6b/snapshots.png figures/fig-4.6b.png
 	cp results/fig-4.6b/series.csv figures/fig-4.6b.csv
 
-fig-4.7: configs/ch4_duel_mc.yaml tables/ch7_tailchase.h5
+fig-4.7: configs/ch4_duel_mc_ch7noise.yaml tables/ch7_tailchase.h5
 	@mkdir -p figures
 	$(CLI) simulate duel $< --seed $(DUEL_SEED) --replay $(DUEL47_RUN) --set blue_avoids=true -o results/fig-4.7 -q
 	cp results/fig-4.7/snapshots.png figures/fig-4.7.png
@@ -208,13 +215,18 @@ fig-7.6 fig-7.7 fig-7.8: results/fig-7.6/series.csv
 	cp results/fig-7.6/controls.png figures/fig-7.8.png
 	for f in 7.6 7.7 7.8; do cp results/fig-7.6/series.csv figures/fig-$$f.csv; done
 
-# the chapters' claims as Monte Carlo studies (summary.csv per run, aggregate.csv, outcomes.png)
-duel-mc: configs/ch4_duel_mc.yaml tables/ch7_tailchase.h5
+# the chapters' claims as Monte Carlo studies (summary.csv per run, aggregate.csv, outcomes.png);
+# duel-mc: section 4.6 on chapter 4's own table (sigma = 10); duel-mc-ch7noise on chapter 7's
+duel-mc: configs/ch4_duel_mc.yaml tables/ch4_tailchase.h5
 	$(CLI) simulate duel $< --runs $(MC_RUNS) --workers $(MC_WORKERS) --seed $(DUEL_SEED) --set blue_avoids=true -o results/ch4_duel_avoid
 	$(CLI) simulate duel $< --runs $(MC_RUNS) --workers $(MC_WORKERS) --seed $(DUEL_SEED) --set blue_avoids=false -o results/ch4_duel_plain
 
+duel-mc-ch7noise: configs/ch4_duel_mc_ch7noise.yaml tables/ch7_tailchase.h5
+	$(CLI) simulate duel $< --runs $(MC_RUNS) --workers $(MC_WORKERS) --seed $(DUEL_SEED) --set blue_avoids=true -o results/ch4_duel_ch7noise_avoid
+	$(CLI) simulate duel $< --runs $(MC_RUNS) --workers $(MC_WORKERS) --seed $(DUEL_SEED) --set blue_avoids=false -o results/ch4_duel_ch7noise_plain
+
 # the more competitive pair of section 7.5 (v_R = 0.075), where the avoidance matters most
-duel-mc-vr075: configs/ch4_duel_mc.yaml tables/ch7_tailchase_vr075.h5
+duel-mc-vr075: configs/ch4_duel_mc_ch7noise.yaml tables/ch7_tailchase_vr075.h5
 	$(CLI) simulate duel $< --runs $(MC_RUNS) --workers $(MC_WORKERS) --seed $(DUEL_SEED) --set table=tables/ch7_tailchase_vr075.h5 --set blue_avoids=true -o results/ch4_duel_vr075_avoid
 	$(CLI) simulate duel $< --runs $(MC_RUNS) --workers $(MC_WORKERS) --seed $(DUEL_SEED) --set table=tables/ch7_tailchase_vr075.h5 --set blue_avoids=false -o results/ch4_duel_vr075_plain
 

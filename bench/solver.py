@@ -1,20 +1,54 @@
-"""Solver benchmark: the engine against a plain vectorised-numpy Jacobi value iteration.
+"""Solver benchmark: today's engine (Gauss-Seidel, residual stop) against the new default (line
+relaxation, error stop), optionally FAS multigrid, and a peer library (pymdptoolbox).
 
-Both solve the chapter 9 inspection problem (configs/ch9_inspection.yaml) to the same tolerance
-on max |dV| per sweep, in this one process. Prints and writes (results/bench_solver.csv) sweeps,
-seconds, the ratio, the largest difference between the two value tables, the engine's cell-control
-backups per second and peak traced memory, plus an ablation of the engine's levers.
+What it measures, one process, paper resolution (``--quick``: small grids, to check it runs):
 
-    python bench/solver.py                  # coarse grid (both finish) and the paper grid
-    python bench/solver.py --grids coarse   # quick look
+* cases: ``inspection`` (configs/ch9_inspection.yaml), ``ch7-red`` and ``ch7-blue`` (the two role
+  chains of configs/ch7_tailchase.yaml, no avoidance iteration), ``ch4-red`` (configs/ch4_tailchase.yaml,
+  sigma = 10, the stiff one), ``obstacle`` (the 2-D table of configs/ch5_obstacle.yaml) and
+  ``navigation`` (configs/ch11_navigation.yaml on a reduced 4-D grid, see NAV_REDUCED);
+* each case is solved by ``pipeline.solve_min_time`` (the value, then the expected time of its
+  policy) once per method: ``baseline`` = ``method=gauss-seidel, stop=residual`` (today's engine),
+  ``line`` = ``method=line, stop=error`` (the new default), ``multigrid`` = ``method=multigrid,
+  stop=error``; every other solver setting is the config's (tolerance, coarse levels, extrapolation);
+* per case x method: fine-grid sweeps (and the coarse-level sweeps before them), seconds, converged,
+  the solver's error estimate, the last sweep's max|dV|, the peak memory (tracemalloc peak over the
+  whole solve_min_time call: numpy and Python allocations; numba-internal allocations are not
+  traced), and the max |difference| of the value and time tables against the baseline's and the
+  line method's;
+* a per-solve wall-clock limit (``--baseline-limit`` for the baseline, ``--limit`` for the others):
+  a short probe measures the seconds per fine sweep and the solve gets ``max_sweeps = limit / rate``;
+  a solve that stops there is reported as "not converged after N sweeps / S s" with its per-sweep
+  rate, and an extrapolation of the sweeps still needed (from the residual's contraction, labelled
+  "extrapolated"); a watchdog aborts a solve that runs past 2 x its limit + 60 s;
+* the peer: pymdptoolbox's ``ValueIteration`` (synchronous value iteration on scipy.sparse CSR
+  matrices) on the identical inspection MDP, discount 1, epsilon = tol (its stop: the span
+  max - min of V_k - V_{k-1} below epsilon; terminal states are absorbing with dV = 0, so the span
+  bounds max|dV| from above: at least as strict as the baseline's residual stop), run in chunks so
+  a wall-clock limit (``--baseline-limit``) applies; its ``mdptoolbox.util.check`` (which builds
+  dense S x S matrices) is bypassed inside this script.
+
+Numba is compiled (or its cache loaded) outside every timing by solving each case on a tiny grid
+with every method first. Results go to results/bench_solver.csv, one row per case x method (and one
+for the peer), rewritten after every row so partial runs keep what finished.
+
+    make bench                                  # = .venv/bin/python bench/solver.py
+    NUMBA_NUM_THREADS=2 .venv/bin/python bench/solver.py --baseline-limit 240 > results/bench_solver.log 2>&1
+    .venv/bin/python bench/solver.py --quick    # small grids: checks that everything runs (~1-2 min)
+    .venv/bin/python bench/solver.py --cases inspection,obstacle --methods baseline,line,multigrid
+    .venv/bin/python bench/solver.py --no-peer --threads 1
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
+import io
+import dataclasses
 import math
 import os
+import resource
 import sys
 import time
 import tracemalloc
@@ -26,139 +60,452 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from dubins_nav import config  # noqa: E402
-from dubins_nav.mca import Chain, chain_law, value_iteration  # noqa: E402
-from dubins_nav.pipeline import solve_value  # noqa: E402
-from dubins_nav.problems import inspection  # noqa: E402
-from dubins_nav.progress import SweepProgress  # noqa: E402
+from dubins_nav.mca import chain_law, value_iteration  # noqa: E402
+from dubins_nav.pipeline import solve_min_time  # noqa: E402
+from dubins_nav.problems import inspection, navigation, obstacle, tailchase  # noqa: E402
 
-GRIDS = {
-    "coarse": ["grid.r.points=50", "grid.phi.step=10*deg", "grid.alpha.step=10*deg"],
-    "paper": [],
+NAV_REDUCED = ["grid.r_w.points=21", "grid.r_o.points=21", "grid.phi_w.step=20*deg",
+               "grid.phi_o.step=20*deg", "solver.coarse_levels=0"]
+REL_QUICK = ["grid.r.points=30", "grid.phi.step=15*deg", "grid.alpha.step=15*deg"]
+REL_TINY = ["grid.r.points=12", "grid.phi.step=20*deg", "grid.alpha.step=20*deg"]
+
+
+CASES = {
+    # name: (config, --set overrides, quick overrides, tiny overrides (warm-up), chain(cfg, grid), grid(cfg))
+    "inspection": ("configs/ch9_inspection.yaml", [], REL_QUICK, REL_TINY,
+                   lambda cfg, g: inspection.chain(cfg, g), inspection.grid),
+    "ch7-red": ("configs/ch7_tailchase.yaml", [], REL_QUICK, REL_TINY,
+                lambda cfg, g: tailchase.role_chain(cfg, g, "red"), tailchase.grid),
+    "ch7-blue": ("configs/ch7_tailchase.yaml", [], REL_QUICK, REL_TINY,
+                 lambda cfg, g: tailchase.role_chain(cfg, g, "blue"), tailchase.grid),
+    "ch4-red": ("configs/ch4_tailchase.yaml", [], REL_QUICK, REL_TINY,
+                lambda cfg, g: tailchase.role_chain(cfg, g, "red"), tailchase.grid),
+    "obstacle": ("configs/ch5_obstacle.yaml", [], ["grid.r.points=40", "grid.phi.step=10*deg"],
+                 ["grid.r.points=12", "grid.phi.step=30*deg"],
+                 lambda cfg, g: obstacle.chain(cfg, g), obstacle.grid),
+    "navigation": ("configs/ch11_navigation.yaml", NAV_REDUCED,
+                   ["grid.r_w.points=11", "grid.r_o.points=11", "grid.phi_w.step=30*deg",
+                    "grid.phi_o.step=30*deg"],
+                   ["grid.r_w.points=8", "grid.r_o.points=8", "grid.phi_w.step=45*deg",
+                    "grid.phi_o.step=45*deg"],
+                   lambda cfg, g: navigation.chain(cfg, g), navigation.grid),
 }
+METHODS = {"baseline": dict(method="gauss-seidel", stop="residual"),
+           "line": dict(method="line", stop="error"),
+           "multigrid": dict(method="multigrid", stop="error")}
 
 
-def jacobi_numpy(chain: Chain, tol: float, max_sweeps: int, V0: float, limit_s: float):
-    """The baseline: synchronous (Jacobi) value iteration, all cells and controls at once in numpy.
-
-    Per control u: V_u = dt_u + sum_moves p_u * V[target_u]; V = min_u V_u on free cells.
-    Returns (V, sweeps, residual, seconds, finished).
-    """
-    n = chain.grid.size
-    laws = [chain_law(chain, np.full(n, u)) for u in range(len(chain.controls))]
-    free = ~chain.terminal.ravel()
-    V = np.where(free, V0, chain.terminal_value.ravel())
-    t0 = time.perf_counter()
-    sweeps, residual = 0, math.inf
-    while sweeps < max_sweeps and time.perf_counter() - t0 < limit_s:
-        best = None
-        for targets, probs, dt in laws:
-            cand = dt + (probs * V[targets]).sum(axis=1)  # no absorbing ends in this problem
-            best = cand if best is None else np.minimum(best, cand)
-        new = np.where(free, best, V)
-        residual = float(np.max(np.abs(new - V)))
-        V = new
-        sweeps += 1
-        if residual < tol:
-            break
-    return V.reshape(chain.grid.shape), sweeps, residual, time.perf_counter() - t0, residual < tol
+class _Timeout(Exception):
+    """Raised by the watchdog progress callback: the solve ran far past its limit."""
 
 
-def traced(fn, *args, **kwargs):
-    """Run fn, returning (result, peak traced bytes) (numpy allocations are traced)."""
+class Watch:
+    """A progress object for solve_min_time: records each stage (sweeps, last max|dV|, seconds,
+    the residual history), prints a heartbeat line every ``beat`` s, and raises _Timeout once a
+    stage has run ``hard`` seconds."""
+
+    def __init__(self, hard: float, label: str, beat: float = 60.0):
+        self.hard, self.label, self.beat = hard, label, beat
+        self.stages: list[dict] = []
+
+    @contextlib.contextmanager
+    def stage(self, name: str, max_sweeps: int, tol: float):
+        st = {"name": name, "sweeps": 0, "residual": math.inf, "seconds": 0.0, "history": []}
+        self.stages.append(st)
+        t0 = time.perf_counter()
+        said = [t0]
+
+        def cb(sweeps: int, residual: float) -> None:
+            st["sweeps"], st["residual"] = sweeps, residual
+            st["history"].append(residual)
+            now = time.perf_counter()
+            if now - said[0] >= self.beat:
+                said[0] = now
+                print(f"    ... {self.label} {name}: sweep {sweeps}, max|dV| {residual:.2e}, "
+                      f"{now - t0:.0f} s", file=sys.stderr, flush=True)
+            if now - t0 > self.hard:
+                raise _Timeout(f"{name}: {sweeps} sweeps, {now - t0:.0f} s")
+
+        try:
+            yield cb
+        finally:
+            st["seconds"] = time.perf_counter() - t0
+
+    def log(self, message: str) -> None:
+        print(f"    {message}", file=sys.stderr, flush=True)
+
+
+def extrapolate_sweeps(history: list[float], tol: float, window: int = 200) -> float:
+    """Sweeps still needed for max|dV| to reach ``tol`` at the contraction rate of the last
+    ``window`` sweeps (geometric mean of the ratios, on sweeps of the same direction); nan if unknown."""
+    h = [x for x in history if x > 0 and math.isfinite(x)]
+    if len(h) < 20:
+        return math.nan
+    w = min(window, len(h) - 1)
+    w -= w % 2  # forward and backward sweeps differ: compare like with like
+    if w < 2:
+        return math.nan
+    rho = (h[-1] / h[-1 - w]) ** (1.0 / w)
+    if h[-1] <= tol:
+        return 0.0
+    if not 0 < rho < 1:
+        return math.inf
+    return math.log(tol / h[-1]) / math.log(rho)
+
+
+def probe_rate(chain, solver, n: int = 10) -> float:
+    """Seconds per fine sweep of ``solver.method`` (multigrid: of its line smoother) on ``chain``."""
+    method = "line" if solver.method == "multigrid" else solver.method
+    r = value_iteration(chain, 0.0, n, V0=0.0, order=solver.order, extrapolate=False, method=method,
+                        stop="residual")
+    return r.stats.seconds / max(r.stats.sweeps, 1)
+
+
+def run_case(name: str, cfg, chain_for, grid, method: str, limit: float) -> tuple[dict, object]:
+    """One solve_min_time of ``cfg`` by ``method`` under a wall-clock ``limit`` per solve."""
+    solver = dataclasses.replace(cfg.solver, **METHODS[method])
+    rate = probe_rate(chain_for(grid), solver)
+    cap = max(50, int(limit / rate)) if rate > 0 else solver.max_sweeps
+    capped = cap < solver.max_sweeps
+    solver = dataclasses.replace(solver, max_sweeps=min(cap, solver.max_sweeps))
+    watch = Watch(2 * limit + 60, f"{name}/{method}")
+    M = cfg.model.penalty
     tracemalloc.start()
     tracemalloc.reset_peak()
+    t0 = time.perf_counter()
+    sol, aborted = None, ""
     try:
-        out = fn(*args, **kwargs)
-        return out, tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
+        sol = solve_min_time(chain_for, grid, solver, M, watch)
+    except _Timeout as exc:
+        aborted = str(exc)
+    wall = time.perf_counter() - t0
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    value_stages = [s for s in watch.stages if "value" in s["name"].split()]
+    time_stages = [s for s in watch.stages if s not in value_stages]
+    row = dict(case=name, grid="x".join(map(str, grid.shape)), cells=grid.size, method=method,
+               engine=f"{solver.method}/{solver.stop}", tol=solver.tol, time_tol=solver.time_tol or solver.tol,
+               probe_s_per_sweep=rate, max_sweeps=solver.max_sweeps if capped else "",
+               peak_mib=round(peak / 2**20, 1), total_s=round(wall, 2), aborted=aborted)
+    for part, res, stages in (("value", sol.value if sol else None, value_stages),
+                              ("time", sol.time if sol else None, time_stages)):
+        fine = stages[-1] if stages else None
+        coarse = stages[:-1]
+        row[f"{part}_coarse_sweeps"] = sum(s["sweeps"] for s in coarse)
+        row[f"{part}_coarse_s"] = round(sum(s["seconds"] for s in coarse), 2)
+        if res is not None:
+            st = res.stats
+            row[f"{part}_sweeps"] = st.sweeps
+            row[f"{part}_work"] = st.work or st.sweeps
+            row[f"{part}_s"] = round(st.seconds, 2)
+            row[f"{part}_converged"] = st.converged
+            row[f"{part}_err_est"] = st.error_estimate
+            row[f"{part}_residual"] = st.residual
+            row[f"{part}_s_per_sweep"] = st.seconds / max(st.sweeps, 1)
+            row[f"{part}_label"] = st.method
+            tol = st.tolerance
+        else:  # aborted by the watchdog
+            row[f"{part}_sweeps"] = fine["sweeps"] if fine else 0
+            row[f"{part}_s"] = round(fine["seconds"], 2) if fine else 0.0
+            row[f"{part}_converged"] = False
+            row[f"{part}_residual"] = fine["residual"] if fine else math.inf
+            row[f"{part}_s_per_sweep"] = fine["seconds"] / max(fine["sweeps"], 1) if fine else math.nan
+            tol = solver.tol
+        if not row[f"{part}_converged"] and fine is not None:
+            row[f"{part}_extrap_more_sweeps"] = extrapolate_sweeps(fine["history"], tol)
+    return row, sol
+
+
+def max_diff(a, b) -> float:
+    if a is None or b is None:
+        return math.nan
+    with np.errstate(invalid="ignore"):
+        return float(np.nanmax(np.abs(np.asarray(a, float) - np.asarray(b, float))))
+
+
+# ---------------------------------------------------------------- the peer: pymdptoolbox
+
+def peer_inspection(cfg, grid, chain, V_engine, tol: float, limit: float, chunk: int = 200) -> dict:
+    """pymdptoolbox ValueIteration on the chain's MDP: P[u] (N x N CSR), R[s, u] = -(dt c + sum of
+    p * terminal value over terminal targets), terminal cells absorbing (P = 1 to themselves,
+    R = 0), discount 1, epsilon = ``tol``; run in chunks of ``chunk`` iterations until it stops
+    or ``limit`` seconds have passed."""
+    import scipy.sparse as sp
+
+    import mdptoolbox.mdp as mdp
+    import mdptoolbox.util as mutil
+
+    # the input check builds dense S x S arrays (2 TB here): bypass it, in this process only
+    mutil.check = lambda *a, **k: None
+    mdp._util.check = mutil.check
+    n = grid.size
+    term = chain.terminal.ravel()
+    tv = chain.terminal_value.ravel()
+    cost = chain.cost  # (K, U, B): the inspection chain has one block and cost 1 everywhere
+    if not np.all(cost == cost.flat[0]):
+        raise ValueError("peer MDP: expected a constant running cost")
+    c = float(cost.flat[0])
+    t_build = time.perf_counter()
+    P, R = [], np.zeros((n, len(chain.controls)))
+    idx = np.arange(n)
+    for u in range(len(chain.controls)):
+        targets, probs, dt = chain_law(chain, np.full(n, u))
+        if np.any(targets[~term] < 0):
+            raise ValueError("peer MDP: absorbing ends not handled")
+        t = np.where(term[:, None], idx[:, None], targets)
+        p = np.where(term[:, None], 0.0, probs)
+        p[term, 0] = 1.0  # terminal: absorbing with probability 1
+        into = term[t] & ~term[:, None]
+        R[:, u] = np.where(term, 0.0, -(np.where(term, 0.0, dt) * c + (p * np.where(into, tv[t], 0.0)).sum(axis=1)))
+        rows = np.repeat(idx, t.shape[1])
+        P.append(sp.csr_matrix((p.ravel(), (rows, t.ravel())), shape=(n, n)))  # duplicates summed
+    build_s = time.perf_counter() - t_build
+    rowsum = max(float(np.max(np.abs(np.asarray(Pu.sum(axis=1)).ravel() - 1))) for Pu in P)
+
+    def span_of(V):  # span of one more Bellman step's change (untimed)
+        Q = np.max([R[:, u] + P[u].dot(V) for u in range(len(P))], axis=0)
+        d = Q - V
+        return float(d.max() - d.min())
+
+    V = np.zeros(n)
+    iters, spans, seconds = 0, [], 0.0
+    stopped = False
+    while True:
+        with contextlib.redirect_stdout(io.StringIO()):  # its discount-1 warning, once per chunk
+            vi = mdp.ValueIteration(P, R, 1.0, epsilon=tol, max_iter=chunk)
+        vi.V = V.copy()  # continue from the last chunk (its constructor starts at 0)
+        t0 = time.perf_counter()
+        vi.run()
+        seconds += time.perf_counter() - t0
+        V = np.asarray(vi.V)
+        iters += vi.iter
+        spans.append((iters, span_of(V)))
+        if vi.iter < chunk:
+            stopped = True  # its own stop: span(V_k - V_{k-1}) < epsilon
+            break
+        if seconds > limit:
+            break
+    last_span = spans[-1][1]
+    more = math.nan
+    if not stopped and len(spans) >= 3:
+        (i1, s1), (i2, s2) = spans[-2], spans[-1]
+        rho = (s2 / s1) ** (1.0 / (i2 - i1)) if s1 > 0 and s2 > 0 else math.nan
+        more = math.log(tol / s2) / math.log(rho) if 0 < rho < 1 else math.inf
+    Vpeer = -V.reshape(grid.shape)
+    free = ~chain.terminal
+    diff = float(np.max(np.abs(Vpeer[free] - V_engine[free])))
+    return dict(iterations=iters, seconds=seconds, build_s=build_s, converged=stopped, span=last_span,
+                diff=diff, rowsum_err=rowsum, rate=seconds / max(iters, 1), more=more)
+
+
+# ---------------------------------------------------------------- output
+
+COLUMNS = ["case", "grid", "cells", "method", "engine", "tol", "time_tol",
+           "value_sweeps", "value_work", "value_coarse_sweeps", "value_s", "value_coarse_s", "value_converged",
+           "value_err_est", "value_residual", "value_s_per_sweep", "value_extrap_more_sweeps", "value_label",
+           "time_sweeps", "time_work", "time_coarse_sweeps", "time_s", "time_coarse_s", "time_converged",
+           "time_err_est", "time_residual", "time_s_per_sweep", "time_extrap_more_sweeps", "time_label",
+           "total_s", "peak_mib", "maxrss_mib", "probe_s_per_sweep", "max_sweeps", "aborted",
+           "dV_vs_baseline", "dT_vs_baseline", "policy_cells_vs_baseline", "dV_vs_line", "dT_vs_line",
+           "policy_cells_vs_line", "speedup_vs_baseline", "notes"]
+
+
+def write_csv(rows: list[dict], out: Path) -> None:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(".tmp")
+    with open(tmp, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(tmp, out)
+
+
+def fmt_solve(row: dict, part: str) -> str:
+    sw, s, conv = row.get(f"{part}_sweeps"), row.get(f"{part}_s"), row.get(f"{part}_converged")
+    err = row.get(f"{part}_err_est", math.nan)
+    res = row.get(f"{part}_residual", math.nan)
+    co = row.get(f"{part}_coarse_sweeps", 0)
+    text = f"{sw:>7}{'+' + str(co) if co else '':<7} {s:>8.1f}s"
+    if conv:
+        text += f"  ok   err~{err:8.1e} dV {res:8.1e}"
+    else:
+        more = row.get(f"{part}_extrap_more_sweeps", math.nan)
+        rate = row.get(f"{part}_s_per_sweep", math.nan)
+        text += f"  NOT converged after {sw} sweeps / {s:.0f} s (max|dV| {res:.1e}, err~{err:.1e}"
+        if math.isfinite(more):
+            text += f"; extrapolated: ~{more:,.0f} more sweeps ~ {more * rate:,.0f} s more"
+        elif more == math.inf:
+            text += "; not contracting"
+        text += ")"
+    return text
+
+
+def print_row(row: dict) -> None:
+    print(f"  {row['method']:<10} value {fmt_solve(row, 'value')}", flush=True)
+    print(f"  {'':<10} time  {fmt_solve(row, 'time')}", flush=True)
+    extra = f"  {'':<10} total {row['total_s']:.1f} s, peak {row['peak_mib']} MiB (tracemalloc)"
+    if row["method"] != "baseline" and isinstance(row.get("dV_vs_baseline"), float):
+        extra += (f", max|dV - baseline| {row['dV_vs_baseline']:.2e}, max|dT - baseline| "
+                  f"{row['dT_vs_baseline']:.2e}, policy differs in {row.get('policy_cells_vs_baseline', '?')} cells")
+        if row.get("speedup_vs_baseline"):
+            extra += f", speed-up {row['speedup_vs_baseline']}"
+    if row["method"] == "multigrid" and isinstance(row.get("dV_vs_line"), float):
+        extra += (f", max|dV - line| {row['dV_vs_line']:.2e}, max|dT - line| {row['dT_vs_line']:.2e}, "
+                  f"policy differs in {row.get('policy_cells_vs_line', '?')} cells")
+    print(extra, flush=True)
+    if row.get("notes"):
+        print(f"  {'':<10} NOTE: {row['notes']}", flush=True)
+    if row.get("aborted"):
+        print(f"  {'':<10} ABORTED by the watchdog: {row['aborted']}", flush=True)
+
+
+def check_agreement(row: dict, ref: dict, ref_name: str) -> list[str]:
+    """Notes where the difference to ``ref`` exceeds both error estimates plus the tolerances."""
+    notes = []
+    for part, key in (("value", "dV"), ("time", "dT")):
+        d = row.get(f"{key}_vs_{ref_name}")
+        if not isinstance(d, float) or not math.isfinite(d):
+            continue
+        ea, eb = row.get(f"{part}_err_est", math.inf), ref.get(f"{part}_err_est", math.inf)
+        bound = (ea if math.isfinite(ea) else 0) + (eb if math.isfinite(eb) else 0)
+        both = row.get(f"{part}_converged") and ref.get(f"{part}_converged")
+        if both and d > bound + 2 * row["tol"]:
+            notes.append(f"{part}: max|diff vs {ref_name}| {d:.2e} > sum of error estimates {bound:.2e} + 2 tol")
+        if both and d > 10 * max(ea, row["tol"]):
+            notes.append(f"{part}: diff vs {ref_name} {d:.2e} is > 10x this method's estimate {ea:.2e}")
+    return notes
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--grids", default="coarse,paper", help="comma list of: coarse, paper")
-    ap.add_argument("--tol", type=float, default=1e-6)
-    ap.add_argument("--baseline-limit", type=float, default=600.0, help="seconds before the baseline is stopped")
-    ap.add_argument("--no-ablation", action="store_true")
+    ap.add_argument("--cases", default=",".join(CASES), help=f"comma list of: {', '.join(CASES)}")
+    ap.add_argument("--methods", default="baseline,line", help="comma list of: baseline, line, multigrid")
+    ap.add_argument("--baseline-limit", type=float, default=300.0,
+                    help="wall-clock seconds per baseline solve (value, time) and for the peer")
+    ap.add_argument("--limit", type=float, default=300.0, help="wall-clock seconds per solve of the other methods")
+    ap.add_argument("--threads", type=int, default=None, help="numba threads (default: NUMBA_NUM_THREADS)")
+    ap.add_argument("--quick", action="store_true", help="small grids: check that everything runs")
+    ap.add_argument("--no-peer", action="store_true", help="skip pymdptoolbox")
     ap.add_argument("--out", default=str(ROOT / "results/bench_solver.csv"))
     args = ap.parse_args()
     import numba
 
-    rows = []
-    print(f"threads: {numba.get_num_threads()} (NUMBA_NUM_THREADS={os.environ.get('NUMBA_NUM_THREADS', 'unset')})")
-    for gname in args.grids.split(","):
-        cfg, _ = config.load(ROOT / "configs/ch9_inspection.yaml", GRIDS[gname] + [f"solver.tol={args.tol}"])
-        grid = inspection.grid(cfg)
-        chain = inspection.chain(cfg, grid)
-        M = cfg.model.penalty
-        n_free = int((~chain.terminal).sum())
-        n_u = len(chain.controls)
-        # warm the kernels (compile or load the cache) outside every timing
-        value_iteration(chain, 1.0, 2)
-        print(f"\n== {gname} grid {'x'.join(map(str, grid.shape))} ({grid.size:,} cells), tol {args.tol:g}")
-
-        def engine():
-            t0 = time.perf_counter()
-            res = solve_value(lambda g: inspection.chain(cfg, g), grid, cfg.solver, M,
-                              SweepProgress(quiet=True))
-            return res, time.perf_counter() - t0
-
-        (res, eng_s), eng_mem = traced(engine)
-        eng_rate = res.stats.sweeps * n_free * n_u / res.stats.seconds
-        print(f"engine   : {res.stats.sweeps:6d} sweeps (fine grid) {eng_s:8.1f} s  converged={res.stats.converged} "
-              f"method={res.stats.method} est.error={res.stats.error_estimate:.2e} "
-              f"{eng_rate / 1e6:.0f} M cell-control backups/s, peak traced {eng_mem / 2**20:.0f} MiB")
-        (base, base_mem) = traced(jacobi_numpy, chain, args.tol, 10**7, 0.0, args.baseline_limit)
-        Vb, b_sweeps, b_res, b_s, b_done = base
-        diff = float(np.max(np.abs(Vb - res.V)))
-        b_rate = b_sweeps * n_free * n_u / b_s
-        print(f"baseline : {b_sweeps:6d} sweeps {b_s:8.1f} s  finished={b_done} residual={b_res:.2e} "
-              f"{b_rate / 1e6:.1f} M backups/s, peak traced {base_mem / 2**20:.0f} MiB  (numpy Jacobi from V = 0)")
-        ratio = b_s / eng_s
-        print(f"ratio    : {'' if b_done else '>= '}{ratio:.1f}x faster; max |V_engine - V_baseline| = {diff:.2e}")
-        rows.append(dict(grid=gname, cells=grid.size, method="engine (defaults)", sweeps=res.stats.sweeps,
-                         seconds=round(eng_s, 3), converged=res.stats.converged, residual=res.stats.residual,
-                         error_estimate=res.stats.error_estimate, backups_per_s=round(eng_rate),
-                         peak_mib=round(eng_mem / 2**20, 1), ratio_vs_baseline=round(ratio, 2),
-                         max_abs_diff_vs_baseline=diff))
-        rows.append(dict(grid=gname, cells=grid.size, method="baseline numpy Jacobi, V0=0", sweeps=b_sweeps,
-                         seconds=round(b_s, 3), converged=b_done, residual=b_res, error_estimate="",
-                         backups_per_s=round(b_rate), peak_mib=round(base_mem / 2**20, 1),
-                         ratio_vs_baseline=1.0, max_abs_diff_vs_baseline=0.0))
-        if args.no_ablation:
-            continue
-        # each lever on its own, against plain lexicographic Gauss-Seidel from V = 0 on 1 thread
-        threads = numba.get_num_threads()
-        levers = [("GS lexicographic, 1 thread, V0=0", dict(init="zero", order="lexicographic", coarse_levels=0, extrapolate=False), 1),
-                  ("GS lexicographic, 1 thread, V0=M", dict(init="above", order="lexicographic", coarse_levels=0, extrapolate=False), 1),
-                  (f"GS zebra, {threads} threads, V0=M", dict(init="above", order="zebra", coarse_levels=0, extrapolate=False), threads),
-                  (f"+ coarse-to-fine (2 levels)", dict(init="above", order="zebra", coarse_levels=2, extrapolate=False), threads),
-                  (f"+ extrapolation (= defaults)", dict(init="above", order="zebra", coarse_levels=2, extrapolate=True), threads),
-                  (f"defaults + 2 policy sweeps (MPI)", dict(policy_sweeps=2), threads)]
-        for label, opts, th in levers:
-            numba.set_num_threads(th)
-            import dataclasses
-
-            scfg = dataclasses.replace(cfg.solver, **opts)
-            t0 = time.perf_counter()
-            r = solve_value(lambda g: inspection.chain(cfg, g), grid, scfg, M, SweepProgress(quiet=True))
-            s = time.perf_counter() - t0
-            numba.set_num_threads(threads)
-            print(f"  {label:38s} {r.stats.sweeps:6d} sweeps {s:7.1f} s  est.error={r.stats.error_estimate:.1e} "
-                  f"max|dV vs engine|={np.max(np.abs(r.V - res.V)):.1e}")
-            rows.append(dict(grid=gname, cells=grid.size, method=label, sweeps=r.stats.sweeps, seconds=round(s, 3),
-                             converged=r.stats.converged, residual=r.stats.residual,
-                             error_estimate=r.stats.error_estimate,
-                             backups_per_s=round(r.stats.sweeps * n_free * n_u / r.stats.seconds),
-                             peak_mib="", ratio_vs_baseline=round(b_s / s, 2),
-                             max_abs_diff_vs_baseline=float(np.max(np.abs(Vb - r.V)))))
+    if args.threads:
+        numba.set_num_threads(args.threads)
+    cases = [c.strip() for c in args.cases.split(",") if c.strip()]
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    for c in cases:
+        if c not in CASES:
+            ap.error(f"unknown case {c!r}; expected some of {', '.join(CASES)}")
+    for m in methods:
+        if m not in METHODS:
+            ap.error(f"unknown method {m!r}; expected some of {', '.join(METHODS)}")
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with open(out, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    print(f"\nwrote {out}")
+    print(f"bench/solver.py  {time.strftime('%Y-%m-%d %H:%M:%S UTC', time.gmtime())}  threads: "
+          f"{numba.get_num_threads()} (NUMBA_NUM_THREADS={os.environ.get('NUMBA_NUM_THREADS', 'unset')}), "
+          f"cpus {os.cpu_count()}, load {os.getloadavg()[0]:.2f}")
+    print(f"methods: {', '.join(f'{m} = {METHODS[m]}' for m in methods)}; limits per solve: baseline "
+          f"{args.baseline_limit:g} s, others {args.limit:g} s{'; QUICK grids' if args.quick else ''}")
+    print("columns: sweeps on the fine grid (+ sweeps on the coarse levels before it), seconds of the fine "
+          "solve, converged, the solver's error estimate (err~) and its last max|dV|; total = the whole "
+          "solve_min_time call; peak = tracemalloc peak (numpy/Python allocations, not numba's)\n", flush=True)
+    rows: list[dict] = []
+    for name in cases:
+        path, sets, quick, tiny, chain_fn, grid_fn = CASES[name]
+        cfg, _ = config.load(ROOT / path, sets + (quick if args.quick else []))
+        grid = grid_fn(cfg)
+        built: dict = {}
+
+        def chain_for(g, cfg=cfg, chain_fn=chain_fn, built=built):
+            # solve_min_time and the probe ask for the fine chain more than once: build it once
+            if g not in built:
+                if len(built) > 4:
+                    built.clear()
+                built[g] = chain_fn(cfg, g)
+            return built[g]
+
+        # warm numba (compile or load the cache) for this case's kernels and every method
+        tcfg, _ = config.load(ROOT / path, sets + tiny)
+        tgrid = grid_fn(tcfg)
+        for m in methods:
+            s = dataclasses.replace(tcfg.solver, **METHODS[m], max_sweeps=400)
+            solve_min_time(lambda g: chain_fn(tcfg, g), tgrid, s, tcfg.model.penalty, Watch(1e9, "warm", 1e9))
+            probe_rate(chain_fn(tcfg, tgrid), s, 2)
+        print(f"== {name}: {path} {' '.join(sets + (quick if args.quick else []))}  grid "
+              f"{'x'.join(map(str, grid.shape))} ({grid.size:,} cells), tol {cfg.solver.tol:g}, "
+              f"coarse_levels {cfg.solver.coarse_levels}, extrapolate {cfg.solver.extrapolate}", flush=True)
+        sols: dict = {}
+        case_rows: dict = {}
+        for m in methods:
+            limit = args.baseline_limit if m == "baseline" else args.limit
+            row, sol = run_case(name, cfg, chain_for, grid, m, limit)
+            row["maxrss_mib"] = round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)
+            sols[m] = sol
+            case_rows[m] = row
+            notes = []
+            for ref in ("baseline", "line"):
+                if ref in sols and ref != m:
+                    a, b = sol, sols[ref]
+                    row[f"dV_vs_{ref}"] = max_diff(a.value.V if a else None, b.value.V if b else None)
+                    row[f"dT_vs_{ref}"] = max_diff(a.time.V if a else None, b.time.V if b else None)
+                    if a is not None and b is not None:
+                        row[f"policy_cells_vs_{ref}"] = int(np.count_nonzero(a.value.policy != b.value.policy))
+                    notes += check_agreement(row, case_rows[ref], ref)
+            if m != "baseline" and "baseline" in case_rows:
+                b = case_rows["baseline"]
+                both = b["value_converged"] and b["time_converged"]
+                sp_ = b["total_s"] / row["total_s"] if row["total_s"] > 0 else math.nan
+                row["speedup_vs_baseline"] = f"{'' if both else '>= '}{sp_:.1f}x"
+            row["notes"] = "; ".join(notes)
+            rows.append(row)
+            print_row(row)
+            write_csv(rows, out)
+        if name == "inspection" and not args.no_peer:
+            ref = "line" if sols.get("line") is not None else next((m for m in methods if sols.get(m)), None)
+            if ref is None:
+                continue
+            try:
+                chain = chain_for(grid)
+                tol = cfg.solver.tol
+                tracemalloc.start()
+                tracemalloc.reset_peak()
+                pr = peer_inspection(cfg, grid, chain, sols[ref].value.V, tol, args.baseline_limit)
+                peak = tracemalloc.get_traced_memory()[1]
+                tracemalloc.stop()
+            except Exception as exc:  # report, keep the engine's rows
+                tracemalloc.stop()
+                print(f"  peer       pymdptoolbox failed: {exc!r}", flush=True)
+                continue
+            ref_row = case_rows[ref]
+            ref_value_s = ref_row["value_s"] + ref_row["value_coarse_s"]
+            ratio = pr["seconds"] / ref_value_s if ref_value_s > 0 else math.nan
+            done = pr["converged"]
+            more = "" if done or not math.isfinite(pr["more"]) else (
+                f" (extrapolated: ~{pr['more']:,.0f} more iterations ~ {pr['more'] * pr['rate']:,.0f} s more)")
+            text = (f"  {'peer':<10} pymdptoolbox ValueIteration (discount 1, epsilon {tol:g} on span(dV), V0 = 0): "
+                    f"{pr['iterations']} iterations {pr['seconds']:.1f} s ({pr['rate'] * 1e3:.1f} ms/iteration; "
+                    f"matrices built in {pr['build_s']:.1f} s, untimed), "
+                    f"{'stopped by its epsilon' if done else 'NOT converged (wall-clock limit)'}, last span(dV) "
+                    f"{pr['span']:.2e}{more}; max|V_peer - V_{ref}| over free cells {pr['diff']:.2e}; time / "
+                    f"{ref}'s value solve ({ref_value_s:.1f} s incl. coarse levels) = {'' if done else '>= '}{ratio:.0f}x; "
+                    f"peak {peak / 2**20:.0f} MiB (tracemalloc)")
+            print(text, flush=True)
+            rows.append(dict(case=name, grid="x".join(map(str, grid.shape)), cells=grid.size,
+                             method="peer pymdptoolbox", engine="mdptoolbox.mdp.ValueIteration (Jacobi, sparse)",
+                             tol=tol, value_sweeps=pr["iterations"], value_s=round(pr["seconds"], 2),
+                             value_converged=done, value_residual=pr["span"], value_s_per_sweep=pr["rate"],
+                             value_extrap_more_sweeps=pr["more"],
+                             value_label="span(V_k - V_k-1), discount 1, V0 = 0", total_s=round(pr["seconds"], 2),
+                             peak_mib=round(peak / 2**20, 1),
+                             maxrss_mib=round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
+                             **{f"dV_vs_{ref}": pr["diff"]},
+                             notes=f"time / {ref} value solve = {'>= ' if not done else ''}{ratio:.1f}x; "
+                                   f"P row sums off by {pr['rowsum_err']:.1e}; diff over free cells only"))
+            write_csv(rows, out)
+        sols.clear()
+        built.clear()
+        print(flush=True)
+    print(f"wrote {out}")
 
 
 if __name__ == "__main__":

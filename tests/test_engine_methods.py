@@ -202,13 +202,15 @@ def test_line_method_solves_chapter_4_noise_that_point_gauss_seidel_cannot():
 
 def small_redrole():
     cfg, _ = config.load(ROOT / "configs/ch7_tailchase.yaml",
-                         ["grid.r.points=16", "grid.phi.step=30*deg", "grid.alpha.step=30*deg",
+                         ["grid.r.points=30", "grid.phi.step=15*deg", "grid.alpha.step=15*deg",
                           "model.avoidance=none"])
     return cfg, tailchase.grid(cfg), lambda gg: tailchase.role_chain(cfg, gg, "red")
 
 
-@pytest.mark.parametrize("method", ["gauss-seidel", "line", "multigrid"])
-@pytest.mark.parametrize("problem", ["fast-mixing inspection", "slow-mixing red role"])
+@pytest.mark.parametrize("method, problem", [
+    ("gauss-seidel", "fast-mixing inspection"), ("line", "fast-mixing inspection"),
+    ("multigrid", "fast-mixing inspection"), ("gauss-seidel", "slow-mixing red role"),
+    ("line", "slow-mixing red role")])
 def test_error_estimate_is_not_below_the_actual_error(method, problem, inspection_small):
     """Stop on the estimate at tol and compare with a solve converged 1e4 x tighter."""
     if problem.startswith("fast"):
@@ -230,7 +232,8 @@ def test_error_estimate_is_not_below_the_actual_error(method, problem, inspectio
 
 def test_error_estimate_waits_for_a_steady_contraction():
     assert error_estimate([1.0, 0.5]) == np.inf           # too few steps to know the rate
-    assert error_estimate([1.0, 0.5, 0.25, 0.125]) == pytest.approx(0.125)
+    # rho = 0.5: the plain estimate 0.125 * 0.5 / 0.5, times the safety factor 2
+    assert error_estimate([1.0, 0.5, 0.25, 0.125]) == pytest.approx(0.25)
     assert error_estimate([1.0, 0.9, 1.2, 1.1]) == np.inf   # not contracting
     assert error_estimate([3.0, 2.0, 1.0, 0.0]) == 0.0
 

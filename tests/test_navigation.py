@@ -175,7 +175,8 @@ def test_cli_solve_refuses_a_grid_too_large_and_bad_config(tmp_path):
     no table; a collision radius inside the first r_o row is a config error naming the key."""
     out = tmp_path / "nav.h5"
     p = cli("solve", "navigation", str(DEMO), "-o", str(out), "--set", "memory_fraction=1e-9")
-    assert p.returncode == 2 and p.stderr.startswith("error: grid 16x18x16x18") and "GiB" in p.stderr
+    assert p.returncode == 2 and "grid 16x18x16x18" in p.stderr and "GiB" in p.stderr
+    assert p.stderr.count("error:") == 1
     assert "Traceback" not in p.stderr and not out.exists()
     p = cli("solve", "navigation", str(DEMO), "-o", str(out), "--set", "model.d=0.01")
     assert p.returncode == 2 and "model.d" in p.stderr and not out.exists()

@@ -86,10 +86,13 @@ def _solve(problem: str, config: Path, output: Optional[Path], sets: Optional[li
 
     from .. import tables
     from ..mca.chain import GridTooLarge
-    from ..problems import check_memory, get
+    from ..problems import check_memory, get, preview
     from ..problems.tailchase import NoControl
     from ..progress import SweepProgress
 
+    line = preview(problem, cfg)
+    if line and not quiet:
+        typer.echo(line, err=True)
     try:
         check_memory(problem, cfg)  # before anything grid-sized exists
     except GridTooLarge as exc:
@@ -157,22 +160,22 @@ def solve_obstacle(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None
 @solve_app.command("navigation")
 @_fail_on_known
 def solve_navigation(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
-                     quiet: QuietOpt = False) -> None:
+                     quiet: QuietOpt = False, force: ForceOpt = False) -> None:
     """Chapter 11 waypoint and one Brownian obstacle on (r_w, phi_w, r_o, phi_o): value V (M on
     r_o <= d, 0 on r_w <= R_min), control, expected time T, hazard H = V - T and P = H/M. Prints
     the memory estimate first and refuses a grid that does not fit."""
-    _solve("navigation", config, output, set_, threads, quiet)
+    _solve("navigation", config, output, set_, threads, quiet, force)
 
 
 @solve_app.command("tracking")
 @_fail_on_known
 def solve_tracking(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
-                   quiet: QuietOpt = False) -> None:
+                   quiet: QuietOpt = False, force: ForceOpt = False) -> None:
     """Chapter 10 tracking: orbit a Brownian target at distance d, discounted (10.16)-(10.24).
     table = shadow: the 4-D (r_T, phi_T, r_o, phi_o) table with V = M on r_o <= D (prints its
     memory and time estimate first, refuses a grid that does not fit); orbit: (r_T, phi_T)
     alone, the circumnavigation baseline. Writes value and control."""
-    _solve("tracking", config, output, set_, threads, quiet)
+    _solve("tracking", config, output, set_, threads, quiet, force)
 
 
 @tables_app.command("info")

@@ -110,30 +110,44 @@ class Transfer:
 
 # ---------------------------------------------------------------- error estimate
 
-def error_estimate(history: list[float], lag: int = 1, window: int = 3, safety: float = 2.0) -> float:
-    """The error left after the last step of a geometrically converging iteration whose changes
-    were ``history``: ``safety`` x delta rho / (1 - rho), rho the largest ratio per step over the
-    last ``window`` steps ``lag`` apart; inf until the ratios are known and below 1.
-
-    The observed ratio creeps up as fast error modes die, so the latest one underestimates the
-    rate of what is left: the safety factor covers that (measured: the plain estimate was 3x
-    below the actual error on a small inspection solve; tests/test_engine_methods.py)."""
-    if not history:
-        return math.inf
-    if history[-1] == 0.0:
-        return 0.0
-    need = lag * window + 1
-    if len(history) < need:
-        return math.inf
-    rho = 0.0
+def contraction(history: list[float], lag: int = 1, window: int = 3, rho_min: float = 0.0) -> float:
+    """The largest contraction per step over the last ``window`` steps ``lag`` apart of the
+    changes ``history``, at least ``rho_min``; nan while unknown (too few steps, or not finite)."""
+    if len(history) < lag * window + 1:
+        return math.nan
+    rho = rho_min
     for k in range(window):
         a, b = history[-1 - k * lag], history[-1 - (k + 1) * lag]
         if not (b > 0 and math.isfinite(a) and math.isfinite(b)):
-            return math.inf
+            return math.nan
         rho = max(rho, (a / b) ** (1.0 / lag))
+    return rho
+
+
+def error_estimate(history: list[float], lag: int = 1, window: int = 3, safety: float = 2.0,
+                   rho_min: float = 0.0, floor: float = 0.0, rho_before: float = math.nan) -> float:
+    """The error left after the last step of a geometrically converging iteration whose changes
+    were ``history``: ``safety`` x delta rho / (1 - rho), rho the ``contraction``; inf until rho
+    is known and below 1.
+
+    The observed ratio creeps up as fast error modes die, so the latest one underestimates the
+    rate of what is left: the safety factor covers that (measured: the plain estimate was 3x
+    below the actual error on a small inspection solve; tests/test_engine_methods.py). After an
+    extrapolation jump the fast modes left decay quickly and hide what remains of the slow one:
+    ``rho_min``, the slow mode's rate measured before the jump, bounds rho from below. Once the
+    change is at the rounding ``floor`` the ratios are noise: ``rho_before``, the last rate
+    measured above it, stands in."""
+    if not history:
+        return math.inf
+    delta = history[-1]
+    if delta == 0.0:
+        return 0.0
+    rho = contraction(history, lag, window, rho_min)
+    if not rho < 1.0 and delta <= floor and rho_before < 1.0:
+        rho = max(rho_before, rho_min)
     if not rho < 1.0:
         return math.inf
-    return safety * history[-1] * rho / (1.0 - rho)
+    return safety * delta * rho / (1.0 - rho)
 
 
 # ---------------------------------------------------------------- solves
@@ -225,9 +239,8 @@ class FAS:
         self._sweeps(l, V, f, self.smooth)
 
 
-def _finish(op: Operator, V, policy, sweeps, residual, t0, tol, history, stop, method,
-            work: float, cycles: int, lag: int) -> Result:
-    err = error_estimate(history, lag=lag)
+def _finish(op: Operator, V, policy, sweeps, residual, t0, tol, err, stop, method,
+            work: float, cycles: int) -> Result:
     done = err < tol if stop == "error" else residual < tol
     converged = bool(done and np.all(np.isfinite(V)))
     stats = SolverStats(sweeps, float(residual), time.perf_counter() - t0, tol, converged, float(err),
@@ -261,7 +274,7 @@ def fas_solve(ops: list[Operator], improve: bool, tol: float, max_sweeps: int, V
     free = fas.levels[0].free
     t0 = time.perf_counter()
     history: list[float] = []
-    sweeps, cycles, delta = 0, 0, math.inf
+    sweeps, cycles, delta, rho_before, err = 0, 0, math.inf, math.nan, math.inf
     while sweeps < max_sweeps:
         before = V[free]
         fas.cycle(0, V, f, tol * 1e-2)
@@ -276,8 +289,13 @@ def fas_solve(ops: list[Operator], improve: bool, tol: float, max_sweeps: int, V
             progress(sweeps, delta)
         if not math.isfinite(delta):
             break
-        if (error_estimate(history) if stop == "error" else delta) < tol:
+        floor = 64 * np.finfo(np.float64).eps * float(np.abs(V).max())
+        rho = contraction(history)
+        if rho < 1.0 and delta > floor:
+            rho_before = rho
+        err = error_estimate(history, floor=floor, rho_before=rho_before)
+        if (err if stop == "error" else delta) < tol:
             break
     name = f"multigrid({len(ops)} levels)" + ("" if improve else "-policy")
-    return _finish(op, V, fas.levels[0].policy, sweeps, delta, t0, tol, history, stop, name,
-                   fas.work, cycles, 1)
+    return _finish(op, V, fas.levels[0].policy, sweeps, delta, t0, tol, err, stop, name,
+                   fas.work, cycles)

@@ -14,6 +14,7 @@ from . import kernels
 from .chain import PERIODIC, Chain
 
 Progress = Callable[[int, float], None]
+EPS64 = float(np.finfo(np.float64).eps)
 
 
 @dataclass(frozen=True)
@@ -102,6 +103,7 @@ class _Extrapolator:
         self.saved: np.ndarray | None = None
         self.saved_residual = math.inf
         self.wait = 0
+        self.rho = 0.0
 
     def _reset(self) -> None:
         self.prev_V: np.ndarray | None = None
@@ -140,6 +142,7 @@ class _Extrapolator:
             rho = float((D * self.prev_D).sum()) / dd if dd > 0 else math.nan
             if 0.5 < rho < 0.99999 and abs(rho - self.prev_rho) < self.steady * (1 - rho):
                 self.saved, self.saved_residual = x, residual
+                self.rho = rho  # the slow mode's rate per pair, for the error estimate
                 V[self.free] = x + D * (rho / (1.0 - rho))
                 self.count += 1
                 self.wait = self.gap
@@ -168,14 +171,15 @@ def _sweeper(chain: Chain, method: str, order: str):
 def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: float, max_sweeps: int,
          policy_sweeps: int, order: str, progress: Progress | None, method: str, extrapolate: bool,
          sweep_method: str = "gauss-seidel", stop: str = "residual") -> Result:
-    from .multigrid import error_estimate
+    from .multigrid import contraction, error_estimate
 
     sweep = _sweeper(chain, sweep_method, order)
     free = ~chain.terminal.ravel()
     extra = _Extrapolator(free) if extrapolate else None
     history: list[float] = []
     t0 = time.perf_counter()
-    sweeps, residual, forward, jumped = 0, math.inf, True, 0
+    sweeps, residual, forward, jumped, rho_min = 0, math.inf, True, 0, 0.0
+    vmax, rho_before, err = float(np.abs(V).max()), math.nan, math.inf
     while sweeps < max_sweeps:
         residual = sweep(V, policy, improve, forward)
         sweeps += 1
@@ -190,7 +194,14 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
         # last extrapolation jump; "residual": the change itself
         if stop == "error":
             since = history[-(sweeps - jumped):] if sweeps > jumped else []
-            if error_estimate(since, lag=2, window=4) < tol:
+            if residual < 1e3 * EPS64 * vmax:  # near rounding: refresh the scale of the values
+                vmax = float(np.abs(V).max())
+            floor = 64 * EPS64 * vmax
+            rho = contraction(since, 2, 4, rho_min)
+            if rho < 1.0 and residual > floor:
+                rho_before = rho
+            err = error_estimate(since, lag=2, window=4, rho_min=rho_min, floor=floor, rho_before=rho_before)
+            if err < tol:
                 break
         elif residual < tol:
             break
@@ -202,9 +213,9 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
             extra.after_pair(V, policy, residual)
             if extra.count != count:  # a jump, or a jump undone: the history restarts here
                 jumped = sweeps
+                rho_min = math.sqrt(extra.rho) if extra.count > count else 0.0
     seconds = time.perf_counter() - t0
     if stop == "error":
-        err = error_estimate(history[-(sweeps - jumped):] if sweeps > jumped else [], lag=2, window=4)
         converged = bool(err < tol and np.all(np.isfinite(V)))
     else:
         converged = bool(residual < tol and np.all(np.isfinite(V)))

@@ -29,4 +29,11 @@ def check_memory(name: str, cfg) -> int:
     # a problem without its own estimate gets a generous one: one chain over the whole grid
     # with 8 controls, plus 16 float64 arrays over the grid for the problem's own sets and results
     need = estimate(cfg) if estimate else chain_bytes(grid, [grid.size], 8) + 16 * 8 * grid.size
-    return check_bytes(need, grid)
+    return check_bytes(need, grid, fraction=getattr(cfg, "memory_fraction", 0.8))
+
+
+def preview(name: str, cfg) -> str | None:
+    """The line a problem prints before its solve (cells, memory, time), when it has one."""
+    module = get(name)
+    line = getattr(module, "estimate", None)
+    return line(cfg, module.grid(cfg)) if line else None

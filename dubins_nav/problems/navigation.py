@@ -144,14 +144,16 @@ PER_CELL_PLAIN = PER_CELL - 5 * 8
 PER_CELL_WRITE = 8 + 8 + 8 + 1 + 5 * 4  # V, T, control, policy and the float32 outputs
 
 
-def memory_bytes(cfg: NavigationConfig, grid: Grid) -> int:
+def memory_bytes(cfg: NavigationConfig, g: Grid | None = None) -> int:
     """Estimated peak bytes of ``solve``: per-cell arrays (see PER_CELL) plus the per-block rates."""
     from ..mca.chain import chain_bytes
 
+    grid_ = grid(cfg) if g is None else g
+
     per = max(PER_CELL if cfg.solver.extrapolate else PER_CELL_PLAIN, PER_CELL_WRITE)
-    k = max(int(np.prod(grid.shape[:2])), int(np.prod(grid.shape[2:])))
-    rates = chain_bytes(Grid(grid.axes[:2]), [k], len(cfg.model.turn_rates)) if k else 0
-    return grid.size * per + rates + 256 * 2**20  # + interpreter, numpy, numba, h5py (measured ~230 MB)
+    k = max(int(np.prod(grid_.shape[:2])), int(np.prod(grid_.shape[2:])))
+    rates = chain_bytes(Grid(grid_.axes[:2]), [k], len(cfg.model.turn_rates)) if k else 0
+    return grid_.size * per + rates + 256 * 2**20  # + interpreter, numpy, numba, h5py (measured ~230 MB)
 
 
 def check_memory(cfg: NavigationConfig, grid: Grid) -> tuple[int, int]:

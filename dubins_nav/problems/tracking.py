@@ -175,6 +175,11 @@ def discount_sweeps(cfg: TrackingConfig, g: Grid) -> int:
     return int(math.ceil(math.log(max(m.penalty, 1.0) / cfg.solver.tol) * q / m.beta))
 
 
+def memory_bytes(cfg: TrackingConfig) -> int:
+    """Peak bytes of the solve (``solve_bytes`` on the config's grid), for the command's check."""
+    return solve_bytes(grid(cfg), len(cfg.model.turn_rates), cfg.solver.extrapolate)
+
+
 def check(cfg: TrackingConfig, g: Grid) -> int:
     """Refuse (GridTooLarge) a grid whose solve would not fit in memory; returns the bytes."""
     from ..mca.chain import GridTooLarge, available_bytes
@@ -208,7 +213,6 @@ def solve(cfg: TrackingConfig, progress):
     from ..tables import TableData
 
     g = grid(cfg)
-    progress.log(estimate(cfg, g))
     check(cfg, g)
     m = cfg.model
     res = solve_value(lambda gg: chain(cfg, gg), g, cfg.solver, m.penalty, progress, f"{cfg.table} value")
