@@ -104,7 +104,9 @@ class Operator:
         ok = n0 >= 4 and not (grid.axes[0].periodic and n0 % 2)
         if order == "zebra":
             return ok
-        return ok and grid.size >= 20_000 and numba.get_num_threads() > 1
+        # a slab must hold enough work to pay for the threads (measured on the 201 x 144 obstacle
+        # table, 144 cells a slab: 2 threads took 30 ms a sweep against 1.8 ms on one)
+        return ok and grid.size >= 20_000 and grid.size // n0 >= 2_000 and numba.get_num_threads() > 1
 
     @property
     def line_axes(self) -> tuple[int, ...]:
@@ -112,11 +114,13 @@ class Operator:
         axis first: the periodic axes of the stencil form, where turning and circling couple the
         cells most (measured on the chapter 7 red role, 50x36x36: value + time in 987 + 275 line
         sweeps over alpha and phi, 1499 + 373 over alpha alone, 803 + 225 adding r lines, whose
-        strided lines cost more than they save; 2784 + 1827 point sweeps); the last axis of the
-        product form."""
+        strided lines cost more than they save; 2784 + 1827 point sweeps); on grids of up to two
+        axes every axis; the last axis of the product form."""
         if self.form == "product":
             return (3,)
         shape, periodic = self.data[3], self.data[4]
+        if shape[0] == 1:  # up to 2 axes: lines along r too (chapter 5's hazard: 125 sweeps, not 502)
+            return tuple(a for a in (2, 1) if shape[a] > 2) or (2,)
         axes = tuple(a for a in (2, 1, 0) if periodic[a] and shape[a] > 2)
         return axes or (2,)
 

@@ -111,9 +111,16 @@ def _finish_line(V, terminal, base, stride, n, exact, periodic, am, ap, rhs, old
                     ok = False
                     break
         if ok:
+            # one pass of the line's own update over the exact solution: the same fixed point,
+            # but each value a sum of non-negative terms again, so rounding in the cyclic
+            # elimination cannot push a probability below 0 (measured: -1e-20 without it)
             for k in range(n):
-                if not terminal[base + k * stride]:
-                    V[base + k * stride] = x[k]
+                if terminal[base + k * stride]:
+                    continue
+                km = k - 1 if k > 0 else n - 1
+                kp = k + 1 if k < n - 1 else 0
+                x[k] = rhs[k] + am[k] * x[km] + ap[k] * x[kp]
+                V[base + k * stride] = x[k]
     res = 0.0
     for k in range(n):
         d = abs(V[base + k * stride] - old[k])
@@ -196,12 +203,15 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
             u = policy[i]
             am[k] = W[i, u, wm]
             ap[k] = W[i, u, wp]
-            if axis == 0:
-                rhs[k] = best - am[k] * V[m0] - ap[k] * V[p0]
-            elif axis == 1:
-                rhs[k] = best - am[k] * V[m1] - ap[k] * V[p1]
-            else:
-                rhs[k] = best - am[k] * V[m2] - ap[k] * V[p2]
+            # the part from off the line, summed again rather than subtracted from ``best`` so
+            # that it keeps the sign of its terms
+            rhs[k] = C[i, u] - fi * INV[i, u]
+            if axis != 0:
+                rhs[k] += W[i, u, 0] * V[m0] + W[i, u, 1] * V[p0]
+            if axis != 1:
+                rhs[k] += W[i, u, 2] * V[m1] + W[i, u, 3] * V[p1]
+            if axis != 2:
+                rhs[k] += W[i, u, 4] * V[m2] + W[i, u, 5] * V[p2]
             V[i] = best
         d = _finish_line(V, terminal, base, sa, n, exact, periodic[axis], am, ap, rhs, old, x, cp,
                          z, uu)
@@ -298,6 +308,18 @@ def _product_backup(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, m3, p3, R0, A0, R1
     return (c + g * s) / den, g * R1[k1, u, 2] / den, g * R1[k1, u, 3] / den, den
 
 
+@njit(cache=True, inline="always")
+def _product_offline(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A1, beta):
+    """The part of ``_product_backup``'s update that comes from off the axis-3 line."""
+    q = A0[k0, u, 0] + A1[k1, u, 0]
+    g = math.exp(-beta / q) if beta > 0.0 else 1.0
+    den = q - g * (A0[k0, u, 1] + A1[k1, u, 1])
+    s = (A0[k0, u, 2] + A1[k1, u, 2]
+         + R0[k0, u, 0] * V[m0] + R0[k0, u, 1] * V[p0] + R0[k0, u, 2] * V[m1] + R0[k0, u, 3] * V[p1]
+         + R1[k1, u, 0] * V[m2] + R1[k1, u, 1] * V[p2])
+    return (A0[k0, u, 3] + A1[k1, u, 3] - fi + g * s) / den
+
+
 @njit(cache=True, error_model="numpy")
 def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic, l0, l1,
                    forward, exact):
@@ -351,7 +373,11 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
                                                   m3, p3, R0, A0, R1, A1, beta)
             am[j3] = bm
             ap[j3] = bp
-            rhs[j3] = best - bm * V[m3] - bp * V[p3]
+            if best < math.inf:
+                rhs[j3] = _product_offline(policy[i], k0, k1, fi, V, m0, p0, m1, p1, m2, p2, R0, A0,
+                                           R1, A1, beta)
+            else:
+                rhs[j3] = best
             V[i] = best
         d = _finish_line(V, terminal, base, 1, n3, exact, periodic[3], am, ap, rhs, old, x, cp, z, uu)
         if d > res or d != d:
