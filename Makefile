@@ -11,9 +11,9 @@ CLI    := $(BIN)/dubins-nav
 help:
 	@echo "make demo     set up .venv, solve the demo inspection table, print it, plot its expected time"
 	@echo "make test     set up .venv and run the test suite"
-	@echo "make tables   solve the paper-resolution tables (about an hour on 2 cores: the tail chase is the long one)"
+	@echo "make tables   solve the paper-resolution tables (the chapter 7 tail chase and the chapter 10 4-D table are the long ones)"
 	@echo "make figures  every paper figure available so far"
-	@echo "make bench    solver benchmark against a plain numpy value iteration (bench/solver.py)"
+	@echo "make bench    solver benchmark: gauss-seidel baseline vs the line default, and pymdptoolbox (bench/solver.py)"
 	@echo "make bench-sim bench-obstacles   controller and Monte Carlo throughput against Python loops"
 	@echo "make duel-mc duel-mc-vr075 intercept-mc fig-8.5 fig-9.9 fig-9.11   1000-run studies (results/)"
 
@@ -87,6 +87,7 @@ fig-8.3: tables/ch8_obstacle_safe.h5
 figures: fig-9-map fig-4.2 fig-4.3 fig-4.2-ch7noise fig-4.3-ch7noise fig-7.5 fig-5.2 fig-5.3 fig-5.4 fig-8.2 fig-8.3
 
 bench: setup
+	$(BIN)/pip install --quiet -e '.[bench]'
 	$(BIN)/python bench/solver.py
 
 clean:
