@@ -30,7 +30,7 @@ import numpy as np
 
 from ..grid import Grid
 from .operator import Operator
-from .solve import Result, SolverStats
+from .solve import Result, SolverStats, _initial
 
 Progress = Callable[[int, float], None]
 
@@ -251,12 +251,8 @@ def _finish(op: Operator, V, policy, sweeps, residual, t0, tol, err, stop, metho
 
 
 def _start(op: Operator, V0, policy0):
-    chain = op.chain
-    V = np.zeros(chain.grid.size) if V0 is None else np.broadcast_to(
-        np.asarray(V0, dtype=float), chain.grid.shape).ravel().copy()
-    term = chain.terminal.ravel()
-    V[term] = chain.terminal_value.ravel()[term]
-    policy = (np.zeros(chain.grid.size, dtype=np.int8) if policy0 is None
+    V = _initial(op.chain, V0)
+    policy = (np.zeros(op.chain.grid.size, dtype=np.int8) if policy0 is None
               else np.ascontiguousarray(policy0, dtype=np.int8).ravel().copy())
     return V, policy
 
