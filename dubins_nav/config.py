@@ -509,8 +509,20 @@ def turn_rates(controls: tuple[float, ...] | None, u_max: float) -> tuple[float,
     return controls if controls is not None else (-u_max, 0.0, u_max)
 
 
+class TurnRateControls:
+    """For model configs with ``controls`` (turn rates, or None) and ``u_max``: the check of the
+    control set and the turn rates the chain uses (default [-u_max, 0, u_max])."""
+
+    def validate(self) -> None:
+        check_turn_rates(self.controls, self.u_max)
+
+    @property
+    def turn_rates(self) -> tuple[float, ...]:
+        return turn_rates(self.controls, self.u_max)
+
+
 @dataclass(frozen=True)
-class WaypointModelConfig:
+class WaypointModelConfig(TurnRateControls):
     """Chapters 5 and 8: reach the disc r_w <= R_min (= grid.r.lo) around a fixed waypoint.
 
     deterministic (section 5.3): the analytic feedback (5.15)-(5.20) simulated from every cell with
@@ -525,13 +537,6 @@ class WaypointModelConfig:
     sample_time: float = spec(0.01, gt=0, help="deterministic model: simulation step (s), the control "
                                               "held over each step, exact arcs")
     max_time: float = spec(200.0, gt=0, help="deterministic model: give up a simulation after this long (s)")
-
-    def validate(self) -> None:
-        check_turn_rates(self.controls, self.u_max)
-
-    @property
-    def turn_rates(self) -> tuple[float, ...]:
-        return turn_rates(self.controls, self.u_max)
 
 
 @dataclass(frozen=True)
@@ -552,7 +557,7 @@ class WaypointConfig:
 
 
 @dataclass(frozen=True)
-class ObstacleModelConfig:
+class ObstacleModelConfig(TurnRateControls):
     """Chapters 5 and 8: one Brownian obstacle of radius ``d``.
 
     hazard (section 5.4): H of (5.24), M on r_o <= d, no running cost, H = 0 beyond R_max;
@@ -569,13 +574,6 @@ class ObstacleModelConfig:
     controls: tuple[float, ...] | None = spec(None, help="turn rates (default [-u_max, 0, u_max])")
     safe_half_angle: float = spec(math.pi / 2, gt=0, le=math.pi,
                                   help="safe model: safe when abs(phi_o) >= this (pi/2 in (8.32))")
-
-    def validate(self) -> None:
-        check_turn_rates(self.controls, self.u_max)
-
-    @property
-    def turn_rates(self) -> tuple[float, ...]:
-        return turn_rates(self.controls, self.u_max)
 
     @property
     def sigma(self) -> float:

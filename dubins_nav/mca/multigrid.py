@@ -173,7 +173,6 @@ class FAS:
     def __init__(self, ops: list[Operator], policy: np.ndarray, improve: bool, smooth: int = 2,
                  order: str = "auto", coarse_sweeps: int = 400, gamma: int = 1):
         self.improve, self.smooth, self.coarse_sweeps, self.gamma = improve, smooth, coarse_sweeps, gamma
-        self.coarse_improve = False
         self.levels: list[_Level] = []
         self.picks: list[np.ndarray] = []  # per coarse level: the nearest cell of the level above
         self.n0 = ops[0].chain.grid.size
@@ -192,7 +191,7 @@ class FAS:
                                       op.zebra_ok(order), op.step_scale()))
 
     def _improve(self, l: int) -> bool:
-        return self.improve and (l == 0 or self.coarse_improve)
+        return self.improve and l == 0
 
     def _sweeps(self, l: int, V, f, count: int) -> float:
         lv = self.levels[l]

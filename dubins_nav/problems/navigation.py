@@ -32,7 +32,7 @@ from typing import Literal
 
 import numpy as np
 
-from ..config import AngleAxisConfig, Invalid, RadialAxisConfig, SolverConfig, check_turn_rates, spec, turn_rates
+from ..config import AngleAxisConfig, Invalid, RadialAxisConfig, SolverConfig, TurnRateControls, spec
 from ..grid import Axis, Grid
 
 EPS = 1e-9
@@ -41,7 +41,7 @@ EPS = 1e-9
 # ---------------------------------------------------------------- the schema (registered in config.CONFIGS)
 
 @dataclass(frozen=True)
-class NavigationModelConfig:
+class NavigationModelConfig(TurnRateControls):
     """Chapter 11 (11.21)-(11.33): reach r_w <= R_min (= grid.r_w.lo) and avoid r_o <= d."""
 
     v: float = spec(gt=0, help="UAV speed (m/s); 0.1 in section 11.5")
@@ -50,13 +50,6 @@ class NavigationModelConfig:
     d: float = spec(gt=0, help="obstacle radius: collision when r_o <= d (11.9)")
     penalty: float = spec(1e4, gt=0, help="terminal cost M of a collision (11.30)")
     controls: tuple[float, ...] | None = spec(None, help="turn rates of the chain (default [-u_max, 0, u_max])")
-
-    def validate(self) -> None:
-        check_turn_rates(self.controls, self.u_max)
-
-    @property
-    def turn_rates(self) -> tuple[float, ...]:
-        return turn_rates(self.controls, self.u_max)
 
 
 @dataclass(frozen=True)

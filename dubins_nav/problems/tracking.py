@@ -32,14 +32,14 @@ from typing import Literal
 
 import numpy as np
 
-from ..config import AngleAxisConfig, Invalid, RadialAxisConfig, SolverConfig, check_turn_rates, spec, turn_rates
+from ..config import AngleAxisConfig, Invalid, RadialAxisConfig, SolverConfig, TurnRateControls, spec
 from ..grid import Axis, Grid
 
 EPS = 1e-9
 
 
 @dataclass(frozen=True)
-class TrackingModelConfig:
+class TrackingModelConfig(TurnRateControls):
     """(10.16)-(10.24): the UAV, the target, the obstacle, the cost and the discount."""
 
     v: float = spec(10.0, gt=0, help="UAV speed (m/s)")
@@ -54,13 +54,6 @@ class TrackingModelConfig:
     sigma_o: float = spec(1.95, ge=0, help="obstacle Brownian intensity (m/sqrt(s)), (10.6)-(10.7)")
     D: float = spec(5.0, gt=0, help="obstacle radius (m): V = M on r_o <= D (10.17)")
     penalty: float = spec(1e4, gt=0, help="terminal cost M of (10.17)")
-
-    def validate(self) -> None:
-        check_turn_rates(self.controls, self.u_max)
-
-    @property
-    def turn_rates(self) -> tuple[float, ...]:
-        return turn_rates(self.controls, self.u_max)
 
 
 @dataclass(frozen=True)
