@@ -11,6 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+# Slack when a grid coordinate is compared with the edge of a set (a sector, a disc, a target
+# row): coordinates are lo + i * step in floating point, so a point meant to sit on the edge
+# may land a few ulps outside it; radians and the problems' lengths (order 0.01-100) alike.
+EDGE_EPS = 1e-9
+
 
 @dataclass(frozen=True)
 class Axis:

@@ -217,20 +217,20 @@ class Table:
         import yaml
 
         from . import config
-        from .problems import PROBLEMS, get
+        from .problems import PROBLEMS, problem
 
-        if self.problem not in PROBLEMS or self.problem not in config.CONFIGS:
+        if self.problem not in PROBLEMS:
             raise TableError(f"{self.path}: a {self.problem!r} table, which this dubins-nav "
                              f"({__version__}) does not know (it knows {', '.join(PROBLEMS)})")
         src = f"{self.path} (stored config)"
         try:
             data = yaml.safe_load(self.attrs["config_yaml"])
-            cfg = config.build(config.CONFIGS[self.problem], data, src)
+            cfg = config.build(problem(self.problem).CONFIG, data, src)
         except config.ConfigError as exc:
             raise TableError(f"{exc} (a damaged table; solve it again)") from None
         except Exception as exc:  # YAML errors, recursion: a scrambled attribute
             raise TableError(f"{src}: damaged table ({_reason(exc)}); solve it again") from None
-        expected = get(self.problem).grid(cfg)
+        expected = problem(self.problem).grid(cfg)
         if not _same_grid(expected, self.grid):
             raise TableError(f"{self.path}: damaged table: its stored config gives the grid "
                              f"{_grid_text(expected)}, but its arrays have {_grid_text(self.grid)}; "

@@ -68,11 +68,11 @@ def fail_on_known(fn):
         from ..atomic import OutputError
         from ..config import ConfigError
         from ..mca.chain import GridTooLarge
-        from ..problems.tailchase import NoControl
+        from ..problems import NoSolution
         from ..sim.engine import ScenarioError
         from ..tables import TableError
 
-        known = (ConfigError, Fail, GridTooLarge, TableError, NoControl, ScenarioError, OutputError)
+        known = (ConfigError, Fail, GridTooLarge, TableError, NoSolution, ScenarioError, OutputError)
         old = _install_signals()
         try:
             return fn(*args, **kwargs)

@@ -14,6 +14,7 @@ from typing import Annotated, Optional
 import typer
 
 from .. import __version__
+from ..problems import PROBLEMS
 from .common import Fail, ForceOpt, fail_on_known as _fail_on_known, guard_file as _guard_file
 from .simulate import simulate_app
 
@@ -86,8 +87,8 @@ def _solve(problem: str, config: Path, output: Optional[Path], sets: Optional[li
 
     from .. import tables
     from ..mca.chain import GridTooLarge
-    from ..problems import check_memory, get, preview
-    from ..problems.tailchase import NoControl
+    from ..problems import NoSolution, check_memory, preview
+    from ..problems import problem as registered
     from ..progress import SweepProgress
 
     line = preview(problem, cfg)
@@ -100,8 +101,8 @@ def _solve(problem: str, config: Path, output: Optional[Path], sets: Optional[li
 
     progress = SweepProgress(quiet=quiet)
     try:
-        data = get(problem).solve(cfg, progress)
-    except (GridTooLarge, NoControl) as exc:  # name the config, like every other error
+        data = registered(problem).solve(cfg, progress)
+    except (GridTooLarge, NoSolution) as exc:  # name the config, like every other error
         raise Fail(f"{config}: {exc}") from None
     finally:
         progress.close()
@@ -118,64 +119,20 @@ def _solve(problem: str, config: Path, output: Optional[Path], sets: Optional[li
                    "solver.max_sweeps or loosen solver.tol)", err=True)
 
 
-@solve_app.command("inspection")
-@_fail_on_known
-def solve_inspection(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
-                     quiet: QuietOpt = False, force: ForceOpt = False) -> None:
-    """Chapter 6/9 inspection: blue enters a red's tail sector in minimum expected time, avoiding
-    the penalty set. Writes value, control, time, hazard (and the target/penalty masks)."""
-    _solve("inspection", config, output, set_, threads, quiet, force)
+def _solve_command(name: str, doc: str) -> None:
+    """``dubins-nav solve NAME``: the same options for every problem, its help from the registry."""
+
+    def command(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
+                quiet: QuietOpt = False, force: ForceOpt = False) -> None:
+        _solve(name, config, output, set_, threads, quiet, force)
+
+    command.__doc__ = doc
+    command.__name__ = f"solve_{name}"
+    solve_app.command(name)(_fail_on_known(command))
 
 
-@solve_app.command("tailchase")
-@_fail_on_known
-def solve_tailchase(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
-                    quiet: QuietOpt = False, force: ForceOpt = False) -> None:
-    """Chapters 4/7 tail chase: groups `blue` (value, control, time, hazard, avoid) and `red`
-    (value, control, time), with blue avoiding configurations from which red reaches its tail
-    first (model.avoidance: none | once | iterate)."""
-    _solve("tailchase", config, output, set_, threads, quiet, force)
-
-
-@solve_app.command("waypoint")
-@_fail_on_known
-def solve_waypoint(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
-                   quiet: QuietOpt = False, force: ForceOpt = False) -> None:
-    """Chapters 5/8 waypoint: time to the disc r_w <= R_min. model.model = deterministic: the
-    analytic feedback (5.15) simulated from every cell; wind: the stochastic problem (8.18).
-    Writes value, control, time (and the target mask)."""
-    _solve("waypoint", config, output, set_, threads, quiet, force)
-
-
-@solve_app.command("obstacle")
-@_fail_on_known
-def solve_obstacle(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
-                   quiet: QuietOpt = False, force: ForceOpt = False) -> None:
-    """Chapters 5/8 obstacle: model.model = hazard: H of (5.24), absorbing at R_max; safe: time to
-    the safe configuration (8.32) with M on collision. Writes value, control, time, hazard,
-    probability (= hazard / M) and the masks."""
-    _solve("obstacle", config, output, set_, threads, quiet, force)
-
-
-@solve_app.command("navigation")
-@_fail_on_known
-def solve_navigation(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
-                     quiet: QuietOpt = False, force: ForceOpt = False) -> None:
-    """Chapter 11 waypoint and one Brownian obstacle on (r_w, phi_w, r_o, phi_o): value V (M on
-    r_o <= d, 0 on r_w <= R_min), control, expected time T, hazard H = V - T and P = H/M. Prints
-    the memory estimate first and refuses a grid that does not fit."""
-    _solve("navigation", config, output, set_, threads, quiet, force)
-
-
-@solve_app.command("tracking")
-@_fail_on_known
-def solve_tracking(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
-                   quiet: QuietOpt = False, force: ForceOpt = False) -> None:
-    """Chapter 10 tracking: orbit a Brownian target at distance d, discounted (10.16)-(10.24).
-    table = shadow: the 4-D (r_T, phi_T, r_o, phi_o) table with V = M on r_o <= D (prints its
-    memory and time estimate first, refuses a grid that does not fit); orbit: (r_T, phi_T)
-    alone, the circumnavigation baseline. Writes value and control."""
-    _solve("tracking", config, output, set_, threads, quiet, force)
+for _problem in PROBLEMS.entries():
+    _solve_command(_problem.name, _problem.help)
 
 
 @tables_app.command("info")
@@ -227,6 +184,7 @@ def figures_avoid_map(file: Annotated[Path, typer.Argument(help="Tail-chase tabl
     """Fig. 7.5: blue's avoidance set projected on the plane of red's frame, with red's tail
     sector and collision disc; writes the CSV behind it too."""
     from ..plots.maps import avoid_map
+    from ..problems import tailchase
     from ..tables import Table
 
     from ..plots.output import batch
@@ -234,7 +192,7 @@ def figures_avoid_map(file: Annotated[Path, typer.Argument(help="Tail-chase tabl
     out = output or Path("figures") / f"{file.stem}-avoid.png"
     _figure_outputs(out, file, force)
     with batch():
-        png, csv = avoid_map(Table(file, problem="tailchase"), out, group=group)
+        png, csv = avoid_map(Table(file, problem=tailchase.NAME), out, group=group)
     typer.echo(f"wrote {png} and {csv}")
 
 
@@ -248,6 +206,7 @@ def figures_planar_map(file: Annotated[Path, typer.Argument(help="Table file of 
                        force: ForceOpt = False) -> None:
     """Figs. 5.3, 5.4, 8.2, 8.3: a waypoint/obstacle table projected onto the plane, the object at
     the origin and the vehicle heading right at each point; writes the CSV behind it too."""
+    from ..control.planar import PLANAR_PROBLEMS
     from ..plots.planar import planar_map
     from ..tables import Table
 
@@ -256,7 +215,7 @@ def figures_planar_map(file: Annotated[Path, typer.Argument(help="Table file of 
     out = output or Path("figures") / f"{file.stem}-{dataset}.png"
     _figure_outputs(out, file, force)
     t = Table(file)
-    if t.problem not in ("waypoint", "obstacle"):
+    if t.problem not in PLANAR_PROBLEMS:
         raise Fail(f"{file}: a {t.problem} table; planar-map needs a waypoint or obstacle table")
     with batch():
         png, csv = planar_map(t, out, dataset=dataset, title=title, log=log)
@@ -270,6 +229,7 @@ def figures_control_regions(file: Annotated[Path, typer.Argument(help="Determini
                             force: ForceOpt = False) -> None:
     """Fig. 5.2: the control regions of (5.15) and their switching curves, projected onto the plane."""
     from ..plots.planar import control_regions
+    from ..problems import waypoint
     from ..tables import Table
 
     from ..plots.output import batch
@@ -277,7 +237,7 @@ def figures_control_regions(file: Annotated[Path, typer.Argument(help="Determini
     out = output or Path("figures") / f"{file.stem}-control.png"
     _figure_outputs(out, file, force)
     with batch():
-        png, csv = control_regions(Table(file, problem="waypoint"), out)
+        png, csv = control_regions(Table(file, problem=waypoint.NAME), out)
     typer.echo(f"wrote {png} and {csv}")
 
 

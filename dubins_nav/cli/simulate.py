@@ -9,6 +9,8 @@ from typing import Annotated, Optional
 
 import typer
 
+from ..sim import SCENARIOS
+
 simulate_app = typer.Typer(no_args_is_help=True, help="Run scenarios on solved tables: one run with its time "
                            "series and plots, or a Monte Carlo study (--runs N) with statistics.")
 
@@ -45,7 +47,7 @@ def simulate(name: str, config: Path, output: Optional[Path], seed: int, sets: O
     from ..tables import TableError
     from .common import Fail, guard_folder
 
-    module = sim.get(name)
+    scenario = sim.scenario(name)
     cfg, effective = cfgmod.load_as(config, sets or [], "scenario", sim.registry(), name)
     outdir = output or Path("results") / config.stem
     cores = os.cpu_count() or 1
@@ -54,38 +56,38 @@ def simulate(name: str, config: Path, output: Optional[Path], seed: int, sets: O
     whole = guard_folder(outdir, ours=out_mod.is_run_folder, what="simulate output folder",
                          inputs=[config, *input_files(cfg)], force=force)
     try:
-        _simulate(module, name, config, cfg, effective, outdir, whole, seed, sets, runs, workers, scheduler,
+        _simulate(scenario, name, config, cfg, effective, outdir, whole, seed, sets, runs, workers, scheduler,
                   quiet, replay)
     except (TableError, ScenarioError) as exc:  # name the config that points at the table or starts
         raise Fail(f"{config}: {exc}") from None
 
 
-def _simulate(module, name, config, cfg, effective, outdir, whole, seed, sets, runs, workers, scheduler, quiet,
+def _simulate(scenario, name, config, cfg, effective, outdir, whole, seed, sets, runs, workers, scheduler, quiet,
               replay) -> None:
     """The runs and their outputs, staged into ``outdir`` (see ``sim.output.staged``)."""
     from ..sim import montecarlo, output as out_mod, stats
 
-    module.prepare(cfg)
+    scenario.prepare(cfg)
     meta = {"scenario": name, "config": str(config), "overrides": list(sets or []), "seed": seed,
             "runs": runs, "config_yaml": effective}
     with out_mod.staged(outdir, whole) as tmp:
         if runs == 1 or replay is not None:
             k = replay or 0
-            result = module.run(cfg, montecarlo.run_seed(seed, k), record=True)
+            result = scenario.run(cfg, montecarlo.run_seed(seed, k), record=True)
             out_mod.write_rows(tmp / "series.csv", result.series.rows)
             out_mod.write_rows(tmp / "summary.csv", [{"run": k, **result.summary}])
             meta["replay"] = k
             out_mod.write_json(tmp / "run.json", {**meta, **result.meta})
-            pngs = module.plot_run(result, tmp)
+            pngs = scenario.plot_run(result, tmp)
             if not quiet:
                 typer.echo(", ".join(f"{k}: {_fmt(v)}" for k, v in result.summary.items()))
         else:
-            rows = _many(module, cfg, runs, seed, workers, scheduler, quiet)
+            rows = _many(scenario, cfg, runs, seed, workers, scheduler, quiet)
             out_mod.write_rows(tmp / "summary.csv", rows)
-            agg = stats.aggregate(rows, module.OUTCOMES) + list(getattr(module, "extra_stats", lambda r: [])(rows))
+            agg = stats.aggregate(rows, scenario.OUTCOMES) + list(scenario.extra_stats(rows))
             out_mod.write_rows(tmp / "aggregate.csv", agg)
             out_mod.write_json(tmp / "run.json", meta)
-            pngs = getattr(module, "plot_many", lambda r, d: [])(rows, tmp)
+            pngs = scenario.plot_many(rows, tmp)
             if not quiet:
                 _print_aggregate(agg, f"{name}: {runs} runs, seed {seed}")
         names = sorted(p.name for p in tmp.iterdir())
@@ -118,26 +120,26 @@ def input_files(cfg) -> list[Path]:
     return found
 
 
-def _many(module, cfg, runs, seed, workers, scheduler, quiet):
+def _many(scenario, cfg, runs, seed, workers, scheduler, quiet):
     from ..sim import montecarlo
 
     if quiet:
-        return _run_many(montecarlo, module, cfg, runs, seed, workers, scheduler, None)
+        return _run_many(montecarlo, scenario, cfg, runs, seed, workers, scheduler, None)
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
     with Progress(TextColumn("runs"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   TimeRemainingColumn(), console=Console(file=sys.stderr)) as bar:
         task = bar.add_task("runs", total=runs)
-        return _run_many(montecarlo, module, cfg, runs, seed, workers, scheduler,
+        return _run_many(montecarlo, scenario, cfg, runs, seed, workers, scheduler,
                          lambda k: bar.advance(task, k))
 
 
-def _run_many(montecarlo, module, cfg, runs, seed, workers, scheduler, on_done):
+def _run_many(montecarlo, scenario, cfg, runs, seed, workers, scheduler, on_done):
     from .common import Fail
 
     try:
-        return montecarlo.run_many(module.run_one, cfg, runs, seed, workers, scheduler, on_done)
+        return montecarlo.run_many(scenario.run_one, cfg, runs, seed, workers, scheduler, on_done)
     except montecarlo.DaskMissing as exc:
         raise Fail(str(exc)) from None
     except OSError as exc:
@@ -175,19 +177,5 @@ def _command(name: str, doc: str):
     simulate_app.command(name)(fail_on_known(command))
 
 
-_command("duel", "Section 4.6 duel (Figs. 4.6-4.7): blue and red each on its own tail-chase table, blue with "
-         "or without avoiding unsafe configurations. Outcomes: blue_tail, red_tail, collision, timeout.")
-_command("intercept", "Section 7.5 intercept (Figs. 7.6-7.8): blue among N stochastic reds on the one-step "
-         "look-ahead (7.48)-(7.49). Outcomes: intercept, collision, timeout.")
-_command("inspection", "Chapters 6 and 9 (Figs. 9.7-9.11): N blues inspecting M stochastic reds on the min-max "
-         "assignment (9.20), sequential and dynamic (switching rule (9.27)) on the same red trajectories. "
-         "Outcomes: complete, timeout.")
-_command("obstacles", "Chapters 5 and 8 (Figs. 5.5, 5.6, 8.4, 8.5): a UAV to a waypoint among N Brownian obstacles on "
-         "the composed look-ahead (5.38) or (8.38)-(8.41), or flying straight; optional no-control reference "
-         "on the same world. Outcomes: reached, collided, timeout.")
-_command("navigation", "Chapter 11 (Figs. 11.3-11.8): a UAV to a waypoint among N obstacles on the 4-D navigation "
-         "table: multi-step search BFS / DFS / BFSC (11.57)-(11.63), one-step look-ahead or max-hazard (11.56); "
-         "failed searches ('ask for help') are counted. Outcomes: reached, collided, timeout.")
-_command("urban", "Chapter 10 (Figs. 10.4-10.7): a UAV orbits a ground target among buildings, on the orbit table "
-         "(ignores shadows) and the shadow-avoiding control (10.27), from the same start. With `count` and "
-         "--runs: the percent of time in shadow per number of buildings (Fig. 10.7). Outcome: done.")
+for _scenario in SCENARIOS.entries():
+    _command(_scenario.name, _scenario.help)

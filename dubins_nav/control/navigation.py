@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from ..grid import Grid
+from ..problems import navigation
 
 SEARCHES = ("bfs", "dfs", "bfsc")
 CONTROLLERS = ("max_hazard", "lookahead") + SEARCHES
@@ -68,7 +69,7 @@ def load_navigation_table(path: str | Path, hazard: bool = False) -> NavigationT
     the hazard and control arrays (the max-hazard controller's)."""
     from ..tables import Table, TableError
 
-    t = Table(path, problem="navigation")
+    t = Table(path, problem=navigation.NAME)
     a = t.attrs
     value = t.array("value")
     if not np.all(np.isfinite(value)):

@@ -21,8 +21,9 @@ import yaml
 
 from ..grid import Grid
 from ..mca.chain import End
+from ..problems import config_class, obstacle, waypoint
 
-PLANAR_PROBLEMS = ("waypoint", "obstacle")
+PLANAR_PROBLEMS = (waypoint.NAME, obstacle.NAME)
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,21 +78,21 @@ def load_planar_table(path: str | Path, dataset: str = "value") -> PlanarTable:
     t = Table(path)
     if t.problem not in PLANAR_PROBLEMS:
         raise TableError(f"{path}: a {t.problem!r} table; this controller needs a waypoint or obstacle table")
-    cfg = config.build(config.CONFIGS[t.problem], yaml.safe_load(t.attrs["config_yaml"]),
+    cfg = config.build(config_class(t.problem), yaml.safe_load(t.attrs["config_yaml"]),
                        f"{path} (stored config)")
     m = cfg.model
-    if dataset not in ("value", "hazard") or (dataset == "hazard" and t.problem != "obstacle"):
+    if dataset not in ("value", "hazard") or (dataset == "hazard" and t.problem != obstacle.NAME):
         raise TableError(f"{path}: cannot use dataset {dataset!r} (value, or hazard of an obstacle table)")
     value = t.array(dataset, "/").astype(float)
     if not np.all(np.isfinite(value)):
         raise TableError(f"{path}: value has non-finite cells (a deterministic waypoint table whose "
                          "simulation did not arrive: raise model.max_time and solve again)")
-    if t.problem == "waypoint":
-        kind, sigma, hi_end, cost = "waypoint", m.sigma_w, End("reflect"), 1.0
+    if t.problem == waypoint.NAME:
+        kind, sigma, hi_end, cost = waypoint.NAME, m.sigma_w, End("reflect"), 1.0
         radius, penalty = cfg.grid.r.lo, 0.0
     else:
-        kind, sigma, radius, penalty = m.model, m.sigma, m.d, m.penalty
-        if m.model == "hazard":
+        kind, sigma, radius, penalty = m.objective, m.sigma, m.d, m.penalty
+        if m.objective == "hazard":
             hi_end, cost = End("absorb", 0.0), 0.0  # (5.24): H = 0 beyond R_max, no running cost
         else:
             hi_end, cost = End("reflect"), 1.0 if dataset == "value" else 0.0

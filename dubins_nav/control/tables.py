@@ -13,9 +13,10 @@ import numpy as np
 import yaml
 
 from ..grid import Grid
+from ..problems import config_class, inspection, tailchase
 from ..problems.relative import Role
 
-RELATIVE_PROBLEMS = ("tailchase", "inspection")
+RELATIVE_PROBLEMS = (tailchase.NAME, inspection.NAME)
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,7 +50,7 @@ def load_role_table(path: str | Path, group: str) -> RoleTable:
     if group not in t.datasets:
         raise TableError(f"{path}: no group {group!r} (has {', '.join(t.datasets)}); solve it again "
                          "with this version if the group is new")
-    cfg = config.build(config.CONFIGS[t.problem], yaml.safe_load(t.attrs["config_yaml"]),
+    cfg = config.build(config_class(t.problem), yaml.safe_load(t.attrs["config_yaml"]),
                        f"{path} (stored config)")
     role = get(t.problem).role(cfg, group)
     arr = {n: t.array(n, group).astype(float) for n in ("value", "time", "hazard", "control")}

@@ -23,6 +23,7 @@ import numpy as np
 import yaml
 
 from ..grid import Grid
+from ..problems import tracking
 from ..sim.kinematics import wrap
 
 
@@ -53,8 +54,8 @@ def load_tracking_table(path: str | Path) -> TrackingTable:
     from .. import config
     from ..tables import Table
 
-    t = Table(path, problem="tracking")
-    cfg = config.build(config.CONFIGS["tracking"], yaml.safe_load(t.attrs["config_yaml"]), f"{path} (stored config)")
+    t = Table(path, problem=tracking.NAME)
+    cfg = config.build(tracking.CONFIG, yaml.safe_load(t.attrs["config_yaml"]), f"{path} (stored config)")
     m = cfg.model
     return TrackingTable(t.grid, t.array("value").astype(float), t.array("control").astype(float), cfg.table,
                          m.v, m.u_max, m.d, m.D, m.penalty, str(path))

@@ -1,39 +1,88 @@
-"""One module per one-on-one problem; each offers ``grid(config) -> Grid`` (cheap: no arrays),
-``memory_bytes(config) -> int`` (the peak memory of its solve, estimated before any grid-sized
-allocation) and ``solve(config, progress) -> TableData``."""
+"""One module per one-on-one problem, listed once in ``PROBLEMS`` below; ``dubins-nav solve NAME``
+is generated from that list. A problem module holds its schema, grid, sets, chain and solve, and
+provides what ``Problem`` lists (checked when the registry first imports it):
+
+- ``CONFIG``: its frozen config dataclass, with ``problem: Literal["<name>"]``;
+- ``grid(config) -> Grid``: cheap, no arrays;
+- ``memory_bytes(config) -> int``: the peak memory of its solve, estimated before any grid-sized
+  allocation;
+- ``solve(config, progress) -> TableData``;
+- optionally ``estimate(config, grid) -> str``: a line printed before the solve (cells, memory, time).
+"""
 
 from __future__ import annotations
 
-import importlib
+from collections.abc import Callable
+from dataclasses import dataclass
+from types import ModuleType
 
-from .. import config  # noqa: F401  (first: it registers the schemas that live beside their problems)
-
-PROBLEMS = ("inspection", "tailchase", "waypoint", "obstacle", "navigation", "tracking")
+from ..registry import Registry
 
 
-def get(name: str):
-    """The problem module for ``name`` (imported on demand: keeps ``--help`` fast)."""
-    if name not in PROBLEMS:
-        raise KeyError(name)
-    return importlib.import_module(f"{__name__}.{name}")
+class NoSolution(RuntimeError):
+    """A problem whose solve finds no admissible control (reported as one error line)."""
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A registered problem module's members, checked (see the module docstring)."""
+
+    name: str
+    help: str
+    module: ModuleType
+    CONFIG: type
+    grid: Callable
+    memory_bytes: Callable
+    solve: Callable
+    estimate: Callable | None = None
+
+
+PROBLEMS: Registry[Problem] = Registry("problem", Problem, __name__)
+PROBLEMS.register("inspection", """Chapter 6/9 inspection: blue enters a red's tail sector in minimum expected time,
+    avoiding the penalty set. Writes value, control, time, hazard (and the target/penalty masks).""")
+PROBLEMS.register("tailchase", """Chapters 4/7 tail chase: groups `blue` (value, control, time, hazard, avoid) and
+    `red` (value, control, time), with blue avoiding configurations from which red reaches its tail first
+    (model.avoidance: none | once | iterate).""")
+PROBLEMS.register("waypoint", """Chapters 5/8 waypoint: time to the disc r_w <= R_min. model.model = deterministic:
+    the analytic feedback (5.15) simulated from every cell; wind: the stochastic problem (8.18). Writes value,
+    control, time (and the target mask).""")
+PROBLEMS.register("obstacle", """Chapters 5/8 obstacle: model.model = hazard: H of (5.24), absorbing at R_max; safe:
+    time to the safe configuration (8.32) with M on collision. Writes value, control, time, hazard, probability
+    (= hazard / M) and the masks.""")
+PROBLEMS.register("navigation", """Chapter 11 waypoint and one Brownian obstacle on (r_w, phi_w, r_o, phi_o): value V
+    (M on r_o <= d, 0 on r_w <= R_min), control, expected time T, hazard H = V - T and P = H/M. Prints the memory
+    estimate first and refuses a grid that does not fit.""")
+PROBLEMS.register("tracking", """Chapter 10 tracking: orbit a Brownian target at distance d, discounted
+    (10.16)-(10.24). table = shadow: the 4-D (r_T, phi_T, r_o, phi_o) table with V = M on r_o <= D (prints its
+    memory and time estimate first, refuses a grid that does not fit); orbit: (r_T, phi_T) alone, the
+    circumnavigation baseline. Writes value and control.""")
+
+
+def problem(name: str) -> Problem:
+    """The checked record of problem ``name`` (imported on demand: keeps ``--help`` fast)."""
+    return PROBLEMS.get(name)
+
+
+def get(name: str) -> ModuleType:
+    """The module of problem ``name``, checked, for its problem-specific members (sets, role, ...)."""
+    return PROBLEMS.get(name).module
+
+
+def config_class(name: str) -> type:
+    """The config dataclass of problem ``name``."""
+    return PROBLEMS.get(name).CONFIG
 
 
 def check_memory(name: str, cfg) -> int:
     """Refuse (``GridTooLarge``) a solve of problem ``name`` whose ``memory_bytes`` estimate does not
     fit in the memory available, before anything grid-sized exists. Returns the estimate (bytes)."""
-    from ..mca.chain import chain_bytes, check_bytes
+    from ..mca.chain import check_bytes
 
-    module = get(name)
-    grid = module.grid(cfg)
-    estimate = getattr(module, "memory_bytes", None)
-    # a problem without its own estimate gets a generous one: one chain over the whole grid
-    # with 8 controls, plus 16 float64 arrays over the grid for the problem's own sets and results
-    need = estimate(cfg) if estimate else chain_bytes(grid, [grid.size], 8) + 16 * 8 * grid.size
-    return check_bytes(need, grid, fraction=getattr(cfg, "memory_fraction", 0.8))
+    p = problem(name)
+    return check_bytes(p.memory_bytes(cfg), p.grid(cfg), fraction=getattr(cfg, "memory_fraction", 0.8))
 
 
 def preview(name: str, cfg) -> str | None:
     """The line a problem prints before its solve (cells, memory, time), when it has one."""
-    module = get(name)
-    line = getattr(module, "estimate", None)
-    return line(cfg, module.grid(cfg)) if line else None
+    p = problem(name)
+    return p.estimate(cfg, p.grid(cfg)) if p.estimate else None

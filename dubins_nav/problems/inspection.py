@@ -6,15 +6,70 @@ The chain is the relative kinematics of ``relative.py`` with blue controlled; re
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+from typing import Literal
+
 import numpy as np
 
-from ..config import InspectionConfig
+from ..config import Invalid, SolverConfig, spec
+from ..grid import EDGE_EPS as EPS
 from ..grid import Grid
 from ..mca import Chain, build_chain
 from ..mca.chain import chain_bytes, check_memory
-from .relative import RelativeModel, Role, Sector, in_sector, relative_block, relative_grid
+from .relative import (RelativeGridConfig, RelativeModel, Role, Sector, check_tail_fits, in_sector, relative_block,
+                       relative_grid)
+from .schema import check_controls
 
-EPS = 1e-9  # grid angles are multiples of the step; compare sector edges with a little slack
+NAME = "inspection"
+
+
+# ---------------------------------------------------------------- the schema
+
+@dataclass(frozen=True)
+class TailSectorConfig:
+    """Tail sector (9.7): r <= r_max, |phi| <= phi_max, |alpha| <= alpha_max."""
+
+    r_max: float = spec(gt=0, help="length of the tail sector")
+    phi_max: float = spec(gt=0, le=math.pi, help="bearing half-width (radians)")
+    alpha_max: float = spec(gt=0, le=math.pi, help="heading-alignment half-width (radians)")
+
+
+@dataclass(frozen=True)
+class InspectionModelConfig:
+    """Chapter 6/9: blue (controlled) inspects red (random-walk heading), eqs. (9.11)-(9.16)."""
+
+    v_blue: float = spec(gt=0, help="blue (UAV) speed")
+    v_red: float = spec(ge=0, help="red (ground vehicle) speed")
+    sigma_red: float = spec(ge=0, help="red heading noise scale (rad / sqrt(s))")
+    controls: tuple[float, ...] = spec(help="blue turn rates (rad/s)")
+    tail: TailSectorConfig = spec(help="the tail sector to enter")
+    penalty: float = spec(1e4, gt=0, help="terminal cost M of the penalty set")
+    penalty_set: Literal["complement", "literal"] = spec(
+        "complement", help="P = near but not in the sector (complement) or (9.16) read literally")
+    generator: Literal["consistent", "text"] = spec(
+        "consistent", help="diffusion sigma^2/2 (consistent) or sigma^2 as (9.17) prints it")
+
+    def validate(self) -> None:
+        if not self.v_blue > self.v_red:
+            raise Invalid("v_red", f"got {self.v_red:g}; expected a speed below v_blue = {self.v_blue:g}")
+        check_controls("controls", self.controls)
+
+
+@dataclass(frozen=True)
+class InspectionConfig:
+    """``dubins-nav solve inspection``: the chapter 6/9 one-on-one inspection table."""
+
+    problem: Literal["inspection"]
+    model: InspectionModelConfig
+    grid: RelativeGridConfig
+    solver: SolverConfig = spec(SolverConfig())
+
+    def validate(self) -> None:
+        check_tail_fits(self.grid, "model.tail.r_max", self.model.tail.r_max, self.model.tail.r_max)
+
+
+CONFIG = InspectionConfig
 
 
 def grid(cfg: InspectionConfig) -> Grid:
@@ -86,6 +141,6 @@ def solve(cfg: InspectionConfig, progress):
     attrs = {"min_nonzero_time": tmin, "min_nonzero_time_cells": _cells_text(cells),
              "min_nonzero_time_to_tail": tmin_tail, "min_nonzero_time_to_tail_cells": _cells_text(cells_tail),
              "controls": np.array(cfg.model.controls), "penalty": cfg.model.penalty}
-    return TableData("inspection", g, {"/": arrays},
+    return TableData(NAME, g, {"/": arrays},
                      solver={"/": {"value": sol.value.stats.as_attrs(), "time": sol.time.stats.as_attrs()}},
                      attrs=attrs)

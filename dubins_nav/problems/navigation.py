@@ -32,13 +32,16 @@ from typing import Literal
 
 import numpy as np
 
-from ..config import AngleAxisConfig, Invalid, RadialAxisConfig, SolverConfig, TurnRateControls, spec
+from ..config import Invalid, SolverConfig, spec
+from ..grid import EDGE_EPS as EPS
 from ..grid import Axis, Grid
+from .planar import TurnRateControls
+from .schema import AngleAxisConfig, RadialAxisConfig
 
-EPS = 1e-9
+NAME = "navigation"
 
 
-# ---------------------------------------------------------------- the schema (registered in config.CONFIGS)
+# ---------------------------------------------------------------- the schema
 
 @dataclass(frozen=True)
 class NavigationModelConfig(TurnRateControls):
@@ -85,7 +88,11 @@ class NavigationConfig:
                           "coarse-to-fine start resamples through full 4-D coordinate meshes")
 
 
+CONFIG = NavigationConfig
+
+
 # ---------------------------------------------------------------- the model
+
 
 def grid(cfg: NavigationConfig) -> Grid:
     """The 4-D grid (r_w, phi_w, r_o, phi_o): distances in m, bearings in rad on [-pi, pi)."""
@@ -196,4 +203,4 @@ def solve(cfg: NavigationConfig, progress):
     m = cfg.model
     attrs = {"controls": np.array(m.turn_rates), "penalty": M, "sigma_o": m.sigma_o, "d": m.d,
              "r_min": cfg.grid.r_w.lo, "v": m.v, "u_max": m.u_max}
-    return TableData("navigation", g, {"/": arrays}, solver={"/": stats}, attrs=attrs)
+    return TableData(NAME, g, {"/": arrays}, solver={"/": stats}, attrs=attrs)

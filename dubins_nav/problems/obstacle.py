@@ -14,15 +14,72 @@ On cells both in the collision disc and in the safe set the collision wins (valu
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+from typing import Literal
+
 import numpy as np
 
-from ..config import ObstacleConfig
+from ..config import Invalid, SolverConfig, spec
+from ..grid import EDGE_EPS as EPS
 from ..grid import Grid
 from ..mca import BlockModel, Chain, End, build_chain
 from ..mca.chain import chain_bytes, check_memory
-from .planar import planar_drift, planar_grid
+from .planar import PlanarGridConfig, TurnRateControls, planar_drift, planar_grid
 
-EPS = 1e-9
+NAME = "obstacle"
+
+
+# ---------------------------------------------------------------- the schema
+
+@dataclass(frozen=True)
+class ObstacleModelConfig(TurnRateControls):
+    """Chapters 5 and 8: one Brownian obstacle of radius ``d``.
+
+    hazard (section 5.4): H of (5.24), M on r_o <= d, no running cost, H = 0 beyond R_max;
+    safe (section 8.5): expected time to the safe configuration (8.32) with M on collision (8.31).
+    The relative noise is sqrt(sigma_o^2 + sigma_w^2) (docs/model.md#noises-add-in-variance)."""
+
+    objective: Literal["hazard", "safe"] = spec(help="collision hazard (5.24) or safe configuration (8.31)",
+                                                key="model")
+    v: float = spec(gt=0, help="vehicle speed")
+    u_max: float = spec(gt=0, help="largest turn rate (rad/s)")
+    sigma_o: float = spec(ge=0, help="obstacle Brownian intensity (sqrt(m/s)), (5.4)-(5.5), (8.4)-(8.5)")
+    d: float = spec(gt=0, help="obstacle radius: collision when r_o <= d (5.8), (8.11)")
+    sigma_w: float = spec(0.0, ge=0, help="wind intensity (sqrt(m/s)), chapter 8")
+    penalty: float = spec(1e4, gt=0, help="terminal cost M of a collision")
+    controls: tuple[float, ...] | None = spec(None, help="turn rates (default [-u_max, 0, u_max])")
+    safe_half_angle: float = spec(math.pi / 2, gt=0, le=math.pi,
+                                  help="safe model: safe when abs(phi_o) >= this (pi/2 in (8.32))")
+
+    @property
+    def sigma(self) -> float:
+        """Relative noise intensity: independent noises add in variance (docs/model.md#noises-add-in-variance)."""
+        return math.sqrt(self.sigma_o ** 2 + self.sigma_w ** 2)
+
+
+@dataclass(frozen=True)
+class ObstacleConfig:
+    """``dubins-nav solve obstacle``: the chapter 5/8 obstacle table."""
+
+    problem: Literal["obstacle"]
+    model: ObstacleModelConfig
+    grid: PlanarGridConfig
+    solver: SolverConfig = spec(SolverConfig())
+
+    def validate(self) -> None:
+        g, m = self.grid, self.model
+        if m.d < g.r.lo:
+            raise Invalid("model.d", f"got {m.d:g}; expected >= grid.r.lo = {g.r.lo:g} (the collision "
+                          "disc must hold at least the first row)")
+        if m.d >= g.r.hi:
+            raise Invalid("model.d", f"got {m.d:g}; expected a radius below grid.r.hi = {g.r.hi:g}")
+        if m.objective == "hazard" and m.sigma == 0:
+            raise Invalid("model.sigma_o", "expected sigma_o > 0 or sigma_w > 0 for the hazard model: "
+                          "without noise the chain may circle for ever and H has no unique policy time")
+
+
+CONFIG = ObstacleConfig
 
 
 def grid(cfg: ObstacleConfig) -> Grid:
@@ -51,7 +108,7 @@ def chain(cfg: ObstacleConfig, grid: Grid) -> Chain:
     check_memory(grid, [grid.size], len(controls))
     drift, var = planar_drift(grid, controls, m.v, m.sigma)
     collision, safe = sets(cfg, grid)
-    if m.model == "hazard":
+    if m.objective == "hazard":
         block = BlockModel(0, 2, drift, var, cost=0.0)  # (5.24): no running cost
         return build_chain(grid, [block], controls, collision, np.where(collision, m.penalty, 0.0),
                            ends={0: (End("reflect"), End("absorb", 0.0))})
@@ -69,12 +126,12 @@ def solve(cfg: ObstacleConfig, progress):
     M = m.penalty
     sol = solve_min_time(lambda gg: chain(cfg, gg), g, cfg.solver, M, progress)
     collision, safe = sets(cfg, g)
-    hazard = sol.value.V if m.model == "hazard" else sol.hazard
+    hazard = sol.value.V if m.objective == "hazard" else sol.hazard
     arrays = {"value": sol.value.V, "control": sol.value.control, "time": sol.time.V,
               "hazard": hazard, "probability": hazard / M, "collision": collision}
-    if m.model == "safe":
+    if m.objective == "safe":
         arrays["target"] = safe
-    attrs = {"model": m.model, "controls": np.array(m.turn_rates), "penalty": M, "sigma": m.sigma}
-    return TableData("obstacle", g, {"/": arrays},
+    attrs = {"model": m.objective, "controls": np.array(m.turn_rates), "penalty": M, "sigma": m.sigma}
+    return TableData(NAME, g, {"/": arrays},
                      solver={"/": {"value": sol.value.stats.as_attrs(), "time": sol.time.stats.as_attrs()}},
                      attrs=attrs)

@@ -14,10 +14,53 @@ terms n_r n_phi).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from ..config import Invalid
 from ..grid import Axis, Grid
+from .schema import AngleAxisConfig, RadialAxisConfig, check_controls
 
+
+# ---------------------------------------------------------------- the schema the planar problems share
+
+@dataclass(frozen=True)
+class PlanarGridConfig:
+    """The (r, phi) grid of the vehicle-point problems (waypoint, obstacle): r from ``r.lo`` to
+    ``r.hi`` inclusive (R_min to R_max of (5.21), (8.28)), phi on [-pi, pi)."""
+
+    r: RadialAxisConfig
+    phi: AngleAxisConfig
+
+
+def check_turn_rates(controls: tuple[float, ...] | None, u_max: float) -> None:
+    """Optional explicit turn rates: distinct, at most 100, within +-u_max."""
+    if controls is None:
+        return
+    check_controls("controls", controls)
+    if max(abs(x) for x in controls) > u_max * (1 + 1e-12):
+        raise Invalid("controls", f"expected turn rates within +-u_max = {u_max:g}")
+
+
+def turn_rates(controls: tuple[float, ...] | None, u_max: float) -> tuple[float, ...]:
+    """The control set: the given turn rates, or the bang-zero-bang set [-u_max, 0, u_max]."""
+    return controls if controls is not None else (-u_max, 0.0, u_max)
+
+
+class TurnRateControls:
+    """For model configs with ``controls`` (turn rates, or None) and ``u_max``: the check of the
+    control set and the turn rates the chain uses (default [-u_max, 0, u_max])."""
+
+    def validate(self) -> None:
+        check_turn_rates(self.controls, self.u_max)
+
+    @property
+    def turn_rates(self) -> tuple[float, ...]:
+        return turn_rates(self.controls, self.u_max)
+
+
+# ---------------------------------------------------------------- kinematics
 
 def planar_grid(r_lo: float, r_hi: float, n_r: int, n_phi: int) -> Grid:
     """The (r, phi) grid of (5.21)/(8.28): r from R_min to R_max inclusive, phi on [-pi, pi)."""

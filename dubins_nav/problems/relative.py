@@ -18,11 +18,35 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import RelativeGridConfig
-from ..grid import Axis, Grid
+from ..config import Invalid
+from ..grid import EDGE_EPS, Axis, Grid
 from ..mca import BlockModel
 from ..mca.chain import end_modes, local_law
+from .schema import AngleAxisConfig, RadialAxisConfig
 
+
+# ---------------------------------------------------------------- the schema the relative problems share
+
+@dataclass(frozen=True)
+class RelativeGridConfig:
+    """The (r, phi, alpha) grid of the vehicle-vehicle problems."""
+
+    r: RadialAxisConfig
+    phi: AngleAxisConfig
+    alpha: AngleAxisConfig
+
+
+def check_tail_fits(grid: RelativeGridConfig, key: str, inner: float, outer: float) -> None:
+    """The sets of the relative problems: ``inner`` must hold the first row, ``outer`` < R_max."""
+    if inner < grid.r.lo:
+        raise Invalid(key, f"got {inner:g}; expected >= grid.r.lo = {grid.r.lo:g} (the set must "
+                      "contain at least the first row)")
+    if outer >= grid.r.hi:
+        raise Invalid("model.tail.r_max", f"got {outer:g}; expected a tail shorter than the grid "
+                      f"(grid.r.hi = {grid.r.hi:g})")
+
+
+# ---------------------------------------------------------------- kinematics
 
 @dataclass(frozen=True)
 class RelativeModel:
@@ -71,7 +95,7 @@ def relative_grid(g: RelativeGridConfig) -> Grid:
 
 
 def in_sector(r, phi, alpha, r_min: float, r_max: float, phi_max: float, alpha_max: float,
-              eps: float = 1e-9):
+              eps: float = EDGE_EPS):
     """The tail sector (7.14)/(9.7): r_min < r <= r_max, |phi| <= phi_max, |alpha| <= alpha_max,
     angles in [-pi, pi) (radians); ``eps`` of slack so grid angles on the edge count as inside."""
     return ((r > r_min + eps) & (r <= r_max + eps) & (np.abs(phi) <= phi_max + eps)

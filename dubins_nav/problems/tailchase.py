@@ -19,18 +19,89 @@ infinity: unsafe for blue where red's time is finite, never where red's is unbou
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+from typing import Literal
+
 import numpy as np
 
-from ..config import TailchaseConfig
+from ..config import Invalid, SolverConfig, spec
+from ..grid import EDGE_EPS as EPS
 from ..grid import Grid
 from ..mca import Chain, build_chain
 from ..mca.chain import chain_bytes, check_memory
-from .relative import RelativeModel, Role, Sector, in_sector, relative_block, relative_grid
+from .. import problems
+from .relative import (RelativeGridConfig, RelativeModel, Role, Sector, check_tail_fits, in_sector, relative_block,
+                       relative_grid)
+from .schema import check_controls
 
-EPS = 1e-9
+NAME = "tailchase"
 
 
-class NoControl(RuntimeError):
+# ---------------------------------------------------------------- the schema
+
+@dataclass(frozen=True)
+class ChaseTailConfig:
+    """Tail sector (7.14): r_min < r <= r_max, |phi| <= phi_max, |alpha| <= alpha_max; the
+    collision disc (7.15) is r <= r_min. The same for both vehicles' tails."""
+
+    r_min: float = spec(gt=0, help="collision radius")
+    r_max: float = spec(gt=0, help="tail sector length")
+    phi_max: float = spec(gt=0, le=math.pi, help="bearing half-width (radians)")
+    alpha_max: float = spec(gt=0, le=math.pi, help="heading-alignment half-width (radians)")
+
+    def validate(self) -> None:
+        if not self.r_max > self.r_min:
+            raise Invalid("r_max", f"got {self.r_max:g}; expected a value > r_min = {self.r_min:g}")
+
+
+@dataclass(frozen=True)
+class TailchaseModelConfig:
+    """Chapters 4 and 7: blue B wants red R's tail; R's intent is unknown and may be B's tail."""
+
+    v_blue: float = spec(gt=0, help="blue speed")
+    v_red: float = spec(gt=0, help="red speed")
+    sigma_red: float = spec(ge=0, help="red heading noise in blue's problem (rad / sqrt(s))")
+    sigma_blue: float = spec(ge=0, help="blue heading noise in red's problem (rad / sqrt(s))")
+    controls_blue: tuple[float, ...] = spec(help="blue turn rates (rad/s)")
+    controls_red: tuple[float, ...] = spec(help="red turn rates (rad/s)")
+    tail: ChaseTailConfig = spec(help="tail sector and collision disc, the same for both")
+    penalty: float = spec(1e4, gt=0, help="terminal cost M of the avoidance set")
+    avoidance: Literal["none", "once", "iterate"] = spec(
+        "iterate", help="none: avoid the collision disc only; once: chapter 4's one pass (Fig. 4.5); "
+                        "iterate: chapter 7's AvoidanceSet (Fig. 7.3)")
+    max_iterations: int = spec(50, ge=1, help="stop the avoidance iteration after this many passes")
+    reach_probability: float = spec(0.5, gt=0, le=1, help="red reaches blue's tail (a finite time in the "
+                                    "unsafe-set comparison) from cells whose chain ends there with at least this probability")
+    generator: Literal["consistent", "text"] = spec(
+        "consistent", help="diffusion sigma^2/2 (consistent) or sigma^2 as (9.17) prints it")
+
+    def validate(self) -> None:
+        check_controls("controls_blue", self.controls_blue)
+        check_controls("controls_red", self.controls_red)
+
+
+@dataclass(frozen=True)
+class TailchaseConfig:
+    """``dubins-nav solve tailchase``: both roles' tables and blue's avoidance set."""
+
+    problem: Literal["tailchase"]
+    model: TailchaseModelConfig
+    grid: RelativeGridConfig
+    solver: SolverConfig = spec(SolverConfig())
+
+    def validate(self) -> None:
+        g = self.grid
+        check_tail_fits(g, "model.tail.r_min", self.model.tail.r_min, self.model.tail.r_max)
+        if g.phi.n != g.alpha.n:
+            raise Invalid("grid.alpha", "expected the same angle step as grid.phi: the role swap "
+                          "(7.37) maps phi - alpha onto the phi grid")
+
+
+CONFIG = TailchaseConfig
+
+
+class NoControl(problems.NoSolution):
     """The avoidance set covers every cell outside the target: no safe control exists."""
 
 
@@ -187,5 +258,5 @@ def solve(cfg: TailchaseConfig, progress):
                   "avoid_fraction_free": float((avoid & ~collision).sum() / (~collision & ~tail).sum()),
                   "controls": np.array(cfg.model.controls_blue)}
     red_attrs = {"controls": np.array(cfg.model.controls_red)}
-    return TableData("tailchase", g, groups, solver=solver, attrs={"penalty": M},
+    return TableData(NAME, g, groups, solver=solver, attrs={"penalty": M},
                      group_attrs={"blue": blue_attrs, "red": red_attrs, **group_attrs})

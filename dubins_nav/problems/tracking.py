@@ -32,10 +32,13 @@ from typing import Literal
 
 import numpy as np
 
-from ..config import AngleAxisConfig, Invalid, RadialAxisConfig, SolverConfig, TurnRateControls, spec
+from ..config import Invalid, SolverConfig, spec
+from ..grid import EDGE_EPS as EPS
 from ..grid import Axis, Grid
+from .planar import TurnRateControls
+from .schema import AngleAxisConfig, RadialAxisConfig
 
-EPS = 1e-9
+NAME = "tracking"
 
 
 @dataclass(frozen=True)
@@ -94,6 +97,9 @@ class TrackingConfig:
         if self.solver.coarse_levels > 0:
             raise Invalid("solver.coarse_levels", f"got {self.solver.coarse_levels}; expected 0 for the 4-D "
                           "table (the coarse-to-fine start resamples through full 4-D coordinate meshes)")
+
+
+CONFIG = TrackingConfig
 
 
 def grid(cfg: TrackingConfig) -> Grid:
@@ -212,4 +218,4 @@ def solve(cfg: TrackingConfig, progress):
     arrays = {"value": res.V, "control": res.control}
     attrs = {"table": cfg.table, "controls": np.array(m.turn_rates), "penalty": m.penalty, "beta": m.beta,
              "d": m.d, "D": m.D, "v": m.v, "u_max": m.u_max}
-    return TableData("tracking", g, {"/": arrays}, solver={"/": {"value": res.stats.as_attrs()}}, attrs=attrs)
+    return TableData(NAME, g, {"/": arrays}, solver={"/": {"value": res.stats.as_attrs()}}, attrs=attrs)

@@ -10,17 +10,61 @@ the target set (8.10)), reflective at R_max (V(R_max) = V(R_max - dr)).
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
-from ..config import WaypointConfig
+from ..config import Invalid, SolverConfig, spec
+from ..grid import EDGE_EPS as EPS
 from ..grid import Grid
 from ..mca import BlockModel, Chain, build_chain
 from ..mca.chain import chain_bytes, check_memory
 from . import dubins
-from .planar import planar_drift, planar_grid
+from .planar import PlanarGridConfig, TurnRateControls, planar_drift, planar_grid
 
-EPS = 1e-9
+NAME = "waypoint"
+
+
+# ---------------------------------------------------------------- the schema
+
+@dataclass(frozen=True)
+class WaypointModelConfig(TurnRateControls):
+    """Chapters 5 and 8: reach the disc r_w <= R_min (= grid.r.lo) around a fixed waypoint.
+
+    deterministic (section 5.3): the analytic feedback (5.15)-(5.20) simulated from every cell with
+    sample time ``sample_time``; wind (section 8.4): the stochastic problem (8.6)-(8.7), (8.18)."""
+
+    dynamics: Literal["deterministic", "wind"] = spec(help="analytic feedback (5.15) or windy MCA (8.18)",
+                                                      key="model")
+    v: float = spec(gt=0, help="vehicle speed")
+    u_max: float = spec(gt=0, help="largest turn rate (rad/s); rho_min = v / u_max")
+    sigma_w: float = spec(0.0, ge=0, help="wind intensity (sqrt(m/s)) of (8.1)-(8.2); wind model only")
+    controls: tuple[float, ...] | None = spec(None, help="turn rates of the wind chain (default "
+                                                   "[-u_max, 0, u_max])")
+    sample_time: float = spec(0.01, gt=0, help="deterministic model: simulation step (s), the control "
+                                              "held over each step, exact arcs")
+    max_time: float = spec(200.0, gt=0, help="deterministic model: give up a simulation after this long (s)")
+
+
+@dataclass(frozen=True)
+class WaypointConfig:
+    """``dubins-nav solve waypoint``: the chapter 5/8 waypoint table (value, control, time)."""
+
+    problem: Literal["waypoint"]
+    model: WaypointModelConfig
+    grid: PlanarGridConfig
+    solver: SolverConfig = spec(SolverConfig())
+
+    def validate(self) -> None:
+        m = self.model
+        if m.dynamics == "deterministic" and m.sample_time * m.v > 0.5 * self.grid.r.lo:
+            raise Invalid("model.sample_time", f"got {m.sample_time:g} s; expected v * sample_time <= "
+                          f"grid.r.lo / 2 = {0.5 * self.grid.r.lo:g} so a step cannot jump over the "
+                          "target disc")
+
+
+CONFIG = WaypointConfig
 
 
 def grid(cfg: WaypointConfig) -> Grid:
@@ -33,7 +77,7 @@ def memory_bytes(cfg: WaypointConfig) -> int:
     every cell at once (deterministic: about 24 float64 arrays over the grid in
     ``dubins.simulate_feedback`` and ``dubins.feedback``)."""
     g = grid(cfg)
-    if cfg.model.model == "deterministic":
+    if cfg.model.dynamics == "deterministic":
         return 24 * 8 * g.size
     return chain_bytes(g, [g.size], len(cfg.model.turn_rates))
 
@@ -86,7 +130,7 @@ def solve(cfg: WaypointConfig, progress):
 
     g = grid(cfg)
     m = cfg.model
-    if m.model == "deterministic":
+    if m.dynamics == "deterministic":
         arrays, solver = _solve_deterministic(cfg, g)
         progress.log(f"deterministic feedback simulated from {g.size} cells in "
                      f"{solver['value']['seconds']:.2f} s")
@@ -95,5 +139,5 @@ def solve(cfg: WaypointConfig, progress):
         arrays = {"value": sol.value.V, "control": sol.value.control, "time": sol.time.V,
                   "target": target(cfg, g)}
         solver = {"value": sol.value.stats.as_attrs(), "time": sol.time.stats.as_attrs()}
-    attrs = {"model": m.model, "controls": np.array(m.turn_rates), "rho_min": m.v / m.u_max}
-    return TableData("waypoint", g, {"/": arrays}, solver={"/": solver}, attrs=attrs)
+    attrs = {"model": m.dynamics, "controls": np.array(m.turn_rates), "rho_min": m.v / m.u_max}
+    return TableData(NAME, g, {"/": arrays}, solver={"/": solver}, attrs=attrs)

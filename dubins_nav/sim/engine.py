@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..problems import tailchase
 from ..problems.relative import Sector
 from .config import RelativeStartConfig
 from .kinematics import place, relative_state
@@ -80,7 +81,7 @@ def clear_of_sets(a, b, sectors: list[Sector]) -> bool:
     return True
 
 
-def prepare_role_tables(cfg, problem: str = "tailchase") -> None:
+def prepare_role_tables(cfg, problem: str = tailchase.NAME) -> None:
     """Open every (file, group) of ``cfg.tables()`` in the main process, each a ``problem`` table
     (TableError names the file)."""
     from ..control.tables import cached_role_table
