@@ -66,7 +66,8 @@ def inspection_chain(cfg, variant: str):
             return inspection.chain(cfg, g)
         b = relative_drift(g, np.array(m.controls), m.v_self, m.v_other)
         b, s = copy_row(b, (0.0, 0.0, m.var), g.shape)
-        tail, penalty = inspection.sets(cfg, g)
+        sets = inspection.sets(cfg, g)
+        tail, penalty = sets.target, sets.penalty
         return build_chain(g, [BlockModel(0, 3, b, s, cost=1.0)], np.array(m.controls), tail | penalty,
                            np.where(penalty, cfg.model.penalty, 0.0))
 
@@ -82,7 +83,7 @@ def waypoint_chain(cfg, variant: str):
         controls = np.array(m.turn_rates)
         b, s = planar_drift(g, controls, m.v, m.sigma_w)
         b, s = copy_row(b, s, g.shape)
-        return build_chain(g, [BlockModel(0, 2, b, s, cost=1.0)], controls, waypoint.target(cfg, g), 0.0)
+        return build_chain(g, [BlockModel(0, 2, b, s, cost=1.0)], controls, waypoint.sets(cfg, g).target, 0.0)
 
     return chain_for
 
@@ -95,7 +96,8 @@ def obstacle_chain(cfg, variant: str):
             return obstacle.chain(cfg, g)
         controls = np.array(m.turn_rates)
         b, s = planar_drift(g, controls, m.v, m.sigma)
-        collision, safe = obstacle.sets(cfg, g)
+        sets = obstacle.sets(cfg, g)
+        collision, safe = sets.collision, sets.safe
         if variant == "row-zero":  # section 5.4 as printed: H(R_max) = 0 on the last row
             last = np.zeros(g.shape, dtype=bool)
             last[-1] = True
@@ -169,14 +171,14 @@ def main(argv=None) -> int:
                 lambda c, g: ~waypoint.target(c, g), progress)
     safe, _ = config.load(ROOT / "configs" / "ch8_obstacle_safe.yaml")
     rows += run("obstacle safe", safe, obstacle_chain, ("reflect", "copy"),
-                lambda c, g: ~np.logical_or(*obstacle.sets(c, g)), progress)
+                lambda c, g: ~(obstacle.sets(c, g).collision | obstacle.sets(c, g).safe), progress)
     haz, _ = config.load(ROOT / "configs" / "ch5_obstacle.yaml")
     rows += run("obstacle hazard", haz, obstacle_chain, ("absorb", "row-zero"),
-                lambda c, g: ~obstacle.sets(c, g)[0], progress)
+                lambda c, g: ~obstacle.sets(c, g).collision, progress)
     if not args.skip_inspection:
         ins, _ = config.load(ROOT / "configs" / "ch9_inspection.yaml", INSPECTION_GRIDS[args.inspection])
         rows += run("inspection", ins, inspection_chain, ("reflect", "copy"),
-                    lambda c, g: ~np.logical_or(*inspection.sets(c, g)), progress)
+                    lambda c, g: ~(inspection.sets(c, g).target | inspection.sets(c, g).penalty), progress)
 
     print(f"{'problem':<52} {'grid':>10} {'q':>2} {'band':>10} {'max |d|':>10} {'max rel':>9} "
           f"{'median rel':>10} {'policy':>7}  r where rel > 1e-6 1e-4 1e-3")

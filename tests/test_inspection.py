@@ -13,7 +13,8 @@ N_RUNS = 4000
 
 def test_tail_and_penalty_sets_partition_the_first_rows(small_inspection_solution):
     cfg, grid, chain, _ = small_inspection_solution
-    tail, pen = inspection.sets(cfg, grid)
+    s = inspection.sets(cfg, grid)
+    tail, pen = s.target, s.penalty
     assert not np.any(tail & pen)
     assert np.all((tail | pen)[0]) and not np.any((tail | pen)[1:])  # r_max = r_min: first row only
     # 15-degree steps, |phi| <= 15 deg and |alpha| <= 30 deg: 3 x 5 sector cells

@@ -72,7 +72,7 @@ def test_hazard_over_M_is_the_chains_hit_probability(nav_cfg, nav_table):
     cfg, data, _ = nav_table
     g = navigation.grid(cfg)
     ch = navigation.chain(cfg, g)
-    _, collision = navigation.masks(cfg, g)
+    collision = navigation.sets(cfg, g).collision
     pchain = dataclasses.replace(ch, cost=np.zeros_like(ch.cost),
                                  terminal_value=np.ascontiguousarray(np.broadcast_to(collision, g.shape), dtype=float))
     controls = np.array(cfg.model.turn_rates)
@@ -95,7 +95,7 @@ def test_theorem2_monte_carlo_of_the_chain_matches_P_and_T(nav_cfg, nav_table):
     cfg, data, _ = nav_table
     g = navigation.grid(cfg)
     ch = navigation.chain(cfg, g)
-    _, collision = navigation.masks(cfg, g)
+    collision = navigation.sets(cfg, g).collision
     coll = np.broadcast_to(collision, g.shape).ravel()
     controls = np.array(cfg.model.turn_rates)
     policy = np.abs(data.groups["/"]["control"][..., None] - controls).argmin(axis=-1).astype(np.int8)

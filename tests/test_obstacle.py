@@ -63,7 +63,7 @@ def test_solves_converged_and_hazard_is_a_probability(hazard, safe):
         assert sol.value.stats.converged and sol.time.stats.converged
     cfg, grid, chain, sol = hazard
     H, M = sol.value.V, cfg.model.penalty
-    collision, _ = obstacle.sets(cfg, grid)
+    collision = obstacle.sets(cfg, grid).collision
     assert np.all(H[collision] == M)
     assert np.all((H >= -1e-6) & (H <= M + 1e-6))
     # moving away from the obstacle at R_max, the chain leaves at once: H small on the last row
@@ -151,7 +151,7 @@ def test_cartesian_monte_carlo_matches_table(which, paper):
     for k, (r, ph) in enumerate(CELLS):
         cell = _cell(grid, r, ph)
         r0, phi0 = (float(ax.coords()[i]) for ax, i in zip(grid.axes, cell))
-        hit, t = simulate_cartesian(cfg, grid, control, chain.terminal, obstacle.sets(cfg, grid)[0], r0, phi0, N_SDE, 50 + k)
+        hit, t = simulate_cartesian(cfg, grid, control, chain.terminal, obstacle.sets(cfg, grid).collision, r0, phi0, N_SDE, 50 + k)
         p, T = H[cell] / cfg.model.penalty, sol.time.V[cell]
         se_p = math.sqrt(max(hit.mean() * (1 - hit.mean()), 1.0 / N_SDE) / N_SDE)
         se_t = t.std(ddof=1) / math.sqrt(N_SDE)

@@ -225,7 +225,8 @@ def blue_only_table(tmp_path_factory):
     g = tailchase.grid(cfg)
     sol = solve_min_time(lambda gg: tailchase.role_chain(cfg, gg, "blue"), g, cfg.solver, cfg.model.penalty,
                          SweepProgress(quiet=True))
-    tail, collision = tailchase.sets(cfg, g)
+    s = tailchase.sets(cfg, g)
+    tail, collision = s.target, s.collision
     path = tmp_path_factory.mktemp("tables") / "blue.h5"
     group = {"value": sol.value.V, "control": sol.value.control, "time": sol.time.V, "hazard": sol.hazard,
              "avoid": collision, "target": tail}

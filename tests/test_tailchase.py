@@ -55,7 +55,8 @@ def test_avoidance_set_grows_ends_and_leaves_no_unsafe_cell(small):
     sizes = list(ga["avoidance_size"])
     assert ga["avoidance_final"] == 1 and ga["avoidance_passes"] >= 1
     assert sizes == sorted(sizes) and all(a > 0 for a in ga["avoidance_added"])
-    tail, collision = tailchase.sets(cfg, data.grid)
+    s = tailchase.sets(cfg, data.grid)
+    tail, collision = s.target, s.collision
     assert np.all(blue["avoid"][collision]) and not np.any(blue["avoid"] & tail)
     assert sizes[-1] == blue["avoid"].sum()
     # the final blue policy leaves no cell where red would be first
@@ -70,7 +71,7 @@ def test_blue_plain_is_blue_before_avoidance(small):
     cells (value M) can only raise blue's cost-to-go."""
     cfg, data = small
     plain, blue = data.groups["blue_plain"], data.groups["blue"]
-    _, collision = tailchase.sets(cfg, data.grid)
+    collision = tailchase.sets(cfg, data.grid).collision
     assert np.array_equal(plain["avoid"], collision)
     assert np.all(blue["value"] >= plain["value"] - 1e-6)
     assert np.any(blue["value"] > plain["value"] + 1.0)

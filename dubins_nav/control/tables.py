@@ -54,8 +54,8 @@ def load_role_table(path: str | Path, group: str) -> RoleTable:
                        f"{path} (stored config)")
     role = get(t.problem).role(cfg, group)
     arr = {n: t.array(n, group).astype(float) for n in ("value", "time", "hazard", "control")}
-    target = _mask(t, group, "target", lambda: get(t.problem).sets(cfg, t.grid)[0])
-    avoid = _mask(t, group, "avoid", lambda: get(t.problem).sets(cfg, t.grid)[1])
+    target = _mask(t, group, "target", lambda: get(t.problem).sets(cfg, t.grid).target)
+    avoid = _mask(t, group, "avoid", lambda: get(t.problem).sets(cfg, t.grid).avoid)
     return RoleTable(t.grid, role, arr["value"], arr["time"], arr["hazard"], arr["control"], target,
                      avoid, float(t.attrs.get("penalty", getattr(cfg.model, "penalty", 0.0))),
                      f"{path}:{group}")

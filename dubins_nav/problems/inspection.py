@@ -82,8 +82,21 @@ def memory_bytes(cfg: InspectionConfig) -> int:
     return chain_bytes(g, [g.size], len(cfg.model.controls))
 
 
-def sets(cfg: InspectionConfig, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
-    """Boolean masks (tail sector (9.7), penalty set P (9.16)) over the grid."""
+@dataclass(frozen=True)
+class InspectionSets:
+    """Boolean masks over the grid: ``target`` the tail sector (9.7), ``penalty`` the set P (9.16)."""
+
+    target: np.ndarray
+    penalty: np.ndarray
+
+    @property
+    def avoid(self) -> np.ndarray:
+        """What a controller on this table avoids: P."""
+        return self.penalty
+
+
+def sets(cfg: InspectionConfig, grid: Grid) -> InspectionSets:
+    """The problem's sets over ``grid``."""
     r, phi, alpha = grid.mesh()
     t = cfg.model.tail
     near = r <= t.r_max + EPS
@@ -93,7 +106,7 @@ def sets(cfg: InspectionConfig, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
         penalty = near & ~tail
     else:  # (9.16) as printed: both angles outside the sector
         penalty = near & wide_phi & wide_alpha
-    return tail, penalty
+    return InspectionSets(tail, penalty)
 
 
 def model(cfg: InspectionConfig) -> RelativeModel:
@@ -114,7 +127,8 @@ def role(cfg: InspectionConfig, group: str = "/") -> Role:
 def chain(cfg: InspectionConfig, grid: Grid) -> Chain:
     """The Markov chain of (9.17): value 0 on the tail sector, M on P, reflective elsewhere."""
     check_memory(grid, [grid.size], len(cfg.model.controls))  # before the drift arrays are allocated
-    tail, penalty = sets(cfg, grid)
+    s = sets(cfg, grid)
+    tail, penalty = s.target, s.penalty
     return build_chain(grid, [relative_block(grid, model(cfg))], np.array(cfg.model.controls),
                        tail | penalty, np.where(penalty, cfg.model.penalty, 0.0))
 
@@ -130,7 +144,8 @@ def solve(cfg: InspectionConfig, progress):
 
     g = grid(cfg)
     sol = solve_min_time(lambda gg: chain(cfg, gg), g, cfg.solver, cfg.model.penalty, progress)
-    tail, penalty = sets(cfg, g)
+    s = sets(cfg, g)
+    tail, penalty = s.target, s.penalty
     free = ~(tail | penalty)
     # chapter 9's threshold: the smallest non-zero expected time on the grid; most such cells
     # end in P (head-on), so also report it over cells that mostly end in the tail sector

@@ -101,13 +101,21 @@ def grid(cfg: NavigationConfig) -> Grid:
                  Axis.span("r_o", g.r_o.lo, g.r_o.hi, g.r_o.points, "m"), Axis.angle("phi_o", g.phi_o.n)))
 
 
-def masks(cfg: NavigationConfig, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
-    """(target, collision) as broadcastable 4-D masks of shapes (n_rw,1,1,1) and (1,1,n_ro,1):
-    r_w <= R_min (11.18) and r_o <= d (11.19)."""
+@dataclass(frozen=True)
+class NavigationSets:
+    """Broadcastable 4-D boolean masks: ``target`` r_w <= R_min (11.18), shape (n_rw, 1, 1, 1),
+    and ``collision`` r_o <= d (11.19), shape (1, 1, n_ro, 1)."""
+
+    target: np.ndarray
+    collision: np.ndarray
+
+
+def sets(cfg: NavigationConfig, grid: Grid) -> NavigationSets:
+    """The problem's sets over ``grid`` (never a full 4-D mesh)."""
     r_w, r_o = grid.axes[0].coords(), grid.axes[2].coords()
     target = (r_w <= cfg.grid.r_w.lo + EPS)[:, None, None, None]
     collision = (r_o <= cfg.model.d + EPS)[None, None, :, None]
-    return target, collision
+    return NavigationSets(target, collision)
 
 
 def blocks(cfg: NavigationConfig, grid: Grid):
@@ -128,9 +136,9 @@ def chain(cfg: NavigationConfig, grid: Grid):
     """The chain of (.3)-(.5) on the product of the two blocks (reflecting r ends)."""
     from ..mca import build_chain
 
-    target, collision = masks(cfg, grid)
-    return build_chain(grid, blocks(cfg, grid), np.array(cfg.model.turn_rates), target | collision,
-                       np.where(collision, cfg.model.penalty, 0.0))
+    s = sets(cfg, grid)
+    return build_chain(grid, blocks(cfg, grid), np.array(cfg.model.turn_rates), s.target | s.collision,
+                       np.where(s.collision, cfg.model.penalty, 0.0))
 
 
 # ---------------------------------------------------------------- memory

@@ -93,12 +93,21 @@ def memory_bytes(cfg: ObstacleConfig) -> int:
     return chain_bytes(g, [g.size], len(cfg.model.turn_rates))
 
 
-def sets(cfg: ObstacleConfig, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
-    """Boolean masks (collision disc r_o <= d (5.8)/(8.11), safe set (8.32) minus the disc)."""
+@dataclass(frozen=True)
+class ObstacleSets:
+    """Boolean masks over the grid: ``collision`` the disc r_o <= d (5.8)/(8.11), ``safe`` the
+    safe configuration (8.32) minus the disc (the target of the safe model)."""
+
+    collision: np.ndarray
+    safe: np.ndarray
+
+
+def sets(cfg: ObstacleConfig, grid: Grid) -> ObstacleSets:
+    """The problem's sets over ``grid``."""
     r, phi = grid.mesh()
     collision = r <= cfg.model.d + EPS
     safe = (np.abs(phi) >= cfg.model.safe_half_angle - EPS) & ~collision
-    return collision, safe
+    return ObstacleSets(collision, safe)
 
 
 def chain(cfg: ObstacleConfig, grid: Grid) -> Chain:
@@ -107,7 +116,8 @@ def chain(cfg: ObstacleConfig, grid: Grid) -> Chain:
     controls = np.array(m.turn_rates)
     check_memory(grid, [grid.size], len(controls))
     drift, var = planar_drift(grid, controls, m.v, m.sigma)
-    collision, safe = sets(cfg, grid)
+    s = sets(cfg, grid)
+    collision, safe = s.collision, s.safe
     if m.objective == "hazard":
         block = BlockModel(0, 2, drift, var, cost=0.0)  # (5.24): no running cost
         return build_chain(grid, [block], controls, collision, np.where(collision, m.penalty, 0.0),
@@ -125,7 +135,8 @@ def solve(cfg: ObstacleConfig, progress):
     m = cfg.model
     M = m.penalty
     sol = solve_min_time(lambda gg: chain(cfg, gg), g, cfg.solver, M, progress)
-    collision, safe = sets(cfg, g)
+    s = sets(cfg, g)
+    collision, safe = s.collision, s.safe
     hazard = sol.value.V if m.objective == "hazard" else sol.hazard
     arrays = {"value": sol.value.V, "control": sol.value.control, "time": sol.time.V,
               "hazard": hazard, "probability": hazard / M, "collision": collision}

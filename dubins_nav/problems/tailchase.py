@@ -118,12 +118,26 @@ def memory_bytes(cfg: TailchaseConfig) -> int:
     return chain_bytes(g, [g.size], max(len(m.controls_blue), len(m.controls_red))) + 14 * 8 * g.size
 
 
-def sets(cfg: TailchaseConfig, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
-    """Boolean masks (tail sector (7.14), collision disc (7.15)), the same for either role."""
+@dataclass(frozen=True)
+class TailchaseSets:
+    """Boolean masks over the grid, the same for either role: ``target`` the tail sector (7.14),
+    ``collision`` the disc (7.15)."""
+
+    target: np.ndarray
+    collision: np.ndarray
+
+    @property
+    def avoid(self) -> np.ndarray:
+        """What a controller avoids before any avoidance pass: the collision disc."""
+        return self.collision
+
+
+def sets(cfg: TailchaseConfig, grid: Grid) -> TailchaseSets:
+    """The problem's sets over ``grid``."""
     r, phi, alpha = grid.mesh()
     t = cfg.model.tail
     tail = in_sector(r, phi, alpha, t.r_min, t.r_max, t.phi_max, t.alpha_max, EPS)
-    return tail, r <= t.r_min + EPS
+    return TailchaseSets(tail, r <= t.r_min + EPS)
 
 
 def role_model(cfg: TailchaseConfig, role: str) -> RelativeModel:
@@ -151,8 +165,9 @@ def role_chain(cfg: TailchaseConfig, grid: Grid, role: str, avoid: np.ndarray | 
     (default: the collision disc)."""
     model = role_model(cfg, role)
     check_memory(grid, [grid.size], len(model.controls))
-    tail, collision = sets(cfg, grid)
-    avoid = collision if avoid is None else avoid
+    s = sets(cfg, grid)
+    tail = s.target
+    avoid = s.collision if avoid is None else avoid
     return build_chain(grid, [relative_block(grid, model)], np.array(model.controls), tail | avoid,
                        np.where(avoid & ~tail, cfg.model.penalty, 0.0))
 
@@ -195,7 +210,8 @@ def solve(cfg: TailchaseConfig, progress):
 
     g = grid(cfg)
     M = cfg.model.penalty
-    tail, collision = sets(cfg, g)
+    s = sets(cfg, g)
+    tail, collision = s.target, s.collision
     reach = cfg.model.reach_probability
     red = solve_min_time(lambda gg: role_chain(cfg, gg, "red"), g, cfg.solver, M, progress, "red")
     T_red_swapped = time_to_tail(red.time.V, red.hazard, M, reach, red.time.stats.converged)[swap_index(g)]

@@ -82,10 +82,17 @@ def memory_bytes(cfg: WaypointConfig) -> int:
     return chain_bytes(g, [g.size], len(cfg.model.turn_rates))
 
 
-def target(cfg: WaypointConfig, grid: Grid) -> np.ndarray:
-    """The target set (8.10), r_w <= R_min: the first row of the grid."""
+@dataclass(frozen=True)
+class WaypointSets:
+    """Boolean mask over the grid: ``target`` the set (8.10), r_w <= R_min (the first row)."""
+
+    target: np.ndarray
+
+
+def sets(cfg: WaypointConfig, grid: Grid) -> WaypointSets:
+    """The problem's sets over ``grid``."""
     r, _ = grid.mesh()
-    return r <= cfg.grid.r.lo + EPS
+    return WaypointSets(r <= cfg.grid.r.lo + EPS)
 
 
 def chain(cfg: WaypointConfig, grid: Grid) -> Chain:
@@ -95,7 +102,7 @@ def chain(cfg: WaypointConfig, grid: Grid) -> Chain:
     check_memory(grid, [grid.size], len(controls))
     drift, var = planar_drift(grid, controls, m.v, m.sigma_w)
     block = BlockModel(0, 2, drift, var, cost=1.0)
-    return build_chain(grid, [block], controls, target(cfg, grid), 0.0)
+    return build_chain(grid, [block], controls, sets(cfg, grid).target, 0.0)
 
 
 def upper_time(cfg: WaypointConfig) -> float:
@@ -119,7 +126,7 @@ def _solve_deterministic(cfg: WaypointConfig, g: Grid):
     stats = {"sweeps": 0, "residual": 0.0, "seconds": seconds, "tolerance": m.sample_time,
              "converged": bool(reached.all()), "error_estimate": 5 * m.sample_time,
              "method": f"feedback (5.15) simulated, dt = {m.sample_time:g} s"}
-    arrays = {"value": T, "control": control, "time": T, "target": target(cfg, g)}
+    arrays = {"value": T, "control": control, "time": T, "target": sets(cfg, g).target}
     return arrays, {"value": stats}
 
 
@@ -137,7 +144,7 @@ def solve(cfg: WaypointConfig, progress):
     else:
         sol = solve_min_time(lambda gg: chain(cfg, gg), g, cfg.solver, upper_time(cfg), progress)
         arrays = {"value": sol.value.V, "control": sol.value.control, "time": sol.time.V,
-                  "target": target(cfg, g)}
+                  "target": sets(cfg, g).target}
         solver = {"value": sol.value.stats.as_attrs(), "time": sol.time.stats.as_attrs()}
     attrs = {"model": m.dynamics, "controls": np.array(m.turn_rates), "rho_min": m.v / m.u_max}
     return TableData(NAME, g, {"/": arrays}, solver={"/": solver}, attrs=attrs)

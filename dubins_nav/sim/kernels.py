@@ -20,8 +20,9 @@ import math
 import numpy as np
 from numba import njit
 
+from ..grid import EDGE_EPS as EPS
+
 NONE, TAIL, COLLISION = 0, 1, 2
-EPS = 1e-9
 
 
 def pack(tbl) -> tuple:
