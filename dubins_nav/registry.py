@@ -39,8 +39,8 @@ class Entry:
 def check_module(record: type[R], entry: Entry, module: ModuleType, kind: str) -> R:
     """The ``record`` of ``module`` registered as ``entry``, or RegistryError naming the first member
     that is missing or of the wrong kind. Members: the record's fields after (name, help, module);
-    ``CONFIG`` must be a dataclass whose ``kind`` field is ``Literal[entry.name]``, other
-    upper-case members are data, the rest callables."""
+    ``NAME`` (when the record has it) must be the registered name, ``CONFIG`` a dataclass whose
+    ``kind`` field is ``Literal[entry.name]``; other upper-case members are data, the rest callables."""
     where = f"{kind} {entry.name!r} ({entry.module})"
     fields = [f for f in dataclasses.fields(record) if f.name not in ("name", "help", "module")]
     required = [f.name for f in fields if f.default is dataclasses.MISSING]
@@ -58,6 +58,8 @@ def check_module(record: type[R], entry: Entry, module: ModuleType, kind: str) -
         elif not callable(value):
             raise RegistryError(f"{where}: {f.name} is a {type(value).__name__}; expected a function")
         values[f.name] = value
+    if "NAME" in values and values["NAME"] != entry.name:
+        raise RegistryError(f"{where}: NAME is {values['NAME']!r}; expected {entry.name!r}")
     config = values.get("CONFIG")
     if config is not None:
         if not (isinstance(config, type) and dataclasses.is_dataclass(config)):

@@ -2,12 +2,18 @@
 is generated from that list. A problem module holds its schema, grid, sets, chain and solve, and
 provides what ``Problem`` lists (checked when the registry first imports it):
 
+- ``NAME``: its name, the one registered (tables store it; callers compare with it);
 - ``CONFIG``: its frozen config dataclass, with ``problem: Literal["<name>"]``;
 - ``grid(config) -> Grid``: cheap, no arrays;
 - ``memory_bytes(config) -> int``: the peak memory of its solve, estimated before any grid-sized
   allocation;
 - ``solve(config, progress) -> TableData``;
 - optionally ``estimate(config, grid) -> str``: a line printed before the solve (cells, memory, time).
+
+By convention (for controllers and tests, not needed by ``solve``) a problem with terminal sets
+offers ``sets(config, grid)``, a frozen record of named boolean masks (e.g. ``InspectionSets``).
+Adding a problem: its module here and one ``PROBLEMS.register`` line below; then a marker pair
+in configs/README.md (``python -m dubins_nav.docs`` writes its key table) and a demo config.
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ class Problem:
     name: str
     help: str
     module: ModuleType
+    NAME: str
     CONFIG: type
     grid: Callable
     memory_bytes: Callable
