@@ -25,6 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def main() -> None:
     from dubins_nav import config, sim
     from dubins_nav.sim import montecarlo, obstacles as ob
+    from dubins_nav.sim.obstacles import loop, world
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--config", default=str(ROOT / "configs/ch8_study.yaml"))
@@ -38,17 +39,17 @@ def main() -> None:
         half = 10.0 * max(1.0, (n / 400) ** 0.5)
         area = [f"random.area.x=[{-half}, {half}]", f"random.area.y=[{-half}, {half}]"]
         cfg, _ = config.load_as(a.config, [f"random.count={n}"] + area, "scenario", sim.registry(), "obstacles")
-        s = ob.setup(cfg)
+        s = world.setup(cfg)
         rng = np.random.default_rng(0)
-        worlds = [ob.initial_world(cfg, s, rng) for _ in range(50)]
+        worlds = [world.initial_world(cfg, s, rng) for _ in range(50)]
         base = {}
         for method in ("none", "kdtree", "scan"):
-            ob.decide(cfg, s, *worlds[0], "composed", 0.3, method)  # warm up
+            loop.decide(cfg, s, *worlds[0], "composed", 0.3, method)  # warm up
             t0 = time.perf_counter()
             us = []
             for k in range(a.decisions):
                 X, W, O = worlds[k % len(worlds)]
-                us.append(ob.decide(cfg, s, X, W, O, "composed", 0.3, method).u)
+                us.append(loop.decide(cfg, s, X, W, O, "composed", 0.3, method).u)
             sec = time.perf_counter() - t0
             base[method] = us
             rows.append({"what": "decision", "N": n, "area_m": 2 * half, "method": method, "count": a.decisions,

@@ -44,7 +44,7 @@ def _scenario(tabs, chapter: int = 8, **over):
             "waypoint_table": str(tabs["ch8_waypoint_wind" if chapter == 8 else "ch5_waypoint"]),
             "obstacle_table": str(tabs["ch8_obstacle_safe" if chapter == 8 else "ch5_obstacle"])}
     data.update(over)
-    return config.build(ob.ObstaclesConfig, data, "test")
+    return config.build(ob.CONFIG, data, "test")
 
 
 # ------------------------------------------------------------------ the look-ahead and composition

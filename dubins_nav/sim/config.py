@@ -64,3 +64,27 @@ class TimingConfig:
 
 
 Lookup = Literal["nearest", "linear"]
+
+
+@dataclass(frozen=True)
+class PointConfig:
+    """A fixed obstacle centre (world frame)."""
+
+    x: float = spec(help="x position")
+    y: float = spec(help="y position")
+
+
+@dataclass(frozen=True)
+class AreaConfig:
+    """A rectangle [x0, x1] x [y0, y1] (world frame)."""
+
+    x: tuple[float, ...] = spec((-10.0, 10.0), help="[lo, hi]")
+    y: tuple[float, ...] = spec((-10.0, 10.0), help="[lo, hi]")
+
+    def validate(self) -> None:
+        check_range("x", self.x)
+        check_range("y", self.y)
+
+    @property
+    def size(self) -> float:
+        return (self.x[1] - self.x[0]) * (self.y[1] - self.y[0])

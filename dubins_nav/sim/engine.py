@@ -27,6 +27,16 @@ class Series:
                           "heading": float(pose[2]), "control": float(control), **extra})
 
 
+def add_world(series: Series, t: float, X, u: float, W, O, names: list[str], **extra) -> None:
+    """The rows of one sample time of a waypoint-and-obstacles world: the UAV ``B`` at pose X
+    flying turn rate u (with the controller's ``extra`` columns), the waypoint ``W`` (2,) and the
+    first ``len(names)`` obstacle centres of O (N, 2), named ``names``."""
+    series.add(t, "B", X, u, **extra)
+    series.add(t, "W", (W[0], W[1], 0.0), 0.0)
+    for i, nm in enumerate(names):
+        series.add(t, nm, (O[i, 0], O[i, 1], 0.0), 0.0)
+
+
 @dataclass
 class RunResult:
     """One run: its summary row (outcome, time, ...), and its series when recorded."""

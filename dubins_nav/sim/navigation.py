@@ -34,7 +34,7 @@ from .config import PoseConfig, TimingConfig
 from .culling import swept_contact
 from .engine import RunResult, ScenarioError, Series, child_seeds
 from .kinematics import arc_step, wrap
-from .obstacles import AreaConfig, PointConfig
+from .config import AreaConfig, PointConfig
 
 OUTCOMES = ("reached", "collided", "timeout")
 Controller = Literal["bfs", "dfs", "bfsc", "lookahead", "max_hazard"]
