@@ -66,7 +66,7 @@ def test_inspections_detects_alive_reds_in_the_tail_sector():
     """(9.7): a red is inspected when some blue is in its tail sector; inspected reds are skipped; with
     ``allowed`` only the permitted pairs count; the lowest-numbered blue inside is named."""
     from dubins_nav.problems.relative import Sector
-    from dubins_nav.sim.inspection import inspections
+    from dubins_nav.sim.inspection.loop import inspections
 
     sector = Sector(-np.inf, 0.05, math.radians(10), math.radians(20))
     rel = np.array([[[0.04, 0.0, 0.1], [0.5, 0.0, 0.0], [0.03, 0.5, 0.0]],     # B1: in R1's tail; R3 at wrong bearing
@@ -81,7 +81,7 @@ def test_inspections_detects_alive_reds_in_the_tail_sector():
 def test_switch_bound_is_the_geometric_limit_of_the_rule():
     """Each switch multiplies C(tau^s) by at most 1 - p and switching stops at C_: at most
     ceil(log(C0 / C_) / -log(1 - p)) switches between two inspections."""
-    from dubins_nav.sim.inspection import switch_bound
+    from dubins_nav.sim.inspection.loop import switch_bound
 
     assert switch_bound(100.0, 1.0, 0.05) == 90  # log(100) / 0.051293 = 89.78
     assert switch_bound(1.0, 1.0, 0.05) == 0 and switch_bound(0.5, 1.0, 0.05) == 0
@@ -165,12 +165,13 @@ def test_switches_obey_the_rule_and_stay_finite_on_long_runs(small_table, tmp_pa
     smaller p (so that switches are frequent) and long time limits; all complete."""
     from dubins_nav.control.tables import load_role_table
     from dubins_nav.sim import inspection
+    from dubins_nav.sim.inspection import loop, world
 
     cfg = load(team_config(small_table, tmp_path, red_sigma=0.3, p=0.02,
                            timing={"sample_time": 0.1, "max_time": 3000.0}))
     from dubins_nav.tables import Table
 
-    thr = inspection.threshold_of(cfg, load_role_table(small_table, "/"))
+    thr = world.threshold_of(cfg, load_role_table(small_table, "/"))
     assert thr == pytest.approx(Table(small_table).attrs["min_nonzero_time"], rel=1e-6) and thr > 0
     total, worst = 0, 0
     for s in seeds(12, master=2024):
@@ -180,7 +181,7 @@ def test_switches_obey_the_rule_and_stay_finite_on_long_runs(small_table, tmp_pa
         starts = [sm["dynamic_cost0"]] + [sm[f"dynamic_cost{k}"] for k in (1, 2)]
         for k in range(3):
             sw = [e for e in ev["switches"] if e["interval"] == k + 1]
-            assert len(sw) == sm[f"dynamic_switches{k + 1}"] <= inspection.switch_bound(starts[k], thr, cfg.p)
+            assert len(sw) == sm[f"dynamic_switches{k + 1}"] <= loop.switch_bound(starts[k], thr, cfg.p)
             prev = starts[k]
             for e in sw:
                 assert e["improvement"] >= cfg.p and e["cost_at_switch"] > thr
@@ -213,7 +214,7 @@ def test_inspection_order_and_times_are_consistent(small_table, tmp_path):
 
 def test_study_stats_on_known_rows():
     """Means, std, max, the count over 700 s, and the paired difference, on hand-made rows."""
-    from dubins_nav.sim.inspection import study_stats
+    from dubins_nav.sim.inspection.study import study_stats
 
     seq = [100.0, 200.0, 800.0, 90.0]
     dyn = [100.0, 150.0, 300.0, 95.0]
