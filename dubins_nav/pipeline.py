@@ -112,9 +112,12 @@ def solve_min_time(chain_for: Callable[[Grid], Chain], grid: Grid, solver: Solve
 
 
 def smallest_nonzero(T: np.ndarray, free: np.ndarray, grid: Grid, rel: float = 1e-9):
-    """The smallest expected time over free cells and the coordinates of the cells that take it."""
-    vals = np.where(free, T, np.inf)
-    tmin = float(vals.min())
-    idx = np.argwhere(vals <= tmin * (1 + rel))
+    """The smallest non-zero expected time over the ``free`` cells (chapter 9's threshold C_,
+    computed by ``control.assignment.switching_threshold``) and the coordinates of the cells
+    that take it (within ``rel``)."""
+    from .control.assignment import switching_threshold
+
+    tmin = switching_threshold(T[free])
+    idx = np.argwhere(free & (T > 0) & (T <= tmin * (1 + rel)))
     coords = [tuple(float(grid.axes[k].coords()[i]) for k, i in enumerate(cell)) for cell in idx]
     return tmin, coords
