@@ -213,6 +213,7 @@ def test_study_runs_are_reproducible_with_common_random_numbers(nav_table):
     counts[k % 2] obstacles."""
     from dubins_nav.sim import navigation as scen
     from dubins_nav.sim.engine import child_seeds
+    from dubins_nav.sim.navigation import loop, world as nav_world
     from dubins_nav.sim.montecarlo import run_seeds
 
     _, _, path = nav_table
@@ -221,12 +222,12 @@ def test_study_runs_are_reproducible_with_common_random_numbers(nav_table):
     a, b = scen.run(cfg, seeds[1]).summary, scen.run(cfg, seeds[1]).summary
     assert a == b and a["obstacles"] == 5 and scen.run(cfg, seeds[0]).summary["obstacles"] == 2
     assert {"outcome_bfs", "outcome_dfs", "outcome_bfsc"} <= set(a)
-    s = scen.setup(cfg)
+    s = nav_world.setup(cfg)
     world, noise_seed = child_seeds(seeds[1], 2)
-    X, W, O = scen.initial_world(cfg, 5, np.random.default_rng(world))
+    X, W, O = nav_world.initial_world(cfg, 5, np.random.default_rng(world))
     noise = np.random.default_rng(noise_seed).standard_normal((60, 5, 2))
-    f1 = scen.fly(cfg, s, "bfs", X, W, O, noise, record=True)
-    f2 = scen.fly(cfg, s, "dfs", X, W, O, noise, record=True)
+    f1 = loop.fly(cfg, s, "bfs", X, W, O, noise, record=True)
+    f2 = loop.fly(cfg, s, "dfs", X, W, O, noise, record=True)
     o1 = [(r["time"], r["x"], r["y"]) for r in f1.series.rows if r["agent"] == "O3"]
     o2 = [(r["time"], r["x"], r["y"]) for r in f2.series.rows if r["agent"] == "O3"]
     k = min(len(o1), len(o2)) - 1  # the last row is each flight's own end time
@@ -278,19 +279,20 @@ def test_compiled_flight_loop_equals_the_python_loop(nav_table):
     outcome, steps, failures and depth, times to 1e-9 s, on 6 study worlds for every controller."""
     from dubins_nav.sim import navigation as scen
     from dubins_nav.sim.engine import child_seeds
+    from dubins_nav.sim.navigation import loop, world as nav_world
     from dubins_nav.sim.montecarlo import run_seeds
 
     _, _, path = nav_table
     cfg = _study_cfg(path, "random.counts=[3, 12]")
-    s = scen.setup(cfg)
+    s = nav_world.setup(cfg)
     for k, seed in enumerate(run_seeds(3, 6)):
-        n = scen.obstacle_count(cfg, k)
+        n = nav_world.obstacle_count(cfg, k)
         world, noise_seed = child_seeds(seed, 2)
-        X, W, O = scen.initial_world(cfg, n, np.random.default_rng(world))
+        X, W, O = nav_world.initial_world(cfg, n, np.random.default_rng(world))
         noise = np.random.default_rng(noise_seed).standard_normal((60, n, 2))
         for c in ("bfs", "dfs", "bfsc", "lookahead", "max_hazard"):
-            a = scen.fly(cfg, s, c, X, W, O, noise, record=True)
-            b = scen.fly(cfg, s, c, X, W, O, noise, record=False)
+            a = loop.fly(cfg, s, c, X, W, O, noise, record=True)
+            b = loop.fly(cfg, s, c, X, W, O, noise, record=False)
             same = (a.outcome, a.steps, a.failures, a.max_depth) == (b.outcome, b.steps, b.failures, b.max_depth)
             assert same, (k, c, a, b)
             assert abs(a.time - b.time) < 1e-9 and abs(a.min_distance - b.min_distance) < 1e-12

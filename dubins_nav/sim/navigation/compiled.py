@@ -1,6 +1,6 @@
-"""The chapter 11 flight loop compiled: the same steps as ``sim.navigation.fly`` (decide, the exact
-arc, Brownian obstacles, the swept event check) without the per-step Python, for Monte Carlo
-studies. ``fly`` keeps the Python loop for recorded single runs; tests check both agree.
+"""The chapter 11 flight loop compiled: the same steps as ``sim.navigation.loop.fly`` (decide,
+the exact arc, Brownian obstacles, the swept event check) without the per-step Python, for Monte
+Carlo studies. ``fly`` keeps the Python loop for recorded single runs; tests check both agree.
 
 The arithmetic follows ``sim.kinematics.arc_step`` and ``sim.culling.swept_contact`` term by term.
 """
@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..control import search
+from ...control import search
 
 TWO_PI = 2.0 * math.pi
 CODES = {"bfs": 0, "dfs": 1, "bfsc": 2, "lookahead": 3, "max_hazard": 4}

@@ -1,0 +1,65 @@
+"""The ``simulate navigation`` config (chapter 11): the table, the controller and its search, the
+UAV, the waypoint, the obstacles fixed or at random, the controllers compared."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from ...config import Invalid, spec
+from ..config import AreaConfig, PointConfig, PoseConfig, TimingConfig
+
+Controller = Literal["bfs", "dfs", "bfsc", "lookahead", "max_hazard"]
+
+
+@dataclass(frozen=True)
+class SearchConfig:
+    """The controller and its search (11.57)-(11.63)."""
+
+    controller: Controller = spec("bfsc", help="bfs, dfs, bfsc (Appendix E), lookahead (one step) or "
+                                  "max_hazard (11.56)")
+    n_max: int = spec(3, ge=1, le=8, help="largest search depth (steps of timing.sample_time)")
+    actions: tuple[float, ...] | None = spec(None, help="turn rates searched (default the table's controls)")
+    lookup: Literal["linear", "nearest"] = spec("linear", help="table lookup: multilinear or nearest cell")
+
+
+@dataclass(frozen=True)
+class RandomObstaclesConfig:
+    """Random obstacles per run: uniform in ``area``, redrawn while within ``clearance`` of the
+    UAV's start or of the waypoint."""
+
+    count: int = spec(0, ge=0, help="number of obstacles N")
+    counts: tuple[int, ...] | None = spec(None, help="study: run k places counts[k % len(counts)] obstacles")
+    area: AreaConfig = spec(AreaConfig(), help="where the obstacles start")
+    clearance: float = spec(0.3, ge=0, help="no obstacle starts within this of the UAV or the waypoint (m)")
+
+
+@dataclass(frozen=True)
+class NavigationScenarioConfig:
+    """``dubins-nav simulate navigation``: one UAV, one waypoint, N obstacles on a navigation table."""
+
+    scenario: Literal["navigation"]
+    table: str = spec(help="navigation table (dubins-nav solve navigation)")
+    search: SearchConfig = spec(SearchConfig())
+    compare: tuple[Controller, ...] | None = spec(None, help="study: also fly these controllers on the same "
+                                                  "world and obstacle motion (common random numbers)")
+    vehicle: PoseConfig = spec(PoseConfig(), help="the UAV's start pose")
+    waypoint: PointConfig = spec(PointConfig(1.0, 0.0), help="the waypoint (fixed)")
+    obstacles: tuple[PointConfig, ...] | None = spec(None, help="fixed obstacle starts (or random)")
+    random: RandomObstaclesConfig | None = spec(None, help="random obstacle starts per run")
+    obstacle_sigma: float | None = spec(None, ge=0, help="obstacles' Brownian intensity (sqrt(m/s)); "
+                                        "default the table's sigma_o; 0: stationary")
+    timing: TimingConfig = spec(TimingConfig(sample_time=0.1, max_time=120.0))
+    substeps: int = spec(4, ge=1, le=64, help="arc points per step for the swept event check while turning")
+
+    def validate(self) -> None:
+        if (self.obstacles is None) == (self.random is None):
+            raise Invalid("obstacles", "expected exactly one of obstacles (fixed starts) or random")
+
+    def controllers(self) -> tuple[str, ...]:
+        """The primary controller, then the compared ones (no repeats)."""
+        out = [self.search.controller]
+        for c in self.compare or ():
+            if c not in out:
+                out.append(c)
+        return tuple(out)
