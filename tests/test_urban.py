@@ -10,6 +10,7 @@ from conftest import ROOT, cli
 from dubins_nav import config, sim
 from dubins_nav.geometry import Building, BuildingConfig, compute_shadows
 from dubins_nav.sim import montecarlo, urban
+from dubins_nav.sim.urban import study, world
 
 
 def load(name, tracking_tables, *sets):
@@ -27,10 +28,10 @@ def test_the_chapter_10_configs_share_one_environment():
 
 def test_target_drives_the_path_at_its_speed(tracking_tables):
     cfg = load("ch10_fig10.7.yaml", tracking_tables)
-    track = urban.target_track(cfg, 500, np.random.default_rng(0))
+    track = world.target_track(cfg, 500, np.random.default_rng(0))
     # 4.5 m/s for 50 s = 225 m: 200 m east to the corner (0, 0), then 25 m north
     assert np.allclose(track[0], [-200.0, 0.0]) and np.allclose(track[500], [0.0, 25.0])
-    assert urban.duration(cfg) == pytest.approx(710.0 / 4.5)
+    assert world.duration(cfg) == pytest.approx(710.0 / 4.5)
 
 
 def test_seeded_study_is_the_same_with_one_and_two_workers(tracking_tables):
@@ -40,7 +41,7 @@ def test_seeded_study_is_the_same_with_one_and_two_workers(tracking_tables):
     assert one == two
     assert [r["buildings"] for r in one] == [1, 3, 1, 3]
     assert len({r["used"] for r in one}) > 1 and len({r["start_x"] for r in one}) == 4
-    rows = urban.study_rows(one)
+    rows = study.study_rows(one)
     assert {(r["buildings"], r["controller"]) for r in rows} >= {(1, "orbit"), (3, "avoid")}
 
 

@@ -1,0 +1,54 @@
+"""The flight loop: every sample time the shadows for the target's position, each controller's
+decision and the UAV's exact arc; the in-shadow flags and distances it returns."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...control.tracking import orbit_control, relative, shadow_avoiding_control
+from ...geometry.shadows import compute_shadows, shadow_obstacles
+from ..engine import Series
+from ..kinematics import arc_step
+from .schema import UrbanConfig
+from .world import Setup
+
+MODES = {"orbit": 0, "avoid": 1, "escape": 2}  # the series' ``mode`` column: which rule chose u
+
+
+def fly(cfg: UrbanConfig, s: Setup, used: np.ndarray, X0: np.ndarray, track: np.ndarray,
+        record: bool = False) -> tuple[dict, Series | None]:
+    """All controllers from X0 while the target follows ``track``; the shadows are computed
+    once per sample and shared. Returns (per controller: in-shadow flags, r_T, modes), series."""
+    dt = cfg.timing.sample_time
+    pts = s.points[used]
+    X = {c: X0.copy() for c in cfg.controllers}
+    flags = {c: np.zeros(len(track) - 1, bool) for c in cfg.controllers}
+    dist = {c: np.zeros(len(track) - 1) for c in cfg.controllers}
+    escapes = {c: 0 for c in cfg.controllers}
+    series = Series() if record else None
+    for k in range(len(track) - 1):
+        T = track[k]
+        sh = compute_shadows(pts, T, cfg.altitude)
+        need_obs = "avoid" in cfg.controllers or record
+        # the obstacles the tables can see from every UAV, also when one has fallen far behind
+        far = max(float(np.hypot(*(X[c][:2] - T))) for c in cfg.controllers) + s.avoid.r_o_max
+        obs = shadow_obstacles(sh, s.spacing, max(cfg.reach, far)) if need_obs else np.zeros((0, 2))
+        poses = np.array([X[c][:2] for c in cfg.controllers])
+        inside = sh.contains(poses)
+        if record:
+            series.add(k * dt, "T", (T[0], T[1], 0.0), 0.0, obstacles=len(obs))
+        for j, c in enumerate(cfg.controllers):
+            if c == "orbit":
+                dec = orbit_control(s.orbit, X[c], T, cfg.lookup)
+            else:
+                dec = shadow_avoiding_control(s.avoid, s.orbit, X[c], T, obs, bool(inside[j]), cfg.lookup)
+            r_T, phi_T = relative(X[c], T)
+            flags[c][k], dist[c][k] = bool(inside[j]), float(r_T)
+            escapes[c] += dec.mode == "escape"
+            if record:
+                r_o = np.hypot(obs[:, 0] - X[c][0], obs[:, 1] - X[c][1]) if len(obs) else np.array([np.inf])
+                series.add(k * dt, c, X[c], dec.u, in_shadow=int(inside[j]), r_T=float(r_T), phi_T=float(phi_T),
+                           nearest_obstacle=float(r_o.min()), mode=MODES[dec.mode], V_max=dec.V_max)
+            x, y, th = arc_step(X[c][0], X[c][1], X[c][2], s.avoid.v, dec.u, dt)
+            X[c] = np.array([float(x), float(y), float(th)])
+    return {"in_shadow": flags, "r_T": dist, "escapes": escapes}, series
