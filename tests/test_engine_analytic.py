@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from dubins_nav.grid import Axis, Grid
-from dubins_nav.mca import BlockModel, End, build_chain, chain_law, policy_evaluation, value_iteration
+from dubins_nav.mca import BlockModel, End, build_chain, chain_law, value_iteration
 
 MU, S, L = 0.3, 0.5, 2.0  # drift, variance rate, interval length
 

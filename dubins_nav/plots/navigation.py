@@ -72,7 +72,7 @@ def navigation_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 4) 
 
 def study_plot(table: list[dict], path: Path, sigma_o: float | None = None) -> list[Path]:
     """Figs. 11.6-11.8: collision percentage against the number of obstacles per controller, with
-    the 95% Wilson intervals as error bars (``table`` from ``sim.navigation.study_rows``)."""
+    the 95% Wilson intervals as error bars (``table`` from ``sim.navigation.study.study_rows``)."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7.5, 4.8))
     ctrls = list(dict.fromkeys(r["controller"] for r in table))

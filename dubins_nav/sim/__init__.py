@@ -1,6 +1,10 @@
 """Simulation: kinematics, scenarios, the Monte Carlo executor and statistics.
 
-A scenario module (``duel``, ``intercept``, ...) describes one scenario and offers:
+A scenario is a module (``duel``, ``intercept``: their loops are compiled in ``kernels``) or a
+package whose modules keep its concerns apart: ``schema`` (its config), ``world`` (the tables,
+parameters and initial placement of a run), ``loop`` (the flight), ``record`` (a single run's
+series and plots) and ``study`` (a study's statistics and plots). Either way its top level
+describes the scenario and offers:
 
 - ``CONFIG``: its frozen config dataclass (YAML key ``scenario: <name>``);
 - ``OUTCOMES``: the outcome names its summary rows use;

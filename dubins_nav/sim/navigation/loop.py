@@ -36,7 +36,7 @@ def fly(cfg: NavigationScenarioConfig, s: Setup, controller: str, X, W, O, noise
         record: bool = False) -> Flight:
     """Fly ``controller`` from the world (X, W, O) with the obstacles' unit normal increments
     ``noise`` (steps, N, 2) until an event or ``timing.max_time``. Unrecorded flights run the
-    compiled loop (``navigation_loop``, the same steps); recorded ones this Python loop."""
+    compiled loop (``compiled``, the same steps); recorded ones this Python loop."""
     t_ = s.table
     if not record:
         return _fly_compiled(cfg, s, controller, X, W, O, noise)
