@@ -277,7 +277,6 @@ def test_single_run_series_and_plots_then_cli_study(nav_table, tmp_path):
 def test_compiled_flight_loop_equals_the_python_loop(nav_table):
     """The compiled step loop (Monte Carlo) and the recorded Python loop fly the same flight: same
     outcome, steps, failures and depth, times to 1e-9 s, on 6 study worlds for every controller."""
-    from dubins_nav.sim import navigation as scen
     from dubins_nav.sim.engine import child_seeds
     from dubins_nav.sim.navigation import loop, world as nav_world
     from dubins_nav.sim.montecarlo import run_seeds
