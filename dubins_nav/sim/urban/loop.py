@@ -9,10 +9,9 @@ from ...control.tracking import orbit_control, relative, shadow_avoiding_control
 from ...geometry.shadows import compute_shadows, shadow_obstacles
 from ..engine import Series
 from ..kinematics import arc_step
+from .record import add_uav
 from .schema import UrbanConfig
 from .world import Setup
-
-MODES = {"orbit": 0, "avoid": 1, "escape": 2}  # the series' ``mode`` column: which rule chose u
 
 
 def fly(cfg: UrbanConfig, s: Setup, used: np.ndarray, X0: np.ndarray, track: np.ndarray,
@@ -46,9 +45,7 @@ def fly(cfg: UrbanConfig, s: Setup, used: np.ndarray, X0: np.ndarray, track: np.
             flags[c][k], dist[c][k] = bool(inside[j]), float(r_T)
             escapes[c] += dec.mode == "escape"
             if record:
-                r_o = np.hypot(obs[:, 0] - X[c][0], obs[:, 1] - X[c][1]) if len(obs) else np.array([np.inf])
-                series.add(k * dt, c, X[c], dec.u, in_shadow=int(inside[j]), r_T=float(r_T), phi_T=float(phi_T),
-                           nearest_obstacle=float(r_o.min()), mode=MODES[dec.mode], V_max=dec.V_max)
+                add_uav(series, k * dt, c, X[c], dec, bool(inside[j]), r_T, phi_T, obs)
             x, y, th = arc_step(X[c][0], X[c][1], X[c][2], s.avoid.v, dec.u, dt)
             X[c] = np.array([float(x), float(y), float(th)])
     return {"in_shadow": flags, "r_T": dist, "escapes": escapes}, series

@@ -1,8 +1,22 @@
-"""A single run's plots (its series rows are written by ``loop.fly``)."""
+"""A single run's record: the series row of each UAV at each sample time, and the run's plots."""
 
 from __future__ import annotations
 
-from ..engine import RunResult
+import numpy as np
+
+from ..engine import RunResult, Series
+
+MODES = {"orbit": 0, "avoid": 1, "escape": 2}  # the series' ``mode`` column: which rule chose u
+
+
+def add_uav(series: Series, t: float, name: str, X: np.ndarray, dec, in_shadow: bool, r_T: float, phi_T: float,
+            obs: np.ndarray) -> None:
+    """The row of UAV ``name`` at time t (s): pose X, its decision ``dec`` (turn rate, the rule
+    that chose it, V_max), whether it is in a shadow, its (r_T, phi_T) to the target and its
+    distance to the nearest of the shadow obstacles ``obs`` (K, 2)."""
+    r_o = np.hypot(obs[:, 0] - X[0], obs[:, 1] - X[1]) if len(obs) else np.array([np.inf])
+    series.add(t, name, X, dec.u, in_shadow=int(in_shadow), r_T=float(r_T), phi_T=float(phi_T),
+               nearest_obstacle=float(r_o.min()), mode=MODES[dec.mode], V_max=dec.V_max)
 
 
 def plot_run(result: RunResult, outdir):
