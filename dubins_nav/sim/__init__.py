@@ -1,8 +1,11 @@
 """Simulation: kinematics, scenarios, the Monte Carlo executor and statistics.
 
-Each scenario module (``duel``, ``intercept``, ...) is listed once in ``SCENARIOS`` below (with the
-help text of ``dubins-nav simulate NAME``) and provides what ``Scenario`` lists, checked when the
-registry first imports it:
+Each scenario (``duel``, ``intercept``, ...) is listed once in ``SCENARIOS`` below (with the
+help text of ``dubins-nav simulate NAME``). It is a module (``duel``, ``intercept``: their loops are
+compiled in ``kernels``) or a package whose modules keep its concerns apart: ``schema`` (its
+config), ``world`` (the tables, parameters and initial placement of a run), ``loop`` (the flight),
+``record`` (a single run's series and plots) and ``study`` (a study's statistics and plots). Either
+way its top level provides what ``Scenario`` lists, checked when the registry first imports it:
 
 - ``CONFIG``: its frozen config dataclass, with ``scenario: Literal["<name>"]``;
 - ``OUTCOMES``: the outcome names its summary rows use;
