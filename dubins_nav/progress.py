@@ -77,3 +77,35 @@ class SweepProgress:
         if self._progress is not None:
             self._progress.stop()
             self._progress = None
+
+
+@contextmanager
+def counted(name: str, total: int, quiet: bool = False, delay: float = 1.0):
+    """Context yielding ``advance() -> None`` for ``total`` items of work (frames, files): a bar on
+    stderr once the work has run for ``delay`` seconds; nothing when ``quiet``."""
+    if quiet:
+        yield lambda: None
+        return
+    t0 = time.perf_counter()
+    state = {"done": 0, "bar": None, "task": None}
+
+    def advance() -> None:
+        state["done"] += 1
+        if state["bar"] is None:
+            if time.perf_counter() - t0 < delay:
+                return
+            from rich.console import Console
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, \
+                TimeRemainingColumn
+
+            state["bar"] = Progress(TextColumn(name), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                                    TimeRemainingColumn(), console=Console(file=sys.stderr))
+            state["bar"].start()
+            state["task"] = state["bar"].add_task(name, total=total)
+        state["bar"].update(state["task"], completed=state["done"])
+
+    try:
+        yield advance
+    finally:
+        if state["bar"] is not None:
+            state["bar"].stop()

@@ -32,12 +32,54 @@ ForceOpt = Annotated[bool, typer.Option("--force", help="Write into an existing 
                                         "write (new files added, nothing removed); a folder of an older run is "
                                         "always replaced whole.")]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar and no table.")]
+_ANIM = "Animation (one run)"
+AnimateOpt = Annotated[bool, typer.Option("--animate", rich_help_panel=_ANIM, help="Also write animation.gif "
+                                          "(or .mp4) of the run: the snapshot figure's panels over time. One run "
+                                          "only (or --replay K).")]
+AnimFormatOpt = Annotated[Optional[str], typer.Option("--animate-format", metavar="gif|mp4", rich_help_panel=_ANIM,
+                                                      help="gif (Pillow, always there) or mp4 (needs ffmpeg) "
+                                                      "\\[default: gif].")]
+FpsOpt = Annotated[Optional[int], typer.Option("--fps", min=1, max=60, rich_help_panel=_ANIM,
+                                               help="Frames a second, 1 to 60 \\[default: 10].")]
+FramesOpt = Annotated[Optional[int], typer.Option("--frames", min=2, max=5000, rich_help_panel=_ANIM,
+                                                  help="At most this many frames, 2 to 5000, evenly spaced over "
+                                                  "the run's steps \\[default: 200].")]
+DpiOpt = Annotated[Optional[int], typer.Option("--dpi", min=10, max=300, rich_help_panel=_ANIM,
+                                               help="Pixels an inch of the frames, 10 to 300 \\[default: 80].")]
+
+
+class Animation:
+    """The --animate options, checked: ``fmt`` "gif" or "mp4", ``fps``, ``frames``, ``dpi``."""
+
+    def __init__(self, animate: bool, fmt: Optional[str], fps: Optional[int], frames: Optional[int],
+                 dpi: Optional[int], runs: int, replay: Optional[int]):
+        from ..plots import animate as anim
+        from .common import Fail
+
+        given = [name for name, v in (("--animate-format", fmt), ("--fps", fps), ("--frames", frames),
+                                      ("--dpi", dpi)) if v is not None]
+        if given and not animate:
+            raise Fail(f"{given[0]}: only with --animate")
+        if animate and runs > 1 and replay is None:
+            raise Fail(f"--animate: animates one run, not a study of --runs {runs}; drop --runs, or add "
+                       "--replay K to animate run K of that study")
+        self.fmt = (fmt or "gif").lower()
+        if self.fmt not in anim.FORMATS:
+            raise Fail(f"--animate-format {fmt}: expected one of {', '.join(anim.FORMATS)}")
+        if animate and not anim.available(self.fmt):
+            raise Fail(f"--animate-format {self.fmt}: ffmpeg was not found (install it, or set matplotlib's "
+                       "animation.ffmpeg_path); gif needs nothing more")
+        self.on = animate
+        self.fps = fps or anim.DEFAULT_FPS
+        self.frames = frames or anim.DEFAULT_FRAMES
+        self.dpi = dpi or anim.DEFAULT_DPI
 
 
 def simulate(name: str, config: Path, output: Optional[Path], seed: int, sets: Optional[list[str]], runs: int,
              workers: Optional[int], scheduler: Optional[str], quiet: bool, replay: Optional[int] = None,
-             force: bool = False) -> None:
-    """Load and check the scenario, run it once or ``runs`` times, and write the outputs."""
+             force: bool = False, animation: Optional[Animation] = None) -> None:
+    """Load and check the scenario, run it once or ``runs`` times, and write the outputs (with
+    ``animation``, the one run's animation too)."""
     from .. import config as cfgmod
     from .. import sim
     from ..sim import output as out_mod
@@ -55,13 +97,13 @@ def simulate(name: str, config: Path, output: Optional[Path], seed: int, sets: O
                          inputs=[config, *input_files(cfg)], force=force)
     try:
         _simulate(module, name, config, cfg, effective, outdir, whole, seed, sets, runs, workers, scheduler,
-                  quiet, replay)
+                  quiet, replay, animation)
     except (TableError, ScenarioError) as exc:  # name the config that points at the table or starts
         raise Fail(f"{config}: {exc}") from None
 
 
 def _simulate(module, name, config, cfg, effective, outdir, whole, seed, sets, runs, workers, scheduler, quiet,
-              replay) -> None:
+              replay, animation=None) -> None:
     """The runs and their outputs, staged into ``outdir`` (see ``sim.output.staged``)."""
     from ..sim import montecarlo, output as out_mod, stats
 
@@ -77,6 +119,8 @@ def _simulate(module, name, config, cfg, effective, outdir, whole, seed, sets, r
             meta["replay"] = k
             out_mod.write_json(tmp / "run.json", {**meta, **result.meta})
             pngs = module.plot_run(result, tmp)
+            if animation is not None and animation.on:
+                _animate(name, result, tmp, animation, quiet)
             if not quiet:
                 typer.echo(", ".join(f"{k}: {_fmt(v)}" for k, v in result.summary.items()))
         else:
@@ -91,6 +135,15 @@ def _simulate(module, name, config, cfg, effective, outdir, whole, seed, sets, r
         names = sorted(p.name for p in tmp.iterdir())
     if not quiet:
         typer.echo(f"wrote {outdir}/: {', '.join(names)}")
+
+
+def _animate(name, result, folder: Path, animation: Animation, quiet: bool) -> Path:
+    """animation.gif / .mp4 of the recorded run in ``folder`` (see ``plots.animate``)."""
+    from ..plots import animate as anim
+
+    scene = anim.scene_for(name, folder / "series.csv", result.meta)
+    return anim.write(scene, folder / f"animation.{animation.fmt}", animation.fmt, animation.fps,
+                      animation.frames, animation.dpi, quiet)
 
 
 def input_files(cfg) -> list[Path]:
@@ -167,8 +220,11 @@ def _command(name: str, doc: str):
 
     def command(config: ConfigArg, output: OutOpt = None, seed: SeedOpt = 0, set_: SetOpt = None, runs: RunsOpt = 1,
                 workers: WorkersOpt = None, scheduler: SchedOpt = None, replay: ReplayOpt = None,
-                quiet: QuietOpt = False, force: ForceOpt = False) -> None:
-        simulate(name, config, output, seed, set_, runs, workers, scheduler, quiet, replay, force)
+                quiet: QuietOpt = False, force: ForceOpt = False, animate: AnimateOpt = False,
+                animate_format: AnimFormatOpt = None, fps: FpsOpt = None, frames: FramesOpt = None,
+                dpi: DpiOpt = None) -> None:
+        animation = Animation(animate, animate_format, fps, frames, dpi, runs, replay)
+        simulate(name, config, output, seed, set_, runs, workers, scheduler, quiet, replay, force, animation)
 
     command.__doc__ = doc
     command.__name__ = f"simulate_{name}"

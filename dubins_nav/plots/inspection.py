@@ -83,46 +83,86 @@ def _split(agents: dict, meta: dict):
     return blues, reds
 
 
+def _extent(agents: dict) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """Every position of a mode's agents (xs, ys), the panels' pad and the vehicles' size (m)."""
+    xs = np.concatenate([agents[a]["x"] for a in agents])
+    ys = np.concatenate([agents[a]["y"] for a in agents])
+    span = max(np.ptp(xs), np.ptp(ys), 0.5)
+    return xs, ys, 0.06 * span, 0.025 * span
+
+
+def _team_panel(ax, agents: dict, meta: dict, k: int, size: float) -> str:
+    """One snapshot panel of a mode at step ``k``: the reds (gray once inspected, else with their
+    tail sectors), the blues with a dotted line to their red; returns the assignment's label."""
+    blues, reds = _split(agents, meta)
+    for i, a in enumerate(reds):
+        s = agents[a]
+        done = bool(s["inspected"][k])
+        c = "0.6" if done else RED_COLORS[i % len(RED_COLORS)]
+        ax.plot(s["x"][:k + 1], s["y"][:k + 1], color=c, lw=0.8)
+        if not done:
+            _tail(ax, s["x"][k], s["y"][k], s["heading"][k], meta["sector"], c)
+        _car(ax, s["x"][k], s["y"][k], s["heading"][k], c, size)
+        ax.annotate(a, (s["x"][k], s["y"][k]), xytext=(3, 3), textcoords="offset points", fontsize=7, color=c)
+    for j, a in enumerate(blues):
+        s = agents[a]
+        c = BLUE_COLORS[j % len(BLUE_COLORS)]
+        ax.plot(s["x"][:k + 1], s["y"][:k + 1], color=c, lw=1.1)
+        tgt = s["target"][k]
+        if tgt:
+            r = agents[tgt]
+            ax.plot([s["x"][k], r["x"][k]], [s["y"][k], r["y"][k]], ls=":", color=c, lw=0.9)
+        _vehicle(ax, s["x"][k], s["y"][k], s["heading"][k], c, size * 1.3)
+        ax.annotate(a, (s["x"][k], s["y"][k]), xytext=(3, -9), textcoords="offset points", fontsize=7, color=c)
+    return agents[blues[0]]["assignment"][k]
+
+
+def _team_title(mode: str, events: dict) -> str:
+    times = ", ".join(f"{e['red']} by {e['blue']} at {e['time']:.1f} s" for e in events["inspections"])
+    return f"{mode} re-assignment: {len(events['switches'])} switches; inspected {times or 'none'}"
+
+
+def scene(series_csv: Path, meta: dict):
+    """The animation of an inspection run (``plots.animate``): one snapshot panel per mode, side
+    by side on one clock (a mode that is done stays at its last step)."""
+    from .animate import Scene
+
+    data = read_team_series(series_csv)
+    modes = list(data)
+    clocks = {m: data[m][_split(data[m], meta)[0][0]]["time"] for m in modes}
+    t = max(clocks.values(), key=len)
+    # the same limits in every panel, so the two modes can be compared
+    xs = np.concatenate([_extent(data[m])[0] for m in modes])
+    ys = np.concatenate([_extent(data[m])[1] for m in modes])
+    span = max(np.ptp(xs), np.ptp(ys), 0.5)
+    pad, size = 0.06 * span, 0.025 * span
+
+    def draw(axes, k):
+        for ax, m in zip(axes, modes):
+            km = int(min(np.searchsorted(clocks[m], t[k] - 1e-9), len(clocks[m]) - 1))
+            label = _team_panel(ax, data[m], meta, km, size)
+            ax.set_title(f"{m}: t = {clocks[m][km]:.1f} s" + (f"   {label}" if label else ""), fontsize=8)
+        frame_panels(np.asarray(axes), len(axes), xs, ys, pad)
+
+    title = "\n".join(_team_title(m, meta["events"][m]) for m in modes)
+    return Scene(t, len(modes), (5.0, 4.6), draw, title)
+
+
 def _trajectories(mode, agents, meta, events, path: Path, panels: int) -> list[Path]:
     plt = _plt()
     blues, reds = _split(agents, meta)
     t = agents[blues[0]]["time"]
-    xs = np.concatenate([agents[a]["x"] for a in agents])
-    ys = np.concatenate([agents[a]["y"] for a in agents])
-    span = max(np.ptp(xs), np.ptp(ys), 0.5)
-    pad, size = 0.06 * span, 0.025 * span
+    xs, ys, pad, size = _extent(agents)
     steps = _panel_steps(t, [e["time"] for e in events["inspections"]], [e["time"] for e in events["switches"]],
                          panels)
     cols = min(3, len(steps))
     rows = -(-len(steps) // cols)
     fig, axes = plt.subplots(rows, cols, figsize=(4.3 * cols, 3.9 * rows), squeeze=False)
-    sector = meta["sector"]
     for n_ax, (ax, k) in enumerate(zip(axes.ravel(), steps)):
-        for i, a in enumerate(reds):
-            s = agents[a]
-            done = bool(s["inspected"][k])
-            c = "0.6" if done else RED_COLORS[i % len(RED_COLORS)]
-            ax.plot(s["x"][:k + 1], s["y"][:k + 1], color=c, lw=0.8)
-            if not done:
-                _tail(ax, s["x"][k], s["y"][k], s["heading"][k], sector, c)
-            _car(ax, s["x"][k], s["y"][k], s["heading"][k], c, size)
-            ax.annotate(a, (s["x"][k], s["y"][k]), xytext=(3, 3), textcoords="offset points", fontsize=7, color=c)
-        for j, a in enumerate(blues):
-            s = agents[a]
-            c = BLUE_COLORS[j % len(BLUE_COLORS)]
-            ax.plot(s["x"][:k + 1], s["y"][:k + 1], color=c, lw=1.1)
-            tgt = s["target"][k]
-            if tgt:
-                r = agents[tgt]
-                ax.plot([s["x"][k], r["x"][k]], [s["y"][k], r["y"][k]], ls=":", color=c, lw=0.9)
-            _vehicle(ax, s["x"][k], s["y"][k], s["heading"][k], c, size * 1.3)
-            ax.annotate(a, (s["x"][k], s["y"][k]), xytext=(3, -9), textcoords="offset points", fontsize=7, color=c)
-        label = agents[blues[0]]["assignment"][k]
+        label = _team_panel(ax, agents, meta, k, size)
         ax.set_title(f"{chr(65 + n_ax)}: t = {t[k]:.1f} s" + (f"   {label}" if label else ""), fontsize=8)
     frame_panels(axes, len(steps), xs, ys, pad)
-    times = ", ".join(f"{e['red']} by {e['blue']} at {e['time']:.1f} s" for e in events["inspections"])
-    fig.suptitle(f"{mode} re-assignment: {len(events['switches'])} switches; inspected {times or 'none'}",
-                 fontsize=9)
+    fig.suptitle(_team_title(mode, events), fontsize=9)
     fig.tight_layout()
     save_png(fig, path)
     plt.close(fig)

@@ -7,12 +7,46 @@ from pathlib import Path
 
 import numpy as np
 
-from .obstacles import _world
+from .obstacles import _extent, _world
 from .output import save_png
 from .runs import _plt, _vehicle, frame_panels, read_series
 
 STUDY_COLORS = {"dfs": "tab:red", "bfs": "tab:blue", "bfsc": "c", "lookahead": "tab:green",
                 "max_hazard": "tab:gray"}
+
+
+def _navigation_panel(ax, s: dict, meta: dict, k: int, size: float) -> None:
+    """One snapshot panel at step ``k``: obstacles magenta, the waypoint black, the UAV's path blue."""
+    b = s["B"]
+    obstacles = [a for a in s if a.startswith("O")]
+    _world(ax, s, k, meta["d"], meta["r_min"], obstacles, trails=len(obstacles) <= 30)
+    for p in ax.patches:
+        if p.get_fill():
+            p.set_color("m")
+    _vehicle(ax, b["x"][k], b["y"][k], b["heading"][k], "tab:blue", size)
+
+
+def _navigation_title(meta: dict, t: np.ndarray) -> str:
+    return (f"{meta['controller'].upper()} n_max = {meta['n_max']}, actions "
+            f"{', '.join(f'{a:g}' for a in meta['actions'])}; {meta['obstacles']} obstacles "
+            f"(d = {meta['d']:g} m, sigma_o = {meta['sigma_o']:g}): {meta['outcome']} at {t[-1]:.1f} s, "
+            f"{meta['failures']} failed decisions")
+
+
+def scene(series_csv: Path, meta: dict):
+    """The animation of a navigation run (``plots.animate``): the snapshot panel over time."""
+    from .animate import Scene
+
+    s = read_series(series_csv)
+    t = s["B"]["time"]
+    xs, ys, pad, size = _extent(s, 0.1)
+
+    def draw(axes, k):
+        _navigation_panel(axes[0], s, meta, k, size)
+        axes[0].set_title(f"t = {t[k]:.1f} s", fontsize=9)
+        frame_panels(np.asarray(axes), 1, xs, ys, pad)
+
+    return Scene(t, 1, (5.4, 5.0), draw, _navigation_title(meta, t))
 
 
 def navigation_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 4) -> list[Path]:
@@ -23,26 +57,14 @@ def navigation_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 4) 
     s = read_series(series_csv)
     b = s["B"]
     t = b["time"]
-    obstacles = [a for a in s if a.startswith("O")]
-    d, r_min = meta["d"], meta["r_min"]
-    xs = np.concatenate([s[a]["x"] for a in s])
-    ys = np.concatenate([s[a]["y"] for a in s])
-    pad = 0.1 * max(np.ptp(xs), np.ptp(ys), 0.5)
-    size = 0.025 * max(np.ptp(xs), np.ptp(ys), 0.5)
+    xs, ys, pad, size = _extent(s, 0.1)
     idx = np.unique(np.linspace(0, len(t) - 1, panels).round().astype(int))
     fig, axes = plt.subplots(2, 2, figsize=(9.2, 8.0), squeeze=False)
     for n, (ax, k) in enumerate(zip(axes.ravel(), idx)):
-        _world(ax, s, k, d, r_min, obstacles, trails=len(obstacles) <= 30)
-        for p in ax.patches:
-            if p.get_fill():
-                p.set_color("m")
-        _vehicle(ax, b["x"][k], b["y"][k], b["heading"][k], "tab:blue", size)
+        _navigation_panel(ax, s, meta, k, size)
         ax.set_title(f"({chr(97 + n)}) t = {t[k]:.1f} s", fontsize=9)
     frame_panels(axes, len(idx), xs, ys, pad)
-    fig.suptitle(f"{meta['controller'].upper()} n_max = {meta['n_max']}, actions "
-                 f"{', '.join(f'{a:g}' for a in meta['actions'])}; {meta['obstacles']} obstacles "
-                 f"(d = {d:g} m, sigma_o = {meta['sigma_o']:g}): {meta['outcome']} at {t[-1]:.1f} s, "
-                 f"{meta['failures']} failed decisions", fontsize=9)
+    fig.suptitle(_navigation_title(meta, t), fontsize=9)
     fig.tight_layout()
     out = [outdir / "snapshots.png"]
     save_png(fig, out[-1])

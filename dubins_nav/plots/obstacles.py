@@ -29,6 +29,48 @@ def _world(ax, s, k, d, r_min, obstacles, trails=True):
     ax.add_patch(Circle((w["x"][k], w["y"][k]), max(r_min, 0.02), fill=False, color="k", lw=1.2))
 
 
+def _extent(s: dict, pad: float) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """Every position of the run (xs, ys), the panels' pad (``pad`` of the span) and the UAV's size."""
+    xs = np.concatenate([s[a]["x"] for a in s])
+    ys = np.concatenate([s[a]["y"] for a in s])
+    span = max(np.ptp(xs), np.ptp(ys), 0.5)
+    return xs, ys, pad * span, 0.025 * span
+
+
+def _obstacle_panel(ax, s: dict, meta: dict, k: int, size: float) -> None:
+    """One snapshot panel at step ``k``: the world (obstacles, waypoint, paths so far) and the UAV."""
+    b = s["B"]
+    obstacles = [a for a in s if a.startswith("O")]
+    _world(ax, s, k, meta["d"], meta["r_min"], obstacles, trails=len(obstacles) <= 30)
+    _vehicle(ax, b["x"][k], b["y"][k], b["heading"][k], "tab:blue", size)
+
+
+def _obstacle_title(meta: dict, t: np.ndarray) -> str:
+    what = {"hazard": "T + sum H (5.38)", "safe": "V_w + sum V_o (8.38)"}.get(meta.get("obstacle_kind"), "")
+    if meta.get("obstacle_kind") == "safe" and meta.get("obstacle_value") == "hazard":
+        what = "V_w + sum (V_o - T_o) (8.38), time counted once"
+    if meta.get("controller") != "composed":
+        what = meta.get("controller", "")
+    return (f"{what}, {meta['obstacles']} obstacle(s) (radius {meta['d']:g} m, red), waypoint (black): "
+            f"{meta['outcome']} at {t[-1]:.1f} s")
+
+
+def scene(series_csv: Path, meta: dict):
+    """The animation of an obstacles run (``plots.animate``): the snapshot panel over time."""
+    from .animate import Scene
+
+    s = read_series(series_csv)
+    t = s["B"]["time"]
+    xs, ys, pad, size = _extent(s, 0.15)
+
+    def draw(axes, k):
+        _obstacle_panel(axes[0], s, meta, k, size)
+        axes[0].set_title(f"t = {t[k]:.1f} s", fontsize=9)
+        frame_panels(np.asarray(axes), 1, xs, ys, pad)
+
+    return Scene(t, 1, (5.4, 4.8), draw, _obstacle_title(meta, t))
+
+
 def obstacle_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 4) -> list[Path]:
     """snapshots.png (trajectory so far at evenly spaced times), values.png (V_w, the obstacles'
     sum and largest value, the composite cost per candidate) and controls.png."""
@@ -39,26 +81,16 @@ def obstacle_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 4) ->
     obstacles = [a for a in s if a.startswith("O")]
     d, r_min = meta["d"], meta["r_min"]
     out = []
-    xs = np.concatenate([s[a]["x"] for a in s])
-    ys = np.concatenate([s[a]["y"] for a in s])
-    pad = 0.15 * max(np.ptp(xs), np.ptp(ys), 0.5)
-    size = 0.025 * max(np.ptp(xs), np.ptp(ys), 0.5)
+    xs, ys, pad, size = _extent(s, 0.15)
     idx = np.unique(np.linspace(0, len(t) - 1, panels).round().astype(int))
     cols = min(3 if len(idx) > 4 else 2, len(idx))
     rows = -(-len(idx) // cols)
     fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 4.0 * rows), squeeze=False)
     for n, (ax, k) in enumerate(zip(axes.ravel(), idx)):
-        _world(ax, s, k, d, r_min, obstacles, trails=len(obstacles) <= 30)
-        _vehicle(ax, b["x"][k], b["y"][k], b["heading"][k], "tab:blue", size)
+        _obstacle_panel(ax, s, meta, k, size)
         ax.set_title(f"{chr(97 + n)}) t = {t[k]:.1f} s", fontsize=9)
     frame_panels(axes, len(idx), xs, ys, pad)
-    what = {"hazard": "T + sum H (5.38)", "safe": "V_w + sum V_o (8.38)"}.get(meta.get("obstacle_kind"), "")
-    if meta.get("obstacle_kind") == "safe" and meta.get("obstacle_value") == "hazard":
-        what = "V_w + sum (V_o - T_o) (8.38), time counted once"
-    if meta.get("controller") != "composed":
-        what = meta.get("controller", "")
-    fig.suptitle(f"{what}, {meta['obstacles']} obstacle(s) (radius {d:g} m, red), waypoint (black): "
-                 f"{meta['outcome']} at {t[-1]:.1f} s", fontsize=10)
+    fig.suptitle(_obstacle_title(meta, t), fontsize=10)
     fig.tight_layout()
     out.append(outdir / "snapshots.png")
     save_png(fig, out[-1])

@@ -47,11 +47,15 @@ def _commit(tmp: Path, path: Path) -> None:
 
 
 @contextmanager
-def _writing(path: Path):
-    """A temporary for ``path``: committed on success, removed on failure; OSError -> OutputError."""
+def _writing(path: Path, keep_suffix: bool = False):
+    """A temporary for ``path``: committed on success, removed on failure; OSError -> OutputError.
+    ``keep_suffix``: the temporary ends in ``path``'s extension too, for writers that choose the
+    format by the name (Pillow, ffmpeg)."""
     path = Path(path)
     clean_stale(path)
     tmp = tmp_path(path)
+    if keep_suffix:
+        tmp = tmp.with_name(tmp.name + path.suffix)
     try:
         yield tmp
         _commit(tmp, path)

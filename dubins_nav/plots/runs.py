@@ -75,36 +75,67 @@ def _tail(ax, x, y, th, sector, color):
         ax.add_patch(Circle((x, y), sector["collision"], fill=False, color=color, lw=0.8))
 
 
+def _extent(s: dict) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """Every position of a duel / intercept run (xs, ys), the panels' pad and the vehicles' size (m)."""
+    xs = np.concatenate([s[a]["x"] for a in s])
+    ys = np.concatenate([s[a]["y"] for a in s])
+    span = max(np.ptp(xs), np.ptp(ys), 0.5)
+    return xs, ys, 0.1 * span, 0.03 * span
+
+
+def _vehicle_panel(ax, s: dict, meta: dict, k: int) -> None:
+    """One snapshot panel of a duel / intercept run at step ``k``: the paths so far, each vehicle,
+    the tail sectors and collision discs (the reds' in an intercept, both in a duel)."""
+    agents = list(s)
+    size = _extent(s)[3]
+    for j, a in enumerate(agents):
+        c = _color(a, j)
+        ax.plot(s[a]["x"][:k + 1], s[a]["y"][:k + 1], color=c, lw=1)
+        if meta["agents"].get(a) == "red" or meta["scenario"] == "duel":
+            _tail(ax, s[a]["x"][k], s[a]["y"][k], s[a]["heading"][k], meta["sector"], c)
+        _vehicle(ax, s[a]["x"][k], s[a]["y"][k], s[a]["heading"][k], c, size)
+    ax.set_title(f"t = {s[agents[0]]['time'][k]:.2f} s", fontsize=9)
+
+
+def _vehicle_title(meta: dict, t: np.ndarray) -> str:
+    return (f"{meta['scenario']}: {meta['outcome']}" + (f" ({meta['red']})" if meta.get("red") else "")
+            + f" at {t[-1]:.2f} s")
+
+
+def scene(series_csv: Path, meta: dict):
+    """The animation of a duel / intercept run (``plots.animate``): the snapshot panel over time."""
+    from .animate import Scene
+
+    s = read_series(series_csv)
+    t = s[next(iter(s))]["time"]
+    xs, ys, pad, _ = _extent(s)
+
+    def draw(axes, k):
+        _vehicle_panel(axes[0], s, meta, k)
+        frame_panels(np.asarray(axes), 1, xs, ys, pad)
+
+    return Scene(t, 1, (5.0, 4.6), draw, _vehicle_title(meta, t))
+
+
 def vehicle_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 6) -> list[Path]:
     """snapshots.png, times.png and controls.png for one duel / intercept run."""
     plt = _plt()
     s = read_series(series_csv)
     agents = list(s)
     t = s[agents[0]]["time"]
-    sector = meta["sector"]
     reds = [a for a in agents if meta["agents"].get(a) == "red"]
     out = []
 
     # snapshots: the trajectories so far at evenly spaced times, the last at the end
-    xs = np.concatenate([s[a]["x"] for a in agents])
-    ys = np.concatenate([s[a]["y"] for a in agents])
-    pad = 0.1 * max(np.ptp(xs), np.ptp(ys), 0.5)
-    size = 0.03 * max(np.ptp(xs), np.ptp(ys), 0.5)
+    xs, ys, pad, size = _extent(s)
     idx = np.unique(np.linspace(0, len(t) - 1, panels).round().astype(int))
     cols = min(3, len(idx))
     rows = -(-len(idx) // cols)
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.9 * rows), squeeze=False)
     for ax, k in zip(axes.ravel(), idx):
-        for j, a in enumerate(agents):
-            c = _color(a, j)
-            ax.plot(s[a]["x"][:k + 1], s[a]["y"][:k + 1], color=c, lw=1)
-            if meta["agents"].get(a) == "red" or meta["scenario"] == "duel":
-                _tail(ax, s[a]["x"][k], s[a]["y"][k], s[a]["heading"][k], sector, c)
-            _vehicle(ax, s[a]["x"][k], s[a]["y"][k], s[a]["heading"][k], c, size)
-        ax.set_title(f"t = {t[k]:.2f} s", fontsize=9)
+        _vehicle_panel(ax, s, meta, k)
     frame_panels(axes, len(idx), xs, ys, pad)
-    fig.suptitle(f"{meta['scenario']}: {meta['outcome']}" + (f" ({meta['red']})" if meta.get("red") else "")
-                 + f" at {t[-1]:.2f} s", fontsize=10)
+    fig.suptitle(_vehicle_title(meta, t), fontsize=10)
     fig.tight_layout()
     out.append(outdir / "snapshots.png")
     save_png(fig, out[-1])

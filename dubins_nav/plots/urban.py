@@ -47,6 +47,42 @@ def _world(ax, meta: dict, target, obstacles: bool = True) -> None:
     ax.plot(*target, marker="+", ms=7, color="k", zorder=4)
 
 
+def _urban_panel(ax, meta: dict, agents: dict, ctrls: list[str], k: int) -> None:
+    """One snapshot panel at step ``k``: the world for the target's position then, each
+    controller's path so far and its UAV."""
+    T = agents["T"]
+    _world(ax, meta, (T["x"][k], T["y"][k]))
+    for c in ctrls:
+        a = agents[c]
+        ax.plot(a["x"][:k + 1], a["y"][:k + 1], color=COLORS[c], lw=1.2, label=LABELS[c])
+        _vehicle(ax, a["x"][k], a["y"][k], a["heading"][k], COLORS[c], 9.0)
+    ax.set_title(f"t = {T['time'][k]:.1f} s", fontsize=9)
+
+
+def _urban_title(meta: dict) -> str:
+    return (f"{len(meta['footprints'])} buildings, UAV at {meta['altitude']:g} m: shadows (green) "
+            "for the target's position (circle), their obstacles (gray)")
+
+
+def scene(series_csv: Path, meta: dict):
+    """The animation of an urban run (``plots.animate``): the snapshot panel over time, both
+    controllers over the shadows of the target's current position."""
+    from .animate import Scene
+
+    agents = read_series(series_csv)
+    T = agents["T"]
+    ctrls = [c for c in meta["controllers"] if c in agents]
+    xs = np.concatenate([T["x"]] + [agents[c]["x"] for c in ctrls])
+    ys = np.concatenate([T["y"]] + [agents[c]["y"] for c in ctrls])
+
+    def draw(axes, k):
+        _urban_panel(axes[0], meta, agents, ctrls, k)
+        frame_panels(np.asarray(axes), 1, xs, ys, 60.0)
+        axes[0].legend(fontsize=7, loc="lower left")
+
+    return Scene(T["time"], 1, (5.4, 5.4), draw, _urban_title(meta))
+
+
 def urban_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 4) -> list[Path]:
     """snapshots.png (trajectories to each snapshot time over that time's shadows), shadows.png
     (the shadows at two target times), series.png (distance to the target and the in-shadow flag)."""
@@ -62,16 +98,10 @@ def urban_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 4) -> li
     out = []
     fig, axes = plt.subplots(1, len(steps), figsize=(4.2 * len(steps), 4.4), squeeze=False)
     for ax, k in zip(axes[0], steps):
-        _world(ax, meta, (T["x"][k], T["y"][k]))
-        for c in ctrls:
-            a = agents[c]
-            ax.plot(a["x"][:k + 1], a["y"][:k + 1], color=COLORS[c], lw=1.2, label=LABELS[c])
-            _vehicle(ax, a["x"][k], a["y"][k], a["heading"][k], COLORS[c], 9.0)
-        ax.set_title(f"t = {t[k]:.1f} s", fontsize=9)
+        _urban_panel(ax, meta, agents, ctrls, k)
     frame_panels(axes, len(steps), xs, ys, 60.0)
     axes[0, 0].legend(fontsize=7, loc="lower left")
-    fig.suptitle(f"{len(meta['footprints'])} buildings, UAV at {meta['altitude']:g} m: shadows (green) "
-                 "for the target's position (circle), their obstacles (gray)", fontsize=9)
+    fig.suptitle(_urban_title(meta), fontsize=9)
     fig.tight_layout()
     save_png(fig, outdir / "snapshots.png")
     plt.close(fig)

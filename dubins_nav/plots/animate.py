@@ -1,0 +1,118 @@
+"""Animations of one recorded run: one shared writer, a small scene per scenario.
+
+A scenario's plots module offers ``scene(series_csv, meta) -> Scene``: the times of the recorded
+steps, the panels of its snapshot figure, and ``draw(axes, k)``, which draws step ``k`` with the
+snapshot figure's own panel code. :func:`write` picks at most ``frames`` of the steps (evenly
+spaced, the first and the last included), draws each on the same figure and writes a GIF
+(matplotlib's Pillow writer) or an MP4 (matplotlib's ffmpeg writer, where ffmpeg is installed),
+under a temporary name that is renamed into place when the last frame is in.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+FORMATS = ("gif", "mp4")
+WRITERS = {"gif": "pillow", "mp4": "ffmpeg"}
+# scenario -> the plots module whose ``scene`` draws its frames (a test checks every scenario has one)
+SCENES = {"duel": "runs", "intercept": "runs", "inspection": "inspection", "obstacles": "obstacles",
+          "navigation": "navigation", "urban": "urban"}
+DEFAULT_FRAMES, DEFAULT_FPS, DEFAULT_DPI = 200, 10, 80
+# a GIF's frames stay in memory (RGB, 3 bytes a pixel) until the file is written: refuse beyond this
+MAX_GIF_BYTES = 2 << 30
+
+
+@dataclass(frozen=True)
+class Scene:
+    """What a scenario animates.
+
+    time: (n,) the recorded steps' times (s); ``draw`` is called with a step index into it.
+    panels: the axes in the row (e.g. one per inspection mode); panel_size: (width, height) of
+    one, inches. draw(axes, k): draws step k on the freshly cleared axes, limits included.
+    title: the figure's title (the snapshot figure's), the same on every frame.
+    """
+
+    time: np.ndarray
+    panels: int
+    panel_size: tuple[float, float]
+    draw: Callable[[Sequence, int], None]
+    title: str
+
+
+def available(fmt: str) -> bool:
+    """True when matplotlib can write ``fmt`` here (gif: always, with Pillow; mp4: with ffmpeg)."""
+    from matplotlib import animation
+
+    return animation.writers.is_available(WRITERS[fmt])
+
+
+def frame_steps(n: int, frames: int) -> np.ndarray:
+    """At most ``frames`` indices of ``n`` steps, evenly spaced, the first and the last included."""
+    if n <= frames:
+        return np.arange(n)
+    return np.unique(np.linspace(0, n - 1, frames).round().astype(int))
+
+
+def scene_for(scenario: str, series_csv: Path, meta: dict) -> Scene:
+    """The scene of a recorded run of ``scenario`` (its series CSV and its run meta)."""
+    module = importlib.import_module(f"{__package__}.{SCENES[scenario]}")
+    return module.scene(Path(series_csv), meta)
+
+
+def _wrap(text: str, width_in: float, points: float) -> str:
+    """``text`` broken into lines that fit ``width_in`` inches at ``points`` (a narrower figure
+    than the snapshot figure's)."""
+    import textwrap
+
+    chars = max(20, int(width_in * 72 / (0.55 * points)))
+    return "\n".join(textwrap.fill(line, chars) for line in text.splitlines())
+
+
+def write(scene: Scene, path: Path, fmt: str = "gif", fps: int = DEFAULT_FPS, frames: int = DEFAULT_FRAMES,
+          dpi: int = DEFAULT_DPI, quiet: bool = False) -> Path:
+    """Write the animation of ``scene`` to ``path`` (``fmt`` "gif" or "mp4", ``fps`` frames a
+    second, at most ``frames`` frames, ``dpi`` pixels an inch); a progress bar on stderr for long
+    writes unless ``quiet``. Atomic: a killed or failed write leaves nothing under ``path``.
+    Raises OutputError when a GIF's frames would not fit in MAX_GIF_BYTES."""
+    from matplotlib import animation
+
+    from .. import __version__
+    from ..atomic import OutputError
+    from ..progress import counted
+    from .output import SOFTWARE, _writing
+    from .runs import _plt
+
+    path = Path(path)
+    steps = frame_steps(len(scene.time), frames)
+    w, h = scene.panel_size[0] * scene.panels, scene.panel_size[1]
+    held = len(steps) * int(w * dpi) * int(h * dpi) * 3
+    if fmt == "gif" and held > MAX_GIF_BYTES:
+        raise OutputError(f"{path}: {len(steps)} frames of {int(w * dpi)} x {int(h * dpi)} pixels would hold "
+                          f"{held / 2 ** 20:,.0f} MiB in memory; lower --frames or --dpi (or use "
+                          "--animate-format mp4); nothing was written")
+    plt = _plt()
+    fig, axes = plt.subplots(1, scene.panels, figsize=(w, h), squeeze=False)
+    axes = list(axes[0])
+    tag = f"{SOFTWARE} {__version__}"
+    writer = (animation.PillowWriter(fps=fps) if fmt == "gif"
+              else animation.FFMpegWriter(fps=fps, metadata={"comment": tag}))
+    try:
+        with _writing(path, keep_suffix=True) as tmp, counted(f"frames of {path.name}", len(steps), quiet) as done:
+            with writer.saving(fig, str(tmp), dpi):
+                for i, k in enumerate(steps):
+                    for ax in axes:
+                        ax.clear()
+                    scene.draw(axes, int(k))
+                    if i == 0:  # one layout for every frame: the panels do not jump
+                        fig.suptitle(_wrap(scene.title, w, 9), fontsize=9)
+                        fig.tight_layout()
+                    writer.grab_frame()
+                    done()
+    finally:
+        plt.close(fig)
+    return path
