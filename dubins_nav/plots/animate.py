@@ -44,6 +44,13 @@ class Scene:
     title: str
 
 
+def panel_size(xs: np.ndarray, ys: np.ndarray, pad: float, width: float = 5.0) -> tuple[float, float]:
+    """(width, height) inches of an equal-aspect panel showing ``xs``, ``ys`` (m) plus ``pad``:
+    the height follows the data's shape (within 0.45 to 1.3 widths), with room for the titles."""
+    dx, dy = np.ptp(xs) + 2 * pad, np.ptp(ys) + 2 * pad
+    return width, float(np.clip(width * dy / max(dx, 1e-9), 0.45 * width, 1.3 * width)) + 1.0
+
+
 def available(fmt: str) -> bool:
     """True when matplotlib can write ``fmt`` here (gif: always, with Pillow; mp4: with ffmpeg)."""
     from matplotlib import animation

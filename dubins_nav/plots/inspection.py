@@ -125,7 +125,7 @@ def _team_title(mode: str, events: dict) -> str:
 def scene(series_csv: Path, meta: dict):
     """The animation of an inspection run (``plots.animate``): one snapshot panel per mode, side
     by side on one clock (a mode that is done stays at its last step)."""
-    from .animate import Scene
+    from .animate import Scene, panel_size
 
     data = read_team_series(series_csv)
     modes = list(data)
@@ -145,7 +145,7 @@ def scene(series_csv: Path, meta: dict):
         frame_panels(np.asarray(axes), len(axes), xs, ys, pad)
 
     title = "\n".join(_team_title(m, meta["events"][m]) for m in modes)
-    return Scene(t, len(modes), (5.0, 4.6), draw, title)
+    return Scene(t, len(modes), panel_size(xs, ys, pad), draw, title)
 
 
 def _trajectories(mode, agents, meta, events, path: Path, panels: int) -> list[Path]:

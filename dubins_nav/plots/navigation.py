@@ -35,7 +35,7 @@ def _navigation_title(meta: dict, t: np.ndarray) -> str:
 
 def scene(series_csv: Path, meta: dict):
     """The animation of a navigation run (``plots.animate``): the snapshot panel over time."""
-    from .animate import Scene
+    from .animate import Scene, panel_size
 
     s = read_series(series_csv)
     t = s["B"]["time"]
@@ -46,7 +46,7 @@ def scene(series_csv: Path, meta: dict):
         axes[0].set_title(f"t = {t[k]:.1f} s", fontsize=9)
         frame_panels(np.asarray(axes), 1, xs, ys, pad)
 
-    return Scene(t, 1, (5.4, 5.0), draw, _navigation_title(meta, t))
+    return Scene(t, 1, panel_size(xs, ys, pad), draw, _navigation_title(meta, t))
 
 
 def navigation_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 4) -> list[Path]:

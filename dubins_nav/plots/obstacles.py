@@ -57,7 +57,7 @@ def _obstacle_title(meta: dict, t: np.ndarray) -> str:
 
 def scene(series_csv: Path, meta: dict):
     """The animation of an obstacles run (``plots.animate``): the snapshot panel over time."""
-    from .animate import Scene
+    from .animate import Scene, panel_size
 
     s = read_series(series_csv)
     t = s["B"]["time"]
@@ -68,7 +68,7 @@ def scene(series_csv: Path, meta: dict):
         axes[0].set_title(f"t = {t[k]:.1f} s", fontsize=9)
         frame_panels(np.asarray(axes), 1, xs, ys, pad)
 
-    return Scene(t, 1, (5.4, 4.8), draw, _obstacle_title(meta, t))
+    return Scene(t, 1, panel_size(xs, ys, pad), draw, _obstacle_title(meta, t))
 
 
 def obstacle_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 4) -> list[Path]:

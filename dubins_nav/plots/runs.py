@@ -104,7 +104,7 @@ def _vehicle_title(meta: dict, t: np.ndarray) -> str:
 
 def scene(series_csv: Path, meta: dict):
     """The animation of a duel / intercept run (``plots.animate``): the snapshot panel over time."""
-    from .animate import Scene
+    from .animate import Scene, panel_size
 
     s = read_series(series_csv)
     t = s[next(iter(s))]["time"]
@@ -114,7 +114,7 @@ def scene(series_csv: Path, meta: dict):
         _vehicle_panel(axes[0], s, meta, k)
         frame_panels(np.asarray(axes), 1, xs, ys, pad)
 
-    return Scene(t, 1, (5.0, 4.6), draw, _vehicle_title(meta, t))
+    return Scene(t, 1, panel_size(xs, ys, pad), draw, _vehicle_title(meta, t))
 
 
 def vehicle_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 6) -> list[Path]:

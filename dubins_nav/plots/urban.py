@@ -67,7 +67,7 @@ def _urban_title(meta: dict) -> str:
 def scene(series_csv: Path, meta: dict):
     """The animation of an urban run (``plots.animate``): the snapshot panel over time, both
     controllers over the shadows of the target's current position."""
-    from .animate import Scene
+    from .animate import Scene, panel_size
 
     agents = read_series(series_csv)
     T = agents["T"]
@@ -80,7 +80,7 @@ def scene(series_csv: Path, meta: dict):
         frame_panels(np.asarray(axes), 1, xs, ys, 60.0)
         axes[0].legend(fontsize=7, loc="lower left")
 
-    return Scene(T["time"], 1, (5.4, 5.4), draw, _urban_title(meta))
+    return Scene(T["time"], 1, panel_size(xs, ys, 60.0), draw, _urban_title(meta))
 
 
 def urban_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 4) -> list[Path]:
