@@ -191,3 +191,9 @@ def test_sigterm_while_drawing_frames_leaves_no_folder(tables, tmp_path):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 128 + signal.SIGTERM and "Traceback" not in err, err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_write_failing_before_its_first_frame_raises_its_own_error(tmp_path):
+    with pytest.raises(RuntimeError, match="drawing failed"):  # not the writer's "no frames"
+        anim.write(_scene(fail_at=0), tmp_path / "a.gif", dpi=20, quiet=True)
+    assert list(tmp_path.iterdir()) == []

@@ -86,6 +86,7 @@ def write(scene: Scene, path: Path, fmt: str = "gif", fps: int = DEFAULT_FPS, fr
     second, at most ``frames`` frames, ``dpi`` pixels an inch); a progress bar on stderr for long
     writes unless ``quiet``. Atomic: a killed or failed write leaves nothing under ``path``.
     Raises OutputError when a GIF's frames would not fit in MAX_GIF_BYTES."""
+    import matplotlib
     from matplotlib import animation
 
     from .. import __version__
@@ -109,8 +110,10 @@ def write(scene: Scene, path: Path, fmt: str = "gif", fps: int = DEFAULT_FPS, fr
     writer = (animation.PillowWriter(fps=fps) if fmt == "gif"
               else animation.FFMpegWriter(fps=fps, metadata={"comment": tag}))
     try:
-        with _writing(path, keep_suffix=True) as tmp, counted(f"frames of {path.name}", len(steps), quiet) as done:
-            with writer.saving(fig, str(tmp), dpi):
+        with _writing(path, keep_suffix=True) as tmp, counted(f"frames of {path.name}", len(steps), quiet) as done, \
+                matplotlib.rc_context({"savefig.bbox": None}):  # a tight box would change the frame size
+            writer.setup(fig, str(tmp), dpi)
+            try:
                 for i, k in enumerate(steps):
                     for ax in axes:
                         ax.clear()
@@ -120,6 +123,32 @@ def write(scene: Scene, path: Path, fmt: str = "gif", fps: int = DEFAULT_FPS, fr
                         fig.tight_layout()
                     writer.grab_frame()
                     done()
+            except BaseException:
+                _abandon(writer)
+                raise
+            _finish(writer, path)
     finally:
         plt.close(fig)
     return path
+
+
+def _abandon(writer) -> None:
+    """Drop a write in progress without encoding what it has (``saving()`` would finish it): the
+    Pillow writer's frames are let go with it, an ffmpeg process is ended."""
+    proc = getattr(writer, "_proc", None)
+    if proc is not None and proc.poll() is None:
+        proc.kill()
+        proc.communicate()
+
+
+def _finish(writer, path: Path) -> None:
+    """Encode and close the file; a failing ffmpeg is an OutputError naming ``path``."""
+    import subprocess
+
+    from ..atomic import OutputError
+
+    try:
+        writer.finish()
+    except subprocess.CalledProcessError as exc:
+        tail = (exc.stderr or "").strip().splitlines()[-1:] or [f"exit status {exc.returncode}"]
+        raise OutputError(f"{path}: ffmpeg failed ({tail[0]}); nothing was written") from None
