@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -48,31 +49,39 @@ DpiOpt = Annotated[Optional[int], typer.Option("--dpi", min=10, max=300, rich_he
                                                help="Pixels an inch of the frames, 10 to 300 \\[default: 80].")]
 
 
+@dataclass(frozen=True)
 class Animation:
-    """The --animate options, checked: ``fmt`` "gif" or "mp4", ``fps``, ``frames``, ``dpi``."""
+    """What --animate asked for: ``fmt`` "gif" or "mp4", frames a second, at most ``frames``, dpi."""
 
-    def __init__(self, animate: bool, fmt: Optional[str], fps: Optional[int], frames: Optional[int],
-                 dpi: Optional[int], runs: int, replay: Optional[int]):
-        from ..plots import animate as anim
-        from .common import Fail
+    fmt: str
+    fps: int
+    frames: int
+    dpi: int
 
-        given = [name for name, v in (("--animate-format", fmt), ("--fps", fps), ("--frames", frames),
-                                      ("--dpi", dpi)) if v is not None]
-        if given and not animate:
+
+def animation_options(animate: bool, fmt: Optional[str], fps: Optional[int], frames: Optional[int],
+                      dpi: Optional[int], runs: int, replay: Optional[int]) -> Optional[Animation]:
+    """The checked --animate options (None without --animate); Fail before any work when they
+    cannot be honoured: one run only, a known format whose writer is installed."""
+    from ..plots import animate as anim
+    from .common import Fail
+
+    given = [name for name, v in (("--animate-format", fmt), ("--fps", fps), ("--frames", frames),
+                                  ("--dpi", dpi)) if v is not None]
+    if not animate:
+        if given:
             raise Fail(f"{given[0]}: only with --animate")
-        if animate and runs > 1 and replay is None:
-            raise Fail(f"--animate: animates one run, not a study of --runs {runs}; drop --runs, or add "
-                       "--replay K to animate run K of that study")
-        self.fmt = (fmt or "gif").lower()
-        if self.fmt not in anim.FORMATS:
-            raise Fail(f"--animate-format {fmt}: expected one of {', '.join(anim.FORMATS)}")
-        if animate and not anim.available(self.fmt):
-            raise Fail(f"--animate-format {self.fmt}: ffmpeg was not found (install it, or set matplotlib's "
-                       "animation.ffmpeg_path); gif needs nothing more")
-        self.on = animate
-        self.fps = fps or anim.DEFAULT_FPS
-        self.frames = frames or anim.DEFAULT_FRAMES
-        self.dpi = dpi or anim.DEFAULT_DPI
+        return None
+    if runs > 1 and replay is None:
+        raise Fail(f"--animate: animates one run, not a study of --runs {runs}; drop --runs, or add "
+                   "--replay K to animate run K of that study")
+    fmt = (fmt or "gif").lower()
+    if fmt not in anim.FORMATS:
+        raise Fail(f"--animate-format {fmt}: expected one of {', '.join(anim.FORMATS)}")
+    if not anim.available(fmt):
+        raise Fail(f"--animate-format {fmt}: ffmpeg was not found (install it, or set matplotlib's "
+                   "animation.ffmpeg_path); gif needs nothing more")
+    return Animation(fmt, fps or anim.DEFAULT_FPS, frames or anim.DEFAULT_FRAMES, dpi or anim.DEFAULT_DPI)
 
 
 def simulate(name: str, config: Path, output: Optional[Path], seed: int, sets: Optional[list[str]], runs: int,
@@ -119,7 +128,7 @@ def _simulate(module, name, config, cfg, effective, outdir, whole, seed, sets, r
             meta["replay"] = k
             out_mod.write_json(tmp / "run.json", {**meta, **result.meta})
             pngs = module.plot_run(result, tmp)
-            if animation is not None and animation.on:
+            if animation is not None:
                 _animate(name, result, tmp, animation, quiet)
             if not quiet:
                 typer.echo(", ".join(f"{k}: {_fmt(v)}" for k, v in result.summary.items()))
@@ -223,7 +232,7 @@ def _command(name: str, doc: str):
                 quiet: QuietOpt = False, force: ForceOpt = False, animate: AnimateOpt = False,
                 animate_format: AnimFormatOpt = None, fps: FpsOpt = None, frames: FramesOpt = None,
                 dpi: DpiOpt = None) -> None:
-        animation = Animation(animate, animate_format, fps, frames, dpi, runs, replay)
+        animation = animation_options(animate, animate_format, fps, frames, dpi, runs, replay)
         simulate(name, config, output, seed, set_, runs, workers, scheduler, quiet, replay, force, animation)
 
     command.__doc__ = doc
