@@ -1,0 +1,578 @@
+"""The controllers as a library: load a table, build a controller, call it with the current state.
+
+Each controller is a small frozen object built from table files by ``from_table``/``from_tables``
+and called with world-frame poses (x, y in the table's length unit, heading in radians from the x
+axis); it returns a frozen decision record whose ``u`` is the turn rate (rad/s) to hold over the
+next sample time, with the values the decision used. Nothing here simulates: the caller flies its
+own vehicle model and its own loop (``examples/own_loop.py``). docs/control.md describes the API.
+
+- ``InterceptController``: blue among N reds on a tail-chase table, the one-step look-ahead
+  (7.48)-(7.49) (section 7.5), or the one-on-one control toward the red of least expected time.
+- ``ObstacleNavigator``: to a waypoint among obstacles, the composition (5.35)-(5.38) with a hazard
+  table or (8.37)-(8.41) with a safe-configuration table.
+- ``TeamController``: N blues inspecting M reds, the min-max assignment (9.20)-(9.25) with the
+  switching rule (9.27) (Fig. 9.5), each blue on the inspection table's control (9.17).
+- ``SearchNavigator``: chapter 11, one 4-D table for every obstacle (11.55), the multi-step search
+  BFS/DFS/BFSC (11.57)-(11.63), the one-step look-ahead or the max-hazard control (11.56).
+- ``ShadowTracker``: chapter 10, orbit a ground target and keep out of the buildings' shadows
+  (10.25)-(10.28).
+
+This module is the only place that calls into the controller and kernel modules: the decisions are
+theirs (the functions the scenario runners use), this layer adds loading, checks and the records.
+Bad input raises ``TableError`` (a table of the wrong problem or kind, naming the file and what was
+expected) or ``ValueError`` (a state of the wrong shape, naming the argument).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..tables import Table, TableError
+from . import assignment as _assignment
+from . import composition as _composition
+from . import lookahead as _lookahead
+from . import navigation as _navigation
+from . import tracking as _tracking
+from .planar import PlanarTable, load_planar_table
+from .tables import RoleTable, load_role_table
+
+__all__ = ["InterceptController", "InterceptDecision", "ObstacleNavigator", "ObstacleDecision", "TeamController",
+           "TeamDecision", "SearchNavigator", "SearchDecision", "ShadowTracker", "TrackingDecision",
+           "SECTION_7_5_CANDIDATES", "TableError"]
+
+SECTION_7_5_CANDIDATES = tuple(round(-0.5 + 0.1 * k, 10) for k in range(11))
+"""The look-ahead's turn rates of section 7.5: -0.5 to 0.5 rad/s in steps of 0.1."""
+
+LOOKUPS = ("nearest", "linear")
+
+
+# ---------------------------------------------------------------- input checks
+
+def _problem(path, expected: tuple[str, ...], who: str, how: str) -> Table:
+    """Open ``path`` and require one of the ``expected`` problems (TableError naming the file)."""
+    t = Table(path)
+    if t.problem not in expected:
+        raise TableError(f"{path}: a {t.problem!r} table; {who} needs a {' or '.join(map(repr, expected))} "
+                         f"table ({how})")
+    return t
+
+
+def _choice(name: str, value: str, allowed: tuple[str, ...]) -> str:
+    if value not in allowed:
+        raise ValueError(f"{name}: expected one of {', '.join(allowed)}, got {value!r}")
+    return value
+
+
+def _rows(name: str, x, cols: int, what: str, empty: bool = True) -> np.ndarray:
+    """``x`` as a finite (N, cols) float array; one row (cols,) is taken as N = 1."""
+    a = np.asarray(x, dtype=float)
+    shape = a.shape
+    if a.ndim == 1 and a.shape[0] == cols:
+        a = a[None]
+    if a.ndim == 1 and a.size == 0:
+        a = a.reshape(0, cols)
+    if a.ndim != 2 or a.shape[1] != cols:
+        raise ValueError(f"{name}: expected shape (N, {cols}) of {what} rows, got shape {shape}")
+    if not empty and len(a) == 0:
+        raise ValueError(f"{name}: expected at least one {what} row")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name}: expected finite numbers")
+    return a
+
+
+def _one(name: str, x, cols: int, what: str) -> np.ndarray:
+    a = np.asarray(x, dtype=float)
+    if a.shape != (cols,):
+        raise ValueError(f"{name}: expected shape ({cols},) [{what}], got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name}: expected finite numbers")
+    return a
+
+
+def _pose(name: str, x) -> np.ndarray:
+    return _one(name, x, 3, "x, y, heading")
+
+
+def _rates(name: str, u, u_max: float, source: str) -> np.ndarray:
+    """Candidate turn rates: a non-empty 1-D list within +-u_max (the table's vehicle)."""
+    a = np.asarray(u, dtype=float)
+    if a.ndim != 1 or a.size == 0 or not np.all(np.isfinite(a)):
+        raise ValueError(f"{name}: expected a non-empty list of turn rates (rad/s)")
+    if np.abs(a).max() > u_max * (1 + 1e-12):
+        raise ValueError(f"{name}: expected turn rates within +-u_max = {u_max:g} of {source}")
+    return np.ascontiguousarray(a)
+
+
+# ---------------------------------------------------------------- chapter 7: intercept look-ahead
+
+@dataclass(frozen=True)
+class InterceptDecision:
+    """One intercept decision: ``u`` (rad/s); ``index`` its position among the candidates (-1 for
+    the one-on-one policy, whose u is a table control); ``red`` the targeted red, the one of least
+    expected time T_i(u) (7.48); ``time`` (N,) T_i(u) (s) and ``hazard`` (N,) H_i(u) (7.49) of
+    every red at the chosen u (the table's T and H for the one-on-one policy); ``cost`` the
+    (7.48) cost min_i T_i + sum_i H_i of the chosen u."""
+
+    u: float
+    index: int
+    red: int
+    time: np.ndarray
+    hazard: np.ndarray
+    cost: float
+
+
+@dataclass(frozen=True, eq=False)
+class InterceptController:
+    """Blue's controller among N reds on one group of a tail-chase table (section 7.5).
+
+    ``policy="lookahead"``: the one-step look-ahead (7.48)-(7.49) over ``candidates``, the chain's
+    one-step law of the table rebuilt for each candidate (finer turn rates than the table's are
+    fine). ``policy="nearest"``: the one-on-one table control toward the red of least expected
+    time (the baseline that ignores the others' hazards). Build with ``from_table``."""
+
+    table: RoleTable
+    candidates: np.ndarray
+    policy: str = "lookahead"
+    lookup: str = "nearest"
+    _pack: tuple = field(default=(), repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        from ..sim import kernels
+
+        if not self._pack:  # the compiled loops' form of the table, made once
+            object.__setattr__(self, "_pack", kernels.pack(self.table))
+
+    @classmethod
+    def from_table(cls, path: str | Path, group: str = "blue", candidates=SECTION_7_5_CANDIDATES,
+                   policy: str = "lookahead", lookup: str = "nearest") -> InterceptController:
+        """The controller on group ``group`` of the tail-chase table ``path`` (``blue``: with the
+        avoidance set of Fig. 7.3; ``blue_plain``; ``red``); ``candidates`` in rad/s."""
+        _problem(path, ("tailchase",), "InterceptController", "dubins-nav solve tailchase")
+        tbl = load_role_table(path, group)
+        u_max = max(abs(c) for c in tbl.role.model.controls)
+        cand = _rates("candidates", candidates, u_max, f"{path}:{group}")
+        return cls(tbl, cand, _choice("policy", policy, ("lookahead", "nearest")),
+                   _choice("lookup", lookup, LOOKUPS))
+
+    @property
+    def speed(self) -> float:
+        """Blue's speed v (the table's, length unit per s)."""
+        return self.table.role.model.v_self
+
+    def relative(self, own_pose, red_poses) -> np.ndarray:
+        """(r, phi, alpha) (N, 3) of every red seen from blue (own_pose (3,), red_poses (N, 3))."""
+        from ..sim.kinematics import relative_state
+
+        return relative_state(_pose("own_pose", own_pose)[None],
+                              _rows("red_poses", red_poses, 3, "x, y, heading", empty=False))
+
+    def __call__(self, own_pose, red_poses) -> InterceptDecision:
+        """The decision for blue at ``own_pose`` (x, y, heading) among reds ``red_poses`` (N, 3)."""
+        rel = np.ascontiguousarray(self.relative(own_pose, red_poses))
+        linear = self.lookup == "linear"
+        if self.policy == "nearest":
+            T, H = _lookahead.table_values(self.table, rel, self.lookup)
+            red = int(np.argmin(T))
+            u = float(_lookahead.table_control(self.table, rel[red:red + 1], self.lookup)[0])
+            return InterceptDecision(u, -1, red, T, H, float(T.min() + H.sum()))
+        from ..sim import kernels
+
+        k = int(kernels.lookahead(self._pack, rel, self.candidates, linear))
+        chosen = self.candidates[k:k + 1]
+        T, H = np.empty(len(rel)), np.empty(len(rel))
+        for i in range(len(rel)):
+            t, h = kernels.terms(self._pack, rel[i], chosen, linear)
+            T[i], H[i] = t[0], h[0]
+        return InterceptDecision(float(chosen[0]), k, int(np.argmin(T)), T, H, float(T.min() + H.sum()))
+
+    def event(self, own_pose, red_poses) -> tuple[str, int]:
+        """("intercept", i) when blue is in red i's tail sector (7.14), ("collision", i) within
+        the collision radius r_min of red i (7.15) (first), else ("", -1); exact sets."""
+        rel = self.relative(own_pose, red_poses)
+        s = self.table.role.sector
+        hit = np.flatnonzero(rel[:, 0] <= s.collision)
+        if len(hit):
+            return "collision", int(hit[0])
+        tail = np.flatnonzero(s.contains(rel[:, 0], rel[:, 1], rel[:, 2]))
+        return ("intercept", int(tail[0])) if len(tail) else ("", -1)
+
+
+# ---------------------------------------------------------------- chapters 5 and 8: obstacle navigation
+
+@dataclass(frozen=True)
+class ObstacleDecision:
+    """One composed decision: ``u`` (rad/s) and its ``index`` among the candidates; ``cost`` (U,)
+    the composite cost of every candidate; ``feasible`` (U,) which met (8.39); ``fallback`` True
+    when none did (then u is the most cautious candidate); ``r_w``, ``phi_w`` the waypoint seen
+    from the vehicle and ``V_w`` the waypoint table's value there; ``obstacles`` (K,) the indices
+    (into the caller's array) of the obstacles within the obstacle table's range, the ones the
+    decision used, and ``V_o`` (K,) their table values."""
+
+    u: float
+    index: int
+    cost: np.ndarray
+    feasible: np.ndarray
+    fallback: bool
+    r_w: float
+    phi_w: float
+    V_w: float
+    obstacles: np.ndarray
+    V_o: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class ObstacleNavigator:
+    """A vehicle to a waypoint among obstacles: one waypoint table, one obstacle table applied to
+    every obstacle in its range (the composition of ``control.composition``).
+
+    With a hazard obstacle table (5.24) this is chapter 5's (5.35)-(5.38); with a safe table (8.31)
+    chapter 8's (8.37)-(8.41), with the constraint (8.39) when ``buffer`` (m) is given. Without an
+    obstacle table: the waypoint table alone. Build with ``from_tables``."""
+
+    waypoint: PlanarTable
+    obstacle: PlanarTable | None
+    candidates: np.ndarray
+    form: str = "consistent"
+    buffer: float | None = None
+
+    @classmethod
+    def from_tables(cls, waypoint_table: str | Path, obstacle_table: str | Path | None = None, candidates=None,
+                    form: str = "consistent", obstacle_value: str = "value",
+                    buffer: float | None = None) -> ObstacleNavigator:
+        """The navigator on a waypoint table ((5.15) or (8.18)) and an obstacle table ((5.24)
+        hazard or (8.31) safe; ``obstacle_value="hazard"`` uses V_o - T_o of a safe table, the time
+        to safety counted once); ``candidates`` the turn rates searched (default the waypoint
+        table's controls); ``form`` ``consistent`` or ``text`` (control/composition.py)."""
+        _problem(waypoint_table, ("waypoint",), "ObstacleNavigator's waypoint_table", "dubins-nav solve waypoint")
+        wp = load_planar_table(waypoint_table)
+        obs = None
+        if obstacle_table is not None:
+            _problem(obstacle_table, ("obstacle",), "ObstacleNavigator's obstacle_table",
+                     "dubins-nav solve obstacle")
+            obs = load_planar_table(obstacle_table, _choice("obstacle_value", obstacle_value, ("value", "hazard")))
+            if not math.isclose(wp.v, obs.v):
+                raise TableError(f"{obstacle_table}: speed v = {obs.v:g}; expected the waypoint table's "
+                                 f"v = {wp.v:g} ({waypoint_table})")
+        if buffer is not None and not buffer > 0:
+            raise ValueError(f"buffer: expected m > 0 or None, got {buffer!r}")
+        u = _rates("candidates", wp.controls if candidates is None else candidates, wp.u_max, str(waypoint_table))
+        return cls(wp, obs, u, _choice("form", form, _composition.FORMS), buffer)
+
+    @property
+    def speed(self) -> float:
+        """The vehicle's speed v (the tables', length unit per s)."""
+        return self.waypoint.v
+
+    @property
+    def reach_radius(self) -> float:
+        """Obstacles beyond this distance (m) contribute nothing: the obstacle table's range."""
+        if self.obstacle is None:
+            return 0.0
+        ax = self.obstacle.grid.axes[0]
+        return ax.hi + 0.5 * ax.step
+
+    def __call__(self, own_pose, waypoint, obstacles=()) -> ObstacleDecision:
+        """The decision at ``own_pose`` (x, y, heading) for the waypoint ``waypoint`` (x, y) and
+        obstacle centres ``obstacles`` (K, 2) (K may be 0)."""
+        X = _pose("own_pose", own_pose)
+        W = _one("waypoint", waypoint, 2, "x, y")
+        O = _rows("obstacles", obstacles, 2, "x, y")
+        r_w, phi_w = _tracking.relative(X, W)
+        near = np.zeros(0, dtype=np.int64)
+        rel_o = np.zeros((0, 2))
+        if self.obstacle is not None and len(O):
+            r_o, phi_o = _tracking.relative(X, O)
+            near = np.flatnonzero(_composition.in_range(self.obstacle, r_o))
+            rel_o = np.column_stack([r_o[near], phi_o[near]])
+        dec, w, o = _composition.composed_control(self.candidates, self.waypoint, self.obstacle,
+                                                  (float(r_w), float(phi_w)), rel_o, self.form, self.buffer)
+        V_o = o.value if o is not None else np.zeros(0)
+        return ObstacleDecision(dec.u, dec.index, dec.cost, dec.feasible, bool(dec.fallback), float(r_w),
+                                float(phi_w), float(w.value[0]), near, V_o)
+
+    def event(self, own_pose, waypoint, obstacles=()) -> str:
+        """``collided`` within the obstacle table's radius d of an obstacle centre (8.11),
+        ``reached`` within R_min of the waypoint (8.10), else "" (at this instant)."""
+        X = _pose("own_pose", own_pose)
+        O = _rows("obstacles", obstacles, 2, "x, y")
+        if self.obstacle is not None and len(O) and np.hypot(*(O - X[:2]).T).min() <= self.obstacle.radius:
+            return "collided"
+        W = _one("waypoint", waypoint, 2, "x, y")
+        return "reached" if math.hypot(*(W - X[:2])) <= self.waypoint.radius else ""
+
+
+# ---------------------------------------------------------------- chapter 9: team assignment
+
+@dataclass(frozen=True)
+class TeamDecision:
+    """One team step: ``u`` (N,) every blue's turn rate (rad/s); ``targets`` (N,) the red each blue
+    flies to (index into the reds passed); ``assignment`` the assignment in force (pass it back
+    next step); ``switched`` whether (9.27) switched now; ``T`` (N, M) the expected times (s)."""
+
+    u: np.ndarray
+    targets: np.ndarray
+    assignment: _assignment.Assignment
+    switched: bool
+    T: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class TeamController:
+    """N blues inspecting M reds on one inspection table (chapter 9, Fig. 9.5).
+
+    Each call re-assigns (``control.assignment.reassign``): the min-max assignment (9.20) at the
+    start (``current=None``) and after an inspection (``inspected=True``, the inspected red already
+    left out of the reds passed); between inspections ``mode="sequential"`` keeps the assignment,
+    ``"dynamic"`` switches by (9.27) with ``p`` and the threshold C_ (section 9.5). Each blue then
+    flies the table's control toward its red. Build with ``from_table``."""
+
+    table: RoleTable
+    mode: str = "dynamic"
+    p: float = 0.05
+    threshold: float = 0.0
+    threshold_on: str = "tau_s"
+    lookup: str = "nearest"
+
+    @classmethod
+    def from_table(cls, path: str | Path, mode: str = "dynamic", p: float = 0.05, threshold: float | None = None,
+                   threshold_on: str = "tau_s", lookup: str = "nearest") -> TeamController:
+        """The controller on the inspection table ``path``; ``threshold`` C_ (s), default the
+        table's smallest non-zero expected time (section 9.5)."""
+        _problem(path, ("inspection",), "TeamController", "dubins-nav solve inspection")
+        tbl = load_role_table(path, "/")
+        if not 0 < p < 1:
+            raise ValueError(f"p: expected a fraction in (0, 1) as (9.27) requires, got {p!r}")
+        thr = _assignment.switching_threshold(tbl.time) if threshold is None else float(threshold)
+        if not (math.isfinite(thr) and thr >= 0):
+            raise ValueError(f"threshold: expected seconds >= 0, got {threshold!r}")
+        return cls(tbl, _choice("mode", mode, ("sequential", "dynamic")), float(p), thr,
+                   _choice("threshold_on", threshold_on, ("tau_s", "reference")), _choice("lookup", lookup, LOOKUPS))
+
+    @property
+    def speed(self) -> float:
+        """The blues' speed v_B (the table's)."""
+        return self.table.role.model.v_self
+
+    def relative(self, blues, reds) -> np.ndarray:
+        """(r, phi, alpha) (N, M, 3) of every red seen from every blue."""
+        from ..sim.kinematics import relative_state
+
+        B = _rows("blues", blues, 3, "x, y, heading", empty=False)
+        R = _rows("reds", reds, 3, "x, y, heading", empty=False)
+        return relative_state(B[:, None, :], R[None, :, :])
+
+    def __call__(self, blues, reds, current: _assignment.Assignment | None = None,
+                 inspected: bool = False) -> TeamDecision:
+        """The step for blues (N, 3) and the reds still to inspect (M, 3); ``current`` the
+        previous decision's ``assignment`` (None at the start); ``inspected`` a red was inspected
+        since (the sets changed: a fresh (9.20))."""
+        rel = self.relative(blues, reds)
+        n, m = rel.shape[:2]
+        T = _lookahead.table_values(self.table, rel.reshape(-1, 3), self.lookup)[0].reshape(n, m)
+        a, switched = _assignment.reassign(T, current, self.mode, self.p, self.threshold, inspected or current is None,
+                                           threshold_on=self.threshold_on)
+        targets = np.array([i for _, i in a.pairs], dtype=np.int64)
+        u = _lookahead.table_control(self.table, rel[np.arange(n), targets], self.lookup)
+        return TeamDecision(np.asarray(u, dtype=float), targets, a, bool(switched), T)
+
+    def inspections(self, blues, reds) -> np.ndarray:
+        """(N, M) True where blue j is in red i's tail sector (9.7): red i is inspected."""
+        rel = self.relative(blues, reds)
+        return np.asarray(self.table.role.sector.contains(rel[..., 0], rel[..., 1], rel[..., 2]), dtype=bool)
+
+
+# ---------------------------------------------------------------- chapter 11: navigation search
+
+@dataclass(frozen=True)
+class SearchDecision:
+    """One chapter 11 decision: ``u`` (rad/s); ``failed`` no sequence within n_max lowered V_upper
+    (the text's "ask for help"; u is then the max-hazard control (11.56)); ``depth`` of the
+    accepted sequence; ``v_upper`` (11.57) now and ``v_best`` of the chosen node; ``nodes``
+    evaluated; ``obstacle`` the max-hazard obstacle (-1: none used); ``u_search`` the search's own
+    choice."""
+
+    u: float
+    failed: bool
+    depth: int
+    v_upper: float
+    v_best: float
+    nodes: int
+    obstacle: int
+    u_search: float
+
+
+@dataclass(frozen=True, eq=False)
+class SearchNavigator:
+    """A vehicle to a waypoint among N obstacles on the one 4-D navigation table (chapter 11).
+
+    ``controller``: ``bfs``, ``dfs``, ``bfsc`` (the multi-step search (11.58)-(11.63) up to
+    ``n_max`` steps of ``step`` s), ``lookahead`` (one step) or ``max_hazard`` (11.56). Build with
+    ``from_table``."""
+
+    table: _navigation.NavigationTable
+    controller: str = "bfsc"
+    n_max: int = 3
+    actions: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    step: float = 0.1
+    lookup: str = "linear"
+
+    @classmethod
+    def from_table(cls, path: str | Path, controller: str = "bfsc", n_max: int = 3, actions=None,
+                   step: float = 0.1, lookup: str = "linear") -> SearchNavigator:
+        """The navigator on the navigation table ``path``; ``actions`` the turn rates searched
+        (default the table's controls), ``step`` the decision step (s; section 11.5: 0.1)."""
+        _problem(path, ("navigation",), "SearchNavigator", "dubins-nav solve navigation")
+        tbl = _navigation.load_navigation_table(path, hazard=True)
+        if not (isinstance(n_max, int) and 1 <= n_max <= 8):
+            raise ValueError(f"n_max: expected a depth 1 .. 8, got {n_max!r}")
+        if not step > 0:
+            raise ValueError(f"step: expected seconds > 0, got {step!r}")
+        acts = _rates("actions", tbl.controls if actions is None else actions, tbl.u_max, str(path))
+        return cls(tbl, _choice("controller", controller, _navigation.CONTROLLERS), n_max, acts, float(step),
+                   _choice("lookup", lookup, LOOKUPS))
+
+    @property
+    def speed(self) -> float:
+        """The vehicle's speed v (the table's)."""
+        return self.table.v
+
+    def __call__(self, own_pose, waypoint, obstacles=()) -> SearchDecision:
+        """The decision at ``own_pose`` (x, y, heading) for the waypoint (x, y) and the obstacle
+        centres (N, 2) (N may be 0); every obstacle is read from the table (no range cut)."""
+        X = _pose("own_pose", own_pose)
+        W = _one("waypoint", waypoint, 2, "x, y")
+        O = _rows("obstacles", obstacles, 2, "x, y")
+        r_w, phi_w = _tracking.relative(X, W)
+        r_o, phi_o = _tracking.relative(X, O)
+        d = _navigation.decide(self.table, self.controller, float(r_w), float(phi_w), r_o, phi_o, self.actions,
+                               self.step, self.n_max, self.lookup == "linear")
+        return SearchDecision(d.u, d.failed, d.depth, d.v_upper, d.v_best, d.nodes, d.obstacle, d.u_search)
+
+    def event(self, own_pose, waypoint, obstacles=()) -> str:
+        """``collided`` within d of an obstacle centre, ``reached`` within R_min of the waypoint,
+        else "" (at this instant)."""
+        X = _pose("own_pose", own_pose)
+        O = _rows("obstacles", obstacles, 2, "x, y")
+        if len(O) and np.hypot(*(O - X[:2]).T).min() <= self.table.d:
+            return "collided"
+        W = _one("waypoint", waypoint, 2, "x, y")
+        return "reached" if math.hypot(*(W - X[:2])) <= self.table.r_min else ""
+
+
+# ---------------------------------------------------------------- chapter 10: shadow-avoiding tracking
+
+def _buildings(buildings, h_min: float) -> list:
+    """BuildingConfig records from rows (x, y, width, length, height[, yaw]) or BuildingConfigs."""
+    from ..geometry.buildings import BuildingConfig
+
+    out = []
+    for k, b in enumerate(buildings):
+        if not isinstance(b, BuildingConfig):
+            row = np.asarray(b, dtype=float)
+            if row.shape not in ((5,), (6,)) or not np.all(np.isfinite(row)):
+                raise ValueError(f"buildings[{k}]: expected (x, y, width, length, height[, yaw]), got {b!r}")
+            b = BuildingConfig(*(float(v) for v in row))
+        if min(b.width, b.length, b.height) <= 0:
+            raise ValueError(f"buildings[{k}]: expected width, length and height > 0")
+        if b.height <= h_min:
+            raise ValueError(f"buildings[{k}].height: got {b.height:g}; expected a roof above h_min = {h_min:g}")
+        out.append(b)
+    if not out:
+        raise ValueError("buildings: expected at least one building")
+    return out
+
+
+@dataclass(frozen=True)
+class TrackingDecision:
+    """One tracking decision: ``u`` (rad/s); ``mode`` ``orbit``, ``avoid`` or ``escape`` (which rule
+    chose u); ``in_shadow`` whether the UAV is in a shadow now; ``V_max`` the largest obstacle
+    value (10.26) (nan: none in range); ``obstacle`` its index in ``obstacles`` (-1);
+    ``obstacles`` (K, 2) the shadow-describing obstacle centres of this step (Fig. 10.3c)."""
+
+    u: float
+    mode: str
+    in_shadow: bool
+    V_max: float
+    obstacle: int
+    obstacles: np.ndarray = field(repr=False)
+
+
+@dataclass(frozen=True, eq=False)
+class ShadowTracker:
+    """A UAV at altitude ``altitude`` keeping a ground target in sight among buildings (chapter 10).
+
+    Each call computes the buildings' shadows for the target's position (10.14)-(10.15), the
+    obstacles along their edges, and flies the shadow-avoiding control (10.27) (``policy="avoid"``)
+    or the orbit table alone (``"orbit"``, the baseline that ignores shadows); the escape pursuit
+    (10.28) inside a shadow. Build with ``from_tables``."""
+
+    avoid: _tracking.TrackingTable
+    orbit: _tracking.TrackingTable
+    points: np.ndarray
+    altitude: float
+    spacing: float
+    reach: float = 200.0
+    policy: str = "avoid"
+    lookup: str = "nearest"
+
+    @classmethod
+    def from_tables(cls, avoid_table: str | Path, orbit_table: str | Path, buildings, altitude: float = 80.0,
+                    h_min: float = 10.0, spacing: float | None = None, reach: float = 200.0,
+                    policy: str = "avoid", lookup: str = "nearest") -> ShadowTracker:
+        """The tracker on the 4-D shadow table and the (r_T, phi_T) orbit table (``dubins-nav
+        solve tracking``, ``table: shadow`` / ``orbit``); ``buildings`` rows (x, y, width,
+        length, height[, yaw]) (m, rad) of boxes; ``spacing`` of the shadow obstacles (default
+        2 D, one diameter); shadow obstacles beyond ``reach`` of the target are dropped."""
+        from ..geometry.buildings import Building
+
+        tabs = []
+        for name, path, kind in (("avoid_table", avoid_table, "shadow"), ("orbit_table", orbit_table, "orbit")):
+            _problem(path, ("tracking",), f"ShadowTracker's {name}", f"dubins-nav solve tracking, table: {kind}")
+            t = _tracking.load_tracking_table(path)
+            if t.kind != kind:
+                raise TableError(f"{path}: a tracking table of kind {t.kind!r}; ShadowTracker's {name} needs "
+                                 f"kind {kind!r} (solve tracking with table: {kind})")
+            tabs.append(t)
+        avoid, orbit = tabs
+        for name in ("v", "u_max", "d"):
+            if not math.isclose(getattr(avoid, name), getattr(orbit, name)):
+                raise TableError(f"{orbit_table}: {name} = {getattr(orbit, name):g}; expected the avoid table's "
+                                 f"{getattr(avoid, name):g} ({avoid_table})")
+        if not 0 < h_min < altitude:
+            raise ValueError(f"h_min: expected 0 < h_min < altitude (got h_min = {h_min:g}, altitude = {altitude:g})")
+        blds = [Building.from_config(b) for b in _buildings(buildings, h_min)]
+        pts = np.stack([b.points(altitude, h_min) for b in blds])
+        return cls(avoid, orbit, pts, float(altitude), float(spacing if spacing is not None else 2.0 * avoid.D),
+                   float(reach), _choice("policy", policy, ("avoid", "orbit")), _choice("lookup", lookup, LOOKUPS))
+
+    @property
+    def speed(self) -> float:
+        """The UAV's speed v (the tables')."""
+        return self.avoid.v
+
+    def shadows(self, target):
+        """The buildings' shadows on the UAV's plane for the target at ``target`` (x, y)."""
+        from ..geometry.shadows import compute_shadows
+
+        return compute_shadows(self.points, _one("target", target, 2, "x, y"), self.altitude)
+
+    def __call__(self, own_pose, target) -> TrackingDecision:
+        """The decision at ``own_pose`` (x, y, heading) for the ground target at ``target`` (x, y)."""
+        from ..geometry.shadows import shadow_obstacles
+
+        X = _pose("own_pose", own_pose)
+        T = _one("target", target, 2, "x, y")
+        sh = self.shadows(T)
+        inside = bool(sh.contains(X[None, :2])[0])
+        if self.policy == "orbit":
+            d = _tracking.orbit_control(self.orbit, X, T, self.lookup)
+            return TrackingDecision(d.u, d.mode, inside, d.V_max, d.index, np.zeros((0, 2)))
+        # the obstacles the table can see from the UAV, also when it has fallen far behind
+        far = float(np.hypot(*(X[:2] - T))) + self.avoid.r_o_max
+        obs = shadow_obstacles(sh, self.spacing, max(self.reach, far))
+        d = _tracking.shadow_avoiding_control(self.avoid, self.orbit, X, T, obs, inside, self.lookup)
+        return TrackingDecision(d.u, d.mode, inside, d.V_max, d.index, obs)
