@@ -15,6 +15,7 @@ help:
 	@echo "make figures  every paper figure available so far"
 	@echo "make bench    solver benchmark: gauss-seidel baseline vs the line default, and pymdptoolbox (bench/solver.py)"
 	@echo "make bench-sim bench-obstacles   controller and Monte Carlo throughput against Python loops"
+	@echo "make bench-latency   decision latency of the library controllers (docs/control.md)"
 	@echo "make duel-mc duel-mc-vr075 intercept-mc fig-8.5 fig-9.9 fig-9.11   1000-run studies (results/)"
 
 $(BIN)/.installed: pyproject.toml
@@ -330,3 +331,8 @@ bench-shadows: setup
 	$(BIN)/python bench/shadows.py
 
 figures: fig-10.4 fig-10.5 fig-10.6 fig-10.7
+
+# controllers as a library (docs/control.md): decision latency; paper tables where present, else tiny stand-ins
+.PHONY: bench-latency
+bench-latency: setup
+	$(BIN)/python bench/latency.py

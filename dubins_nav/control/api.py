@@ -30,7 +30,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
+from ..sim import kernels as _kernels
 from ..tables import Table, TableError
 from . import assignment as _assignment
 from . import composition as _composition
@@ -69,7 +71,7 @@ def _choice(name: str, value: str, allowed: tuple[str, ...]) -> str:
 
 def _rows(name: str, x, cols: int, what: str, empty: bool = True) -> np.ndarray:
     """``x`` as a finite (N, cols) float array; one row (cols,) is taken as N = 1."""
-    a = np.asarray(x, dtype=float)
+    a = np.ascontiguousarray(x, dtype=float)
     shape = a.shape
     if a.ndim == 1 and a.shape[0] == cols:
         a = a[None]
@@ -79,16 +81,16 @@ def _rows(name: str, x, cols: int, what: str, empty: bool = True) -> np.ndarray:
         raise ValueError(f"{name}: expected shape (N, {cols}) of {what} rows, got shape {shape}")
     if not empty and len(a) == 0:
         raise ValueError(f"{name}: expected at least one {what} row")
-    if not np.all(np.isfinite(a)):
+    if not math.isfinite(a.sum()) and not np.all(np.isfinite(a)):  # the sum: one cheap pass
         raise ValueError(f"{name}: expected finite numbers")
     return a
 
 
 def _one(name: str, x, cols: int, what: str) -> np.ndarray:
-    a = np.asarray(x, dtype=float)
+    a = np.ascontiguousarray(x, dtype=float)
     if a.shape != (cols,):
         raise ValueError(f"{name}: expected shape ({cols},) [{what}], got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
+    if not math.isfinite(a.sum()) and not np.all(np.isfinite(a)):
         raise ValueError(f"{name}: expected finite numbers")
     return a
 
@@ -108,6 +110,25 @@ def _rates(name: str, u, u_max: float, source: str) -> np.ndarray:
 
 
 # ---------------------------------------------------------------- chapter 7: intercept look-ahead
+
+@njit(cache=True)
+def _intercept_decide(own, reds, tab, cand, linear, T, H):  # pragma: no cover - compiled
+    """One compiled call per decision: the simulator's relative states and look-ahead (7.48)
+    (sim/kernels.py) and, for the record, every red's (T_i, H_i) (7.49) at the chosen candidate
+    into T, H (N,). Returns (candidate index, the red of least T_i, min_i T_i + sum_i H_i)."""
+    rels = np.empty((reds.shape[0], 3))
+    for i in range(reds.shape[0]):
+        _kernels.relative(own, reds[i], rels[i])
+    k = _kernels.lookahead(tab, rels, cand, linear)
+    red, hsum = 0, 0.0
+    for i in range(reds.shape[0]):
+        t, h = _kernels.terms(tab, rels[i], cand[k:k + 1], linear)
+        T[i], H[i] = t[0], h[0]
+        hsum += h[0]
+        if T[i] < T[red]:
+            red = i
+    return k, red, T[red] + hsum
+
 
 @dataclass(frozen=True)
 class InterceptDecision:
@@ -141,10 +162,8 @@ class InterceptController:
     _pack: tuple = field(default=(), repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        from ..sim import kernels
-
         if not self._pack:  # the compiled loops' form of the table, made once
-            object.__setattr__(self, "_pack", kernels.pack(self.table))
+            object.__setattr__(self, "_pack", _kernels.pack(self.table))
 
     @classmethod
     def from_table(cls, path: str | Path, group: str = "blue", candidates=SECTION_7_5_CANDIDATES,
@@ -172,22 +191,18 @@ class InterceptController:
 
     def __call__(self, own_pose, red_poses) -> InterceptDecision:
         """The decision for blue at ``own_pose`` (x, y, heading) among reds ``red_poses`` (N, 3)."""
-        rel = np.ascontiguousarray(self.relative(own_pose, red_poses))
+        X = _pose("own_pose", own_pose)
+        R = _rows("red_poses", red_poses, 3, "x, y, heading", empty=False)
         linear = self.lookup == "linear"
         if self.policy == "nearest":
+            rel = self.relative(X, R)
             T, H = _lookahead.table_values(self.table, rel, self.lookup)
             red = int(np.argmin(T))
             u = float(_lookahead.table_control(self.table, rel[red:red + 1], self.lookup)[0])
             return InterceptDecision(u, -1, red, T, H, float(T.min() + H.sum()))
-        from ..sim import kernels
-
-        k = int(kernels.lookahead(self._pack, rel, self.candidates, linear))
-        chosen = self.candidates[k:k + 1]
-        T, H = np.empty(len(rel)), np.empty(len(rel))
-        for i in range(len(rel)):
-            t, h = kernels.terms(self._pack, rel[i], chosen, linear)
-            T[i], H[i] = t[0], h[0]
-        return InterceptDecision(float(chosen[0]), k, int(np.argmin(T)), T, H, float(T.min() + H.sum()))
+        T, H = np.empty(len(R)), np.empty(len(R))
+        k, red, cost = _intercept_decide(X, R, self._pack, self.candidates, linear, T, H)
+        return InterceptDecision(float(self.candidates[k]), k, red, T, H, cost)
 
     def event(self, own_pose, red_poses) -> tuple[str, int]:
         """("intercept", i) when blue is in red i's tail sector (7.14), ("collision", i) within
