@@ -167,6 +167,21 @@ def test_team_start_assignment_is_the_brute_force_min_max(more_tables):
         np.testing.assert_array_equal(d.u, table_control(tm.table, rel[[0, 1], d.targets], "nearest"))
 
 
+def test_team_sequential_keeps_its_assignment_until_told_of_an_inspection(more_tables):
+    from dubins_nav.control import TeamController
+
+    tm = TeamController.from_table(more_tables["inspection"], mode="sequential")
+    B = [(0.0, 0.0, 0.0), (0.5, -0.5, 1.0)]
+    R = [(0.6, 0.5, 0.3), (-0.6, 0.4, 2.0), (0.1, -1.0, -1.0)]
+    first = tm(B, R)
+    swapped = [R[first.targets[1]], R[first.targets[0]], R[3 - sum(first.targets)]]  # blues' reds renumbered
+    kept = tm(B, swapped, first.assignment)
+    assert kept.assignment is first.assignment and not kept.switched
+    assert tm(B, swapped, first.assignment, inspected=True).assignment.pairs == ((0, 1), (1, 0))
+    with pytest.raises(ValueError, match="^current: .*pass inspected=True"):
+        tm(B, R[:1], first.assignment)
+
+
 def test_team_inspects_every_red_in_a_plain_loop(more_tables):
     from dubins_nav.control import TeamController
 

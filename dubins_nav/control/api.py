@@ -162,6 +162,7 @@ class InterceptController:
     _pack: tuple = field(default=(), repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "candidates", np.ascontiguousarray(self.candidates, dtype=float))
         if not self._pack:  # the compiled loops' form of the table, made once
             object.__setattr__(self, "_pack", _kernels.pack(self.table))
 
@@ -387,6 +388,9 @@ class TeamController:
         since (the sets changed: a fresh (9.20))."""
         rel = self.relative(blues, reds)
         n, m = rel.shape[:2]
+        if current is not None and not inspected and not _assignment.is_feasible(current.pairs, n, m):
+            raise ValueError(f"current: the assignment {current.pairs} does not fit {n} blues and {m} reds; "
+                             "pass inspected=True when the reds (or blues) changed")
         T = _lookahead.table_values(self.table, rel.reshape(-1, 3), self.lookup)[0].reshape(n, m)
         a, switched = _assignment.reassign(T, current, self.mode, self.p, self.threshold, inspected or current is None,
                                            threshold_on=self.threshold_on)
