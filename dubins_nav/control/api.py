@@ -301,9 +301,9 @@ class ObstacleNavigator:
         near = np.zeros(0, dtype=np.int64)
         rel_o = np.zeros((0, 2))
         if self.obstacle is not None and len(O):
-            r_o, phi_o = _tracking.relative(X, O)
-            near = np.flatnonzero(_composition.in_range(self.obstacle, r_o))
-            rel_o = np.column_stack([r_o[near], phi_o[near]])
+            # one distance pass over all; bearings only for those in range
+            near = np.flatnonzero(_composition.in_range(self.obstacle, np.hypot(O[:, 0] - X[0], O[:, 1] - X[1])))
+            rel_o = np.column_stack(_tracking.relative(X, O[near]))
         dec, w, o = _composition.composed_control(self.candidates, self.waypoint, self.obstacle,
                                                   (float(r_w), float(phi_w)), rel_o, self.form, self.buffer)
         V_o = o.value if o is not None else np.zeros(0)
