@@ -116,8 +116,8 @@ def bench_intercept(tb, calls, warmup, rng):
         rels.append((np.ascontiguousarray(ctl.relative(own, reds)),))
     pack, cand = ctl._pack, ctl.candidates
     t, b = timed(ctl, states, calls, warmup, lambda rel: kernels.lookahead(pack, rel, cand, False), rels)
-    out = [row("intercept look-ahead (7.48)", 4, desc, t, "kernels.lookahead (the simulator's, relative states given)", b,
-               f"{len(cand)} candidates")]
+    out = [row("intercept look-ahead (7.48)", 4, desc, t, "kernels.lookahead (the simulator's, relative states given)",
+               b, f"{len(cand)} candidates")]
     _, b2 = timed(ctl, states, max(calls // 4, 50), warmup,
                   lambda rel: lookahead_control(ctl.table, rel, cand, "nearest"), rels)
     out.append(row("intercept look-ahead (7.48), numpy reference", 4, desc, b2, "", None,

@@ -130,7 +130,7 @@ def _intercept_decide(own, reds, tab, cand, linear, T, H):  # pragma: no cover -
     return k, red, T[red] + hsum
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class InterceptDecision:
     """One intercept decision: ``u`` (rad/s); ``index`` its position among the candidates (-1 for
     the one-on-one policy, whose u is a table control); ``red`` the targeted red, the one of least
@@ -219,7 +219,7 @@ class InterceptController:
 
 # ---------------------------------------------------------------- chapters 5 and 8: obstacle navigation
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ObstacleDecision:
     """One composed decision: ``u`` (rad/s) and its ``index`` among the candidates; ``cost`` (U,)
     the composite cost of every candidate; ``feasible`` (U,) which met (8.39); ``fallback`` True
@@ -323,7 +323,7 @@ class ObstacleNavigator:
 
 # ---------------------------------------------------------------- chapter 9: team assignment
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class TeamDecision:
     """One team step: ``u`` (N,) every blue's turn rate (rad/s); ``targets`` (N,) the red each blue
     flies to (index into the reds passed); ``assignment`` the assignment in force (pass it back
@@ -505,7 +505,7 @@ def _buildings(buildings, h_min: float) -> list:
     return out
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class TrackingDecision:
     """One tracking decision: ``u`` (rad/s); ``mode`` ``orbit``, ``avoid`` or ``escape`` (which rule
     chose u); ``in_shadow`` whether the UAV is in a shadow now; ``V_max`` the largest obstacle
