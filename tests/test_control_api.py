@@ -252,6 +252,31 @@ def test_tracker_orbits_far_from_buildings_and_escapes_a_shadow(tracking_tables)
     assert len(d.obstacles) > 0
 
 
+@pytest.mark.parametrize("policy", ["avoid", "orbit"])
+def test_tracker_flies_what_the_urban_scenario_flew(tracking_tables, policy):
+    """On every recorded state of a Fig. 10.5 run (sim/urban.py, 20 s), the tracker decides the
+    turn rate the scenario applied."""
+    from dubins_nav import config, sim
+    from dubins_nav.control import ShadowTracker
+
+    shadow, orbit = tracking_tables
+    cfg, _ = config.load_as(ROOT / "configs/ch10_fig10.5.yaml",
+                            [f"avoid_table={shadow}", f"orbit_table={orbit}", f"controllers=[{policy}]",
+                             "timing.max_time=20"], "scenario", sim.registry(), "urban")
+    rows = sim.get("urban").run(cfg, np.random.SeedSequence(4), record=True).series.rows
+    target = {r["time"]: (r["x"], r["y"]) for r in rows if r["agent"] == "T"}
+    flown = [r for r in rows if r["agent"] == policy]
+    b = cfg.buildings[0]
+    tr = ShadowTracker.from_tables(shadow, orbit, [(b.x, b.y, b.width, b.length, b.height, b.yaw)],
+                                   cfg.altitude, cfg.h_min, reach=cfg.reach, policy=policy)
+    modes = set()
+    for r in flown:
+        d = tr((r["x"], r["y"], r["heading"]), target[r["time"]])
+        assert d.u == r["control"] and d.in_shadow == bool(r["in_shadow"]), r["time"]
+        modes.add(d.mode)
+    assert len(flown) == 200 and (modes >= {"avoid"} if policy == "avoid" else modes == {"orbit"})
+
+
 # ---------------------------------------------------------------- bad input
 
 def test_wrong_tables_name_the_file_and_what_was_expected(tiny_tables, tracking_tables, more_tables):
