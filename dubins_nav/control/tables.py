@@ -13,6 +13,7 @@ import numpy as np
 import yaml
 
 from ..grid import Grid
+from ..mca.model import LocalModel
 from ..problems.relative import Role
 
 RELATIVE_PROBLEMS = ("tailchase", "inspection")
@@ -22,7 +23,8 @@ RELATIVE_PROBLEMS = ("tailchase", "inspection")
 class RoleTable:
     """Lookup arrays of one role over ``grid`` (float64 copies of the stored float32):
     ``value``, ``time`` (s), ``hazard`` (= value - time), ``control`` (rad/s), and the boolean
-    ``target`` and ``avoid`` masks; ``role`` the chain model and sets; ``penalty`` M."""
+    ``target`` and ``avoid`` masks; ``role`` the chain model and sets; ``penalty`` M;
+    ``local_model`` the chain's local model (the problem's ``local_model``)."""
 
     grid: Grid
     role: Role
@@ -34,6 +36,7 @@ class RoleTable:
     avoid: np.ndarray
     penalty: float
     source: str = ""
+    local_model: LocalModel | None = None
 
 
 def load_role_table(path: str | Path, group: str) -> RoleTable:
@@ -57,7 +60,7 @@ def load_role_table(path: str | Path, group: str) -> RoleTable:
     avoid = _mask(t, group, "avoid", lambda: get(t.problem).sets(cfg, t.grid)[1])
     return RoleTable(t.grid, role, arr["value"], arr["time"], arr["hazard"], arr["control"], target,
                      avoid, float(t.attrs.get("penalty", getattr(cfg.model, "penalty", 0.0))),
-                     f"{path}:{group}")
+                     f"{path}:{group}", get(t.problem).local_model(cfg, group))
 
 
 def _mask(t, group, name, fallback) -> np.ndarray:

@@ -89,3 +89,10 @@ def solve(cfg: InspectionConfig, progress):
     return TableData("inspection", g, {"/": arrays},
                      solver={"/": {"value": sol.value.stats.as_attrs(), "time": sol.time.stats.as_attrs()}},
                      attrs=attrs)
+
+
+def local_model(cfg: InspectionConfig, group: str = "/"):
+    """The local model (``mca.model.LocalModel``) of the table's chain (9.17)."""
+    from .relative import local_model as relative_local_model
+
+    return relative_local_model(role(cfg, group).model)

@@ -17,11 +17,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..config import RelativeGridConfig
 from ..grid import Axis, Grid
 from ..mca import BlockModel
 from ..mca.chain import end_modes, local_law
+from ..mca.model import LocalModel, relative_model
 
 
 @dataclass(frozen=True)
@@ -78,6 +80,10 @@ def in_sector(r, phi, alpha, r_min: float, r_max: float, phi_max: float, alpha_m
             & (np.abs(alpha) <= alpha_max + eps))
 
 
+in_sector_scalar = njit(cache=True)(in_sector)
+in_sector_scalar.__doc__ = "``in_sector`` for one state (floats), compiled (numba): the loops' tail test."
+
+
 def relative_drift_at(r, phi, alpha, u, v_self: float, v_other: float):
     """(b_r, b_phi, b_alpha) of (9.11)-(9.13) at states (r, phi, alpha) for turn rates u; numpy
     broadcasting over all four."""
@@ -108,3 +114,9 @@ def relative_law(grid: Grid, model: RelativeModel, idx: tuple[np.ndarray, ...], 
                           model.v_self, model.v_other)
     lo, hi, _, _ = end_modes(grid)
     return local_law(grid, idx, b, (0.0, 0.0, model.var), lo, hi)
+
+
+def local_model(model: RelativeModel) -> LocalModel:
+    """The chain's local model of one role (``mca.model``): drift (9.11)-(9.13), variance rate
+    ``model.var`` on alpha, both r ends reflecting, running cost 1 s/s, no discount."""
+    return relative_model(model.v_self, model.v_other, model.var, model.controls)

@@ -189,3 +189,10 @@ def solve(cfg: TailchaseConfig, progress):
     red_attrs = {"controls": np.array(cfg.model.controls_red)}
     return TableData("tailchase", g, groups, solver=solver, attrs={"penalty": M},
                      group_attrs={"blue": blue_attrs, "red": red_attrs, **group_attrs})
+
+
+def local_model(cfg: TailchaseConfig, group: str = "blue"):
+    """The local model (``mca.model.LocalModel``) of table group ``group``'s chain."""
+    from .relative import local_model as relative_local_model
+
+    return relative_local_model(role(cfg, group).model)

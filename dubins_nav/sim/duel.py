@@ -20,6 +20,7 @@ from ..control.tables import cached_role_table
 from .config import Lookup, PoseConfig, RelativeStartConfig, TimingConfig
 from .engine import RunResult, Series, draw_relative_starts, plot_vehicle_run, prepare_role_tables, streams
 from .kinematics import relative_state
+from .outcomes import DUEL_NAMES
 
 OUTCOMES = ("blue_tail", "red_tail", "collision", "timeout")
 
@@ -80,7 +81,7 @@ def run(cfg: DuelConfig, seed: np.random.SeedSequence, record: bool = False) -> 
     k, code, dmin, trajB, trajR, uB, uR = kernels.duel_loop(
         B, R, cfg.blue_heading_noise * noise[:, 0], cfg.red_heading_noise * noise[:, 1], dt,
         kernels.pack(blue_t), kernels.pack(red_t), cfg.lookup == "linear", cfg.sets == "table")
-    outcome = ("timeout", "blue_tail", "red_tail", "collision")[code]
+    outcome = DUEL_NAMES[code]
     start_rel = relative_state(B, R)
     summary = {"outcome": outcome, "time": k * dt, "min_distance": float(dmin),
                "start_r": float(start_rel[0]), "start_phi": float(start_rel[1]),

@@ -22,6 +22,7 @@ from ..control.tables import cached_role_table
 from .config import Lookup, PoseConfig, RelativeStartConfig, TimingConfig
 from .engine import RunResult, Series, draw_relative_starts, plot_vehicle_run, prepare_role_tables, streams
 from .kinematics import relative_state
+from .outcomes import INTERCEPT_NAMES
 
 OUTCOMES = ("intercept", "collision", "timeout")
 SECTION_7_5_CANDIDATES = tuple(round(-0.5 + 0.1 * k, 10) for k in range(11))
@@ -90,7 +91,7 @@ def run(cfg: InterceptConfig, seed: np.random.SeedSequence, record: bool = False
     k, code, which, dmin, trajB, trajR, ctl = kernels.intercept_loop(
         B, R, v_red, cfg.red_turn_rate, noise, dt, kernels.pack(tbl), np.asarray(cfg.candidates, dtype=float),
         0 if cfg.controller == "lookahead" else 1, cfg.lookup == "linear", cfg.sets == "table")
-    outcome = {kernels.NONE: "timeout", kernels.TAIL: "intercept", kernels.COLLISION: "collision"}[code]
+    outcome = INTERCEPT_NAMES[code]
     summary = {"outcome": outcome, "time": k * dt, "red": names[which] if which >= 0 else "",
                "min_distance": float(dmin), "reds": len(R)}
     meta = {"scenario": "intercept", "agents": {"B": "blue", **{nm: "red" for nm in names}},
