@@ -110,25 +110,39 @@ class Grid:
         points = np.asarray(points, dtype=float)
         return tuple(a.nearest(points[..., k]) for k, a in enumerate(self.axes))
 
-    def lookup(self, values: np.ndarray, points: np.ndarray, method: str = "nearest") -> np.ndarray:
-        """Values at ``points`` (shape (..., ndim)) by nearest cell or multilinear interpolation.
-
-        Periodic axes wrap; non-periodic axes clamp to the grid's end points.
-        """
+    def corners(self, points: np.ndarray, method: str = "nearest") -> list[tuple[np.ndarray, tuple[np.ndarray, ...]]]:
+        """[(weight (...,), index tuple)] of the cells a lookup at ``points`` (shape (..., ndim))
+        reads: the nearest cell (weight 1), or with ``linear`` the 2^ndim corners of multilinear
+        interpolation, corner c upper on axis k where bit k of c is set, weights multiplied in axis
+        order (the order of the compiled ``lookup.corners``)."""
+        points = np.asarray(points, dtype=float)
         if method == "nearest":
-            return values[self.nearest(points)]
+            return [(np.ones(points.shape[:-1]), self.nearest(points))]
         if method != "linear":
             raise ValueError(f"lookup method must be 'nearest' or 'linear', not {method!r}")
-        points = np.asarray(points, dtype=float)
         brackets = [a.bracket(points[..., k]) for k, a in enumerate(self.axes)]
-        out = np.zeros(points.shape[:-1])
+        out = []
         for corner in range(1 << len(self.axes)):
             idx, weight = [], 1.0
             for k, (i0, i1, w) in enumerate(brackets):
                 upper = (corner >> k) & 1
                 idx.append(i1 if upper else i0)
                 weight = weight * (w if upper else 1.0 - w)
-            out = out + weight * values[tuple(idx)]
+            out.append((weight, tuple(idx)))
+        return out
+
+    def lookup(self, values: np.ndarray, points: np.ndarray, method: str = "nearest") -> np.ndarray:
+        """Values at ``points`` (shape (..., ndim)) by nearest cell or multilinear interpolation.
+
+        Periodic axes wrap; non-periodic axes clamp to the grid's end points. The numpy form of
+        the compiled ``lookup.value`` (the same to the last bit, tests/test_law.py).
+        """
+        if method == "nearest":
+            return values[self.nearest(points)]
+        points = np.asarray(points, dtype=float)
+        out = np.zeros(points.shape[:-1])
+        for weight, idx in self.corners(points, method):
+            out = out + weight * values[idx]
         return out
 
     def resample(self, values: np.ndarray, coarse: Grid) -> np.ndarray:

@@ -15,6 +15,7 @@ import pytest
 from dubins_nav import config
 from dubins_nav.control import composition as comp
 from dubins_nav.control.planar import load_planar_table
+from dubins_nav.grid import Axis, Grid
 from dubins_nav.sim import montecarlo, obstacles as ob, theory
 from dubins_nav.sim.culling import first_contact, swept_contact
 
@@ -68,26 +69,48 @@ def test_lookahead_is_the_table_chains_one_step_law(tabs):
         targets, probs, dt = local_law(tbl.grid, idx, (b_r, b_phi), (s_r, s_phi), ch.lo_mode, ch.hi_mode)
         flat = np.concatenate([tbl.value.ravel(), [0.0] * 4])  # absorbing targets -1-k: H = 0 outside
         expect = tbl.cost * dt + np.einsum("unk,nk->un", probs, flat[targets])
-        got = comp.lookahead_terms(tbl, r.ravel(), phi.ravel(), u)
+        got = comp.composition_terms(tbl, r.ravel(), phi.ravel(), u)
         assert np.allclose(got.hat, expect, rtol=1e-12, atol=1e-9 * tbl.penalty)
         gen = (got.hat - tbl.cost * dt - got.value[None]) / dt  # hat = c dt + V + dt L V
         assert np.allclose(got.gen, gen, rtol=1e-9, atol=1e-6 * tbl.penalty)
 
 
 @pytest.mark.parametrize("name", ["ch5_waypoint", "ch8_waypoint_wind", "ch8_obstacle_safe", "ch5_obstacle"])
-def test_compiled_lookahead_equals_the_numpy_one(tabs, name):
-    """The simulator's compiled look-ahead gives the numpy reference's numbers (in range, below
-    R_min, beyond R_max with and without the waypoint's extension, any bearing)."""
+def test_lookahead_off_the_grid_is_the_nearest_cells_law(tabs, name):
+    """Anywhere (in range, below R_min, beyond R_max with and without the waypoint's extension,
+    any bearing) the look-ahead is the chain's law (mca.chain.local_law) at the nearest cell; with
+    the extension, rows beyond R_max are virtual, valued V(R_max, phi) + (extra rows) dr / v."""
+    from dubins_nav.mca.chain import END_CODES, REFLECT, local_law
+    from dubins_nav.problems.planar import planar_drift_at
+
     tbl = load_planar_table(tabs[name])
+    ax_r, ax_p = tbl.grid.axes
     rng = np.random.default_rng(1)
     r = np.concatenate([rng.uniform(0.0, 2.2, 400), rng.uniform(2.0, 9.0, 100)])
     phi = rng.uniform(-4.0, 4.0, len(r))
     u = np.array([-0.5, -0.1, 0.0, 0.5])
     for extend in (False, True):
-        a = comp.lookahead_terms(tbl, r, phi, u, extend)
-        b = comp.lookahead_terms_fast(tbl, r, phi, u, extend)
-        for f in ("gen", "hat", "value"):
-            assert np.allclose(getattr(a, f), getattr(b, f), rtol=1e-12, atol=1e-9), f
+        i = np.maximum(np.rint((r - ax_r.lo) / ax_r.step).astype(np.int64), 0)
+        if not extend:
+            i = np.minimum(i, ax_r.n - 1)
+        j = ax_p.nearest(phi)
+        n_virtual = int(i.max()) + 2 if extend else ax_r.n
+        big = Grid((Axis(ax_r.name, ax_r.lo, ax_r.step, n_virtual), ax_p))
+        rows = np.arange(n_virtual)
+        V = tbl.value[np.minimum(rows, ax_r.n - 1)] + (np.maximum(rows - (ax_r.n - 1), 0)[:, None] * (ax_r.step / tbl.v)
+                                                       if extend else 0.0)
+        hi = REFLECT if extend else END_CODES[tbl.hi_end.kind]
+        (b_r, b_phi), (s_r, s_phi) = planar_drift_at(big.axes[0].coords()[i][None], ax_p.coords()[j][None],
+                                                     u[:, None], tbl.v, tbl.sigma)
+        targets, probs, dt = local_law(big, (i, j), (b_r, b_phi), (s_r, s_phi), np.array([REFLECT, 0]),
+                                       np.array([hi, 0]))
+        flat = np.concatenate([V.ravel(), [tbl.hi_end.value] * 4])  # absorbing targets -1-k
+        got = comp.composition_terms(tbl, r, phi, u, extend)
+        assert np.allclose(got.value, V[i, j], rtol=0, atol=0)
+        expect = tbl.cost * dt + np.einsum("unk,nk->un", probs, flat[targets])
+        assert np.allclose(got.hat, expect, rtol=1e-12, atol=1e-9 * max(tbl.penalty, 1.0))
+        assert np.allclose(got.gen, (got.hat - tbl.cost * dt - got.value[None]) / dt, rtol=1e-9,
+                           atol=1e-6 * max(tbl.penalty, 1.0))
 
 
 @pytest.mark.parametrize("name", ["ch8_waypoint_wind", "ch8_obstacle_safe", "ch5_obstacle"])
@@ -106,7 +129,7 @@ def test_single_table_lookahead_returns_the_tables_own_control(tabs, name, form)
             free &= ~t.array(mask, "/").astype(bool)
     r, phi = (m[free] for m in tbl.grid.mesh())
     u = np.asarray(tbl.controls)
-    terms = comp.lookahead_terms(tbl, r, phi, u)
+    terms = comp.composition_terms(tbl, r, phi, u)
     cost = terms.gen if form == "consistent" else terms.hat
     best = u[np.argmin(cost, axis=0)]
     srt = np.sort(cost, axis=0)

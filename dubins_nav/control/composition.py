@@ -4,7 +4,7 @@ to every obstacle, by a one-step look-ahead over the candidate turn rates.
 For a planar table V (waypoint time, hazard H (5.24) or safe value V_o (8.31)) and a state
 (r, phi) the chain of the table's own problem (5.31)-(5.33) / (8.25)-(8.27) / (8.34)-(8.36), rebuilt
 for any turn rate u, has upwind rates lam_m(u) to the four neighbour cells y_m of the nearest cell
-x (``mca.chain.rates_from_drift`` on the drift of ``problems.planar.planar_drift_at``):
+x (the one-step law ``mca.law`` on the drift of ``problems.planar.planar_drift_at``):
 
     generator   L^u V(x) = sum_m lam_m(u) (V(y_m) - V(x))               (value per second)
     look-ahead  V^(u)    = c dt(u) + sum_m p_m(u) V(y_m),  dt = 1/sum lam, p = lam dt
@@ -50,64 +50,10 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ..mca.chain import rates_from_drift
-from ..problems.planar import planar_drift_at
+from .. import lookup
+from ..mca import law
+from ..mca.chain import END_CODES
 from .planar import PlanarTable
-
-
-def cells(tbl: PlanarTable, r, phi, extend: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """Nearest cell indices (i, j) of states (r, phi): i clamped to the first row below, to the last
-    row above unless ``extend`` (virtual rows i >= n_r continue the grid beyond R_max)."""
-    ax_r, ax_p = tbl.grid.axes
-    i = np.maximum(np.rint((np.asarray(r, dtype=float) - ax_r.lo) / ax_r.step).astype(np.int64), 0)
-    if not extend:
-        i = np.minimum(i, ax_r.n - 1)
-    return i, ax_p.nearest(phi)
-
-
-def cell_values(tbl: PlanarTable, i: np.ndarray, j: np.ndarray, extend: bool = False) -> np.ndarray:
-    """V at cells (i, j); with ``extend`` rows beyond the last add (extra rows x dr) / v seconds."""
-    n = tbl.grid.axes[0].n
-    out = tbl.value[np.minimum(i, n - 1), j]
-    if extend:
-        out = out + np.maximum(i - (n - 1), 0) * (tbl.grid.axes[0].step / tbl.v)
-    return out
-
-
-def neighbour_values(tbl: PlanarTable, i: np.ndarray, j: np.ndarray, extend: bool = False):
-    """(V at cells (i, j) (N,), V at their neighbours r-, r+, phi-, phi+ (N, 4)) by the table
-    chain's ends: the first row reflects; beyond the last row the hazard absorbs into its outside
-    value and the others reflect, unless ``extend`` (the waypoint's far field: rows continue with
-    V(R_max, phi) + (r - R_max) / v)."""
-    n = tbl.grid.axes[0].n
-    i = np.asarray(i, dtype=np.int64)
-    j = np.asarray(j, dtype=np.int64)
-    ii = np.stack([i, i - 1, i + 1, i, i], axis=-1)            # centre, r-, r+, phi-, phi+
-    jj = np.stack([j, j, j, j - 1, j + 1], axis=-1)
-    if extend:
-        rows = np.clip(ii, -1, n - 1)                            # beyond: the last row, plus the offset
-        vals = tbl.padded[rows + 1, jj + 1] + np.maximum(ii - (n - 1), 0) * (tbl.grid.axes[0].step / tbl.v)
-    else:
-        vals = tbl.padded[np.clip(ii, -1, n) + 1, jj + 1]
-    vals[..., 1] = np.where(i >= 1, vals[..., 1], vals[..., 0])  # reflect at R_min: stay
-    if not extend and tbl.hi_end.kind == "reflect":
-        vals[..., 2] = np.where(i + 1 <= n - 1, vals[..., 2], vals[..., 0])
-    return vals[..., 0], vals[..., 1:]
-
-
-def cell_rates(tbl: PlanarTable, i: np.ndarray, j: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Upwind rates (U, N, 4) to the neighbours (r-, r+, phi-, phi+) of cells (i, j) for turn rates
-    ``u`` (U,), from the drift of (5.6)-(5.7) / (8.6)-(8.9) at the cell's coordinates
-    (``mca.chain.rates_from_drift``, the chain's own rates)."""
-    ax_r, ax_p = tbl.grid.axes
-    r = ax_r.lo + i * ax_r.step
-    phi = ax_p.lo + j * ax_p.step
-    u = np.asarray(u, dtype=float)
-    (b_r, b_phi), (s_r, s_phi) = planar_drift_at(r, phi, 0.0, tbl.v, tbl.sigma)
-    lam = np.empty((len(u), len(r), 4))
-    lam[:, :, 0], lam[:, :, 1] = rates_from_drift(b_r, s_r, ax_r.step)
-    lam[:, :, 2], lam[:, :, 3] = rates_from_drift(b_phi[None, :] - u[:, None], s_phi, ax_p.step)
-    return lam
 
 
 @dataclass(frozen=True)
@@ -120,82 +66,57 @@ class Terms:
     value: np.ndarray
 
 
-def lookahead_terms(tbl: PlanarTable, r, phi, u, extend: bool = False) -> Terms:
-    """The generator and the one-step look-ahead of table ``tbl`` at states (r, phi) (N,) for
-    candidate turn rates ``u`` (U,) (see the module docstring). A cell whose chain does not move
-    under u (all rates 0) keeps its value: gen 0, hat V(x)."""
-    r = np.atleast_1d(np.asarray(r, dtype=float))
-    phi = np.atleast_1d(np.asarray(phi, dtype=float))
-    u = np.atleast_1d(np.asarray(u, dtype=float))
-    i, j = cells(tbl, r, phi, extend)
-    v0, nb = neighbour_values(tbl, i, j, extend)        # (N,), (N, 4)
-    lam = cell_rates(tbl, i, j, u)                      # (U, N, 4)
-    q = lam.sum(axis=-1)
-    gen = np.einsum("unk,nk->un", lam, nb) - q * v0[None, :]
-    moving = q > 0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        hat = np.where(moving, (tbl.cost + np.einsum("unk,nk->un", lam, nb)) / q, v0[None, :])
-    return Terms(gen, hat, v0)
+# rows beyond R_max are virtual with ``extend``: an r axis this long never reaches its upper end
+_VIRTUAL_ROWS = 1 << 62
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _value(V, i, j, n_r, slope, extend):
+    """V at cell (i, j); with ``extend`` a virtual row i > n_r - 1 has the last row's value plus
+    (i - (n_r - 1)) x dr / v (the extra distance at speed v)."""
+    return V[min(i, n_r - 1), j] + (max(i - (n_r - 1), 0) * slope if extend else 0.0)
 
 
 @numba.njit(cache=True, nogil=True)
-def _terms_kernel(padded, lo_r, dr, n_r, lo_phi, dphi, n_phi, v, sigma, cost, extend, absorb, hi_value,
-                  r, phi, u, gen, hat, v0):  # pragma: no cover - compiled; checked against lookahead_terms
-    """The loops of ``lookahead_terms`` (same cells, ends, rates and formulas), filling gen and hat
-    (U, N) and v0 (N,) in place."""
+def _terms_kernel(V, lo_r, dr, n_r, lo_phi, dphi, n_phi, v, sigma, cost, extend, hi_end, hi_value,
+                  r, phi, u, gen, hat, v0):  # pragma: no cover - compiled; checked against mca.chain's law
+    """Fill gen and hat (U, N) and v0 (N,) in place for states (r, phi) (N,) and turn rates u (U,):
+    the nearest cell (``lookup``) and the one-step law there (``mca.law``: the rates of the drift
+    (5.6)-(5.7) / (8.6)-(8.9), the first row reflecting, R_max reflecting or absorbing into
+    ``hi_value`` by ``hi_end``, or with ``extend`` the virtual rows)."""
     s2 = sigma * sigma
     slope = dr / v
-    pi = np.pi
+    n_axis = _VIRTUAL_ROWS if extend else n_r
     for k in range(r.shape[0]):
-        i = int(np.rint((r[k] - lo_r) / dr))
-        if i < 0:
-            i = 0
-        if not extend and i > n_r - 1:
-            i = n_r - 1
-        t = int(np.rint((phi[k] - lo_phi) / dphi))
-        j = t % n_phi
-        row = min(i, n_r - 1)
-        c0 = padded[row + 1, j + 1] + (max(i - (n_r - 1), 0) * slope if extend else 0.0)
+        i = lookup.nearest_index(r[k], lo_r, dr, n_axis, False)
+        j = lookup.nearest_index(phi[k], lo_phi, dphi, n_phi, True)
+        c0 = _value(V, i, j, n_r, slope, extend)
         v0[k] = c0
-        if i >= 1:
-            rowd = min(i - 1, n_r - 1)
-            vd = padded[rowd + 1, j + 1] + (max(i - 1 - (n_r - 1), 0) * slope if extend else 0.0)
-        else:
-            vd = c0
-        if extend:
-            rowu = min(i + 1, n_r - 1)
-            vu = padded[rowu + 1, j + 1] + max(i + 1 - (n_r - 1), 0) * slope
-        elif i + 1 <= n_r - 1:
-            vu = padded[i + 2, j + 1]
-        elif absorb:
-            vu = hi_value
-        else:
-            vu = c0
-        jl = (j - 1) % n_phi
-        jr = (j + 1) % n_phi
-        off = max(i - (n_r - 1), 0) * slope if extend else 0.0
-        vl = padded[row + 1, jl + 1] + off
-        vr = padded[row + 1, jr + 1] + off
+        i_m, i_p = law.axis_neighbours(i, n_axis, law.REFLECT, hi_end)
+        j_m, j_p = law.axis_neighbours(j, n_phi, law.PERIODIC, law.PERIODIC)
+        vd = _value(V, i_m, j, n_r, slope, extend)
+        vu = _value(V, i_p, j, n_r, slope, extend) if i_p >= 0 else hi_value
+        vl = _value(V, i, j_m, n_r, slope, extend)
+        vr = _value(V, i, j_p, n_r, slope, extend)
         rc = lo_r + i * dr
         pc = lo_phi + j * dphi
-        b_r = -v * np.cos(pc) + s2 / (2.0 * rc)
-        diff_r = s2 / (2.0 * dr * dr)
-        lam_rm = max(-b_r, 0.0) / dr + diff_r
-        lam_rp = max(b_r, 0.0) / dr + diff_r
+        lam_rm, lam_rp = law.rates(-v * np.cos(pc) + s2 / (2.0 * rc), s2, dr)
         b_p0 = v * np.sin(pc) / rc
-        diff_p = s2 / (rc * rc) / (2.0 * dphi * dphi)
+        s_p = s2 / (rc * rc)
         for a in range(u.shape[0]):
-            bp = b_p0 - u[a]
-            lam_pm = max(-bp, 0.0) / dphi + diff_p
-            lam_pp = max(bp, 0.0) / dphi + diff_p
+            lam_pm, lam_pp = law.rates(b_p0 - u[a], s_p, dphi)
             q = lam_rm + lam_rp + lam_pm + lam_pp
             acc = lam_rm * vd + lam_rp * vu + lam_pm * vl + lam_pp * vr
             gen[a, k] = acc - q * c0
             hat[a, k] = (cost + acc) / q if q > 0 else c0
 
 
-def lookahead_terms_fast(tbl: PlanarTable, r, phi, u, extend: bool = False) -> Terms:
-    """``lookahead_terms`` by a compiled kernel (the same numbers to rounding; the simulator's)."""
+def composition_terms(tbl: PlanarTable, r, phi, u, extend: bool = False) -> Terms:
+    """The generator and the one-step look-ahead of table ``tbl`` at states (r, phi) (N,) for
+    candidate turn rates ``u`` (U,) (see the module docstring), compiled. The nearest cell's
+    index is clamped to the first row below, to the last row above unless ``extend`` (virtual
+    rows continue the grid beyond R_max). A cell whose chain does not move under u (all rates
+    0) keeps its value: gen 0, hat V(x)."""
     r = np.ascontiguousarray(np.atleast_1d(r), dtype=float)
     phi = np.ascontiguousarray(np.atleast_1d(phi), dtype=float)
     u = np.ascontiguousarray(np.atleast_1d(u), dtype=float)
@@ -203,13 +124,13 @@ def lookahead_terms_fast(tbl: PlanarTable, r, phi, u, extend: bool = False) -> T
     gen = np.empty((len(u), len(r)))
     hat = np.empty_like(gen)
     v0 = np.empty(len(r))
-    _terms_kernel(tbl.padded, ax_r.lo, ax_r.step, ax_r.n, ax_p.lo, ax_p.step, ax_p.n, tbl.v, tbl.sigma, tbl.cost,
-                  extend, tbl.hi_end.kind == "absorb", float(tbl.hi_end.value), r, phi, u, gen, hat, v0)
+    _terms_kernel(tbl.value, ax_r.lo, ax_r.step, ax_r.n, ax_p.lo, ax_p.step, ax_p.n, tbl.v, tbl.sigma, tbl.cost,
+                  extend, END_CODES[tbl.hi_end.kind], float(tbl.hi_end.value), r, phi, u, gen, hat, v0)
     return Terms(gen, hat, v0)
 
 
 @dataclass(frozen=True)
-class Decision:
+class ComposedDecision:
     """A composed decision: the turn rate, its index among the candidates, the composite cost of
     every candidate (U,), which candidates satisfy (8.39), and whether the fallback was used."""
 
@@ -224,7 +145,7 @@ FORMS = ("consistent", "text")
 
 
 def compose(u, waypoint: Terms, obstacles: Terms | None = None, form: str = "consistent",
-            buffer: float | None = None) -> Decision:
+            buffer: float | None = None) -> ComposedDecision:
     """(8.38)-(8.39) / (5.38) over candidates ``u`` (U,): cost = waypoint + sum over obstacles of
     the ``form``'s term (``gen`` for consistent, ``hat`` for text), subject to every obstacle's
     ``hat`` <= ``buffer`` (m; None: no constraint). Ties go to the first candidate in ``u``'s order.
@@ -243,24 +164,24 @@ def compose(u, waypoint: Terms, obstacles: Terms | None = None, form: str = "con
         feasible = np.all(obstacles.hat <= buffer, axis=1)
     if feasible.any():
         k = int(np.argmin(np.where(feasible, cost, np.inf)))
-        return Decision(float(u[k]), k, cost, feasible, False)
+        return ComposedDecision(float(u[k]), k, cost, feasible, False)
     worst = obstacles.hat.max(axis=1)
     k = int(np.lexsort((cost, worst))[0])
-    return Decision(float(u[k]), k, cost, feasible, True)
+    return ComposedDecision(float(u[k]), k, cost, feasible, True)
 
 
 def composed_control(u, wp: PlanarTable, obs: PlanarTable | None, rel_w, rel_o, form: str = "consistent",
-                     buffer: float | None = None) -> tuple[Decision, Terms, Terms | None]:
+                     buffer: float | None = None) -> tuple[ComposedDecision, Terms, Terms | None]:
     """The composed decision for the waypoint at ``rel_w`` = (r_w, phi_w) and the obstacles in
     range at ``rel_o`` (K, 2) (K may be 0), with their look-ahead terms.
 
     Chapter 5 (5.35)-(5.38): ``obs`` a hazard table, ``buffer`` None. Chapter 8 (8.37)-(8.41): a
     safe table and m. ``obs`` None (or K = 0): the waypoint table alone."""
-    w = lookahead_terms_fast(wp, [rel_w[0]], [rel_w[1]], u, extend=True)
+    w = composition_terms(wp, [rel_w[0]], [rel_w[1]], u, extend=True)
     rel_o = np.asarray(rel_o, dtype=float).reshape(-1, 2)
     o = None
     if obs is not None and len(rel_o):
-        o = far_field(obs, rel_o[:, 0], lookahead_terms_fast(obs, rel_o[:, 0], rel_o[:, 1], u))
+        o = far_field(obs, rel_o[:, 0], composition_terms(obs, rel_o[:, 0], rel_o[:, 1], u))
     return compose(u, w, o, form, buffer), w, o
 
 
@@ -278,8 +199,3 @@ def far_field(tbl: PlanarTable, r, terms: Terms) -> Terms:
         return terms
     return Terms(np.where(far[None], 0.0, terms.gen), np.where(far[None], 0.0, terms.hat),
                  np.where(far, 0.0, terms.value))
-
-
-def no_control(*_args, **_kwargs) -> float:
-    """The no-control reference of (8.44): the UAV flies straight (u = 0)."""
-    return 0.0

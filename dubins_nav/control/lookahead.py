@@ -24,25 +24,6 @@ from ..problems.relative import relative_law
 from .tables import RoleTable
 
 
-def _cells(tbl: RoleTable, rel: np.ndarray, lookup: str):
-    """[(weight (N,), index tuple)] of the cells whose values make the lookup at ``rel`` (N, 3)."""
-    g = tbl.grid
-    if lookup == "nearest":
-        return [(np.ones(len(rel)), g.nearest(rel))]
-    if lookup != "linear":
-        raise ValueError(f"lookup must be 'nearest' or 'linear', not {lookup!r}")
-    brackets = [a.bracket(rel[:, k]) for k, a in enumerate(g.axes)]
-    out = []
-    for corner in range(1 << len(g.axes)):
-        idx, w = [], np.ones(len(rel))
-        for k, (i0, i1, wk) in enumerate(brackets):
-            up = (corner >> k) & 1
-            idx.append(i1 if up else i0)
-            w = w * (wk if up else 1.0 - wk)
-        out.append((w, tuple(idx)))
-    return out
-
-
 def far_time(tbl: RoleTable, r: np.ndarray) -> np.ndarray:
     """Extra expected time (s) of reds beyond R_max: the gap over the closing speed, (N,)."""
     m = tbl.role.model
@@ -60,7 +41,7 @@ def lookahead_terms(tbl: RoleTable, rel: np.ndarray, u: np.ndarray, lookup: str 
     T = np.zeros((len(u), len(rel)))
     H = np.zeros_like(T)
     Tf, Hf = tbl.time.ravel(), tbl.hazard.ravel()
-    for w, idx in _cells(tbl, rel, lookup):
+    for w, idx in tbl.grid.corners(rel, lookup):
         targets, p, dt = relative_law(tbl.grid, tbl.role.model, idx, u)
         T += w * (dt + np.einsum("unk,nk->un", p, Tf[targets]))
         H += w * np.einsum("unk,nk->un", p, Hf[targets])
@@ -68,7 +49,7 @@ def lookahead_terms(tbl: RoleTable, rel: np.ndarray, u: np.ndarray, lookup: str 
 
 
 @dataclass(frozen=True)
-class Decision:
+class LookaheadDecision:
     """A look-ahead decision: the turn rate, its index among the candidates, and the cost (7.48)
     of every candidate (U,)."""
 
@@ -77,13 +58,13 @@ class Decision:
     cost: np.ndarray
 
 
-def lookahead_control(tbl: RoleTable, rel: np.ndarray, u: np.ndarray, lookup: str = "nearest") -> Decision:
+def lookahead_control(tbl: RoleTable, rel: np.ndarray, u: np.ndarray, lookup: str = "nearest") -> LookaheadDecision:
     """(7.48): the candidate minimising min_i T_i(u) + sum_i H_i(u) over reds ``rel`` (N, 3).
     Ties go to the first candidate in ``u``'s order."""
     T, H = lookahead_terms(tbl, rel, u, lookup)
     cost = T.min(axis=1) + H.sum(axis=1)
     k = int(np.argmin(cost))
-    return Decision(float(np.asarray(u)[k]), k, cost)
+    return LookaheadDecision(float(np.asarray(u)[k]), k, cost)
 
 
 def table_values(tbl: RoleTable, rel: np.ndarray, lookup: str = "nearest"):

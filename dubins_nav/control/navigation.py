@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..angles import wrap
 from ..grid import Grid
 
 SEARCHES = ("bfs", "dfs", "bfsc")
@@ -93,7 +94,7 @@ def cached_navigation_table(path: str | Path, hazard: bool = False) -> Navigatio
 
 
 @dataclass(frozen=True)
-class Decision:
+class SearchDecision:
     """One decision: turn rate u (rad/s); depth of the accepted sequence (0 for the one-step and
     max-hazard controllers' no-search decisions); failed: no sequence within n_max lowered V_upper
     ("ask for help"; u is then the max-hazard control when the table has it); V_upper at the
@@ -111,7 +112,7 @@ class Decision:
 
 
 def decide(table: NavigationTable, controller: str, rw: float, pw: float, ro: np.ndarray, po: np.ndarray,
-           actions: np.ndarray, ds: float, n_max: int, linear: bool = True) -> Decision:
+           actions: np.ndarray, ds: float, n_max: int, linear: bool = True) -> SearchDecision:
     """The controller's decision for the waypoint at (rw, pw) and obstacles at (ro, po) (N,) seen
     from the UAV (distances m, bearings rad, to the object from the heading); ``actions`` the turn
     rates searched, ``ds`` the decision step (s), ``n_max`` the search depth."""
@@ -123,7 +124,7 @@ def decide(table: NavigationTable, controller: str, rw: float, pw: float, ro: np
     if controller == "max_hazard":
         u, i = _max_hazard(table, lo, step, n, periodic, linear, rw, pw, ro, po)
         v0 = search.v_upper(table.value, lo, step, n, periodic, linear, rw, pw, ro, po)
-        return Decision(u, 0, False, v0, v0, 0, i, u)
+        return SearchDecision(u, 0, False, v0, v0, 0, i, u)
     fn = {"lookahead": search.bfs, "bfs": search.bfs, "dfs": search.dfs, "bfsc": search.bfsc}[controller]
     depth_max = 1 if controller == "lookahead" else n_max
     acts = np.ascontiguousarray(actions, dtype=float)
@@ -134,7 +135,7 @@ def decide(table: NavigationTable, controller: str, rw: float, pw: float, ro: np
     u, i = float(acts[a]), -1
     if failed and table.control is not None:
         u, i = _max_hazard(table, lo, step, n, periodic, linear, rw, pw, ro, po)
-    return Decision(u, int(depth), bool(failed), float(v0), float(best), int(nodes), i, float(acts[a]))
+    return SearchDecision(u, int(depth), bool(failed), float(v0), float(best), int(nodes), i, float(acts[a]))
 
 
 def _max_hazard(table, lo, step, n, periodic, linear, rw, pw, ro, po) -> tuple[float, int]:
@@ -163,16 +164,12 @@ class _State:
     po: np.ndarray
 
 
-def _wrap(a):
-    return np.mod(np.asarray(a, dtype=float) + math.pi, 2 * math.pi) - math.pi
-
-
 def reference_predict(s: _State, u: float, ds: float, v: float, sigma_o: float) -> _State:
     """The chain's mean motion over ds under u, per (11.13)-(11.16) (numpy)."""
     rw = max(s.rw + ds * (-v * math.cos(s.pw)), 1e-9)
-    pw = float(_wrap(s.pw + ds * (v * math.sin(s.pw) / s.rw - u)))
+    pw = float(wrap(s.pw + ds * (v * math.sin(s.pw) / s.rw - u)))
     ro = np.maximum(s.ro + ds * (-v * np.cos(s.po) + 0.5 * sigma_o ** 2 / s.ro), 1e-9)
-    po = _wrap(s.po + ds * (v * np.sin(s.po) / s.ro - u))
+    po = wrap(s.po + ds * (v * np.sin(s.po) / s.ro - u))
     return _State(rw, pw, ro, po)
 
 
@@ -186,7 +183,7 @@ def reference_v_upper(table: NavigationTable, s: _State, method: str) -> float:
 
 
 def reference_decide(table: NavigationTable, controller: str, rw, pw, ro, po, actions, ds: float,
-                     n_max: int, linear: bool = True) -> Decision:
+                     n_max: int, linear: bool = True) -> SearchDecision:
     """The searches of ``decide`` written plainly: BFS with a queue level by level, DFS by
     recursion, BFSC by predicting each constant sequence from the root (no failure fallback:
     compare ``u_search``)."""
@@ -219,12 +216,12 @@ def reference_decide(table: NavigationTable, controller: str, rw, pw, ro, po, ac
             val, seq = min(scored, key=lambda t: t[0])  # first of the least (stable)
             if val < v0:
                 if controller == "lookahead":
-                    return Decision(acts[seq[0]], 0, False, v0, val, nodes[0], -1, acts[seq[0]])
-                return Decision(acts[seq[0]], depth, False, v0, val, nodes[0], -1, acts[seq[0]])
+                    return SearchDecision(acts[seq[0]], 0, False, v0, val, nodes[0], -1, acts[seq[0]])
+                return SearchDecision(acts[seq[0]], depth, False, v0, val, nodes[0], -1, acts[seq[0]])
             level = nxt
         if controller == "lookahead":
-            return Decision(acts[best[1]], 0, False, v0, best[0], nodes[0], -1, acts[best[1]])
-        return Decision(acts[best[1]], depth_max, True, v0, best[0], nodes[0], -1, acts[best[1]])
+            return SearchDecision(acts[best[1]], 0, False, v0, best[0], nodes[0], -1, acts[best[1]])
+        return SearchDecision(acts[best[1]], depth_max, True, v0, best[0], nodes[0], -1, acts[best[1]])
     if controller == "dfs":
         def visit(s, seq):
             for a in range(len(acts)):
@@ -241,8 +238,8 @@ def reference_decide(table: NavigationTable, controller: str, rw, pw, ro, po, ac
 
         found = visit(root, [])
         if found is not None:
-            return Decision(acts[found[1][0]], len(found[1]), False, v0, found[0], nodes[0], -1, acts[found[1][0]])
-        return Decision(acts[best[1]], n_max, True, v0, best[0], nodes[0], -1, acts[best[1]])
+            return SearchDecision(acts[found[1][0]], len(found[1]), False, v0, found[0], nodes[0], -1, acts[found[1][0]])
+        return SearchDecision(acts[best[1]], n_max, True, v0, best[0], nodes[0], -1, acts[best[1]])
     if controller == "bfsc":
         for depth in range(1, n_max + 1):
             vals = []
@@ -254,6 +251,6 @@ def reference_decide(table: NavigationTable, controller: str, rw, pw, ro, po, ac
                 seen(vals[-1], a)
             a = int(np.argmin(vals))
             if vals[a] < v0:
-                return Decision(acts[a], depth, False, v0, vals[a], nodes[0], -1, acts[a])
-        return Decision(acts[best[1]], n_max, True, v0, best[0], nodes[0], -1, acts[best[1]])
+                return SearchDecision(acts[a], depth, False, v0, vals[a], nodes[0], -1, acts[a])
+        return SearchDecision(acts[best[1]], n_max, True, v0, best[0], nodes[0], -1, acts[best[1]])
     raise ValueError(f"controller must be one of {CONTROLLERS}, not {controller!r}")

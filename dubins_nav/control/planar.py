@@ -13,7 +13,6 @@ stored config, so a look-ahead uses exactly the chain the table was solved with:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -53,17 +52,6 @@ class PlanarTable:
     @property
     def r_max(self) -> float:
         return self.grid.axes[0].hi
-
-    @cached_property
-    def padded(self) -> np.ndarray:
-        """``value`` with one row below (the reflecting first row: a copy of it), one row above
-        (beyond R_max: a copy of the last row for reflect, the outside value for absorb) and the
-        angle axis wrapped by one column each side: shape (n_r + 2, n_phi + 2). Cell (i, j) of the
-        table is at (i + 1, j + 1)."""
-        v = self.value
-        up = v[-1] if self.hi_end.kind == "reflect" else np.full(v.shape[1], self.hi_end.value)
-        rows = np.vstack([v[:1], v, up[None]])
-        return np.hstack([rows[:, -1:], rows, rows[:, :1]])
 
 
 def load_planar_table(path: str | Path, dataset: str = "value") -> PlanarTable:

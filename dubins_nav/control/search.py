@@ -5,9 +5,10 @@ One node of the search tree is the predicted state of the UAV relative to the wa
 (r_w, phi_w) and to every obstacle (r_o[i], phi_o[i]), i < N; its score is
 V_upper = max_i V(r_w, phi_w, r_o[i], phi_o[i]) (11.57) on the one 4-D table. A child is its parent
 advanced by one decision step ``ds`` under one action (``predict``). The grid is passed as
-``lo, step, n, periodic`` arrays of the 4 axes; lookups follow ``grid.Grid.lookup`` exactly
-(nearest cell, or multilinear with wrapped angles and clamped distances, corners summed in the
-same order) so the plain-Python reference in ``control.navigation`` agrees to the last bit.
+``lo, step, n, periodic`` arrays of the 4 axes; lookups are the one compiled lookup (``lookup``:
+nearest cell, or multilinear with wrapped angles and clamped distances, corners summed in the
+order of ``grid.Grid.lookup``) so the plain-Python reference in ``control.navigation`` agrees to
+the last bit.
 
 Search results are (action index, depth, failed, V_upper at the root, best V_upper, nodes).
 """
@@ -19,59 +20,17 @@ import math
 import numpy as np
 from numba import njit
 
-TWO_PI = 2.0 * math.pi
+from .. import lookup
+from ..angles import wrap_scalar
 
-
-@njit(cache=True, inline="always")
-def _wrap(a):
-    return (a + math.pi) % TWO_PI - math.pi
-
-
-@njit(cache=True)
-def _bracket(x, lo, step, n, periodic):
-    """(lower index, upper index, weight of the upper) as ``grid.Axis.bracket``."""
-    t = (x - lo) / step
-    if periodic:
-        i0 = math.floor(t)
-        w = t - i0
-        return int(i0) % n, int(i0 + 1) % n, w
-    if t < 0.0:
-        t = 0.0
-    elif t > n - 1:
-        t = n - 1.0
-    i0 = min(int(math.floor(t)), max(n - 2, 0))
-    return i0, min(i0 + 1, n - 1), t - i0
-
-
-@njit(cache=True)
-def _nearest(x, lo, step, n, periodic):
-    """Nearest index as ``grid.Axis.nearest`` (round half to even, like numpy's rint)."""
-    t = int(np.rint((x - lo) / step))
-    if periodic:
-        return t % n
-    return min(max(t, 0), n - 1)
 
 
 @njit(cache=True)
 def value_at(V, lo, step, n, periodic, linear, x0, x1, x2, x3):
-    """V at one 4-D point by nearest cell or multilinear interpolation."""
-    if not linear:
-        return V[_nearest(x0, lo[0], step[0], n[0], periodic[0]), _nearest(x1, lo[1], step[1], n[1], periodic[1]),
-                 _nearest(x2, lo[2], step[2], n[2], periodic[2]), _nearest(x3, lo[3], step[3], n[3], periodic[3])]
-    a0, b0, w0 = _bracket(x0, lo[0], step[0], n[0], periodic[0])
-    a1, b1, w1 = _bracket(x1, lo[1], step[1], n[1], periodic[1])
-    a2, b2, w2 = _bracket(x2, lo[2], step[2], n[2], periodic[2])
-    a3, b3, w3 = _bracket(x3, lo[3], step[3], n[3], periodic[3])
-    out = 0.0
-    for corner in range(16):
-        u0, u1, u2, u3 = corner & 1, (corner >> 1) & 1, (corner >> 2) & 1, (corner >> 3) & 1
-        weight = 1.0
-        weight = weight * (w0 if u0 else 1.0 - w0)
-        weight = weight * (w1 if u1 else 1.0 - w1)
-        weight = weight * (w2 if u2 else 1.0 - w2)
-        weight = weight * (w3 if u3 else 1.0 - w3)
-        out = out + weight * V[b0 if u0 else a0, b1 if u1 else a1, b2 if u2 else a2, b3 if u3 else a3]
-    return out
+    """V (4-D) at one point by nearest cell or multilinear interpolation (``lookup.value``)."""
+    x = np.empty(4)
+    x[0], x[1], x[2], x[3] = x0, x1, x2, x3
+    return lookup.value(V.reshape(-1), x, lo, step, n, periodic, linear)
 
 
 @njit(cache=True)
@@ -83,18 +42,18 @@ def v_upper(V, lo, step, n, periodic, linear, rw, pw, ro, po):
         return value_at(V, lo, step, n, periodic, linear, rw, pw, lo[2] + (n[2] - 1) * step[2], -math.pi)
     best = -math.inf
     if not linear:
-        i0 = _nearest(rw, lo[0], step[0], n[0], periodic[0])
-        i1 = _nearest(pw, lo[1], step[1], n[1], periodic[1])
+        i0 = lookup.nearest_index(rw, lo[0], step[0], n[0], periodic[0])
+        i1 = lookup.nearest_index(pw, lo[1], step[1], n[1], periodic[1])
         for i in range(ro.shape[0]):
-            val = V[i0, i1, _nearest(ro[i], lo[2], step[2], n[2], periodic[2]),
-                    _nearest(po[i], lo[3], step[3], n[3], periodic[3])]
+            val = V[i0, i1, lookup.nearest_index(ro[i], lo[2], step[2], n[2], periodic[2]),
+                    lookup.nearest_index(po[i], lo[3], step[3], n[3], periodic[3])]
             if val > best:
                 best = val
         return best
     # the waypoint corners' weights ((1 w0') w1') and offsets, once per node: the products and
     # the corner order below are those of value_at, so the result is the same to the last bit
-    a0, b0, w0 = _bracket(rw, lo[0], step[0], n[0], periodic[0])
-    a1, b1, w1 = _bracket(pw, lo[1], step[1], n[1], periodic[1])
+    a0, b0, w0 = lookup.bracket(rw, lo[0], step[0], n[0], periodic[0])
+    a1, b1, w1 = lookup.bracket(pw, lo[1], step[1], n[1], periodic[1])
     s0, s1, s2 = n[1] * n[2] * n[3], n[2] * n[3], n[3]
     W01 = np.empty(4)
     off01 = np.empty(4, dtype=np.int64)
@@ -104,8 +63,8 @@ def v_upper(V, lo, step, n, periodic, linear, rw, pw, ro, po):
         off01[c] = (b0 if u0 else a0) * s0 + (b1 if u1 else a1) * s1
     Vf = V.reshape(-1)
     for i in range(ro.shape[0]):
-        a2, b2, w2 = _bracket(ro[i], lo[2], step[2], n[2], periodic[2])
-        a3, b3, w3 = _bracket(po[i], lo[3], step[3], n[3], periodic[3])
+        a2, b2, w2 = lookup.bracket(ro[i], lo[2], step[2], n[2], periodic[2])
+        a3, b3, w3 = lookup.bracket(po[i], lo[3], step[3], n[3], periodic[3])
         val = 0.0
         for c23 in range(4):
             u2, u3 = c23 & 1, (c23 >> 1) & 1
@@ -125,11 +84,11 @@ def predict(rw, pw, ro, po, u, ds, v, sig2, out_ro, out_po):
     mean grows by the Ito term sig2 / (2 r_o)). Writes the obstacles into out_ro, out_po;
     returns the waypoint's (r_w, phi_w). Distances are kept positive."""
     nrw = max(rw + ds * (-v * math.cos(pw)), 1e-9)
-    npw = _wrap(pw + ds * (v * math.sin(pw) / rw - u))
+    npw = wrap_scalar(pw + ds * (v * math.sin(pw) / rw - u))
     for i in range(ro.shape[0]):
         r = ro[i]
         out_ro[i] = max(r + ds * (-v * math.cos(po[i]) + 0.5 * sig2 / r), 1e-9)
-        out_po[i] = _wrap(po[i] + ds * (v * math.sin(po[i]) / r - u))
+        out_po[i] = wrap_scalar(po[i] + ds * (v * math.sin(po[i]) / r - u))
     return nrw, npw
 
 

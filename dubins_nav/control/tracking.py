@@ -73,7 +73,7 @@ def cached_tracking_table(path: str | Path) -> TrackingTable:
 
 
 @dataclass(frozen=True)
-class Decision:
+class TrackingDecision:
     """A turn rate (rad/s), how it was chosen (``orbit``, ``avoid`` or ``escape``), the largest
     obstacle value max_i V (nan when no obstacle was in range) and that obstacle's index (-1)."""
 
@@ -108,24 +108,24 @@ def _lookup(table: TrackingTable, points: np.ndarray, method: str) -> tuple[np.n
     return table.grid.lookup(table.value, points, "linear"), table.grid.lookup(table.control, points, "linear")
 
 
-def orbit_control(orbit: TrackingTable, pose, target, method: str = "nearest") -> Decision:
+def orbit_control(orbit: TrackingTable, pose, target, method: str = "nearest") -> TrackingDecision:
     """The circumnavigation control: the orbit table's control at the target's (r_T, phi_T);
     beyond the table's r_T range, the pure pursuit (10.28) back towards it."""
     r, phi = relative(pose, target)
     if r > orbit.grid.axes[0].hi:
-        return Decision(escape_control(float(phi), orbit.u_max), "escape")
+        return TrackingDecision(escape_control(float(phi), orbit.u_max), "escape")
     _, u = _lookup(orbit, np.array([[r, phi]]), method)
-    return Decision(float(np.clip(u[0], -orbit.u_max, orbit.u_max)), "orbit")
+    return TrackingDecision(float(np.clip(u[0], -orbit.u_max, orbit.u_max)), "orbit")
 
 
 def shadow_avoiding_control(avoid: TrackingTable, orbit: TrackingTable, pose, target, obstacles: np.ndarray,
-                            in_shadow: bool, method: str = "nearest") -> Decision:
+                            in_shadow: bool, method: str = "nearest") -> TrackingDecision:
     """(10.27): the 4-D table's control of the obstacle of largest value (10.26) among the shadow
     obstacles (N, 2) within the table's range; the escape (10.28) when ``in_shadow`` or that value
     is M; the orbit table when no obstacle is in range."""
     r_T, phi_T = relative(pose, target)
     if in_shadow or r_T > avoid.grid.axes[0].hi:
-        return Decision(escape_control(float(phi_T), avoid.u_max), "escape")
+        return TrackingDecision(escape_control(float(phi_T), avoid.u_max), "escape")
     r_o, phi_o = relative(pose, obstacles) if len(obstacles) else (np.zeros(0), np.zeros(0))
     near = np.flatnonzero(r_o <= avoid.r_o_max)
     if len(near) == 0:
@@ -136,5 +136,5 @@ def shadow_avoiding_control(avoid: TrackingTable, orbit: TrackingTable, pose, ta
     hit = np.flatnonzero(r_o[near] <= avoid.D)
     if len(hit):  # "max V = M": an obstacle in the penalty set (V = M there)
         k = int(hit[0])
-        return Decision(escape_control(float(phi_T), avoid.u_max), "escape", float(avoid.penalty), int(near[k]))
-    return Decision(float(np.clip(U[i], -avoid.u_max, avoid.u_max)), "avoid", float(V[i]), int(near[i]))
+        return TrackingDecision(escape_control(float(phi_T), avoid.u_max), "escape", float(avoid.penalty), int(near[k]))
+    return TrackingDecision(float(np.clip(U[i], -avoid.u_max, avoid.u_max)), "avoid", float(V[i]), int(near[i]))

@@ -19,12 +19,7 @@ import math
 
 import numpy as np
 
-TWO_PI = 2.0 * math.pi
-
-
-def wrap_angle(a):
-    """Angle(s) mapped into [-pi, pi)."""
-    return np.mod(np.asarray(a, dtype=float) + math.pi, TWO_PI) - math.pi
+from ..angles import wrap
 
 
 def inside_turning_circle(r, phi, rho):
@@ -35,7 +30,7 @@ def inside_turning_circle(r, phi, rho):
     vehicle follows the circle to the waypoint (the arrows of Fig. 5.2) with the S_+ / S_-
     control; turning away from a point on it would take the long CC path. So the curve belongs
     to S_+ and S_- here (a set of measure zero)."""
-    a = np.abs(wrap_angle(phi))
+    a = np.abs(wrap(phi))
     return (np.asarray(r) < 2.0 * rho * np.sin(a)) & (a > 0)
 
 
@@ -43,7 +38,7 @@ def feedback(r, phi, u_max: float, v: float):
     """The time-optimal feedback (5.15): -u_max on S_- and C_-, 0 on S_0, +u_max on S_+ and C_+
     (rad/s), same shape as ``r`` and ``phi`` broadcast."""
     rho = v / u_max
-    p = wrap_angle(phi)
+    p = wrap(phi)
     side = np.sign(p)  # +1: target on the left
     inside = inside_turning_circle(r, p, rho)
     # outside: turn towards the target (S_+: +u_max, S_-: -u_max); inside: away (C_-, C_+);
@@ -81,7 +76,7 @@ def _cc(x, y, rho):
 
 def path_length(r: float, phi: float, rho: float) -> float:
     """Length of the time-optimal path to the point (r, phi) with free terminal heading."""
-    a = abs(float(wrap_angle(phi)))
+    a = abs(float(wrap(phi)))
     x, y = r * math.cos(a), r * math.sin(a)
     if r <= 0:
         return 0.0
@@ -143,7 +138,7 @@ def entry_length(r: float, phi: float, rho: float, R: float) -> float:
     drops to R (the dissertation's stopping rule r_w <= R_min); 0 if r <= R already."""
     if r <= R:
         return 0.0
-    a = abs(float(wrap_angle(phi)))
+    a = abs(float(wrap(phi)))
     T = (r * math.cos(a), r * math.sin(a))
     if not inside_turning_circle(r, a, rho):
         alpha, s = _cs(T[0], T[1], rho)
@@ -189,7 +184,7 @@ def simulate_feedback(r, phi, v: float, u_max: float, R: float, dt: float, max_t
             break
         dx, dy = tx - x, ty - y
         rw = np.hypot(dx, dy)
-        pw = wrap_angle(np.arctan2(dy, dx) - th)  # (5.13)-(5.14)
+        pw = wrap(np.arctan2(dy, dx) - th)  # (5.13)-(5.14)
         u = feedback(rw, pw, u_max, v)
         outside = ~inside_turning_circle(rw, pw, rho)
         u = np.where(outside, np.sign(u) * np.minimum(np.abs(u), np.abs(pw) / dt), u)

@@ -197,3 +197,15 @@ def solve(cfg: NavigationConfig, progress):
     attrs = {"controls": np.array(m.turn_rates), "penalty": M, "sigma_o": m.sigma_o, "d": m.d,
              "r_min": cfg.grid.r_w.lo, "v": m.v, "u_max": m.u_max}
     return TableData("navigation", g, {"/": arrays}, solver={"/": stats}, attrs=attrs)
+
+
+def local_model(cfg: NavigationConfig):
+    """The local model (``mca.model.LocalModel``) of (11.13)-(11.16): the waypoint block (no
+    noise, running cost 1 s/s) and the obstacle block (noise sigma_o), every r end reflecting."""
+    from ..mca import End
+    from ..mca.model import Block, LocalModel
+
+    m = cfg.model
+    r = (End("reflect"), End("reflect"))
+    return LocalModel((Block("planar", 0, 2, m.v, sigma=0.0, cost=1.0), Block("planar", 2, 4, m.v, sigma=m.sigma_o)),
+                      (r, None, r, None), tuple(m.turn_rates))

@@ -78,3 +78,16 @@ def solve(cfg: ObstacleConfig, progress):
     return TableData("obstacle", g, {"/": arrays},
                      solver={"/": {"value": sol.value.stats.as_attrs(), "time": sol.time.stats.as_attrs()}},
                      attrs=attrs)
+
+
+def local_model(cfg: ObstacleConfig):
+    """The local model (``mca.model.LocalModel``) of the chain: drift (5.6)-(5.7) / (8.6)-(8.9);
+    the hazard (5.24) absorbs beyond R_max into H = 0 with no running cost, the safe value (8.31)
+    reflects there with running cost 1 s/s."""
+    from ..mca.model import Block, LocalModel
+
+    m = cfg.model
+    hazard = m.model == "hazard"
+    hi = End("absorb", 0.0) if hazard else End("reflect")
+    return LocalModel((Block("planar", 0, 2, m.v, sigma=m.sigma, cost=0.0 if hazard else 1.0),),
+                      ((End("reflect"), hi), None), tuple(m.turn_rates))

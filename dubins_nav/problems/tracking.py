@@ -213,3 +213,20 @@ def solve(cfg: TrackingConfig, progress):
     attrs = {"table": cfg.table, "controls": np.array(m.turn_rates), "penalty": m.penalty, "beta": m.beta,
              "d": m.d, "D": m.D, "v": m.v, "u_max": m.u_max}
     return TableData("tracking", g, {"/": arrays}, solver={"/": {"value": res.stats.as_attrs()}}, attrs=attrs)
+
+
+def local_model(cfg: TrackingConfig):
+    """The local model (``mca.model.LocalModel``) of (10.18)-(10.24): the target block (noise
+    sigma_T, running cost ((r_T - d) / L)^2) and, for ``table: shadow``, the obstacle block (noise
+    sigma_o); every r end reflecting; discount beta."""
+    from ..mca import End
+    from ..mca.model import Block, LocalModel
+
+    m = cfg.model
+    r = (End("reflect"), End("reflect"))
+    blocks = [Block("planar", 0, 2, m.v, sigma=m.sigma_T, orbit=(m.d, m.unit))]
+    ends = [r, None]
+    if cfg.table == "shadow":
+        blocks.append(Block("planar", 2, 4, m.v, sigma=m.sigma_o))
+        ends += [r, None]
+    return LocalModel(tuple(blocks), tuple(ends), tuple(m.turn_rates), beta=m.beta)

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..config import WaypointConfig
 from ..grid import Grid
-from ..mca import BlockModel, Chain, build_chain
+from ..mca import BlockModel, Chain, End, build_chain
 from ..mca.chain import chain_bytes, check_memory
 from . import dubins
 from .planar import planar_drift, planar_grid
@@ -97,3 +97,13 @@ def solve(cfg: WaypointConfig, progress):
         solver = {"value": sol.value.stats.as_attrs(), "time": sol.time.stats.as_attrs()}
     attrs = {"model": m.model, "controls": np.array(m.turn_rates), "rho_min": m.v / m.u_max}
     return TableData("waypoint", g, {"/": arrays}, solver={"/": solver}, attrs=attrs)
+
+
+def local_model(cfg: WaypointConfig):
+    """The local model (``mca.model.LocalModel``) of the wind chain (8.24)-(8.27): drift
+    (8.6)-(8.7) with noise sigma_w, both r ends reflecting, running cost 1 s/s."""
+    from ..mca.model import Block, LocalModel
+
+    m = cfg.model
+    return LocalModel((Block("planar", 0, 2, m.v, sigma=m.sigma_w, cost=1.0),),
+                      ((End("reflect"), End("reflect")), None), tuple(m.turn_rates))

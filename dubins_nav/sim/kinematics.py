@@ -9,12 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-TWO_PI = 2.0 * np.pi
-
-
-def wrap(angle):
-    """Angles mapped into [-pi, pi) (radians)."""
-    return np.mod(np.asarray(angle, dtype=float) + np.pi, TWO_PI) - np.pi
+from ..angles import TWO_PI, wrap  # noqa: F401  (the one angle wrap; re-exported)
 
 
 def arc_step(x, y, theta, v, u, dt: float):

@@ -231,7 +231,8 @@ def fly(cfg: NavigationScenarioConfig, s: Setup, controller: str, X, W, O, noise
 
 
 def _fly_compiled(cfg: NavigationScenarioConfig, s: Setup, controller: str, X, W, O, noise) -> Flight:
-    from .navigation_loop import CODES, OUTCOME_NAMES, fly_loop
+    from .navigation_loop import CODES, fly_loop
+    from .outcomes import FLIGHT_NAMES
 
     t_ = s.table
     lo, step, n, periodic = t_.axes_arrays
@@ -241,7 +242,7 @@ def _fly_compiled(cfg: NavigationScenarioConfig, s: Setup, controller: str, X, W
         s.actions, cfg.search.n_max, float(X[0]), float(X[1]), float(X[2]), float(W[0]), float(W[1]),
         np.ascontiguousarray(O, dtype=float).reshape(-1, 2), noise, s.sigma_o * math.sqrt(dt), dt, t_.d, t_.r_min,
         t_.v, t_.sigma_o ** 2, cfg.substeps)
-    return Flight(OUTCOME_NAMES[out], float(t), int(k), int(failures), int(depth), float(dmin), None)
+    return Flight(FLIGHT_NAMES[out], float(t), int(k), int(failures), int(depth), float(dmin), None)
 
 
 def run(cfg: NavigationScenarioConfig, seed: np.random.SeedSequence, record: bool = False) -> RunResult:

@@ -12,16 +12,12 @@ import math
 import numpy as np
 from numba import njit
 
+from .. import lookup
+from ..angles import wrap_scalar
 from ..control import search
+from .outcomes import COLLIDED, REACHED, TIMEOUT
 
-TWO_PI = 2.0 * math.pi
 CODES = {"bfs": 0, "dfs": 1, "bfsc": 2, "lookahead": 3, "max_hazard": 4}
-OUTCOME_NAMES = ("timeout", "reached", "collided")
-
-
-@njit(cache=True, inline="always")
-def _wrap(a):
-    return (a + math.pi) % TWO_PI - math.pi
 
 
 @njit(cache=True)
@@ -34,7 +30,7 @@ def _arc(x, y, th, v, u, dt):
     else:
         length = v * dt * np.sinc(half / np.pi)
     mid = th + half
-    return x + length * math.cos(mid), y + length * math.sin(mid), _wrap(th + du)
+    return x + length * math.cos(mid), y + length * math.sin(mid), wrap_scalar(th + du)
 
 
 @njit(cache=True)
@@ -74,40 +70,40 @@ def _max_hazard_u(H, C, lo, step, n, periodic, linear, rw, pw, ro, po):
         r_o, p_o = ro[i], po[i]
     else:
         r_o, p_o = lo[2] + (n[2] - 1) * step[2], -math.pi
-    return C[search._nearest(rw, lo[0], step[0], n[0], periodic[0]),
-             search._nearest(pw, lo[1], step[1], n[1], periodic[1]),
-             search._nearest(r_o, lo[2], step[2], n[2], periodic[2]),
-             search._nearest(p_o, lo[3], step[3], n[3], periodic[3])]
+    return C[lookup.nearest_index(rw, lo[0], step[0], n[0], periodic[0]),
+             lookup.nearest_index(pw, lo[1], step[1], n[1], periodic[1]),
+             lookup.nearest_index(r_o, lo[2], step[2], n[2], periodic[2]),
+             lookup.nearest_index(p_o, lo[3], step[3], n[3], periodic[3])]
 
 
 @njit(cache=True)
 def fly_loop(V, H, C, lo, step, n, periodic, linear, code, actions, n_max, x0, y0, th0, wx, wy, O0, noise,
              scale, dt, d, r_min, v, sig2, substeps):
-    """One flight; returns (outcome 0 timeout / 1 reached / 2 collided, time, steps, failures,
+    """One flight; returns (outcome (``outcomes.FLIGHT_NAMES``), time, steps, failures,
     largest depth, least obstacle distance)."""
     N = O0.shape[0]
     Ox, Oy = O0[:, 0].copy(), O0[:, 1].copy()
     x, y, th = x0, y0, th0
     ro, po = np.empty(N), np.empty(N)
     min_dist = math.inf
-    outcome = 0
+    outcome = TIMEOUT
     for i in range(N):
         r = math.hypot(Ox[i] - x, Oy[i] - y)
         min_dist = min(min_dist, r)
     if N and min_dist <= d:
-        outcome = 2
+        outcome = COLLIDED
     elif math.hypot(wx - x, wy - y) <= r_min:
-        outcome = 1
+        outcome = REACHED
     t, k, failures, max_depth = 0.0, 0, 0, 0
     px, py = np.empty(substeps + 1), np.empty(substeps + 1)
     O1x, O1y = np.empty(N), np.empty(N)
-    while outcome == 0 and k < noise.shape[0]:
+    while outcome == TIMEOUT and k < noise.shape[0]:
         for i in range(N):
             dx, dy = Ox[i] - x, Oy[i] - y
             ro[i] = math.hypot(dx, dy)
-            po[i] = _wrap(math.atan2(dy, dx) - th)
+            po[i] = wrap_scalar(math.atan2(dy, dx) - th)
         rw = math.hypot(wx - x, wy - y)
-        pw = _wrap(math.atan2(wy - y, wx - x) - th)
+        pw = wrap_scalar(math.atan2(wy - y, wx - x) - th)
         failed, depth = False, 0
         if code == 4:
             u = _max_hazard_u(H, C, lo, step, n, periodic, linear, rw, pw, ro, po)
@@ -154,9 +150,9 @@ def fly_loop(V, H, C, lo, step, n, periodic, linear, code, actions, n_max, x0, y
             tau_w = _swept(px[:S + 1], py[:S + 1], wx, wy, wx, wy, r_min)
         k += 1
         if hit_o == hit_o and (tau_w != tau_w or hit_o <= tau_w):
-            outcome, t = 2, t + hit_o * dt
+            outcome, t = COLLIDED, t + hit_o * dt
         elif tau_w == tau_w:
-            outcome, t = 1, t + tau_w * dt
+            outcome, t = REACHED, t + tau_w * dt
         else:
             t += dt
         x, y, th = px[S], py[S], th_j
