@@ -18,7 +18,7 @@ import math
 import numpy as np
 from numba import njit
 
-MAX_CORNERS = 16  # 2^4: the kernels handle tables of up to 4 axes
+MAX_CORNERS = 16  # 2^4: tables of up to 4 axes
 
 
 def axes_arrays(grid) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -64,6 +64,22 @@ def flat_index(idx, n):
     return f
 
 
+@njit(cache=True, inline="always")
+def _axis(x, lo, step, n, periodic, a, d):
+    """``bracket`` on axis a, or (0, 0, 0.0) for an axis beyond the rank d (unused)."""
+    if a < d:
+        return bracket(x[a], lo[a], step[a], n[a], periodic[a])
+    return 0, 0, 0.0
+
+
+@njit(cache=True, inline="always")
+def _pick(c, a, lo_i, hi_i, w):
+    """(index, weight factor) of axis a in corner c: the upper index when bit a is set."""
+    if (c >> a) & 1:
+        return hi_i, w
+    return lo_i, 1.0 - w
+
+
 @njit(cache=True)
 def corners(x, lo, step, n, periodic, linear, idx, w):
     """The cells and weights a lookup at ``x`` (d,) reads: with ``linear`` the 2^d corners of
@@ -76,36 +92,61 @@ def corners(x, lo, step, n, periodic, linear, idx, w):
             idx[0, a] = nearest_index(x[a], lo[a], step[a], n[a], periodic[a])
         w[0] = 1.0
         return 1
-    i0 = np.empty(d, dtype=np.int64)
-    i1 = np.empty(d, dtype=np.int64)
-    wa = np.empty(d)
-    for a in range(d):
-        i0[a], i1[a], wa[a] = bracket(x[a], lo[a], step[a], n[a], periodic[a])
+    # the brackets as scalars (no scratch arrays: this runs per red and per node)
+    a0, b0, w0 = _axis(x, lo, step, n, periodic, 0, d)
+    a1, b1, w1 = _axis(x, lo, step, n, periodic, 1, d)
+    a2, b2, w2 = _axis(x, lo, step, n, periodic, 2, d)
+    a3, b3, w3 = _axis(x, lo, step, n, periodic, 3, d)
     m = 1 << d
     for c in range(m):
         weight = 1.0
-        for a in range(d):
-            if (c >> a) & 1:
-                idx[c, a] = i1[a]
-                weight = weight * wa[a]
-            else:
-                idx[c, a] = i0[a]
-                weight = weight * (1.0 - wa[a])
+        i, f = _pick(c, 0, a0, b0, w0)
+        idx[c, 0] = i
+        weight = weight * f
+        if d > 1:
+            i, f = _pick(c, 1, a1, b1, w1)
+            idx[c, 1] = i
+            weight = weight * f
+        if d > 2:
+            i, f = _pick(c, 2, a2, b2, w2)
+            idx[c, 2] = i
+            weight = weight * f
+        if d > 3:
+            i, f = _pick(c, 3, a3, b3, w3)
+            idx[c, 3] = i
+            weight = weight * f
         w[c] = weight
     return m
 
 
 @njit(cache=True)
 def value(values, x, lo, step, n, periodic, linear):
-    """The table ``values`` (flattened, C order) at one point ``x`` (d,): the nearest cell's value
-    or the multilinear interpolation (``grid.Grid.lookup`` to the last bit)."""
-    idx = np.empty((MAX_CORNERS, lo.shape[0]), dtype=np.int64)
-    w = np.empty(MAX_CORNERS)
-    out = 0.0
-    for c in range(corners(x, lo, step, n, periodic, linear, idx, w)):
-        out = out + w[c] * values[flat_index(idx[c], n)]
+    """The table ``values`` (flattened, C order) at one point ``x`` (d,), d <= 4: the nearest
+    cell's value or the multilinear interpolation (``grid.Grid.lookup`` to the last bit)."""
+    d = lo.shape[0]
     if not linear:
-        return values[flat_index(idx[0], n)]
+        f = 0
+        for a in range(d):
+            f = f * n[a] + nearest_index(x[a], lo[a], step[a], n[a], periodic[a])
+        return values[f]
+    a0, b0, w0 = _axis(x, lo, step, n, periodic, 0, d)
+    a1, b1, w1 = _axis(x, lo, step, n, periodic, 1, d)
+    a2, b2, w2 = _axis(x, lo, step, n, periodic, 2, d)
+    a3, b3, w3 = _axis(x, lo, step, n, periodic, 3, d)
+    out = 0.0
+    for c in range(1 << d):
+        flat, weight = _pick(c, 0, a0, b0, w0)
+        weight = 1.0 * weight
+        if d > 1:
+            i, f = _pick(c, 1, a1, b1, w1)
+            flat, weight = flat * n[1] + i, weight * f
+        if d > 2:
+            i, f = _pick(c, 2, a2, b2, w2)
+            flat, weight = flat * n[2] + i, weight * f
+        if d > 3:
+            i, f = _pick(c, 3, a3, b3, w3)
+            flat, weight = flat * n[3] + i, weight * f
+        out = out + weight * values[flat]
     return out
 
 

@@ -28,9 +28,7 @@ from ..angles import wrap_scalar
 @njit(cache=True)
 def value_at(V, lo, step, n, periodic, linear, x0, x1, x2, x3):
     """V (4-D) at one point by nearest cell or multilinear interpolation (``lookup.value``)."""
-    x = np.empty(4)
-    x[0], x[1], x[2], x[3] = x0, x1, x2, x3
-    return lookup.value(V.reshape(-1), x, lo, step, n, periodic, linear)
+    return lookup.value(V.reshape(-1), (x0, x1, x2, x3), lo, step, n, periodic, linear)
 
 
 @njit(cache=True)

@@ -27,14 +27,26 @@ from .chain import ABSORB, PERIODIC, REFLECT  # noqa: F401  (the end codes, re-e
 
 
 @njit(cache=True, inline="always")
-def rates(b, s, h):
-    """(lam-, lam+): the upwind rates (1/s) of one axis of step ``h`` for drift ``b`` and
-    variance rate ``s``, as ``mca.chain.rates_from_drift``."""
-    diff = s / (2.0 * h * h)
+def diffusion_rate(s, h):
+    """The diffusion part s / (2 h^2) of both rates of an axis of step ``h``, variance rate ``s``."""
+    return s / (2.0 * h * h)
+
+
+@njit(cache=True, inline="always")
+def upwind(b, diff, h):
+    """(lam-, lam+) for drift ``b`` on an axis of step ``h`` with diffusion part ``diff``
+    (``diffusion_rate``): a loop over controls computes ``diff`` once."""
     return max(-b, 0.0) / h + diff, max(b, 0.0) / h + diff
 
 
 @njit(cache=True, inline="always")
+def rates(b, s, h):
+    """(lam-, lam+): the upwind rates (1/s) of one axis of step ``h`` for drift ``b`` and
+    variance rate ``s``, as ``mca.chain.rates_from_drift``."""
+    return upwind(b, diffusion_rate(s, h), h)
+
+
+@njit(cache=True)
 def axis_neighbours(i, n, end_lo, end_hi):
     """(index below, index above) of index ``i`` on an axis of ``n`` points with ends
     ``end_lo``/``end_hi`` (PERIODIC, REFLECT or ABSORB): wrapped, ``i`` itself (reflect), or -1
@@ -51,7 +63,7 @@ def axis_neighbours(i, n, end_lo, end_hi):
     return lo, hi
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def neighbours(idx, n, end_lo, end_hi, out):
     """Flat targets (C order) of the 2d moves from the cell ``idx`` (d,) into ``out`` (2d,): move
     2a is axis a downwards, 2a+1 upwards; reflected moves target the cell itself, absorbed ones

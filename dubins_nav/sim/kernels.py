@@ -7,7 +7,7 @@ a run is reproducible from (config, seed). The controllers repeat, per red and p
 the chain's one-step law (``mca.law``) of the table's local model at the cell, (7.48)-(7.49),
 nearest or multilinear lookup (``lookup``), times beyond R_max extended at the closing speed.
 
-A table travels as a ``KernelTable`` (``pack`` below), a NamedTuple numba compiles as one type.
+A table travels as a ``KernelTable`` (``pack`` below): its fields by name, one numba type.
 """
 
 from __future__ import annotations
@@ -16,23 +16,73 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.experimental import structref
 
 from .. import lookup
-from ..angles import wrap_scalar as wrap
+from ..angles import wrap_scalar
 from ..mca import law
-from ..mca.chain import ABSORB
+from ..mca.chain import ABSORB, PERIODIC
 from ..problems.relative import in_sector_scalar
 from .outcomes import BLUE_TAIL, COLLISION, DUEL_COLLISION, DUEL_TIMEOUT, NONE, RED_TAIL, TAIL
 
 EPS = 1e-9
 
 
-class KernelTable(NamedTuple):
-    """One relative (r, phi, alpha) table for the compiled loops: the arrays flattened (C order),
-    the grid's axes (``lookup.axes_arrays``) and ends (``mca.law`` codes), the local model of
-    ``problems.relative`` (speeds, variance rate of alpha, the table's controls) and the sets
-    (tail sector (7.14), collision radius and the number of r rows inside it)."""
+_FIELDS = (("time", types.float64[::1]), ("hazard", types.float64[::1]), ("control", types.float64[::1]),
+           ("target", types.boolean[::1]), ("terminal", types.boolean[::1]),
+           ("lo", types.float64[::1]), ("step", types.float64[::1]), ("n", types.int64[::1]),
+           ("periodic", types.boolean[::1]), ("end_lo", types.int64[::1]), ("end_hi", types.int64[::1]),
+           ("v_self", types.float64), ("v_other", types.float64), ("var", types.float64),
+           ("controls", types.float64[::1]), ("r_min", types.float64), ("r_max", types.float64),
+           ("phi_max", types.float64), ("alpha_max", types.float64), ("collision", types.float64),
+           ("collision_rows", types.int64))
+
+
+@structref.register
+class KernelTableType(types.StructRef):
+    """The numba type of a ``KernelTable``."""
+
+    def preprocess_fields(self, fields):
+        return tuple((name, types.unliteral(typ)) for name, typ in fields)
+
+
+class KernelTable(structref.StructRefProxy):
+    """One relative (r, phi, alpha) table for the compiled loops, fields by name. A numba
+    structref: one pointer to pass from Python (a call does not unbox a long tuple); the entry
+    points read it once into a ``Tab`` (the same fields as a NamedTuple, kept in registers by the
+    inner loops, where a structref field read would count references).
+
+    time, hazard, control (float64), target, terminal (= target | avoid, bool): the arrays
+    flattened (C order); lo, step, n, periodic: the grid's axes (``lookup.axes_arrays``); end_lo,
+    end_hi: the chain's ends (``mca.law`` codes); v_self, v_other, var, controls: the local model
+    of ``problems.relative`` (speeds, variance rate of alpha, the table's turn rates); r_min,
+    r_max, phi_max, alpha_max: the tail sector (7.14); collision: the collision radius (7.15) and
+    collision_rows the number of r rows inside it."""
+
+    def __new__(cls, *values):
+        return _new_table(*values)
+
+
+structref.define_boxing(KernelTableType, KernelTable)
+structref.define_attributes(KernelTableType)
+_TYPE = KernelTableType(_FIELDS)
+
+
+@njit(cache=True)
+def _new_table(time, hazard, control, target, terminal, lo, step, n, periodic, end_lo, end_hi, v_self, v_other,
+               var, controls, r_min, r_max, phi_max, alpha_max, collision, collision_rows):
+    t = structref.new(_TYPE)
+    t.time, t.hazard, t.control, t.target, t.terminal = time, hazard, control, target, terminal
+    t.lo, t.step, t.n, t.periodic, t.end_lo, t.end_hi = lo, step, n, periodic, end_lo, end_hi
+    t.v_self, t.v_other, t.var, t.controls = v_self, v_other, var, controls
+    t.r_min, t.r_max, t.phi_max, t.alpha_max, t.collision = r_min, r_max, phi_max, alpha_max, collision
+    t.collision_rows = collision_rows
+    return t
+
+
+class Tab(NamedTuple):
+    """The fields of a ``KernelTable`` (see there), as the inner loops take them."""
 
     time: np.ndarray
     hazard: np.ndarray
@@ -57,22 +107,30 @@ class KernelTable(NamedTuple):
     collision_rows: int
 
 
+@njit(cache=True)
+def _view(t):
+    """The ``Tab`` of a ``KernelTable``."""
+    return Tab(t.time, t.hazard, t.control, t.target, t.terminal, t.lo, t.step, t.n, t.periodic, t.end_lo, t.end_hi,
+               t.v_self, t.v_other, t.var, t.controls, t.r_min, t.r_max, t.phi_max, t.alpha_max, t.collision,
+               t.collision_rows)
+
+
 def pack(tbl) -> KernelTable:
     """The kernel form of a ``control.tables.RoleTable``."""
     g = tbl.grid
     lm, s = tbl.local_model, tbl.role.sector
     (blk,) = lm.blocks
     end_lo, end_hi, _, _ = lm.end_codes()
-    if np.any(end_lo == ABSORB) or np.any(end_hi == ABSORB):
-        raise ValueError("the relative kernels read tables whose chain reflects or wraps at every end")
+    if np.any(end_lo == ABSORB) or np.any(end_hi == ABSORB) or not (end_lo[1:] == PERIODIC).all():
+        raise ValueError("the relative kernels read (r, phi, alpha) tables whose chain reflects at the r "
+                         "ends and wraps the angles")
     lo, step, n, periodic = lookup.axes_arrays(g)
-    return KernelTable(np.ascontiguousarray(tbl.time.ravel()), np.ascontiguousarray(tbl.hazard.ravel()),
-                       np.ascontiguousarray(tbl.control.ravel()), np.ascontiguousarray(tbl.target.ravel()),
-                       np.ascontiguousarray((tbl.target | tbl.avoid).ravel()), lo, step, n, periodic,
-                       end_lo, end_hi, float(blk.v), float(blk.v_other), float(blk.var),
-                       np.array(lm.controls, dtype=float), float(s.r_min), float(s.r_max), float(s.phi_max),
-                       float(s.alpha_max), float(s.collision),
-                       int(np.sum(g.axes[0].coords() <= s.collision + EPS)))
+    f64 = lambda a: np.ascontiguousarray(np.ravel(a), dtype=np.float64)  # noqa: E731
+    b1 = lambda a: np.ascontiguousarray(np.ravel(a), dtype=np.bool_)  # noqa: E731
+    return KernelTable(f64(tbl.time), f64(tbl.hazard), f64(tbl.control), b1(tbl.target), b1(tbl.target | tbl.avoid),
+                       lo, step, n, periodic, end_lo, end_hi, float(blk.v), float(blk.v_other), float(blk.var),
+                       f64(lm.controls), float(s.r_min), float(s.r_max), float(s.phi_max), float(s.alpha_max),
+                       float(s.collision), int(np.sum(g.axes[0].coords() <= s.collision + EPS)))
 
 
 @njit(cache=True)
@@ -80,8 +138,8 @@ def relative(own, other, out):
     """(r, phi, alpha) of ``other`` from ``own`` into ``out`` (see kinematics.relative_state)."""
     dx, dy = other[0] - own[0], other[1] - own[1]
     out[0] = math.hypot(dx, dy)
-    out[1] = wrap(math.atan2(dy, dx) - own[2])
-    out[2] = wrap(other[2] - own[2])
+    out[1] = wrap_scalar(math.atan2(dy, dx) - own[2])
+    out[2] = wrap_scalar(other[2] - own[2])
 
 
 @njit(cache=True)
@@ -92,21 +150,21 @@ def arc(pose, v, u, dt):
     mid = pose[2] + half
     pose[0] += length * math.cos(mid)
     pose[1] += length * math.sin(mid)
-    pose[2] = wrap(pose[2] + u * dt)
+    pose[2] = wrap_scalar(pose[2] + u * dt)
 
 
 @njit(cache=True)
-def _nearest_flat(tab, rel):
-    """(r index, flat index) of the cell nearest ``rel``."""
+def _nearest_cell(tab, rel):
+    """(i, j, k, flat index) of the cell nearest ``rel`` (``lookup.nearest_index`` per axis)."""
     lo, step, n, per = tab.lo, tab.step, tab.n, tab.periodic
     i = lookup.nearest_index(rel[0], lo[0], step[0], n[0], per[0])
     j = lookup.nearest_index(rel[1], lo[1], step[1], n[1], per[1])
     k = lookup.nearest_index(rel[2], lo[2], step[2], n[2], per[2])
-    return i, (i * n[1] + j) * n[2] + k
+    return i, j, k, (i * n[1] + j) * n[2] + k
 
 
 @njit(cache=True)
-def event(rel, tab, table_sets):
+def _event(rel, tab, table_sets):
     """TAIL, COLLISION or NONE for a relative state: by the exact sector (7.14) and disc (7.15),
     or with ``table_sets`` by the table's cells (nearest) as the chain sees them."""
     if not table_sets:
@@ -114,32 +172,42 @@ def event(rel, tab, table_sets):
             return COLLISION
         inside = in_sector_scalar(rel[0], rel[1], rel[2], tab.r_min, tab.r_max, tab.phi_max, tab.alpha_max, EPS)
         return TAIL if inside else NONE
-    i, c = _nearest_flat(tab, rel)
+    i, _, _, c = _nearest_cell(tab, rel)
     if i < tab.collision_rows:
         return COLLISION
     return TAIL if tab.target[c] else NONE
 
 
 @njit(cache=True)
-def _q_cell(tab, idx, cand, w, t_out, h_out, tg, run_cost=1.0):
-    """Add ``w`` * (T_i(u), H_i(u)) at the cell ``idx`` (3,) for every candidate u into t_out,
-    h_out (U,): the one-step law (``mca.law``) of problems/relative.py's drift at the cell; the
-    targets, the trigonometry and the r rates do not depend on u and are done once (``tg`` (6,):
-    scratch). ``run_cost`` 0 drops the step's own time dt from T (the expected T of the next cell)."""
-    T, H, lo, step = tab.time, tab.hazard, tab.lo, tab.step
-    r = lo[0] + idx[0] * step[0]
-    phi = lo[1] + idx[1] * step[1]
-    alpha = lo[2] + idx[2] * step[2]
+def _q_cell(tab, i, j, k, cand, w, t_out, h_out, run_cost=1.0):
+    """Add ``w`` * (T_i(u), H_i(u)) at cell (i, j, k) for every candidate u into t_out, h_out (U,):
+    the one-step law (``mca.law``: neighbours by the table's ends, upwind rates) of the drift of
+    problems/relative.py at the cell; the targets, the trigonometry and the r rates do not depend
+    on u and are done once. ``run_cost`` 0 drops the step's own time dt from T (the expected T of
+    the next cell)."""
+    T, H, lo, step, n = tab.time, tab.hazard, tab.lo, tab.step, tab.n
+    r = lo[0] + i * step[0]
+    phi = lo[1] + j * step[1]
+    alpha = lo[2] + k * step[2]
     b_r = tab.v_other * math.cos(phi - alpha) - tab.v_self * math.cos(phi)
     b_phi0 = (tab.v_self * math.sin(phi) - tab.v_other * math.sin(phi - alpha)) / r
     l_rm, l_rp = law.rates(b_r, 0.0, step[0])
-    law.neighbours(idx, tab.n, tab.end_lo, tab.end_hi, tg)
-    Trm, Trp, Tpm, Tpp, Tam, Tap = T[tg[0]], T[tg[1]], T[tg[2]], T[tg[3]], T[tg[4]], T[tg[5]]
-    Hrm, Hrp, Hpm, Hpp, Ham, Hap = H[tg[0]], H[tg[1]], H[tg[2]], H[tg[3]], H[tg[4]], H[tg[5]]
+    dif = law.diffusion_rate(tab.var, step[2])  # the variance is on alpha only
+    n1, n2 = n[1], n[2]
+    # r by the table's ends (pack: none absorbing); the angles wrap (pack checks), known here so
+    # the compiler drops the end branches
+    im, ip = law.axis_neighbours(i, n[0], tab.end_lo[0], tab.end_hi[0])
+    jm, jp = law.axis_neighbours(j, n1, law.PERIODIC, law.PERIODIC)
+    km, kp = law.axis_neighbours(k, n2, law.PERIODIC, law.PERIODIC)
+    c_rm, c_rp = (im * n1 + j) * n2 + k, (ip * n1 + j) * n2 + k
+    c_pm, c_pp = (i * n1 + jm) * n2 + k, (i * n1 + jp) * n2 + k
+    c_am, c_ap = (i * n1 + j) * n2 + km, (i * n1 + j) * n2 + kp
+    Trm, Trp, Tpm, Tpp, Tam, Tap = T[c_rm], T[c_rp], T[c_pm], T[c_pp], T[c_am], T[c_ap]
+    Hrm, Hrp, Hpm, Hpp, Ham, Hap = H[c_rm], H[c_rp], H[c_pm], H[c_pp], H[c_am], H[c_ap]
     for ku in range(cand.shape[0]):
         u = cand[ku]
-        l_pm, l_pp = law.rates(b_phi0 - u, 0.0, step[1])
-        l_am, l_ap = law.rates(-u, tab.var, step[2])  # b_alpha = -u
+        l_pm, l_pp = law.upwind(b_phi0 - u, 0.0, step[1])
+        l_am, l_ap = law.upwind(-u, dif, step[2])  # b_alpha = -u
         q = l_rm + l_rp + l_pm + l_pp + l_am + l_ap
         t_out[ku] += w * (run_cost + l_rm * Trm + l_rp * Trp + l_pm * Tpm + l_pp * Tpp + l_am * Tam + l_ap * Tap) / q
         h_out[ku] += w * (l_rm * Hrm + l_rp * Hrp + l_pm * Hpm + l_pp * Hpp + l_am * Ham + l_ap * Hap) / q
@@ -156,36 +224,35 @@ def _far(tab, r):
 
 
 @njit(cache=True)
-def _terms_into(tab, rel, cand, linear, idx, w, tg, t, h):
-    """(T_i(u), H_i(u)) for every candidate into t, h (U,), zeroed first; idx, w, tg: scratch."""
+def _terms_into(tab, rel, cand, linear, idx, w, t, h):
+    """(T_i(u), H_i(u)) for every candidate into t, h (U,), zeroed first; idx, w: scratch."""
     t[:] = 0.0
     h[:] = 0.0
     for c in range(lookup.corners(rel, tab.lo, tab.step, tab.n, tab.periodic, linear, idx, w)):
-        _q_cell(tab, idx[c], cand, w[c], t, h, tg)
+        _q_cell(tab, idx[c, 0], idx[c, 1], idx[c, 2], cand, w[c], t, h)
     t += _far(tab, rel[0])
 
 
 @njit(cache=True)
-def terms(tab, rel, cand, linear):
+def _terms(tab, rel, cand, linear):
     """(T_i(u), H_i(u)) for every candidate u (U,) at a relative state (one red's column of
     lookahead.lookahead_terms)."""
     t = np.empty(cand.shape[0])
     h = np.empty(cand.shape[0])
-    _terms_into(tab, rel, cand, linear, np.empty((8, 3), dtype=np.int64), np.empty(8), np.empty(6, dtype=np.int64),
-                t, h)
+    _terms_into(tab, rel, cand, linear, np.empty((8, 3), dtype=np.int64), np.empty(8), t, h)
     return t, h
 
 
 @njit(cache=True)
-def lookahead(tab, rels, cand, linear):
+def _lookahead(tab, rels, cand, linear):
     """(7.48): index of the candidate minimising min_i T_i(u) + sum_i H_i(u); ties to the first."""
     n_u = cand.shape[0]
     tmin = np.full(n_u, np.inf)
     hsum = np.zeros(n_u)
     t, h = np.empty(n_u), np.empty(n_u)
-    idx, w, tg = np.empty((8, 3), dtype=np.int64), np.empty(8), np.empty(6, dtype=np.int64)
+    idx, w = np.empty((8, 3), dtype=np.int64), np.empty(8)
     for i in range(rels.shape[0]):
-        _terms_into(tab, rels[i], cand, linear, idx, w, tg, t, h)
+        _terms_into(tab, rels[i], cand, linear, idx, w, t, h)
         for ku in range(n_u):
             tmin[ku] = min(tmin[ku], t[ku])
             hsum[ku] += h[ku]
@@ -197,15 +264,12 @@ def lookahead(tab, rels, cand, linear):
 
 
 @njit(cache=True)
-def one_on_one(tab, rel, linear):
+def _one_on_one(tab, rel, linear):
     """lookahead.table_control for one state: the nearest cell's stored control, or with linear
     the table control minimising the interpolated T + H."""
     controls = tab.controls
     if not linear:
-        idx = np.empty(3, dtype=np.int64)
-        for a in range(3):
-            idx[a] = lookup.nearest_index(rel[a], tab.lo[a], tab.step[a], tab.n[a], tab.periodic[a])
-        c = lookup.flat_index(idx, tab.n)
+        i, j, k, c = _nearest_cell(tab, rel)
         if not tab.terminal[c]:
             return tab.control[c]
         # a terminal cell stores no meaningful control: the control whose next cell has the least
@@ -213,7 +277,7 @@ def one_on_one(tab, rel, linear):
         # with the most moves, the hardest turn) and ties go to the smallest turn rate
         t = np.zeros(controls.shape[0])
         h = np.zeros(controls.shape[0])
-        _q_cell(tab, idx, controls, 1.0, t, h, np.empty(6, dtype=np.int64), 0.0)
+        _q_cell(tab, i, j, k, controls, 1.0, t, h, 0.0)
         q = t + h
         best = q.min()
         kbest = -1
@@ -221,12 +285,12 @@ def one_on_one(tab, rel, linear):
             if q[ku] <= best + 1e-12 * abs(best) and (kbest < 0 or abs(controls[ku]) < abs(controls[kbest])):
                 kbest = ku
         return controls[kbest]
-    t, h = terms(tab, rel, controls, linear)
+    t, h = _terms(tab, rel, controls, linear)
     return controls[np.argmin(t + h)]
 
 
 @njit(cache=True)
-def intercept_loop(B, R, v_red, u_red, noise, dt, tab, cand, controller, linear, table_sets):
+def _intercept_loop(B, R, v_red, u_red, noise, dt, tab, cand, controller, linear, table_sets):
     """Blue among N reds until an event or ``noise.shape[0]`` steps.
 
     B (3,), R (N, 3) start poses; the reds turn at the fixed rate u_red (0: straight) plus their
@@ -250,7 +314,7 @@ def intercept_loop(B, R, v_red, u_red, noise, dt, tab, cand, controller, linear,
         for i in range(nr):
             relative(B, R[i], rels[i])
             dmin = min(dmin, rels[i, 0])
-            e = event(rels[i], tab, table_sets)
+            e = _event(rels[i], tab, table_sets)
             if e == COLLISION and outcome != COLLISION:
                 outcome, which = COLLISION, i
             elif e == TAIL and outcome == NONE:
@@ -258,19 +322,19 @@ def intercept_loop(B, R, v_red, u_red, noise, dt, tab, cand, controller, linear,
         if outcome != NONE or k == steps:
             return k, outcome, which, dmin, trajB[:k + 1], trajR[:k + 1], ctl[:k + 1]
         if controller == 0:
-            u = cand[lookahead(tab, rels, cand, linear)]
+            u = cand[_lookahead(tab, rels, cand, linear)]
         else:
             ibest, tbest = 0, np.inf
             for i in range(nr):
                 t = _table_T(tab, rels[i], linear)
                 if t < tbest:
                     ibest, tbest = i, t
-            u = one_on_one(tab, rels[ibest], linear)
+            u = _one_on_one(tab, rels[ibest], linear)
         ctl[k] = u
         arc(B, vB, u, dt)
         for i in range(nr):
             arc(R[i], v_red, u_red, dt)
-            R[i, 2] = wrap(R[i, 2] + noise[k, i])
+            R[i, 2] = wrap_scalar(R[i, 2] + noise[k, i])
     return steps, NONE, -1, dmin, trajB, trajR, ctl
 
 
@@ -281,7 +345,7 @@ def _table_T(tab, rel, linear):
 
 
 @njit(cache=True)
-def duel_loop(B, R, noiseB, noiseR, dt, blue, red, linear, table_sets):
+def _duel_loop(B, R, noiseB, noiseR, dt, blue, red, linear, table_sets):
     """Blue and red each on its own table until an event or ``noiseB.shape[0]`` steps.
 
     Returns (steps k, outcome (``outcomes.DUEL_NAMES``), min distance,
@@ -301,8 +365,8 @@ def duel_loop(B, R, noiseB, noiseR, dt, blue, red, linear, table_sets):
         relative(B, R, relB)
         relative(R, B, relR)
         dmin = min(dmin, relB[0])
-        eB = event(relB, blue, table_sets)
-        eR = event(relR, red, table_sets)
+        eB = _event(relB, blue, table_sets)
+        eR = _event(relR, red, table_sets)
         outcome = DUEL_TIMEOUT
         if eB == COLLISION or eR == COLLISION:
             outcome = DUEL_COLLISION
@@ -312,10 +376,49 @@ def duel_loop(B, R, noiseB, noiseR, dt, blue, red, linear, table_sets):
             outcome = RED_TAIL
         if outcome != DUEL_TIMEOUT or k == steps:
             return k, outcome, dmin, trajB[:k + 1], trajR[:k + 1], uB[:k + 1], uR[:k + 1]
-        uB[k] = one_on_one(blue, relB, linear)
-        uR[k] = one_on_one(red, relR, linear)
+        uB[k] = _one_on_one(blue, relB, linear)
+        uR[k] = _one_on_one(red, relR, linear)
         arc(B, vB, uB[k], dt)
         arc(R, vR, uR[k], dt)
-        B[2] = wrap(B[2] + noiseB[k])
-        R[2] = wrap(R[2] + noiseR[k])
+        B[2] = wrap_scalar(B[2] + noiseB[k])
+        R[2] = wrap_scalar(R[2] + noiseR[k])
     return steps, DUEL_TIMEOUT, dmin, trajB, trajR, uB, uR
+
+
+# ---------------------------------------------------------------- entry points (a KernelTable)
+
+@njit(cache=True)
+def event(rel, tab, table_sets):
+    """``_event`` for a ``KernelTable``: TAIL, COLLISION or NONE (``outcomes``) at ``rel``."""
+    return _event(rel, _view(tab), table_sets)
+
+
+@njit(cache=True)
+def terms(tab, rel, cand, linear):
+    """(T_i(u), H_i(u)) for every candidate u (U,) at a relative state (one red's column of
+    lookahead.lookahead_terms)."""
+    return _terms(_view(tab), rel, cand, linear)
+
+
+@njit(cache=True)
+def lookahead(tab, rels, cand, linear):
+    """(7.48) over reds ``rels`` (N, 3): index of the candidate minimising min_i T_i(u) + sum_i H_i(u)."""
+    return _lookahead(_view(tab), rels, cand, linear)
+
+
+@njit(cache=True)
+def one_on_one(tab, rel, linear):
+    """lookahead.table_control for one state (rad/s)."""
+    return _one_on_one(_view(tab), rel, linear)
+
+
+@njit(cache=True)
+def intercept_loop(B, R, v_red, u_red, noise, dt, tab, cand, controller, linear, table_sets):
+    """``_intercept_loop`` for a ``KernelTable`` (see there)."""
+    return _intercept_loop(B, R, v_red, u_red, noise, dt, _view(tab), cand, controller, linear, table_sets)
+
+
+@njit(cache=True)
+def duel_loop(B, R, noiseB, noiseR, dt, blue, red, linear, table_sets):
+    """``_duel_loop`` for two ``KernelTable`` (see there)."""
+    return _duel_loop(B, R, noiseB, noiseR, dt, _view(blue), _view(red), linear, table_sets)
