@@ -20,6 +20,7 @@ import yaml
 
 from ..grid import Grid
 from ..mca.chain import End
+from ..mca.model import LocalModel
 
 PLANAR_PROBLEMS = ("waypoint", "obstacle")
 
@@ -33,7 +34,9 @@ class PlanarTable:
     in every planar problem); ``cost`` the running cost rate (1 for time tables, 0 for H);
     ``controls`` the table's turn rates; ``kind`` waypoint, hazard or safe; ``radius`` the
     obstacle radius d (obstacle tables) or R_min (waypoint); ``penalty`` M (0 for waypoints);
-    ``sigma_o`` the obstacle's own Brownian intensity (obstacle tables; 0 for waypoints)."""
+    ``sigma_o`` the obstacle's own Brownian intensity (obstacle tables; 0 for waypoints);
+    ``local_model`` the problem's ``local_model`` of the table's chain (v, sigma, hi_end, cost and
+    controls are read from it)."""
 
     grid: Grid
     value: np.ndarray
@@ -48,6 +51,7 @@ class PlanarTable:
     u_max: float
     sigma_o: float = 0.0
     source: str = ""
+    local_model: LocalModel | None = None
 
     @property
     def r_max(self) -> float:
@@ -60,6 +64,7 @@ def load_planar_table(path: str | Path, dataset: str = "value") -> PlanarTable:
     ``dataset="hazard"`` (obstacle tables) loads V - T = M P(collision) of the table's policy
     instead of its value, with no running cost: the safe table without its time to safety."""
     from .. import config
+    from ..problems import get
     from ..tables import Table, TableError
 
     t = Table(path)
@@ -74,18 +79,17 @@ def load_planar_table(path: str | Path, dataset: str = "value") -> PlanarTable:
     if not np.all(np.isfinite(value)):
         raise TableError(f"{path}: value has non-finite cells (a deterministic waypoint table whose "
                          "simulation did not arrive: raise model.max_time and solve again)")
+    lm = get(t.problem).local_model(cfg)  # the chain: speed, noise, ends, running cost
+    (blk,) = lm.blocks
+    sigma, hi_end = blk.sigma, lm.ends[0][1]
+    cost = blk.cost if dataset == "value" else 0.0  # the hazard V - T has no running cost
     if t.problem == "waypoint":
-        kind, sigma, hi_end, cost = "waypoint", m.sigma_w, End("reflect"), 1.0
-        radius, penalty = cfg.grid.r.lo, 0.0
+        kind, radius, penalty = "waypoint", cfg.grid.r.lo, 0.0
     else:
-        kind, sigma, radius, penalty = m.model, m.sigma, m.d, m.penalty
-        if m.model == "hazard":
-            hi_end, cost = End("absorb", 0.0), 0.0  # (5.24): H = 0 beyond R_max, no running cost
-        else:
-            hi_end, cost = End("reflect"), 1.0 if dataset == "value" else 0.0
+        kind, radius, penalty = m.model, m.d, m.penalty
     sigma_o = float(getattr(m, "sigma_o", 0.0))
-    return PlanarTable(t.grid, value, float(m.v), float(sigma), hi_end, cost, tuple(m.turn_rates), kind,
-                       float(radius), float(penalty), float(m.u_max), sigma_o, str(path))
+    return PlanarTable(t.grid, value, float(blk.v), float(sigma), hi_end, float(cost), tuple(lm.controls), kind,
+                       float(radius), float(penalty), float(m.u_max), sigma_o, str(path), lm)
 
 
 _CACHE: dict[tuple[str, int, str], PlanarTable] = {}

@@ -34,11 +34,18 @@ def value_at(V, lo, step, n, periodic, linear, x0, x1, x2, x3):
 @njit(cache=True)
 def v_upper(V, lo, step, n, periodic, linear, rw, pw, ro, po):
     """(11.57): the largest value over the obstacles; with none, the value with one obstacle at
-    R_max straight behind (the table's least-influence cell). The waypoint's brackets are shared
-    by all obstacles (computed once; the sums are those of ``value_at``)."""
+    R_max straight behind (the table's least-influence cell)."""
     if ro.shape[0] == 0:
         return value_at(V, lo, step, n, periodic, linear, rw, pw, lo[2] + (n[2] - 1) * step[2], -math.pi)
-    best = -math.inf
+    return _largest(V, lo, step, n, periodic, linear, rw, pw, ro, po)[1]
+
+
+@njit(cache=True)
+def _largest(V, lo, step, n, periodic, linear, rw, pw, ro, po):
+    """(index, value) of the obstacle of largest V(rw, pw, ro[i], po[i]), the first of ties
+    (-1, -inf for none). The waypoint's brackets are shared by all obstacles (computed once; the
+    sums are those of ``value_at``, to the last bit)."""
+    best, best_i = -math.inf, -1
     if not linear:
         i0 = lookup.nearest_index(rw, lo[0], step[0], n[0], periodic[0])
         i1 = lookup.nearest_index(pw, lo[1], step[1], n[1], periodic[1])
@@ -46,8 +53,8 @@ def v_upper(V, lo, step, n, periodic, linear, rw, pw, ro, po):
             val = V[i0, i1, lookup.nearest_index(ro[i], lo[2], step[2], n[2], periodic[2]),
                     lookup.nearest_index(po[i], lo[3], step[3], n[3], periodic[3])]
             if val > best:
-                best = val
-        return best
+                best, best_i = val, i
+        return best_i, best
     # the waypoint corners' weights ((1 w0') w1') and offsets, once per node: the products and
     # the corner order below are those of value_at, so the result is the same to the last bit
     a0, b0, w0 = lookup.bracket(rw, lo[0], step[0], n[0], periodic[0])
@@ -71,8 +78,8 @@ def v_upper(V, lo, step, n, periodic, linear, rw, pw, ro, po):
             for c in range(4):
                 val = val + ((W01[c] * x2) * x3) * Vf[off01[c] + off23]
         if val > best:
-            best = val
-    return best
+            best, best_i = val, i
+    return best_i, best
 
 
 @njit(cache=True)
@@ -195,9 +202,4 @@ def bfsc(V, lo, step, n, periodic, linear, rw, pw, ro, po, actions, ds, v, sig2,
 @njit(cache=True)
 def max_hazard(H, lo, step, n, periodic, linear, rw, pw, ro, po):
     """(11.56): index of the obstacle of the largest hazard and that hazard (-1, -inf for none)."""
-    best, best_i = -math.inf, -1
-    for i in range(ro.shape[0]):
-        val = value_at(H, lo, step, n, periodic, linear, rw, pw, ro[i], po[i])
-        if val > best:
-            best, best_i = val, i
-    return best_i, best
+    return _largest(H, lo, step, n, periodic, linear, rw, pw, ro, po)

@@ -22,7 +22,7 @@ from numba import njit
 from ..config import RelativeGridConfig
 from ..grid import Axis, Grid
 from ..mca import BlockModel
-from ..mca.chain import end_modes, local_law
+from ..mca.chain import local_law
 from ..mca.model import LocalModel, relative_model
 
 
@@ -112,7 +112,7 @@ def relative_law(grid: Grid, model: RelativeModel, idx: tuple[np.ndarray, ...], 
     r, phi, alpha = (ax.coords()[i] for ax, i in zip(grid.axes, idx))
     b = relative_drift_at(r[None], phi[None], alpha[None], np.asarray(u, dtype=float)[:, None],
                           model.v_self, model.v_other)
-    lo, hi, _, _ = end_modes(grid)
+    lo, hi, _, _ = local_model(model).end_codes()
     return local_law(grid, idx, b, (0.0, 0.0, model.var), lo, hi)
 
 
