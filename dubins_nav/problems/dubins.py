@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from ..angles import wrap
+from ..angles import TWO_PI, wrap
 
 
 def inside_turning_circle(r, phi, rho):

@@ -63,6 +63,12 @@ class KernelTable(structref.StructRefProxy):
     def __new__(cls, *values):
         return _new_table(*values)
 
+    def __getattr__(self, name):
+        # the fields from Python (a structref keeps them on the compiled side)
+        if name in Tab._fields:
+            return getattr(_view(self), name)
+        raise AttributeError(name)
+
 
 structref.define_boxing(KernelTableType, KernelTable)
 structref.define_attributes(KernelTableType)
