@@ -127,10 +127,11 @@ def pack(tbl) -> KernelTable:
     lm, s = tbl.local_model, tbl.role.sector
     (blk,) = lm.blocks
     end_lo, end_hi, _, _ = lm.end_codes()
-    if np.any(end_lo == ABSORB) or np.any(end_hi == ABSORB) or not (end_lo[1:] == PERIODIC).all():
+    lo, step, n, periodic = lookup.axes_arrays(g)
+    if (np.any(end_lo == ABSORB) or np.any(end_hi == ABSORB) or not (end_lo[1:] == PERIODIC).all()
+            or periodic.tolist() != [False, True, True]):
         raise ValueError("the relative kernels read (r, phi, alpha) tables whose chain reflects at the r "
                          "ends and wraps the angles")
-    lo, step, n, periodic = lookup.axes_arrays(g)
     f64 = lambda a: np.ascontiguousarray(np.ravel(a), dtype=np.float64)  # noqa: E731
     b1 = lambda a: np.ascontiguousarray(np.ravel(a), dtype=np.bool_)  # noqa: E731
     return KernelTable(f64(tbl.time), f64(tbl.hazard), f64(tbl.control), b1(tbl.target), b1(tbl.target | tbl.avoid),
@@ -161,11 +162,12 @@ def arc(pose, v, u, dt):
 
 @njit(cache=True)
 def _nearest_cell(tab, rel):
-    """(i, j, k, flat index) of the cell nearest ``rel`` (``lookup.nearest_index`` per axis)."""
-    lo, step, n, per = tab.lo, tab.step, tab.n, tab.periodic
-    i = lookup.nearest_index(rel[0], lo[0], step[0], n[0], per[0])
-    j = lookup.nearest_index(rel[1], lo[1], step[1], n[1], per[1])
-    k = lookup.nearest_index(rel[2], lo[2], step[2], n[2], per[2])
+    """(i, j, k, flat index) of the cell nearest ``rel`` (``lookup.nearest_index`` per axis; r
+    clamped, the angles wrapped: ``pack`` checks the axes, known here so the branches go)."""
+    lo, step, n = tab.lo, tab.step, tab.n
+    i = lookup.nearest_index(rel[0], lo[0], step[0], n[0], False)
+    j = lookup.nearest_index(rel[1], lo[1], step[1], n[1], True)
+    k = lookup.nearest_index(rel[2], lo[2], step[2], n[2], True)
     return i, j, k, (i * n[1] + j) * n[2] + k
 
 
@@ -234,6 +236,11 @@ def _terms_into(tab, rel, cand, linear, idx, w, t, h):
     """(T_i(u), H_i(u)) for every candidate into t, h (U,), zeroed first; idx, w: scratch."""
     t[:] = 0.0
     h[:] = 0.0
+    if not linear:
+        i, j, k, _ = _nearest_cell(tab, rel)
+        _q_cell(tab, i, j, k, cand, 1.0, t, h)
+        t += _far(tab, rel[0])
+        return
     for c in range(lookup.corners(rel, tab.lo, tab.step, tab.n, tab.periodic, linear, idx, w)):
         _q_cell(tab, idx[c, 0], idx[c, 1], idx[c, 2], cand, w[c], t, h)
     t += _far(tab, rel[0])
