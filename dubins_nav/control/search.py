@@ -40,7 +40,7 @@ def v_upper(V, lo, step, n, periodic, linear, rw, pw, ro, po):
     return _largest(V, lo, step, n, periodic, linear, rw, pw, ro, po)[1]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _largest(V, lo, step, n, periodic, linear, rw, pw, ro, po):
     """(index, value) of the obstacle of largest V(rw, pw, ro[i], po[i]), the first of ties
     (-1, -inf for none). The waypoint's brackets are shared by all obstacles (computed once; the
