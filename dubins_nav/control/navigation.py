@@ -30,8 +30,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import lookup
 from ..angles import wrap
 from ..grid import Grid
+from ..mca.model import LocalModel
 
 SEARCHES = ("bfs", "dfs", "bfsc")
 CONTROLLERS = ("max_hazard", "lookahead") + SEARCHES
@@ -41,7 +43,8 @@ CONTROLLERS = ("max_hazard", "lookahead") + SEARCHES
 class NavigationTable:
     """The arrays and model of a navigation table: ``value``, ``hazard``, ``control`` (float32,
     grid-shaped; hazard/control None unless loaded), speed v (m/s), u_max (rad/s), sigma_o, d, R_min,
-    M and the chain's turn rates."""
+    M and the chain's turn rates; v, sigma_o and the turn rates from ``local_model``, the problem's
+    local model of the table's chain."""
 
     grid: Grid
     value: np.ndarray
@@ -55,30 +58,36 @@ class NavigationTable:
     penalty: float
     controls: tuple[float, ...]
     source: str = ""
+    local_model: LocalModel | None = None
 
     @cached_property
     def axes_arrays(self):
-        """(lo, step, n, periodic) of the 4 axes for the kernels."""
-        ax = self.grid.axes
-        return (np.array([a.lo for a in ax]), np.array([a.step for a in ax]),
-                np.array([a.n for a in ax], dtype=np.int64), np.array([a.periodic for a in ax]))
+        """(lo, step, n, periodic) of the 4 axes for the kernels (``lookup.axes_arrays``)."""
+        return lookup.axes_arrays(self.grid)
 
 
 def load_navigation_table(path: str | Path, hazard: bool = False) -> NavigationTable:
     """Open a navigation table (TableError if missing or another problem's); ``hazard`` also loads
     the hazard and control arrays (the max-hazard controller's)."""
+    import yaml
+
+    from .. import config
+    from ..problems import get
     from ..tables import Table, TableError
 
     t = Table(path, problem="navigation")
     a = t.attrs
+    cfg = config.build(config.CONFIGS["navigation"], yaml.safe_load(a["config_yaml"]), f"{path} (stored config)")
+    lm = get("navigation").local_model(cfg)  # the chain: speed, the obstacle's noise, the turn rates
+    _, obstacle = lm.blocks
     value = t.array("value")
     if not np.all(np.isfinite(value)):
         raise TableError(f"{path}: value has non-finite cells; solve it again")
     H = t.array("hazard") if hazard else None
     C = t.array("control") if hazard else None
-    return NavigationTable(t.grid, value, H, C, float(a["v"]), float(a["u_max"]), float(a["sigma_o"]),
-                           float(a["d"]), float(a["r_min"]), float(a["penalty"]),
-                           tuple(float(x) for x in np.ravel(a["controls"])), str(path))
+    return NavigationTable(t.grid, value, H, C, float(obstacle.v), float(a["u_max"]), float(obstacle.sigma),
+                           float(a["d"]), float(a["r_min"]), float(a["penalty"]), tuple(float(x) for x in lm.controls),
+                           str(path), lm)
 
 
 _CACHE: dict[tuple[str, int, bool], NavigationTable] = {}
