@@ -140,7 +140,7 @@ def _simulate(scenario, name, config, cfg, effective, outdir, whole, seed, sets,
             agg = stats.aggregate(rows, scenario.OUTCOMES) + list(scenario.extra_stats(rows))
             out_mod.write_rows(tmp / "aggregate.csv", agg)
             out_mod.write_json(tmp / "run.json", meta)
-            pngs = scenario.plot_many(rows, tmp)
+            scenario.plot_many(rows, tmp)
             if not quiet:
                 _print_aggregate(agg, f"{name}: {runs} runs, seed {seed}")
         names = sorted(p.name for p in tmp.iterdir())

@@ -16,7 +16,7 @@ command line do not pay for them.
 from __future__ import annotations
 
 __all__ = ["InterceptController", "InterceptDecision", "ObstacleNavigator", "ObstacleDecision", "TeamController",
-           "TeamDecision", "SearchNavigator", "SearchDecision", "ShadowTracker", "TrackingDecision",
+           "TeamDecision", "SearchNavigator", "SearchDecision", "ShadowTracker", "ShadowTrackerDecision",
            "SECTION_7_5_CANDIDATES", "TableError"]
 
 

@@ -43,7 +43,7 @@ from .planar import PlanarTable, load_planar_table
 from .tables import RoleTable, load_role_table
 
 __all__ = ["InterceptController", "InterceptDecision", "ObstacleNavigator", "ObstacleDecision", "TeamController",
-           "TeamDecision", "SearchNavigator", "SearchDecision", "ShadowTracker", "TrackingDecision",
+           "TeamDecision", "SearchNavigator", "SearchDecision", "ShadowTracker", "ShadowTrackerDecision",
            "SECTION_7_5_CANDIDATES", "TableError"]
 
 SECTION_7_5_CANDIDATES = tuple(round(-0.5 + 0.1 * k, 10) for k in range(11))
@@ -406,22 +406,8 @@ class TeamController:
 
 # ---------------------------------------------------------------- chapter 11: navigation search
 
-@dataclass(frozen=True)
-class SearchDecision:
-    """One chapter 11 decision: ``u`` (rad/s); ``failed`` no sequence within n_max lowered V_upper
-    (the text's "ask for help"; u is then the max-hazard control (11.56)); ``depth`` of the
-    accepted sequence; ``v_upper`` (11.57) now and ``v_best`` of the chosen node; ``nodes``
-    evaluated; ``obstacle`` the max-hazard obstacle (-1: none used); ``u_search`` the search's own
-    choice."""
-
-    u: float
-    failed: bool
-    depth: int
-    v_upper: float
-    v_best: float
-    nodes: int
-    obstacle: int
-    u_search: float
+# a search decision is the controller's own record: navigation.SearchDecision
+SearchDecision = _navigation.SearchDecision
 
 
 @dataclass(frozen=True, eq=False)
@@ -469,7 +455,7 @@ class SearchNavigator:
         r_o, phi_o = _tracking.relative(X, O)
         d = _navigation.decide(self.table, self.controller, float(r_w), float(phi_w), r_o, phi_o, self.actions,
                                self.step, self.n_max, self.lookup == "linear")
-        return SearchDecision(d.u, d.failed, d.depth, d.v_upper, d.v_best, d.nodes, d.obstacle, d.u_search)
+        return d
 
     def event(self, own_pose, waypoint, obstacles=()) -> str:
         """``collided`` within d of an obstacle centre, ``reached`` within R_min of the waypoint,
@@ -506,7 +492,7 @@ def _buildings(buildings, h_min: float) -> list:
 
 
 @dataclass(frozen=True, eq=False)
-class TrackingDecision:
+class ShadowTrackerDecision:
     """One tracking decision: ``u`` (rad/s); ``mode`` ``orbit``, ``avoid`` or ``escape`` (which rule
     chose u); ``in_shadow`` whether the UAV is in a shadow now; ``V_max`` the largest obstacle
     value (10.26) (nan: none in range); ``obstacle`` its index in ``obstacles`` (-1);
@@ -579,7 +565,7 @@ class ShadowTracker:
 
         return compute_shadows(self.points, _one("target", target, 2, "x, y"), self.altitude)
 
-    def __call__(self, own_pose, target) -> TrackingDecision:
+    def __call__(self, own_pose, target) -> ShadowTrackerDecision:
         """The decision at ``own_pose`` (x, y, heading) for the ground target at ``target`` (x, y)."""
         from ..geometry.shadows import shadow_obstacles
 
@@ -589,9 +575,9 @@ class ShadowTracker:
         inside = bool(sh.contains(X[None, :2])[0])
         if self.policy == "orbit":
             d = _tracking.orbit_control(self.orbit, X, T, self.lookup)
-            return TrackingDecision(d.u, d.mode, inside, d.V_max, d.index, np.zeros((0, 2)))
+            return ShadowTrackerDecision(d.u, d.mode, inside, d.V_max, d.index, np.zeros((0, 2)))
         # the obstacles the table can see from the UAV, also when it has fallen far behind
         far = float(np.hypot(*(X[:2] - T))) + self.avoid.r_o_max
         obs = shadow_obstacles(sh, self.spacing, max(self.reach, far))
         d = _tracking.shadow_avoiding_control(self.avoid, self.orbit, X, T, obs, inside, self.lookup)
-        return TrackingDecision(d.u, d.mode, inside, d.V_max, d.index, obs)
+        return ShadowTrackerDecision(d.u, d.mode, inside, d.V_max, d.index, obs)
