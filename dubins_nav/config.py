@@ -321,6 +321,9 @@ class SolverConfig:
         "line", help="line: each line of the last (noise) axis solved exactly per sweep; "
         "gauss-seidel: point sweeps (the reference engine); multigrid: FAS cycles over coarser grids "
         "with line sweeps (fast on smooth slow modes, see docs/engine.md)")
+    correction: Literal["none", "global"] = spec(
+        "none", help="global: after each line sweep of value iteration, shift every free cell by the "
+        "one-aggregate Galerkin correction (method line only; experimental, see docs/engine.md)")
     stop: Literal["error", "residual"] = spec(
         "error", help="error: stop when the estimated error left is below tol; residual: when a "
         "sweep changes no value by tol (an error estimate 10-10,000x larger on slow problems)")
@@ -333,6 +336,11 @@ class SolverConfig:
     extrapolate: bool = spec(True, help="remove the slowest error mode once it dominates (Aitken)")
     order: Literal["auto", "lexicographic", "zebra"] = spec(
         "auto", help="sweep order; zebra = parallel even/odd slabs of the first axis")
+
+    def validate(self) -> None:
+        if self.correction != "none" and self.method != "line":
+            raise Invalid("correction", f"got {self.correction}; expected none with method {self.method} "
+                          "(the correction follows line sweeps)")
 
 
 def load(path: str | Path, sets: list[str] | None = None, problem: str | None = None):

@@ -2,7 +2,9 @@
 
 The reference is plain Gauss-Seidel (``solver.method: gauss-seidel``, the engine the project
 started from); ``line`` solves each line of the periodic axes exactly per sweep (mca/relax.py);
-``multigrid`` runs FAS cycles over coarser grids with line sweeps (mca/multigrid.py).
+``multigrid`` runs FAS cycles over coarser grids with line sweeps (mca/multigrid.py);
+``line+correction`` adds the one-aggregate correction after each line sweep of value iteration
+(``solver.correction: global``, mca/relax.py).
 """
 
 from __future__ import annotations
@@ -26,13 +28,15 @@ from dubins_nav.problems import inspection, tailchase
 from conftest import ROOT, SMALL_INSPECTION
 from test_engine_analytic import MU, S, L, exact_exit
 
-METHODS = ["gauss-seidel", "line", "multigrid"]
+METHODS = ["gauss-seidel", "line", "multigrid", "line+correction"]
 
 
 def solve(chain_for, grid, method, tol, improve=True, V0=None, policy=None, max_sweeps=10**6,
           stop="residual", time=False):
     """A solve through the pipeline's dispatch, as ``dubins-nav solve`` runs it."""
-    cfg = SolverConfig(method=method, stop=stop, tol=tol, max_sweeps=max_sweeps)
+    method, _, corrected = method.partition("+")
+    cfg = SolverConfig(method=method, stop=stop, tol=tol, max_sweeps=max_sweeps,
+                       correction="global" if corrected else "none")
     return _solve(chain_for, grid, cfg, improve, V0, policy, tol, None, time=time)
 
 
@@ -160,7 +164,7 @@ def inspection_small():
     return cfg, inspection.grid(cfg)
 
 
-@pytest.mark.parametrize("method", ["line", "multigrid"])
+@pytest.mark.parametrize("method", ["line", "multigrid", "line+correction"])
 def test_methods_give_gauss_seidels_inspection_tables(inspection_small, method):
     cfg, g = inspection_small
     M = cfg.model.penalty
@@ -198,6 +202,20 @@ def test_line_method_solves_chapter_4_noise_that_point_gauss_seidel_cannot():
     assert check.stats.residual < 1e-5  # one more exact Bellman sweep moves no value by more
 
 
+def test_correction_removes_the_near_constant_mode_of_value_iteration():
+    """Chapter 7's red role circles long before it ends: its value iteration error is nearly the
+    same in every cell and plain line sweeps remove it slowly; the correction removes it, to the
+    same table."""
+    cfg, g, chain_for = small_redrole()
+    M = cfg.model.penalty
+    plain = solve(chain_for, g, "line", 1e-4, V0=M, stop="error")
+    corrected = solve(chain_for, g, "line+correction", 1e-4, V0=M, stop="error")
+    assert plain.stats.converged and corrected.stats.converged
+    assert corrected.stats.sweeps < 0.3 * plain.stats.sweeps  # measured: 159 against 697
+    assert np.max(np.abs(corrected.V - plain.V)) < 1e-4
+    assert corrected.stats.method.startswith("line+correction")
+
+
 # ---------------------------------------------------------------- honest stopping
 
 def small_redrole():
@@ -210,7 +228,8 @@ def small_redrole():
 @pytest.mark.parametrize("method, problem", [
     ("gauss-seidel", "fast-mixing inspection"), ("line", "fast-mixing inspection"),
     ("multigrid", "fast-mixing inspection"), ("gauss-seidel", "slow-mixing red role"),
-    ("line", "slow-mixing red role")])
+    ("line", "slow-mixing red role"), ("line+correction", "fast-mixing inspection"),
+    ("line+correction", "slow-mixing red role")])
 def test_error_estimate_is_not_below_the_actual_error(method, problem, inspection_small):
     """Stop on the estimate at tol and compare with a solve converged 1e4 x tighter."""
     if problem.startswith("fast"):
@@ -252,7 +271,7 @@ def test_cells_that_cannot_reach_the_target_are_reported_unconverged():
         term = np.zeros((n, m), bool)
         term[0] = True
         return build_chain(gg, [blk], [0.0], term, 0.0)
-    for method in ("gauss-seidel", "line"):
+    for method in ("gauss-seidel", "line", "line+correction"):
         res = solve(chain_for, g, method, 1e-8, max_sweeps=3000, stop="error")
         assert not res.stats.converged
 

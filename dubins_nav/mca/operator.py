@@ -21,6 +21,12 @@ from . import relax
 from .chain import PERIODIC, Chain
 
 
+# the correction is applied only while the sweep's changes are mostly of one sign (|sum d| >= this
+# x sum |d|), the mark of a near-constant error: measured at 30x24x24, 0.5 took the inspection
+# value in 322 sweeps and chapter 7's red role in 637; 0.9 in 165 and 8,113
+ONE_SIGNED = 0.5
+
+
 class UnsupportedChain(ValueError):
     """The chain's layout has no fast kernel (use ``solver.method: gauss-seidel``)."""
 
@@ -142,6 +148,17 @@ class Operator:
             return kernel(V, policy, improve, term, f, *self.data, axis, forward, exact)
         kernel = relax.sweep_product_zebra if zebra else relax.sweep_product
         return kernel(V, policy, improve, term, f, *self.data, forward, exact)
+
+    def correct(self, V, policy, f) -> float:
+        """The one-aggregate Galerkin correction (relax.py) for the controls in ``policy``: V += c
+        on the free cells, in place; returns |c| (0 where the chain has no free cell or no exit)."""
+        kernel = relax.correction_sums_stencil if self.form == "stencil" else relax.correction_sums_product
+        sd, sa, sm = kernel(V, policy, self.terminal, f, *self.data)
+        if not (sa > 0.0 and math.isfinite(sd)) or abs(sd) < ONE_SIGNED * sm:
+            return 0.0
+        c = sd / sa
+        relax.shift_free(V, self.terminal, c)
+        return abs(c)
 
     def residual(self, V, policy, improve: bool, f, out=None) -> np.ndarray:
         """``f - F(V)`` per cell in generator units (cost per second); 0 on terminal cells."""

@@ -450,3 +450,132 @@ def residual_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shap
                     if val < best:
                         best = val
             out[i] = f[i] - best if best < math.inf else 0.0
+
+
+# ---------------------------------------------------------------- the one-aggregate coarse correction
+#
+# The slowest error mode of value iteration on these chains is nearly constant over the whole grid:
+# the vehicle circles for a long time before it ends, so every cell's value carries the same slowly
+# decaying tail (measured on the inspection chain, 30x24x24: the error after 600 line sweeps is
+# within 0.3% of its maximum in every cell, contracting by 0.9984 a sweep). The Galerkin correction
+# with the constant as coarse space removes it: V += c on the free cells, with
+#
+#     c = sum_i d_i / sum_i a_i,   d = B(V) - V,   a = (I - W) 1 = 1 - sum_{j free} W_ij,
+#
+# sums over the free cells, W the current controls' neighbour weights (value units). Partial sums
+# per line, added in order, keep the result independent of the thread count.
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def correction_sums_stencil(V, policy, terminal, f, W, C, INV, shape, periodic):
+    """(sum of d, sum of a, sum of |d|) over the free cells of the stencil form (see above); arrays as
+    ``sweep_stencil``."""
+    n0, n1, n = shape[0], shape[1], shape[2]
+    s0, s1 = n1 * n, n
+    lines = n0 * n1
+    pd = np.zeros(lines)
+    pa = np.zeros(lines)
+    pm = np.zeros(lines)
+    for line in prange(lines):
+        j1 = line % n1
+        j0 = line // n1
+        sd = 0.0
+        sa = 0.0
+        sm = 0.0
+        for j2 in range(n):
+            i = line * n + j2
+            if terminal[i]:
+                continue
+            u = policy[i]
+            if INV[i, u] <= 0.0:
+                continue
+            m0, p0 = _around(i, j0, n0, s0, periodic[0])
+            m1, p1 = _around(i, j1, n1, s1, periodic[1])
+            m2, p2 = _around(i, j2, n, 1, periodic[2])
+            d = _stencil_backup(i, u, f[i], V, W, C, INV, m0, p0, m1, p1, m2, p2) - V[i]
+            sd += d
+            sm += abs(d)
+            a = 1.0
+            if not terminal[m0]:
+                a -= W[i, u, 0]
+            if not terminal[p0]:
+                a -= W[i, u, 1]
+            if not terminal[m1]:
+                a -= W[i, u, 2]
+            if not terminal[p1]:
+                a -= W[i, u, 3]
+            if not terminal[m2]:
+                a -= W[i, u, 4]
+            if not terminal[p2]:
+                a -= W[i, u, 5]
+            sa += a
+        pd[line] = sd
+        pa[line] = sa
+        pm[line] = sm
+    return pd.sum(), pa.sum(), pm.sum()
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def correction_sums_product(V, policy, terminal, f, R0, A0, R1, A1, beta, shape, periodic):
+    """(sum of d, sum of a, sum of |d|) over the free cells of the product form; arrays as ``sweep_product``."""
+    n0, n1, n2, n3 = shape[0], shape[1], shape[2], shape[3]
+    s0, s1, s2 = n1 * n2 * n3, n2 * n3, n3
+    lines = V.shape[0] // n3
+    pd = np.zeros(lines)
+    pa = np.zeros(lines)
+    pm = np.zeros(lines)
+    for line in prange(lines):
+        j2 = line % n2
+        j1 = (line // n2) % n1
+        j0 = line // (n1 * n2)
+        k0 = j0 * n1 + j1
+        sd = 0.0
+        sa = 0.0
+        sm = 0.0
+        for j3 in range(n3):
+            i = line * n3 + j3
+            if terminal[i]:
+                continue
+            k1 = j2 * n3 + j3
+            u = policy[i]
+            m0, p0 = _around(i, j0, n0, s0, periodic[0])
+            m1, p1 = _around(i, j1, n1, s1, periodic[1])
+            m2, p2 = _around(i, j2, n2, s2, periodic[2])
+            m3, p3 = _around(i, j3, n3, 1, periodic[3])
+            val, _, _, den = _product_backup(u, k0, k1, f[i], V, m0, p0, m1, p1, m2, p2, m3, p3,
+                                             R0, A0, R1, A1, beta)
+            if not den > 0.0:
+                continue
+            q = A0[k0, u, 0] + A1[k1, u, 0]
+            g = math.exp(-beta / q) if beta > 0.0 else 1.0
+            s = 0.0
+            if not terminal[m0]:
+                s += R0[k0, u, 0]
+            if not terminal[p0]:
+                s += R0[k0, u, 1]
+            if not terminal[m1]:
+                s += R0[k0, u, 2]
+            if not terminal[p1]:
+                s += R0[k0, u, 3]
+            if not terminal[m2]:
+                s += R1[k1, u, 0]
+            if not terminal[p2]:
+                s += R1[k1, u, 1]
+            if not terminal[m3]:
+                s += R1[k1, u, 2]
+            if not terminal[p3]:
+                s += R1[k1, u, 3]
+            sd += val - V[i]
+            sm += abs(val - V[i])
+            sa += 1.0 - g * s / den
+        pd[line] = sd
+        pa[line] = sa
+        pm[line] = sm
+    return pd.sum(), pa.sum(), pm.sum()
+
+
+@njit(cache=True, parallel=True)
+def shift_free(V, terminal, c):
+    """V += c on the free cells, in place."""
+    for i in prange(V.shape[0]):
+        if not terminal[i]:
+            V[i] += c

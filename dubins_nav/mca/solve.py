@@ -152,8 +152,10 @@ class _Extrapolator:
         self.prev_D = D
 
 
-def _sweeper(chain: Chain, method: str, order: str):
-    """The in-place sweep ``(V, policy, improve, forward) -> max |dV|`` of a method."""
+def _sweeper(chain: Chain, method: str, order: str, correct: bool = False):
+    """The in-place sweep ``(V, policy, improve, forward) -> max |dV|`` of a method; ``correct``:
+    each line sweep followed by the one-aggregate correction (relax.py), its shift counted in the
+    change."""
     if method == "gauss-seidel":
         kernel = kernels.sweep_zebra if _use_zebra(chain, order) else kernels.sweep
         args = chain.kernel_args
@@ -164,24 +166,33 @@ def _sweeper(chain: Chain, method: str, order: str):
         op = Operator.of(chain)
         zebra = op.zebra_ok(order)
         f = np.zeros(chain.grid.size)
-        return lambda V, policy, improve, forward: op.relax(V, policy, improve, f, forward, zebra)
+        sweep = lambda V, policy, improve, forward: op.relax(V, policy, improve, f, forward, zebra)  # noqa: E731
+        if correct:
+            sweep.correct = lambda V, policy: op.correct(V, policy, f)
+        return sweep
     raise ValueError(f"unknown method {method!r} (gauss-seidel, line)")
 
 
 def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: float, max_sweeps: int,
          policy_sweeps: int, order: str, progress: Progress | None, method: str, extrapolate: bool,
-         sweep_method: str = "gauss-seidel", stop: str = "residual") -> Result:
+         sweep_method: str = "gauss-seidel", stop: str = "residual", correct: bool = False) -> Result:
     from .multigrid import contraction, error_estimate
 
-    sweep = _sweeper(chain, sweep_method, order)
+    sweep = _sweeper(chain, sweep_method, order, correct)
     free = ~chain.terminal.ravel()
     extra = _Extrapolator(free) if extrapolate else None
     history: list[float] = []
     t0 = time.perf_counter()
     sweeps, residual, forward, jumped, rho_min = 0, math.inf, True, 0, 0.0
     vmax, rho_before, err = float(np.abs(V).max()), math.nan, math.inf
+    # the one-aggregate correction (relax.py) after each sweep of value iteration, whose slow mode
+    # is near-constant (a fixed policy's evaluation converges fast without it and is slowed by it:
+    # inspection time table 103 sweeps plain, 703 corrected, 30x24x24)
+    corrector = getattr(sweep, "correct", None) if improve else None
     while sweeps < max_sweeps:
         residual = sweep(V, policy, improve, forward)
+        if corrector is not None:
+            residual += corrector(V, policy)
         sweeps += 1
         forward = not forward
         history.append(residual)
@@ -232,7 +243,7 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
 def value_iteration(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0: np.ndarray | None = None,
                     policy_sweeps: int = 0, order: str = "auto", extrapolate: bool = False,
                     progress: Progress | None = None, method: str = "gauss-seidel",
-                    stop: str = "residual") -> Result:
+                    stop: str = "residual", correct: bool = False) -> Result:
     """Minimise over the chain's controls by Gauss-Seidel value iteration.
 
     ``method``: "gauss-seidel" (point sweeps, the reference) or "line" (each line of the last
@@ -245,18 +256,19 @@ def value_iteration(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0:
     V = _initial(chain, V0)
     policy = (np.zeros(chain.grid.size, dtype=np.int8) if policy0 is None
               else np.ascontiguousarray(policy0, dtype=np.int8).ravel().copy())
-    name = method + (f"+mpi{policy_sweeps}" if policy_sweeps else "")
+    name = method + ("+correction" if correct else "") + (f"+mpi{policy_sweeps}" if policy_sweeps else "")
     return _run(chain, V, policy, True, tol, max_sweeps, policy_sweeps, order, progress, name,
-                extrapolate, method, stop)
+                extrapolate, method, stop, correct)
 
 
 def policy_evaluation(chain: Chain, policy: np.ndarray, tol: float, max_sweeps: int, V0=None,
                       order: str = "auto", extrapolate: bool = False,
                       progress: Progress | None = None, method: str = "gauss-seidel",
-                      stop: str = "residual") -> Result:
+                      stop: str = "residual", correct: bool = False) -> Result:
     """Value of a fixed policy (grid-shaped control indices): the backward Kolmogorov equation.
     ``method`` and ``stop`` as in ``value_iteration``."""
     V = _initial(chain, V0)
     pol = np.ascontiguousarray(policy, dtype=np.int8).ravel().copy()
-    return _run(chain, V, pol, False, tol, max_sweeps, 0, order, progress, f"{method}-policy",
-                extrapolate, method, stop)
+    name = method + ("+correction" if correct else "") + "-policy"
+    return _run(chain, V, pol, False, tol, max_sweeps, 0, order, progress, name, extrapolate, method,
+                stop, correct)
