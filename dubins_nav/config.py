@@ -373,28 +373,3 @@ def load_as(path: str | Path, sets: list[str] | None, kind: str, registry: Mappi
             raise ConfigError(f"{src} (with --set {exc.key})", exc.key, exc.message) from None
         raise
     return cfg, yaml.safe_dump(to_plain(cfg), sort_keys=False)
-
-
-# ---------------------------------------------------------------- names that moved to their problems
-
-# Each problem's schema now lives in its module (issue 12); these names resolve there on first use
-# so that code written against the old layout (other branches being merged) keeps importing.
-# Remove once nothing imports them from here.
-_MOVED = {"InspectionConfig": "inspection", "InspectionModelConfig": "inspection", "TailSectorConfig": "inspection",
-          "TailchaseConfig": "tailchase", "TailchaseModelConfig": "tailchase", "ChaseTailConfig": "tailchase",
-          "WaypointConfig": "waypoint", "WaypointModelConfig": "waypoint",
-          "ObstacleConfig": "obstacle", "ObstacleModelConfig": "obstacle",
-          "RelativeGridConfig": "relative", "check_tail_fits": "relative",
-          "PlanarGridConfig": "planar", "TurnRateControls": "planar", "check_turn_rates": "planar",
-          "turn_rates": "planar", "RadialAxisConfig": "schema", "AngleAxisConfig": "schema",
-          "check_controls": "schema"}
-
-
-def __getattr__(name: str):
-    import importlib
-
-    if name == "CONFIGS":
-        return importlib.import_module(".problems", __package__).PROBLEMS.configs
-    if name in _MOVED:
-        return getattr(importlib.import_module(f".problems.{_MOVED[name]}", __package__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
