@@ -78,7 +78,7 @@ def load_navigation_table(path: str | Path, hazard: bool = False) -> NavigationT
 
     t = Table(path, problem=navigation.NAME)
     a = t.attrs
-    cfg = config.build(config.CONFIGS["navigation"], yaml.safe_load(a["config_yaml"]), f"{path} (stored config)")
+    cfg = config.build(navigation.CONFIG, yaml.safe_load(a["config_yaml"]), f"{path} (stored config)")
     lm = get("navigation").local_model(cfg)  # the chain: speed, the obstacle's noise, the turn rates
     _, obstacle = lm.blocks
     value = t.array("value")
