@@ -23,14 +23,10 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-TINY = {"inspection": ["grid.r.points=12", "grid.phi.step=30*deg", "grid.alpha.step=30*deg",
-                       "solver.coarse_levels=0"],
-        "tailchase": ["grid.r.points=12", "grid.phi.step=30*deg", "grid.alpha.step=30*deg",
-                      "model.tail.phi_max=30*deg", "model.tail.alpha_max=30*deg", "model.tail.r_max=0.4",
-                      "solver.coarse_levels=0"],
-        "waypoint": ["grid.r.points=12", "grid.phi.step=30*deg", "solver.coarse_levels=0"],
-        "obstacle": ["grid.r.points=12", "grid.phi.step=30*deg", "solver.coarse_levels=0"],
-        "navigation": []}
+sys.path.insert(0, str(ROOT / "tests"))
+from conftest import TINY as _TESTS_TINY  # noqa: E402  (the tiny demo grids the test suite uses)
+
+TINY = {**_TESTS_TINY, "navigation": []}  # navigation's demo config is tiny as it stands
 # (scenario, config, table overrides {key: problem}, extra --set, runs)
 STUDIES = [
     ("duel", "configs/ch4_duel_mc.yaml", {"table": "tailchase"}, ["timing.max_time=20"], 6),

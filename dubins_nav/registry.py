@@ -53,9 +53,7 @@ def check_module(record: type[R], entry: Entry, module: ModuleType, kind: str) -
             raise RegistryError(f"{where}: missing {f.name}; a {kind} module must provide "
                                 f"{', '.join(required)}")
         value = getattr(module, f.name)
-        if f.name.isupper():
-            pass
-        elif not callable(value):
+        if not f.name.isupper() and not callable(value):  # NAME, CONFIG, OUTCOMES are data
             raise RegistryError(f"{where}: {f.name} is a {type(value).__name__}; expected a function")
         values[f.name] = value
     if "NAME" in values and values["NAME"] != entry.name:
