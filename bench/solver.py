@@ -8,9 +8,12 @@ What it measures, one process, paper resolution (``--quick``: small grids, to ch
   sigma = 10, the stiff one), ``obstacle`` (the 2-D table of configs/ch5_obstacle.yaml) and
   ``navigation`` (configs/ch11_navigation.yaml on a reduced 4-D grid, see NAV_REDUCED);
 * each case is solved by ``pipeline.solve_min_time`` (the value, then the expected time of its
-  policy) once per method: ``baseline`` = ``method=gauss-seidel, stop=residual`` (today's engine),
-  ``line`` = ``method=line, stop=error`` (the new default), ``multigrid`` = ``method=multigrid,
-  stop=error``; every other solver setting is the config's (tolerance, coarse levels, extrapolation);
+  policy) once per method: ``baseline`` = ``method=gauss-seidel, stop=residual, anderson=0`` (the
+  engine the project started from), ``line`` = line relaxation and the error stop, plain value
+  iteration (``anderson=0``), ``anderson`` = the same sweeps after policy iteration with
+  Anderson-accelerated evaluations (``anderson=5``, experimental), ``multigrid`` =
+  ``method=multigrid, stop=error``; every other solver setting is the config's (tolerance,
+  coarse levels, extrapolation);
 * per case x method: fine-grid sweeps (and the coarse-level sweeps before them), seconds, converged,
   the solver's error estimate, the last sweep's max|dV|, the peak memory (tracemalloc peak over the
   whole solve_min_time call: numpy and Python allocations; numba-internal allocations are not
@@ -90,9 +93,10 @@ CASES = {
                     "grid.phi_o.step=45*deg"],
                    lambda cfg, g: navigation.chain(cfg, g), navigation.grid),
 }
-METHODS = {"baseline": dict(method="gauss-seidel", stop="residual"),
-           "line": dict(method="line", stop="error"),
-           "multigrid": dict(method="multigrid", stop="error")}
+METHODS = {"baseline": dict(method="gauss-seidel", stop="residual", anderson=0),
+           "line": dict(method="line", stop="error", anderson=0),
+           "anderson": dict(method="line", stop="error", anderson=5),
+           "multigrid": dict(method="multigrid", stop="error", anderson=0)}
 
 
 class _Timeout(Exception):
@@ -379,7 +383,8 @@ def check_agreement(row: dict, ref: dict, ref_name: str) -> list[str]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", default=",".join(CASES), help=f"comma list of: {', '.join(CASES)}")
-    ap.add_argument("--methods", default="baseline,line", help="comma list of: baseline, line, multigrid")
+    ap.add_argument("--methods", default="baseline,line,anderson",
+                    help="comma list of: baseline, line, anderson, multigrid")
     ap.add_argument("--baseline-limit", type=float, default=300.0,
                     help="wall-clock seconds per baseline solve (value, time) and for the peer")
     ap.add_argument("--limit", type=float, default=300.0, help="wall-clock seconds per solve of the other methods")

@@ -334,6 +334,10 @@ class SolverConfig:
     coarse_levels: int = spec(2, ge=0, le=6, help="solve on grids halved this many times first")
     policy_sweeps: int = spec(0, ge=0, help="fixed-policy sweeps after each Bellman sweep (modified PI)")
     extrapolate: bool = spec(True, help="remove the slowest error mode once it dominates (Aitken)")
+    anderson: int = spec(0, ge=0, le=20, help="experimental: policy iteration first, each policy's "
+                         "evaluation Anderson-accelerated with this many past steps (0: plain value "
+                         "iteration; 3-4x fewer sweeps on coarse slow-mixing grids, more at paper "
+                         "resolution; not used by multigrid; 16 anderson + 32 bytes a cell; docs/engine.md)")
     order: Literal["auto", "lexicographic", "zebra"] = spec(
         "auto", help="sweep order; zebra = parallel even/odd slabs of the first axis")
 

@@ -28,15 +28,18 @@ from dubins_nav.problems import inspection, tailchase
 from conftest import ROOT, SMALL_INSPECTION
 from test_engine_analytic import MU, S, L, exact_exit
 
-METHODS = ["gauss-seidel", "line", "multigrid", "line+correction"]
+# "+anderson": policy iteration with Anderson-accelerated evaluations first (solver.anderson = 5,
+# the default), then the method's plain sweeps; without it, plain value iteration (anderson = 0)
+METHODS = ["gauss-seidel", "line", "multigrid", "line+correction", "line+anderson", "gauss-seidel+anderson"]
 
 
 def solve(chain_for, grid, method, tol, improve=True, V0=None, policy=None, max_sweeps=10**6,
           stop="residual", time=False):
     """A solve through the pipeline's dispatch, as ``dubins-nav solve`` runs it."""
-    method, _, corrected = method.partition("+")
+    method, _, extra = method.partition("+")
     cfg = SolverConfig(method=method, stop=stop, tol=tol, max_sweeps=max_sweeps,
-                       correction="global" if corrected else "none")
+                       correction="global" if extra == "correction" else "none",
+                       anderson=5 if extra == "anderson" else 0)
     return _solve(chain_for, grid, cfg, improve, V0, policy, tol, None, time=time)
 
 
@@ -164,7 +167,8 @@ def inspection_small():
     return cfg, inspection.grid(cfg)
 
 
-@pytest.mark.parametrize("method", ["line", "multigrid", "line+correction"])
+@pytest.mark.parametrize("method", ["line", "multigrid", "line+correction", "line+anderson",
+                                    "gauss-seidel+anderson"])
 def test_methods_give_gauss_seidels_inspection_tables(inspection_small, method):
     cfg, g = inspection_small
     M = cfg.model.penalty
@@ -229,7 +233,8 @@ def small_redrole():
     ("gauss-seidel", "fast-mixing inspection"), ("line", "fast-mixing inspection"),
     ("multigrid", "fast-mixing inspection"), ("gauss-seidel", "slow-mixing red role"),
     ("line", "slow-mixing red role"), ("line+correction", "fast-mixing inspection"),
-    ("line+correction", "slow-mixing red role")])
+    ("line+correction", "slow-mixing red role"), ("line+anderson", "fast-mixing inspection"),
+    ("line+anderson", "slow-mixing red role")])
 def test_error_estimate_is_not_below_the_actual_error(method, problem, inspection_small):
     """Stop on the estimate at tol and compare with a solve converged 1e4 x tighter."""
     if problem.startswith("fast"):
@@ -271,7 +276,7 @@ def test_cells_that_cannot_reach_the_target_are_reported_unconverged():
         term = np.zeros((n, m), bool)
         term[0] = True
         return build_chain(gg, [blk], [0.0], term, 0.0)
-    for method in ("gauss-seidel", "line", "line+correction"):
+    for method in ("gauss-seidel", "line", "line+correction", "line+anderson"):
         res = solve(chain_for, g, method, 1e-8, max_sweeps=3000, stop="error")
         assert not res.stats.converged
 
@@ -312,6 +317,53 @@ def test_parallel_line_sweeps_do_not_depend_on_the_thread_count(inspection_small
         out.append(V.copy())
     numba.set_num_threads(before)
     assert np.array_equal(out[0], out[-1])
+
+
+def test_anderson_policy_iteration_cuts_the_sweeps_of_the_slow_mixing_red_role():
+    """The red role at 30 x 24 x 24 converges slowly (the chaser is slower); policy iteration
+    with Anderson-accelerated evaluations reaches the same table in a fraction of the sweeps
+    (measured: 254 against 833 line sweeps, tables within 4e-9)."""
+    cfg, g, chain_for = small_redrole()
+    M = cfg.model.penalty
+    plain = solve(chain_for, g, "line", 1e-7, V0=M, stop="error")
+    fast = solve(chain_for, g, "line+anderson", 1e-7, V0=M, stop="error")
+    assert plain.stats.converged and fast.stats.converged
+    assert fast.stats.sweeps < 0.5 * plain.stats.sweeps
+    assert np.max(np.abs(fast.V - plain.V)) < 1e-6
+    assert fast.stats.cycles > 1 and "anderson5" in fast.stats.method
+
+
+def test_anderson_solve_does_not_depend_on_the_thread_count(inspection_small):
+    cfg, g = inspection_small
+    chain_for = lambda gg: inspection.chain(cfg, gg)  # noqa: E731
+    before = numba.get_num_threads()
+    out = []
+    for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
+        numba.set_num_threads(threads)
+        out.append(solve(chain_for, g, "line+anderson", 1e-6, V0=cfg.model.penalty, stop="error").V)
+    numba.set_num_threads(before)
+    assert np.array_equal(out[0], out[-1])
+
+
+def test_anderson_mixing_solves_a_slow_linear_map_in_few_steps():
+    """x = A x + b with one mode at 0.999 a step: plain iteration needs ~14,000 steps to 1e-6,
+    Anderson mixing of depth 5 (GMRES on the same Krylov space) under 60."""
+    from dubins_nav.mca.anderson import Mixer
+
+    rng = np.random.default_rng(0)
+    n = 200
+    Q, _ = np.linalg.qr(rng.normal(size=(n, n)))
+    A = Q @ np.diag(np.r_[0.999, rng.uniform(0.0, 0.5, n - 1)]) @ Q.T
+    b = rng.normal(size=n)
+    exact = np.linalg.solve(np.eye(n) - A, b)
+    mixer, x = Mixer(n, 5), np.zeros(n)
+    for steps in range(1, 200):
+        g = A @ x + b
+        if np.max(np.abs(g - x)) < 1e-9:
+            break
+        mixer.step(x, g)
+    assert steps < 60
+    assert np.max(np.abs(x - exact)) < 1e-6
 
 
 def test_tables_store_method_stop_and_estimate(inspection_small):

@@ -143,14 +143,17 @@ def rates_from_drift(b: np.ndarray, s: np.ndarray, h: float) -> tuple[np.ndarray
     return np.maximum(-b, 0.0) / h + diff, np.maximum(b, 0.0) / h + diff
 
 
-def chain_bytes(grid: Grid, block_cells: list[int], n_controls: int) -> int:
+def chain_bytes(grid: Grid, block_cells: list[int], n_controls: int, anderson: int = 0) -> int:
     """Bytes a chain and one solve need at their peak: the drift arrays a problem builds, the
-    rates (raw and folded for the kernels), V, T, policy, masks, and the table written."""
+    rates (raw and folded for the kernels), V, T, policy, masks, the table written, and the
+    workspace of ``solver.anderson``."""
+    from .anderson import workspace_bytes
+
     d, n = len(grid.axes), grid.size
     k = max(block_cells)
     per_block_cell = n_controls * 8 * (3 * d + 8 + 8 + len(block_cells))
     per_cell = 8 * 6 + 4 * 6 + 2  # V, T, terminal value, meshes, outputs (float32), masks
-    return k * per_block_cell + n * per_cell
+    return k * per_block_cell + n * per_cell + workspace_bytes(n, anderson)
 
 
 def available_bytes() -> int:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -175,10 +176,11 @@ def _sweeper(chain: Chain, method: str, order: str, correct: bool = False):
 
 def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: float, max_sweeps: int,
          policy_sweeps: int, order: str, progress: Progress | None, method: str, extrapolate: bool,
-         sweep_method: str = "gauss-seidel", stop: str = "residual", correct: bool = False) -> Result:
+         sweep_method: str = "gauss-seidel", stop: str = "residual", correct: bool = False,
+         sweep=None, min_sweeps: int = 0) -> Result:
     from .multigrid import contraction, error_estimate
 
-    sweep = _sweeper(chain, sweep_method, order, correct)
+    sweep = _sweeper(chain, sweep_method, order, correct) if sweep is None else sweep
     free = ~chain.terminal.ravel()
     extra = _Extrapolator(free) if extrapolate else None
     history: list[float] = []
@@ -212,7 +214,11 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
             if rho < 1.0 and residual > floor:
                 rho_before = rho
             err = error_estimate(since, lag=2, window=4, rho_min=rho_min, floor=floor, rho_before=rho_before)
-            if err < tol:
+            if min_sweeps and math.isnan(rho_before) and residual <= floor and sweeps >= min_sweeps:
+                # after the accelerated phase every change has been rounding noise: no rate can be
+                # read, so take the slowest plain one this project has measured
+                err = 2.0 * residual * ROUNDING_RHO / (1.0 - ROUNDING_RHO)
+            if err < tol and sweeps >= min_sweeps:
                 break
         elif residual < tol:
             break
@@ -240,10 +246,81 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
     return Result(V.reshape(shape_t), pol, chain.controls[pol], stats)
 
 
+# Policy iteration with Anderson-accelerated evaluation (``anderson`` > 0). Each Bellman pair
+# (forward + backward sweep picking the controls) is followed by an evaluation of those controls:
+# fixed-policy pairs mixed by Anderson (anderson.py) until their change is EVAL_REL times the
+# Bellman pair's, or EVAL_PAIRS pairs. Measured at 30 x 24 x 24, 1 thread, line sweeps, tol 1e-6,
+# from M: inspection 181 sweeps (plain value iteration 377), chapter 7's red role 247 (833); an
+# exact evaluation (1e-4, 200 pairs) took 2-3 times the sweeps for the same outer iterations. At
+# the paper's 100 x 72 x 72 it takes more sweeps than plain value iteration (docs/engine.md).
+EVAL_REL = 1e-2
+EVAL_PAIRS = 30
+# the accelerated phase runs to a change of PHASE_TOL x tol; then plain sweeps under the method's
+# own stop take over from there, so the stored error estimate is the plain one, measured over at
+# least FINISH_SWEEPS sweeps: right after the mixing the fast modes are still dying and a shorter
+# window under-reads the contraction (measured on the 24 x 24 x 24 inspection chain at tol 1e-4:
+# estimate 0.88 x the actual error after 8 sweeps, 2.3 x after 16; the red role 1.4-1.7 x)
+PHASE_TOL = 1e-2
+FINISH_SWEEPS = 16
+# a plain rate to assume when the accelerated phase has left the changes at rounding level (the
+# slowest measured: chapter 7's red role, 50 x 36 x 36, ~0.9999 a sweep)
+ROUNDING_RHO = 0.9999
+
+
+def _pair(sweep, V, policy, improve: bool) -> float:
+    """A forward then a backward sweep in place; the larger max |dV| (nan wins)."""
+    a = sweep(V, policy, improve, True)
+    b = sweep(V, policy, improve, False)
+    return a if (a > b or a != a) else b
+
+
+def _accelerated(sweep, V: np.ndarray, policy: np.ndarray, improve: bool, depth: int, target: float,
+                 max_sweeps: int, progress: Progress | None) -> tuple[int, int]:
+    """Policy iteration (``improve``) or one policy's evaluation with Anderson mixing of fixed-policy
+    sweep pairs, in place, until a pair changes no value by ``target``; (sweeps, outer iterations)."""
+    from .anderson import Mixer
+
+    mixer = Mixer(V.size, depth)
+    x = np.empty_like(V)
+    sweeps = outer = 0
+
+    def tick(residual: float) -> None:
+        if progress is not None:
+            progress(sweeps, residual)
+
+    while sweeps < max_sweeps:
+        if improve:
+            r = _pair(sweep, V, policy, True)
+            sweeps += 2
+            outer += 1
+            tick(r)
+            if not (r >= target):  # converged, or not finite: the plain phase reports it
+                break
+            goal = EVAL_REL * r
+            pairs = EVAL_PAIRS
+        else:
+            goal, pairs = target, max_sweeps
+        mixer.reset()
+        x[:] = V
+        for _ in range(pairs):
+            if sweeps >= max_sweeps:
+                break
+            rj = _pair(sweep, V, policy, False)
+            sweeps += 2
+            tick(rj)
+            if not (rj >= goal):  # V holds the plain pair's result
+                break
+            mixer.step(x, V)
+            V[:] = x
+        if not improve:
+            break
+    return sweeps, outer
+
+
 def value_iteration(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0: np.ndarray | None = None,
                     policy_sweeps: int = 0, order: str = "auto", extrapolate: bool = False,
                     progress: Progress | None = None, method: str = "gauss-seidel",
-                    stop: str = "residual", correct: bool = False) -> Result:
+                    stop: str = "residual", correct: bool = False, anderson: int = 0) -> Result:
     """Minimise over the chain's controls by Gauss-Seidel value iteration.
 
     ``method``: "gauss-seidel" (point sweeps, the reference) or "line" (each line of the last
@@ -251,24 +328,50 @@ def value_iteration(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0:
     estimate (``stop="error"``) or a sweep's max |dV| (``stop="residual"``) is below ``tol``, or
     after ``max_sweeps``. ``policy_sweeps`` > 0 gives modified policy iteration: that many cheaper
     fixed-policy sweeps after each Bellman sweep; ``extrapolate`` removes the slowest error mode
-    when it dominates (see _Extrapolator). ``V0``: initial values of free cells (default 0).
+    when it dominates (see _Extrapolator). ``anderson`` > 0: policy iteration first, each policy
+    evaluated by Anderson mixing of that depth (see _accelerated), then the plain sweeps and stop
+    from its result. ``V0``: initial values of free cells (default 0).
     """
     V = _initial(chain, V0)
     policy = (np.zeros(chain.grid.size, dtype=np.int8) if policy0 is None
               else np.ascontiguousarray(policy0, dtype=np.int8).ravel().copy())
     name = method + ("+correction" if correct else "") + (f"+mpi{policy_sweeps}" if policy_sweeps else "")
-    return _run(chain, V, policy, True, tol, max_sweeps, policy_sweeps, order, progress, name,
-                extrapolate, method, stop, correct)
+    return _with_anderson(chain, V, policy, True, tol, max_sweeps, order, progress, name, method,
+                          anderson, correct, lambda V_, pol, left, prog, name_, sweep, least: _run(
+                              chain, V_, pol, True, tol, left, policy_sweeps, order, prog, name_,
+                              extrapolate, method, stop, correct, sweep, least))
+
+
+def _with_anderson(chain: Chain, V, policy, improve: bool, tol: float, max_sweeps: int, order: str,
+                   progress: Progress | None, name: str, method: str, anderson: int, correct: bool,
+                   finish) -> Result:
+    """The accelerated phase (when ``anderson`` > 0), then ``finish(V, policy, sweeps_left,
+    progress, name, sweep, min_sweeps)``, the plain solve on the same operator; the stats count
+    both phases."""
+    sweep = _sweeper(chain, method, order, correct)
+    if anderson <= 0:
+        return finish(V, policy, max_sweeps, progress, name, sweep, 0)
+    t0 = time.perf_counter()
+    done, outer = _accelerated(sweep, V, policy, improve, anderson, PHASE_TOL * tol, max_sweeps, progress)
+    shifted = None if progress is None else (lambda k, r: progress(done + k, r))
+    res = finish(V, policy, max(max_sweeps - done, 1), shifted, f"{name}+anderson{anderson}", sweep,
+                 FINISH_SWEEPS)
+    st = res.stats
+    stats = dataclasses.replace(st, sweeps=st.sweeps + done, seconds=time.perf_counter() - t0,
+                                cycles=outer, work=float(st.sweeps + done))
+    return Result(res.V, res.policy, res.control, stats)
 
 
 def policy_evaluation(chain: Chain, policy: np.ndarray, tol: float, max_sweeps: int, V0=None,
                       order: str = "auto", extrapolate: bool = False,
                       progress: Progress | None = None, method: str = "gauss-seidel",
-                      stop: str = "residual", correct: bool = False) -> Result:
+                      stop: str = "residual", correct: bool = False, anderson: int = 0) -> Result:
     """Value of a fixed policy (grid-shaped control indices): the backward Kolmogorov equation.
-    ``method`` and ``stop`` as in ``value_iteration``."""
+    ``method``, ``stop`` and ``anderson`` as in ``value_iteration``."""
     V = _initial(chain, V0)
     pol = np.ascontiguousarray(policy, dtype=np.int8).ravel().copy()
     name = method + ("+correction" if correct else "") + "-policy"
-    return _run(chain, V, pol, False, tol, max_sweeps, 0, order, progress, name, extrapolate, method,
-                stop, correct)
+    return _with_anderson(chain, V, pol, False, tol, max_sweeps, order, progress, name, method,
+                          anderson, correct, lambda V_, pol_, left, prog, name_, sweep, least: _run(
+                              chain, V_, pol_, False, tol, left, 0, order, prog, name_, extrapolate,
+                              method, stop, correct, sweep, least))

@@ -146,8 +146,10 @@ def chain(cfg: NavigationConfig, grid: Grid):
 # Bytes per 4-D cell at the peak of ``solve`` (measured against peak RSS in docs/navigation.md):
 # the chain's terminal mask and value (1 + 8), the time chain's terminal value (8), V, its
 # policy and control values (8 + 1 + 8), T (8), the extrapolation's copies of the free values
-# (prev, difference, previous difference, saved and the products: 5 x 8), the stopping mask (1).
-PER_CELL = 1 + 8 + 8 + 8 + 1 + 8 + 8 + 5 * 8 + 1
+# (prev, difference, previous difference, saved and the products: 5 x 8), the stopping mask (1),
+# and 8 more: the paper-resolution solve peaked at 4.72 GiB RSS (4,948,752 kB) against 4.34 GiB
+# estimated without them, about 8 bytes a cell (the time solve's values beside the value's).
+PER_CELL = 1 + 8 + 8 + 8 + 1 + 8 + 8 + 5 * 8 + 1 + 8
 PER_CELL_PLAIN = PER_CELL - 5 * 8
 PER_CELL_WRITE = 8 + 8 + 8 + 1 + 5 * 4  # V, T, control, policy and the float32 outputs
 
@@ -161,7 +163,10 @@ def memory_bytes(cfg: NavigationConfig, g: Grid | None = None) -> int:
     per = max(PER_CELL if cfg.solver.extrapolate else PER_CELL_PLAIN, PER_CELL_WRITE)
     k = max(int(np.prod(grid_.shape[:2])), int(np.prod(grid_.shape[2:])))
     rates = chain_bytes(Grid(grid_.axes[:2]), [k], len(cfg.model.turn_rates)) if k else 0
-    return grid_.size * per + rates + 256 * 2**20  # + interpreter, numpy, numba, h5py (measured ~230 MB)
+    from ..mca.anderson import workspace_bytes
+
+    work = workspace_bytes(grid_.size, cfg.solver.anderson)
+    return grid_.size * per + work + rates + 256 * 2**20  # + interpreter, numpy, numba, h5py (measured ~230 MB)
 
 
 def check_memory(cfg: NavigationConfig, grid: Grid) -> tuple[int, int]:

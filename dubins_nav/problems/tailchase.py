@@ -115,7 +115,8 @@ def memory_bytes(cfg: TailchaseConfig) -> int:
     times and the masks: about 14 float64 arrays over the grid)."""
     g = grid(cfg)
     m = cfg.model
-    return chain_bytes(g, [g.size], max(len(m.controls_blue), len(m.controls_red))) + 14 * 8 * g.size
+    return chain_bytes(g, [g.size], max(len(m.controls_blue), len(m.controls_red)),
+                       cfg.solver.anderson) + 14 * 8 * g.size
 
 
 @dataclass(frozen=True)
