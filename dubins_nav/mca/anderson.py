@@ -111,7 +111,7 @@ class Mixer:
     """Anderson mixing of depth ``depth`` over vectors of ``n`` cells; ``step(x, g)`` returns the
     next iterate (written into ``x``) from the current one and its image ``g = G(x)``.
 
-    Memory: 2 (depth + 1) vectors of n float64 (the differences and the last f and g)."""
+    Memory: ``workspace_bytes`` with the caller's iterate."""
 
     def __init__(self, n: int, depth: int):
         self.depth = depth

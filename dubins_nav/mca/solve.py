@@ -177,9 +177,13 @@ def _sweeper(chain: Chain, method: str, order: str, correct: bool = False):
 def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: float, max_sweeps: int,
          policy_sweeps: int, order: str, progress: Progress | None, method: str, extrapolate: bool,
          sweep_method: str = "gauss-seidel", stop: str = "residual", correct: bool = False,
-         sweep=None, min_sweeps: int = 0) -> Result:
+         sweep=None, handover: bool = False) -> Result:
+    """The plain sweeps of a solve and their stop. ``handover``: started where the accelerated
+    phase (_accelerated) left off, so stop no sooner than FINISH_SWEEPS, and where every change
+    since is rounding noise assume the plain rate ROUNDING_RHO."""
     from .multigrid import contraction, error_estimate
 
+    min_sweeps = FINISH_SWEEPS if handover else 0
     sweep = _sweeper(chain, sweep_method, order, correct) if sweep is None else sweep
     free = ~chain.terminal.ravel()
     extra = _Extrapolator(free) if extrapolate else None
@@ -214,7 +218,7 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
             if rho < 1.0 and residual > floor:
                 rho_before = rho
             err = error_estimate(since, lag=2, window=4, rho_min=rho_min, floor=floor, rho_before=rho_before)
-            if min_sweeps and math.isnan(rho_before) and residual <= floor and sweeps >= min_sweeps:
+            if handover and math.isnan(rho_before) and residual <= floor and sweeps >= min_sweeps:
                 # after the accelerated phase every change has been rounding noise: no rate can be
                 # read, so take the slowest plain one this project has measured
                 err = 2.0 * residual * ROUNDING_RHO / (1.0 - ROUNDING_RHO)
@@ -336,29 +340,26 @@ def value_iteration(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0:
     policy = (np.zeros(chain.grid.size, dtype=np.int8) if policy0 is None
               else np.ascontiguousarray(policy0, dtype=np.int8).ravel().copy())
     name = method + ("+correction" if correct else "") + (f"+mpi{policy_sweeps}" if policy_sweeps else "")
-    return _with_anderson(chain, V, policy, True, tol, max_sweeps, order, progress, name, method,
-                          anderson, correct, lambda V_, pol, left, prog, name_, sweep, least: _run(
-                              chain, V_, pol, True, tol, left, policy_sweeps, order, prog, name_,
-                              extrapolate, method, stop, correct, sweep, least))
+    return _solve(chain, V, policy, True, tol, max_sweeps, policy_sweeps, order, progress, name,
+                  extrapolate, method, stop, correct, anderson)
 
 
-def _with_anderson(chain: Chain, V, policy, improve: bool, tol: float, max_sweeps: int, order: str,
-                   progress: Progress | None, name: str, method: str, anderson: int, correct: bool,
-                   finish) -> Result:
-    """The accelerated phase (when ``anderson`` > 0), then ``finish(V, policy, sweeps_left,
-    progress, name, sweep, min_sweeps)``, the plain solve on the same operator; the stats count
-    both phases."""
+def _solve(chain: Chain, V, policy, improve: bool, tol: float, max_sweeps: int, policy_sweeps: int,
+           order: str, progress: Progress | None, name: str, extrapolate: bool, method: str, stop: str,
+           correct: bool, anderson: int) -> Result:
+    """The accelerated phase (when ``anderson`` > 0), then the plain sweeps (_run) on the same
+    operator from where it left off; the stats count both phases."""
     sweep = _sweeper(chain, method, order, correct)
     if anderson <= 0:
-        return finish(V, policy, max_sweeps, progress, name, sweep, 0)
+        return _run(chain, V, policy, improve, tol, max_sweeps, policy_sweeps, order, progress, name,
+                    extrapolate, method, stop, correct, sweep)
     t0 = time.perf_counter()
     done, outer = _accelerated(sweep, V, policy, improve, anderson, PHASE_TOL * tol, max_sweeps, progress)
     shifted = None if progress is None else (lambda k, r: progress(done + k, r))
-    res = finish(V, policy, max(max_sweeps - done, 1), shifted, f"{name}+anderson{anderson}", sweep,
-                 FINISH_SWEEPS)
-    st = res.stats
-    stats = dataclasses.replace(st, sweeps=st.sweeps + done, seconds=time.perf_counter() - t0,
-                                cycles=outer, work=float(st.sweeps + done))
+    res = _run(chain, V, policy, improve, tol, max(max_sweeps - done, 1), policy_sweeps, order, shifted,
+               f"{name}+anderson{anderson}", extrapolate, method, stop, correct, sweep, handover=True)
+    stats = dataclasses.replace(res.stats, sweeps=res.stats.sweeps + done,
+                                seconds=time.perf_counter() - t0, cycles=outer)
     return Result(res.V, res.policy, res.control, stats)
 
 
@@ -371,7 +372,5 @@ def policy_evaluation(chain: Chain, policy: np.ndarray, tol: float, max_sweeps: 
     V = _initial(chain, V0)
     pol = np.ascontiguousarray(policy, dtype=np.int8).ravel().copy()
     name = method + ("+correction" if correct else "") + "-policy"
-    return _with_anderson(chain, V, pol, False, tol, max_sweeps, order, progress, name, method,
-                          anderson, correct, lambda V_, pol_, left, prog, name_, sweep, least: _run(
-                              chain, V_, pol_, False, tol, left, 0, order, prog, name_, extrapolate,
-                              method, stop, correct, sweep, least))
+    return _solve(chain, V, pol, False, tol, max_sweeps, 0, order, progress, name, extrapolate, method,
+                  stop, correct, anderson)
