@@ -14,6 +14,7 @@ help:
 	@echo "make tables   solve the paper-resolution tables (the chapter 7 tail chase and the chapter 10 4-D table are the long ones)"
 	@echo "make figures  every paper figure available so far"
 	@echo "make bench    solver benchmark: gauss-seidel baseline vs the line default, and pymdptoolbox (bench/solver.py)"
+	@echo "make bench-sweep   per-sweep cost of each kernel against the reference kernel (bench/sweep.py, ~2 minutes)"
 	@echo "make bench-sim bench-obstacles   controller and Monte Carlo throughput against Python loops"
 	@echo "make bench-latency   decision latency of the library controllers (docs/control.md)"
 	@echo "make duel-mc duel-mc-vr075 intercept-mc fig-8.5 fig-9.9 fig-9.11   1000-run studies (results/)"
@@ -90,6 +91,10 @@ figures: fig-9-map fig-4.2 fig-4.3 fig-4.2-ch7noise fig-4.3-ch7noise fig-7.5 fig
 bench: setup
 	$(BIN)/pip install --quiet -e '.[bench]'
 	$(BIN)/python bench/solver.py
+
+.PHONY: bench-sweep
+bench-sweep: setup
+	$(BIN)/python bench/sweep.py
 
 clean:
 	rm -rf tables figures results

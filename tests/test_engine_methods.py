@@ -20,7 +20,7 @@ from dubins_nav.config import SolverConfig
 from dubins_nav.grid import Axis, Grid
 from dubins_nav.mca import BlockModel, End, build_chain
 from dubins_nav.mca.multigrid import error_estimate
-from dubins_nav.mca.relax import solve_line
+from dubins_nav.mca.relax import solve_line, solve_lines
 from dubins_nav.pipeline import _solve, solve_min_time
 from dubins_nav.progress import SweepProgress
 from dubins_nav.problems import inspection, tailchase
@@ -298,6 +298,43 @@ def test_cyclic_line_solve_matches_a_dense_solve():
     # a closed loop with no way out is singular and refused
     assert not solve_line(np.full(n, 0.5), np.full(n, 0.5), rhs, x, True, np.zeros(n), np.zeros(n),
                           np.zeros(n))
+
+
+@pytest.mark.parametrize("periodic", [True, False])
+def test_interleaved_line_solves_match_the_one_line_reference(periodic):
+    rng = np.random.default_rng(5)
+    n, nb = 11, 5
+    am, ap = rng.uniform(0, 0.45, (n, nb)), rng.uniform(0, 0.45, (n, nb))
+    am[:, 3] = ap[:, 3] = 0.5             # line 3: a closed loop with no way out
+    rhs = rng.normal(size=(n, nb))
+    x, ok = np.zeros((n, nb)), np.zeros(nb, dtype=bool)
+    solve_lines(am, ap, rhs, x, periodic, np.zeros((n, nb)), np.zeros((n, nb)), ok)
+    for b in range(nb):
+        xb = np.zeros(n)
+        ref = solve_line(am[:, b].copy(), ap[:, b].copy(), rhs[:, b].copy(), xb, periodic, np.zeros(n),
+                         np.zeros(n), np.zeros(n))
+        assert ok[b] == ref
+        if ref:
+            assert np.max(np.abs(x[:, b] - xb)) < 1e-12 * max(1.0, np.abs(xb).max())
+    assert ok[3] == (not periodic)        # singular only when the loop closes
+
+
+def test_one_policy_operator_sweeps_bit_for_bit_as_the_full_one(inspection_small):
+    from dubins_nav.mca.operator import Operator
+
+    cfg, g = inspection_small
+    chain = inspection.chain(cfg, g)
+    rng = np.random.default_rng(2)
+    policy = rng.integers(0, len(chain.controls), g.size).astype(np.int8)
+    full, one = Operator.of(chain), Operator.of(chain, policy)
+    assert one.data[0].shape[1] == 1
+    V0 = np.where(full.terminal, chain.terminal_value.ravel(), rng.uniform(0, 50, g.size))
+    f = np.zeros(g.size)
+    a, b = V0.copy(), V0.copy()
+    for k in range(6):
+        full.relax(a, policy.copy(), False, f, k % 2 == 0)
+        one.relax(b, np.zeros(g.size, dtype=np.int8), False, f, k % 2 == 0)
+    assert np.array_equal(a, b)
 
 
 def test_parallel_line_sweeps_do_not_depend_on_the_thread_count(inspection_small):

@@ -99,6 +99,87 @@ def solve_line(am, ap, rhs, x, periodic, cp, z, u):
     return True
 
 
+@njit(cache=True)
+def solve_lines(am, ap, rhs, x, periodic, cp, z, ok):
+    """``solve_line`` for the columns of (n, nb) arrays at once (nb independent lines), interleaved
+    so that the lines' recurrences overlap in the pipeline rather than wait on one another's
+    divisions; ``ok[b]`` False where line b is singular (its ``x`` is then meaningless). The slow
+    one-line reference is ``solve_line``."""
+    n, nb = am.shape[0], am.shape[1]
+    cyclic = periodic and n >= 3
+    for b in range(nb):
+        ok[b] = True
+        gamma = -1.0 if cyclic else 0.0
+        m = 1.0 - gamma
+        cp[0, b] = -ap[0, b] / m
+        x[0, b] = rhs[0, b] / m
+        z[0, b] = gamma / m
+    for j in range(1, n):
+        last = j == n - 1
+        for b in range(nb):
+            dj = 1.0
+            if last and cyclic:
+                dj = 1.0 + ap[n - 1, b] * am[0, b]        # 1 - alpha beta / gamma, gamma = -1
+            m = dj + am[j, b] * cp[j - 1, b]
+            if abs(m) < 1e-14:
+                ok[b] = False
+                m = 1.0
+            r = 1.0 / m
+            cp[j, b] = 0.0 if last else -ap[j, b] * r
+            x[j, b] = (rhs[j, b] + am[j, b] * x[j - 1, b]) * r
+            z[j, b] = ((-ap[n - 1, b] if last else 0.0) + am[j, b] * z[j - 1, b]) * r
+    for j in range(n - 2, -1, -1):
+        for b in range(nb):
+            x[j, b] -= cp[j, b] * x[j + 1, b]
+            z[j, b] -= cp[j, b] * z[j + 1, b]
+    if not cyclic:
+        return
+    for b in range(nb):
+        beta_c = -am[0, b]
+        den = 1.0 + z[0, b] - beta_c * z[n - 1, b]
+        if abs(den) < 1e-14:
+            ok[b] = False
+            continue
+        fact = (x[0, b] - beta_c * x[n - 1, b]) / den
+        for j in range(n):
+            x[j, b] -= fact * z[j, b]
+
+
+@njit(cache=True, inline="always")
+def _finish_lines(V, terminal, bases, stride, n, nb, exact, periodic, am, ap, rhs, old, x, cp, z,
+                  ok):
+    """After the point pass over nb lines (line b: cells bases[b] + k stride; arrays (n, nb)):
+    solve them exactly (when asked) and return max |dV| over them. As ``_finish_line``."""
+    if exact:
+        solve_lines(am[:, :nb], ap[:, :nb], rhs[:, :nb], x, periodic, cp, z, ok)
+        for b in range(nb):
+            if not ok[b]:
+                continue
+            for k in range(n):
+                if not (x[k, b] == x[k, b]) or abs(x[k, b]) == math.inf:
+                    ok[b] = False
+                    break
+            if not ok[b]:
+                continue
+            # the line's own update once over the exact solution (see _finish_line)
+            base = bases[b]
+            for k in range(n):
+                if terminal[base + k * stride]:
+                    continue
+                km = k - 1 if k > 0 else n - 1
+                kp = k + 1 if k < n - 1 else 0
+                x[k, b] = rhs[k, b] + am[k, b] * x[km, b] + ap[k, b] * x[kp, b]
+                V[base + k * stride] = x[k, b]
+    res = 0.0
+    for b in range(nb):
+        base = bases[b]
+        for k in range(n):
+            d = abs(V[base + k * stride] - old[k, b])
+            if d > res or d != d:
+                res = d if d == d else math.inf
+    return res
+
+
 @njit(cache=True, inline="always")
 def _finish_line(V, terminal, base, stride, n, exact, periodic, am, ap, rhs, old, x, cp, z, u):
     """After the point pass over one line (cells base + k stride): solve it exactly (when asked)
@@ -140,6 +221,22 @@ def _stencil_backup(i, u, fi, V, W, C, INV, m0, p0, m1, p1, m2, p2):
             + W[i, u, 2] * V[m1] + W[i, u, 3] * V[p1] + W[i, u, 4] * V[m2] + W[i, u, 5] * V[p2])
 
 
+# Lines along a strided axis (phi) are visited BLOCK at a time, neighbours along the contiguous
+# last axis, the point pass stepping along all of a block's lines together and their systems solved
+# together (solve_lines): each step then reads adjacent cells rather than one cell a stride away,
+# and the eliminations overlap rather than wait on one another's divisions. A block's lines see
+# each other's point-updated values, not their solved ones: the same fixed point by another
+# Gauss-Seidel order. Measured (2 threads, value from M, tol 1e-5/1e-6): the paper inspection grid
+# 1,441 sweeps / 47.6 s against 1,427 / 64.7 s one line at a time, chapter 7's red role at
+# 50 x 36 x 36 3,430 / 17.0 s against 3,345 / 18.9 s; blocks of 16 the same. Lines along the last
+# axis stay one at a time: blocks of 4 there cost 37 % more sweeps on the red role (4,690), since a
+# block's lines are then neighbours in phi, which turning couples strongly. So do the r lines of
+# 2-D grids: blocked, they changed which of equally good controls the obstacle hazard table
+# (201 x 144, no running cost) keeps in 1,742 cells, some of which then circle without end
+# (expected time up to 13,500 s against 20 s).
+BLOCK = 8
+
+
 @njit(cache=True, error_model="numpy")
 def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, axis, l0, l1,
                    forward, exact):
@@ -156,67 +253,85 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
     n_u = C.shape[1]
     wm = 2 * axis
     wp = 2 * axis + 1
-    am = np.zeros(n)
-    ap = np.zeros(n)
-    rhs = np.zeros(n)
-    old = np.zeros(n)
-    x = np.zeros(n)
-    cp = np.zeros(n)
-    z = np.zeros(n)
-    uu = np.zeros(n)
+    block = BLOCK if axis == 1 and n0 > 1 else 1
+    am = np.zeros((n, block))
+    ap = np.zeros((n, block))
+    rhs = np.zeros((n, block))
+    old = np.zeros((n, block))
+    x = np.zeros((n, block))
+    cp = np.zeros((n, block))
+    z = np.zeros((n, block))
+    ok = np.zeros(block, dtype=np.bool_)
+    jbs = np.zeros(block, dtype=np.int64)
+    jcs = np.zeros(block, dtype=np.int64)
+    bases = np.zeros(block, dtype=np.int64)
     res = 0.0
-    for t in range(l1 - l0):
-        line = l0 + t if forward else l1 - 1 - t
-        jb = line // nc
-        jc = line % nc
-        base = jb * st[ob] + jc * st[oc]
+    lines = l1 - l0
+    t0 = 0
+    while t0 < lines:
+        nb = min(block, lines - t0)
+        for b in range(nb):
+            line = l0 + t0 + b if forward else l1 - 1 - t0 - b
+            jbs[b] = line // nc
+            jcs[b] = line % nc
+            bases[b] = jbs[b] * st[ob] + jcs[b] * st[oc]
         for q in range(n):
             k = q if forward else n - 1 - q
-            i = base + k * sa
-            old[k] = V[i]
-            if terminal[i]:
-                am[k] = 0.0
-                ap[k] = 0.0
-                rhs[k] = V[i]
-                continue
-            if axis == 0:
-                j0, j1, j2 = k, jb, jc
-            elif axis == 1:
-                j0, j1, j2 = jb, k, jc
-            else:
-                j0, j1, j2 = jb, jc, k
-            m0, p0 = _around(i, j0, n0, st[0], c0)
-            m1, p1 = _around(i, j1, n1, n2, c1)
-            m2, p2 = _around(i, j2, n2, 1, c2)
-            fi = f[i]
-            if improve:
+            for b in range(nb):
+                jb = jbs[b]
+                jc = jcs[b]
+                i = bases[b] + k * sa
+                old[k, b] = V[i]
+                if terminal[i]:
+                    am[k, b] = 0.0
+                    ap[k, b] = 0.0
+                    rhs[k, b] = V[i]
+                    continue
+                if axis == 0:
+                    j0, j1, j2 = k, jb, jc
+                elif axis == 1:
+                    j0, j1, j2 = jb, k, jc
+                else:
+                    j0, j1, j2 = jb, jc, k
+                m0, p0 = _around(i, j0, n0, st[0], c0)
+                m1, p1 = _around(i, j1, n1, n2, c1)
+                m2, p2 = _around(i, j2, n2, 1, c2)
+                fi = f[i]
+                # the update split into the part from off the line (the line system's right-hand
+                # side, a sum of its own terms so that it keeps their sign) and the line's two
+                u0 = 0 if improve else policy[i]
+                u1 = n_u if improve else u0 + 1
                 best = math.inf
                 bu = policy[i]
-                for u in range(n_u):
-                    val = _stencil_backup(i, u, fi, V, W, C, INV, m0, p0, m1, p1, m2, p2)
+                b_off = math.inf
+                for u in range(u0, u1):
+                    s0 = W[i, u, 0] * V[m0] + W[i, u, 1] * V[p0]
+                    s1 = W[i, u, 2] * V[m1] + W[i, u, 3] * V[p1]
+                    s2 = W[i, u, 4] * V[m2] + W[i, u, 5] * V[p2]
+                    c = C[i, u] - fi * INV[i, u]
+                    if axis == 2:
+                        off = c + s0 + s1
+                        val = off + s2
+                    elif axis == 1:
+                        off = c + s0 + s2
+                        val = off + s1
+                    else:
+                        off = c + s1 + s2
+                        val = off + s0
                     if val < best:
                         best = val
                         bu = u
+                        b_off = off
                 policy[i] = bu
-            else:
-                best = _stencil_backup(i, policy[i], fi, V, W, C, INV, m0, p0, m1, p1, m2, p2)
-            u = policy[i]
-            am[k] = W[i, u, wm]
-            ap[k] = W[i, u, wp]
-            # the part from off the line, summed again rather than subtracted from ``best`` so
-            # that it keeps the sign of its terms
-            rhs[k] = C[i, u] - fi * INV[i, u]
-            if axis != 0:
-                rhs[k] += W[i, u, 0] * V[m0] + W[i, u, 1] * V[p0]
-            if axis != 1:
-                rhs[k] += W[i, u, 2] * V[m1] + W[i, u, 3] * V[p1]
-            if axis != 2:
-                rhs[k] += W[i, u, 4] * V[m2] + W[i, u, 5] * V[p2]
-            V[i] = best
-        d = _finish_line(V, terminal, base, sa, n, exact, periodic[axis], am, ap, rhs, old, x, cp,
-                         z, uu)
+                am[k, b] = W[i, bu, wm]
+                ap[k, b] = W[i, bu, wp]
+                rhs[k, b] = b_off
+                V[i] = best
+        d = _finish_lines(V, terminal, bases, sa, n, nb, exact, periodic[axis], am, ap, rhs, old, x,
+                          cp, z, ok)
         if d > res or d != d:
             res = d
+        t0 += nb
     return res
 
 
@@ -309,15 +424,24 @@ def _product_backup(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, m3, p3, R0, A0, R1
 
 
 @njit(cache=True, inline="always")
-def _product_offline(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A1, beta):
-    """The part of ``_product_backup``'s update that comes from off the axis-3 line."""
+def _product_split(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, m3, p3, R0, A0, R1, A1, beta):
+    """(B_u, the part of B_u from off the axis-3 line, a-, a+) at one cell, from one reciprocal:
+    ``_product_backup`` split for the line system (inf where the cell cannot move)."""
     q = A0[k0, u, 0] + A1[k1, u, 0]
+    if q <= 0.0:
+        return math.inf, math.inf, 0.0, 0.0
     g = math.exp(-beta / q) if beta > 0.0 else 1.0
     den = q - g * (A0[k0, u, 1] + A1[k1, u, 1])
-    s = (A0[k0, u, 2] + A1[k1, u, 2]
-         + R0[k0, u, 0] * V[m0] + R0[k0, u, 1] * V[p0] + R0[k0, u, 2] * V[m1] + R0[k0, u, 3] * V[p1]
-         + R1[k1, u, 0] * V[m2] + R1[k1, u, 1] * V[p2])
-    return (A0[k0, u, 3] + A1[k1, u, 3] - fi + g * s) / den
+    if den <= 1e-15 * q:
+        return math.inf, math.inf, 0.0, 0.0
+    r = 1.0 / den
+    s_off = (A0[k0, u, 2] + A1[k1, u, 2]
+             + R0[k0, u, 0] * V[m0] + R0[k0, u, 1] * V[p0] + R0[k0, u, 2] * V[m1] + R0[k0, u, 3] * V[p1]
+             + R1[k1, u, 0] * V[m2] + R1[k1, u, 1] * V[p2])
+    a_m = g * R1[k1, u, 2] * r
+    a_p = g * R1[k1, u, 3] * r
+    off = (A0[k0, u, 3] + A1[k1, u, 3] - fi + g * s_off) * r
+    return off + a_m * V[m3] + a_p * V[p3], off, a_m, a_p
 
 
 @njit(cache=True, error_model="numpy")
@@ -357,27 +481,22 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
             m2, p2 = _around(i, j2, n2, s2, periodic[2])
             m3, p3 = _around(i, j3, n3, 1, periodic[3])
             fi = f[i]
-            if improve:
-                best = math.inf
-                bu = policy[i]
-                bm = 0.0
-                bp = 0.0
-                for u in range(n_u):
-                    val, a_m, a_p, _ = _product_backup(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, m3,
-                                                       p3, R0, A0, R1, A1, beta)
-                    if val < best:
-                        best, bu, bm, bp = val, u, a_m, a_p
-                policy[i] = bu
-            else:
-                best, bm, bp, _ = _product_backup(policy[i], k0, k1, fi, V, m0, p0, m1, p1, m2, p2,
-                                                  m3, p3, R0, A0, R1, A1, beta)
+            u0 = 0 if improve else policy[i]
+            u1 = n_u if improve else u0 + 1
+            best = math.inf
+            bu = policy[i]
+            b_off = math.inf
+            bm = 0.0
+            bp = 0.0
+            for u in range(u0, u1):
+                val, off, a_m, a_p = _product_split(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, m3, p3,
+                                                    R0, A0, R1, A1, beta)
+                if val < best:
+                    best, bu, b_off, bm, bp = val, u, off, a_m, a_p
+            policy[i] = bu
             am[j3] = bm
             ap[j3] = bp
-            if best < math.inf:
-                rhs[j3] = _product_offline(policy[i], k0, k1, fi, V, m0, p0, m1, p1, m2, p2, R0, A0,
-                                           R1, A1, beta)
-            else:
-                rhs[j3] = best
+            rhs[j3] = b_off
             V[i] = best
         d = _finish_line(V, terminal, base, 1, n3, exact, periodic[3], am, ap, rhs, old, x, cp, z, uu)
         if d > res or d != d:

@@ -153,10 +153,12 @@ class _Extrapolator:
         self.prev_D = D
 
 
-def _sweeper(chain: Chain, method: str, order: str, correct: bool = False):
+def _sweeper(chain: Chain, method: str, order: str, correct: bool = False,
+             policy: np.ndarray | None = None):
     """The in-place sweep ``(V, policy, improve, forward) -> max |dV|`` of a method; ``correct``:
     each line sweep followed by the one-aggregate correction (relax.py), its shift counted in the
-    change."""
+    change. ``policy``: every sweep evaluates that one policy (the line method then sweeps the
+    compact one-policy operator, and ignores the policy it is passed)."""
     if method == "gauss-seidel":
         kernel = kernels.sweep_zebra if _use_zebra(chain, order) else kernels.sweep
         args = chain.kernel_args
@@ -164,9 +166,14 @@ def _sweeper(chain: Chain, method: str, order: str, correct: bool = False):
     if method == "line":
         from .operator import Operator
 
+        f = np.zeros(chain.grid.size)
+        if policy is not None and len(chain.grid.axes) <= 3:
+            op = Operator.of(chain, policy)
+            zebra = op.zebra_ok(order)
+            own = np.zeros(chain.grid.size, dtype=np.int8)
+            return lambda V, policy, improve, forward: op.relax(V, own, False, f, forward, zebra)  # noqa: E731
         op = Operator.of(chain)
         zebra = op.zebra_ok(order)
-        f = np.zeros(chain.grid.size)
         sweep = lambda V, policy, improve, forward: op.relax(V, policy, improve, f, forward, zebra)  # noqa: E731
         if correct:
             sweep.correct = lambda V, policy: op.correct(V, policy, f)
@@ -349,7 +356,7 @@ def _solve(chain: Chain, V, policy, improve: bool, tol: float, max_sweeps: int, 
            correct: bool, anderson: int) -> Result:
     """The accelerated phase (when ``anderson`` > 0), then the plain sweeps (_run) on the same
     operator from where it left off; the stats count both phases."""
-    sweep = _sweeper(chain, method, order, correct)
+    sweep = _sweeper(chain, method, order, correct, policy=None if improve else policy)
     if anderson <= 0:
         return _run(chain, V, policy, improve, tol, max_sweeps, policy_sweeps, order, progress, name,
                     extrapolate, method, stop, correct, sweep)

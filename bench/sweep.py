@@ -1,0 +1,150 @@
+#!/usr/bin/env python
+"""Per-sweep cost of the engine's kernels against the reference Gauss-Seidel kernel, same process.
+
+One sweep of each kernel on the same chain and values, on 1 thread and on every thread numba has
+(NUMBA_NUM_THREADS), in rounds that visit every kernel in turn (the median over rounds, so a
+noisy neighbour slows all kernels alike):
+
+- ``reference``: the point Gauss-Seidel kernel the project started from (``mca/kernels.py``,
+  ``solver.method: gauss-seidel``), the baseline of the ratios;
+- ``point``: the fast kernel's point pass (lines along the noise axis, not solved);
+- ``line``: one sweep of ``solver.method: line`` as value iteration runs it (every line axis,
+  controls chosen);
+- ``line, one policy``: one sweep of a policy's evaluation (the time table) as the solver runs it,
+  on the compact one-policy operator of the stencil form (the product form has no other).
+
+Cases: the paper inspection grid (100 x 72 x 72, stencil form) and a 4-D navigation grid
+(product form; 51 x 36 x 51 x 36 by default). Writes results/bench_sweep.csv. A bench, not a
+test: sweeps do not converge anything here, the values are a fixed random start.
+
+    NUMBA_NUM_THREADS=2 .venv/bin/python bench/sweep.py [--rounds 7] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from dubins_nav import config  # noqa: E402
+from dubins_nav.mca import kernels  # noqa: E402
+from dubins_nav.mca.operator import Operator  # noqa: E402
+from dubins_nav.problems import inspection, navigation  # noqa: E402
+
+CASES = {
+    # name: (config, --set overrides, quick overrides, problem module)
+    "inspection": ("configs/ch9_inspection.yaml", [],
+                   ["grid.r.points=30", "grid.phi.step=15*deg", "grid.alpha.step=15*deg"], inspection),
+    "navigation": ("configs/ch11_navigation.yaml",
+                   ["grid.r_w.points=51", "grid.r_o.points=51", "grid.phi_w.step=10*deg",
+                    "grid.phi_o.step=10*deg"],
+                   ["grid.r_w.points=11", "grid.r_o.points=11", "grid.phi_w.step=30*deg",
+                    "grid.phi_o.step=30*deg"], navigation),
+}
+
+
+def kernels_of(chain, rng) -> tuple[dict, int]:
+    """The sweeps to time, as closures over one shared value array; and the cell count."""
+    import numba
+
+    op = Operator.of(chain)
+    n = chain.grid.size
+    policy = rng.integers(0, len(chain.controls), n).astype(np.int8)
+    V = np.where(op.terminal, chain.terminal_value.ravel(), rng.uniform(0.0, 100.0, n))
+    f = np.zeros(n)
+    args = chain.kernel_args
+    one = Operator.of(chain, policy) if op.form == "stencil" else op
+    zeros = np.zeros(n, dtype=np.int8)
+
+    def par() -> bool:
+        return numba.get_num_threads() > 1
+
+    def reference():
+        p = policy.copy()
+        if par():
+            kernels.sweep_zebra(V, p, True, *args, True)   # args end with the slab axis
+        else:
+            kernels.sweep(V, p, True, *args, True)
+
+    def point():
+        op.sweep(V, policy.copy(), True, f, True, False, par())
+
+    def line():
+        op.relax(V, policy.copy(), True, f, True, par())
+
+    def line_one():
+        if one is op:
+            op.relax(V, policy.copy(), False, f, True, par())
+        else:
+            one.relax(V, zeros, False, f, True, par())
+
+    return {"reference": reference, "point": point, "line": line, "line, one policy": line_one}, n
+
+
+def main() -> None:
+    import numba
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cases", default=",".join(CASES), help=f"comma list of: {', '.join(CASES)}")
+    ap.add_argument("--rounds", type=int, default=7, help="rounds over every kernel (median taken)")
+    ap.add_argument("--quick", action="store_true", help="small grids: check that everything runs")
+    ap.add_argument("--out", default=str(ROOT / "results/bench_sweep.csv"))
+    args = ap.parse_args()
+    cases = [c.strip() for c in args.cases.split(",") if c.strip()]
+    for c in cases:
+        if c not in CASES:
+            ap.error(f"unknown case {c!r}; expected some of {', '.join(CASES)}")
+    most = numba.get_num_threads()
+    print(f"bench/sweep.py  {time.strftime('%Y-%m-%d %H:%M:%S UTC', time.gmtime())}  threads 1 and {most} "
+          f"(NUMBA_NUM_THREADS={os.environ.get('NUMBA_NUM_THREADS', 'unset')}), cpus {os.cpu_count()}, "
+          f"load {os.getloadavg()[0]:.2f}; median of {args.rounds} rounds")
+    rows = []
+    rng = np.random.default_rng(0)
+    for name in cases:
+        path, sets, quick, module = CASES[name]
+        cfg, _ = config.load(ROOT / path, sets + (quick if args.quick else []))
+        grid = module.grid(cfg)
+        chain = module.chain(cfg, grid)
+        sweeps, n = kernels_of(chain, rng)
+        shape = "x".join(map(str, grid.shape))
+        print(f"== {name}: {shape} ({n:,} cells, {len(chain.controls)} controls)")
+        for threads in sorted({1, most}):
+            numba.set_num_threads(threads)
+            for fn in sweeps.values():      # compile or load, and warm the caches
+                fn()
+            times: dict[str, list[float]] = {k: [] for k in sweeps}
+            for _ in range(args.rounds):
+                for k, fn in sweeps.items():
+                    t0 = time.perf_counter()
+                    fn()
+                    times[k].append(time.perf_counter() - t0)
+            ref = float(np.median(times["reference"]))
+            for k, ts in times.items():
+                t = float(np.median(ts))
+                rows.append(dict(case=name, grid=shape, cells=n, threads=threads, kernel=k,
+                                 ms_per_sweep=round(t * 1e3, 3), ns_per_cell=round(t / n * 1e9, 2),
+                                 speedup_vs_reference=round(ref / t, 3)))
+                print(f"  {threads} thread{'s' if threads > 1 else ' '}  {k:<17} {t * 1e3:9.2f} ms a sweep "
+                      f"{t / n * 1e9:7.1f} ns a cell   x{ref / t:5.2f} the reference", flush=True)
+        numba.set_num_threads(most)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(".csv.tmp")
+    with open(tmp, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(tmp, out)
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
