@@ -332,7 +332,9 @@ class SolverConfig:
     max_sweeps: int = spec(200_000, ge=1, help="give up (converged = false) after this many sweeps")
     init: Literal["above", "zero"] = spec("above", help="start free cells at the penalty M (above) or 0")
     coarse_levels: int = spec(2, ge=0, le=6, help="solve on grids halved this many times first")
-    policy_sweeps: int = spec(0, ge=0, help="fixed-policy sweeps after each Bellman sweep (modified PI)")
+    policy_sweeps: int = spec(0, ge=0, le=50, help="fixed-policy sweeps after each Bellman sweep (modified policy "
+                              "iteration; 2: 1.2-1.7x faster value solves at paper resolution, slower on coarse "
+                              "grids; docs/engine.md)")
     extrapolate: bool = spec(True, help="remove the slowest error mode once it dominates (Aitken)")
     anderson: int = spec(0, ge=0, le=20, help="experimental: policy iteration first, each policy's "
                          "evaluation Anderson-accelerated with this many past steps (0: plain value "

@@ -37,9 +37,11 @@ def solve(chain_for, grid, method, tol, improve=True, V0=None, policy=None, max_
           stop="residual", time=False):
     """A solve through the pipeline's dispatch, as ``dubins-nav solve`` runs it."""
     method, _, extra = method.partition("+")
+    # the reference and the experimental extras without modified policy iteration, as measured
     cfg = SolverConfig(method=method, stop=stop, tol=tol, max_sweeps=max_sweeps,
                        correction="global" if extra == "correction" else "none",
-                       anderson=5 if extra == "anderson" else 0)
+                       anderson=5 if extra == "anderson" else 0,
+                       policy_sweeps=0 if method == "gauss-seidel" or extra else SolverConfig().policy_sweeps)
     return _solve(chain_for, grid, cfg, improve, V0, policy, tol, None, time=time)
 
 
@@ -335,6 +337,34 @@ def test_one_policy_operator_sweeps_bit_for_bit_as_the_full_one(inspection_small
         full.relax(a, policy.copy(), False, f, k % 2 == 0)
         one.relax(b, np.zeros(g.size, dtype=np.int8), False, f, k % 2 == 0)
     assert np.array_equal(a, b)
+
+
+def test_follower_holds_the_one_policy_operator_of_each_policy_it_follows(inspection_small):
+    from dubins_nav.mca.operator import Operator
+
+    cfg, g = inspection_small
+    chain = inspection.chain(cfg, g)
+    rng = np.random.default_rng(4)
+    one, follow = Operator.of(chain).follower()
+    policy = rng.integers(0, len(chain.controls), g.size).astype(np.int8)
+    for changed in (g.size, 50):              # first everything, then a few cells
+        policy[rng.choice(g.size, changed, replace=False)] = rng.integers(0, len(chain.controls), changed)
+        follow(policy)
+        ref = Operator.of(chain, policy)
+        for a, b in zip(one.data[:3], ref.data[:3]):
+            assert np.array_equal(a, b)
+
+
+def test_modified_policy_iteration_reaches_value_iteration_within_tol(inspection_small):
+    cfg, g = inspection_small
+    chain = inspection.chain(cfg, g)
+    M, tol = cfg.model.penalty, 1e-6
+    from dubins_nav.mca import value_iteration
+
+    plain = value_iteration(chain, tol * 1e-3, 10**5, V0=M, method="line", stop="error")
+    mpi = value_iteration(chain, tol, 10**5, V0=M, method="line", stop="error", policy_sweeps=2)
+    assert mpi.stats.converged
+    assert np.max(np.abs(mpi.V - plain.V)) <= mpi.stats.error_estimate <= tol
 
 
 def test_parallel_line_sweeps_do_not_depend_on_the_thread_count(inspection_small):

@@ -143,17 +143,25 @@ def rates_from_drift(b: np.ndarray, s: np.ndarray, h: float) -> tuple[np.ndarray
     return np.maximum(-b, 0.0) / h + diff, np.maximum(b, 0.0) / h + diff
 
 
-def chain_bytes(grid: Grid, block_cells: list[int], n_controls: int, anderson: int = 0) -> int:
+# the one-policy copy of a stencil operator that modified policy iteration sweeps (Operator.follower):
+# 6 weights, C and INV in float64 and the control it holds, per cell
+FOLLOWER_BYTES = 8 * 8 + 1
+
+
+def chain_bytes(grid: Grid, block_cells: list[int], n_controls: int, anderson: int = 0,
+                policy_sweeps: int = 0) -> int:
     """Bytes a chain and one solve need at their peak: the drift arrays a problem builds, the
-    rates (raw and folded for the kernels), V, T, policy, masks, the table written, and the
-    workspace of ``solver.anderson``."""
+    rates (raw and folded for the kernels), V, T, policy, masks, the table written, the
+    workspace of ``solver.anderson`` and, with ``solver.policy_sweeps``, the one-policy operator
+    of grids of up to 3 axes."""
     from .anderson import workspace_bytes
 
     d, n = len(grid.axes), grid.size
     k = max(block_cells)
     per_block_cell = n_controls * 8 * (3 * d + 8 + 8 + len(block_cells))
     per_cell = 8 * 6 + 4 * 6 + 2  # V, T, terminal value, meshes, outputs (float32), masks
-    return k * per_block_cell + n * per_cell + workspace_bytes(n, anderson)
+    follower = FOLLOWER_BYTES * n if policy_sweeps and d <= 3 else 0
+    return k * per_block_cell + n * per_cell + workspace_bytes(n, anderson) + follower
 
 
 def available_bytes() -> int:

@@ -90,6 +90,17 @@ class Operator:
             f"no fast kernel for a {d}-D chain in {n_blocks} blocks (the fast methods take 1 to 3 "
             "axes, or 4 axes in two blocks of two); use solver.method: gauss-seidel")
 
+    def follower(self):
+        """For a stencil operator over all controls: a one-policy operator and the function
+        ``follow(policy)`` that makes it that policy's, copying only the cells whose control
+        changed since its last call (the fixed-policy sweeps of modified policy iteration)."""
+        W, C, INV, shape, periodic = self.data
+        n = W.shape[0]
+        W1, C1, INV1 = np.zeros((n, 1, 6)), np.zeros((n, 1)), np.zeros((n, 1))
+        last = np.full(n, -1, dtype=np.int8)
+        one = Operator(self.chain, "stencil", (W1, C1, INV1, shape, periodic))
+        return one, lambda policy: relax.take_policy(W, C, INV, policy, last, W1, C1, INV1)
+
     @property
     def terminal(self) -> np.ndarray:
         return self.chain.kernel_args[0]

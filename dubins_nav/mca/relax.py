@@ -374,6 +374,21 @@ def sweep_stencil_zebra(V, policy, improve, terminal, f, W, C, INV, shape, perio
     return res
 
 
+@njit(cache=True, parallel=True)
+def take_policy(W, C, INV, policy, last, W1, C1, INV1):
+    """Fill the one-policy stencil arrays (W1: (N, 1, 6), C1, INV1: (N, 1)) with each cell's
+    control in ``policy`` from the full ones, only where it differs from ``last`` (-1: never
+    filled), and set ``last`` to ``policy``."""
+    for i in prange(policy.shape[0]):
+        u = policy[i]
+        if u != last[i]:
+            for k in range(6):
+                W1[i, 0, k] = W[i, u, k]
+            C1[i, 0] = C[i, u]
+            INV1[i, 0] = INV[i, u]
+            last[i] = u
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def residual_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, out):
     """``out = f - F(V)`` per cell (0 on terminal cells), F in generator units (per second):

@@ -177,6 +177,15 @@ def _sweeper(chain: Chain, method: str, order: str, correct: bool = False,
         sweep = lambda V, policy, improve, forward: op.relax(V, policy, improve, f, forward, zebra)  # noqa: E731
         if correct:
             sweep.correct = lambda V, policy: op.correct(V, policy, f)
+        if op.form == "stencil":
+            one, follow = op.follower()
+            own = np.zeros(chain.grid.size, dtype=np.int8)
+
+            def evaluate(V, policy, forward):
+                follow(policy)
+                return one.relax(V, own, False, f, forward, zebra)
+
+            sweep.evaluate = evaluate
         return sweep
     raise ValueError(f"unknown method {method!r} (gauss-seidel, line)")
 
@@ -233,8 +242,12 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
                 break
         elif residual < tol:
             break
+        evaluate = getattr(sweep, "evaluate", None)
         for _ in range(policy_sweeps):
-            sweep(V, policy, False, forward)
+            if evaluate is not None:
+                evaluate(V, policy, forward)
+            else:
+                sweep(V, policy, False, forward)
             forward = not forward
         if extra is not None and forward:  # a forward+backward pair has just ended
             count = extra.count
