@@ -94,8 +94,8 @@ CASES = {
                    lambda cfg, g: navigation.chain(cfg, g), navigation.grid),
 }
 METHODS = {"baseline": dict(method="gauss-seidel", stop="residual", anderson=0, policy_sweeps=0),
-           "line": dict(method="line", stop="error", anderson=0),
-           "line-vi": dict(method="line", stop="error", anderson=0, policy_sweeps=0),
+           "line": dict(method="line", stop="error", anderson=0, policy_sweeps=0),
+           "mpi": dict(method="line", stop="error", anderson=0, policy_sweeps=2),
            "anderson": dict(method="line", stop="error", anderson=5, policy_sweeps=0),
            "multigrid": dict(method="multigrid", stop="error", anderson=0)}
 
@@ -384,8 +384,8 @@ def check_agreement(row: dict, ref: dict, ref_name: str) -> list[str]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", default=",".join(CASES), help=f"comma list of: {', '.join(CASES)}")
-    ap.add_argument("--methods", default="baseline,line,anderson",
-                    help="comma list of: baseline, line, line-vi, anderson, multigrid")
+    ap.add_argument("--methods", default="baseline,line,mpi",
+                    help="comma list of: baseline, line, mpi, anderson, multigrid")
     ap.add_argument("--baseline-limit", type=float, default=300.0,
                     help="wall-clock seconds per baseline solve (value, time) and for the peer")
     ap.add_argument("--limit", type=float, default=300.0, help="wall-clock seconds per solve of the other methods")
