@@ -37,7 +37,8 @@ def solve(chain_for, grid, method, tol, improve=True, V0=None, policy=None, max_
           stop="residual", time=False):
     """A solve through the pipeline's dispatch, as ``dubins-nav solve`` runs it."""
     method, _, extra = method.partition("+")
-    # the reference and the experimental extras without modified policy iteration, as measured
+    # the reference and the experimental extras without modified policy iteration, as measured;
+    # "+vi": plain value iteration
     cfg = SolverConfig(method=method, stop=stop, tol=tol, max_sweeps=max_sweeps,
                        correction="global" if extra == "correction" else "none",
                        anderson=5 if extra == "anderson" else 0,
@@ -214,7 +215,7 @@ def test_correction_removes_the_near_constant_mode_of_value_iteration():
     same table."""
     cfg, g, chain_for = small_redrole()
     M = cfg.model.penalty
-    plain = solve(chain_for, g, "line", 1e-4, V0=M, stop="error")
+    plain = solve(chain_for, g, "line+vi", 1e-4, V0=M, stop="error")   # plain value iteration
     corrected = solve(chain_for, g, "line+correction", 1e-4, V0=M, stop="error")
     assert plain.stats.converged and corrected.stats.converged
     assert corrected.stats.sweeps < 0.3 * plain.stats.sweeps  # measured: 159 against 697

@@ -199,11 +199,12 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
     since is rounding noise assume the plain rate ROUNDING_RHO."""
     from .multigrid import contraction, error_estimate
 
-    min_sweeps = FINISH_SWEEPS if handover else 0
+    min_sweeps = FINISH_SWEEPS if handover else (MPI_MIN_SWEEPS if policy_sweeps else 0)
     sweep = _sweeper(chain, sweep_method, order, correct) if sweep is None else sweep
     free = ~chain.terminal.ravel()
     extra = _Extrapolator(free) if extrapolate else None
     history: list[float] = []
+    evaluated: list[float] = []  # the fixed-policy sweeps' max |dV|
     t0 = time.perf_counter()
     sweeps, residual, forward, jumped, rho_min = 0, math.inf, True, 0, 0.0
     vmax, rho_before, err = float(np.abs(V).max()), math.nan, math.inf
@@ -234,10 +235,16 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
             if rho < 1.0 and residual > floor:
                 rho_before = rho
             err = error_estimate(since, lag=2, window=4, rho_min=rho_min, floor=floor, rho_before=rho_before)
-            if handover and math.isnan(rho_before) and residual <= floor and sweeps >= min_sweeps:
-                # after the accelerated phase every change has been rounding noise: no rate can be
-                # read, so take the slowest plain one this project has measured
-                err = 2.0 * residual * ROUNDING_RHO / (1.0 - ROUNDING_RHO)
+            if ((handover or policy_sweeps) and math.isnan(rho_before) and residual <= floor
+                    and sweeps >= min_sweeps):
+                # every change is rounding noise and no rate could be read: after the accelerated
+                # phase; or when the fixed-policy sweeps between Bellman sweeps leave those at
+                # rounding noise from the start (the obstacle hazard table: max|dV| 9e-13 from the
+                # fifth Bellman sweep on), whose own changes give the rate when they show one;
+                # otherwise the slowest plain rate this project has measured
+                rho = contraction(evaluated[-8:], 2, 4, 0.0) if policy_sweeps else math.nan
+                rho = rho if 0.0 < rho < 1.0 else ROUNDING_RHO
+                err = 2.0 * residual * rho / (1.0 - rho)
             if err < tol and sweeps >= min_sweeps:
                 break
         elif residual < tol:
@@ -245,9 +252,9 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
         evaluate = getattr(sweep, "evaluate", None)
         for _ in range(policy_sweeps):
             if evaluate is not None:
-                evaluate(V, policy, forward)
+                evaluated.append(evaluate(V, policy, forward))
             else:
-                sweep(V, policy, False, forward)
+                evaluated.append(sweep(V, policy, False, forward))
             forward = not forward
         if extra is not None and forward:  # a forward+backward pair has just ended
             count = extra.count
@@ -286,6 +293,8 @@ EVAL_PAIRS = 30
 # estimate 0.88 x the actual error after 8 sweeps, 2.3 x after 16; the red role 1.4-1.7 x)
 PHASE_TOL = 1e-2
 FINISH_SWEEPS = 16
+# Bellman sweeps modified policy iteration takes at least before the rounding rule below may stop it
+MPI_MIN_SWEEPS = 8
 # a plain rate to assume when the accelerated phase has left the changes at rounding level (the
 # slowest measured: chapter 7's red role, 50 x 36 x 36, ~0.9999 a sweep)
 ROUNDING_RHO = 0.9999
