@@ -178,10 +178,13 @@ def _sweeper(chain: Chain, method: str, order: str, correct: bool = False,
         if correct:
             sweep.correct = lambda V, policy: op.correct(V, policy, f)
         if op.form == "stencil":
-            one, follow = op.follower()
             own = np.zeros(chain.grid.size, dtype=np.int8)
+            follower: list = []  # built on first use: only modified policy iteration sweeps it
 
             def evaluate(V, policy, forward):
+                if not follower:
+                    follower.extend(op.follower())
+                one, follow = follower
                 follow(policy)
                 return one.relax(V, own, False, f, forward, zebra)
 
@@ -205,6 +208,7 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
     extra = _Extrapolator(free) if extrapolate else None
     history: list[float] = []
     evaluated: list[float] = []  # the fixed-policy sweeps' max |dV|
+    evaluate = getattr(sweep, "evaluate", None)  # their sweep, where the method has a cheaper one
     t0 = time.perf_counter()
     sweeps, residual, forward, jumped, rho_min = 0, math.inf, True, 0, 0.0
     vmax, rho_before, err = float(np.abs(V).max()), math.nan, math.inf
@@ -249,7 +253,6 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
                 break
         elif residual < tol:
             break
-        evaluate = getattr(sweep, "evaluate", None)
         for _ in range(policy_sweeps):
             if evaluate is not None:
                 evaluated.append(evaluate(V, policy, forward))
