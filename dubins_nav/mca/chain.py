@@ -148,14 +148,15 @@ def rates_from_drift(b: np.ndarray, s: np.ndarray, h: float) -> tuple[np.ndarray
 FOLLOWER_BYTES = 8 * 8 + 1
 
 
-def chain_bytes(grid: Grid, block_cells: list[int], n_controls: int, anderson: int = 0,
-                policy_sweeps: int = 0) -> int:
+def chain_bytes(grid: Grid, block_cells: list[int], n_controls: int, solver=None) -> int:
     """Bytes a chain and one solve need at their peak: the drift arrays a problem builds, the
-    rates (raw and folded for the kernels), V, T, policy, masks, the table written, the
-    workspace of ``solver.anderson`` and, with ``solver.policy_sweeps``, the one-policy operator
-    of grids of up to 3 axes."""
+    rates (raw and folded for the kernels), V, T, policy, masks, the table written and, by the
+    ``solver`` settings (a SolverConfig; none: neither), the workspace of ``solver.anderson`` and
+    with ``solver.policy_sweeps`` the one-policy operator of grids of up to 3 axes."""
     from .anderson import workspace_bytes
 
+    anderson = solver.anderson if solver is not None else 0
+    policy_sweeps = solver.policy_sweeps if solver is not None else 0
     d, n = len(grid.axes), grid.size
     k = max(block_cells)
     per_block_cell = n_controls * 8 * (3 * d + 8 + 8 + len(block_cells))

@@ -208,7 +208,8 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
     extra = _Extrapolator(free) if extrapolate else None
     history: list[float] = []
     evaluated: list[float] = []  # the fixed-policy sweeps' max |dV|
-    evaluate = getattr(sweep, "evaluate", None)  # their sweep, where the method has a cheaper one
+    # their sweep: the method's cheaper one where it has one, else its own with the policy held
+    evaluate = getattr(sweep, "evaluate", None) or (lambda V, policy, forward: sweep(V, policy, False, forward))
     t0 = time.perf_counter()
     sweeps, residual, forward, jumped, rho_min = 0, math.inf, True, 0, 0.0
     vmax, rho_before, err = float(np.abs(V).max()), math.nan, math.inf
@@ -254,10 +255,7 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
         elif residual < tol:
             break
         for _ in range(policy_sweeps):
-            if evaluate is not None:
-                evaluated.append(evaluate(V, policy, forward))
-            else:
-                evaluated.append(sweep(V, policy, False, forward))
+            evaluated.append(evaluate(V, policy, forward))
             forward = not forward
         if extra is not None and forward:  # a forward+backward pair has just ended
             count = extra.count

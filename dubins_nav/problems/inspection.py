@@ -79,7 +79,7 @@ def grid(cfg: InspectionConfig) -> Grid:
 def memory_bytes(cfg: InspectionConfig) -> int:
     """Peak bytes of the solve: the chain and one solve (``chain_bytes``)."""
     g = grid(cfg)
-    return chain_bytes(g, [g.size], len(cfg.model.controls), cfg.solver.anderson, cfg.solver.policy_sweeps)
+    return chain_bytes(g, [g.size], len(cfg.model.controls), cfg.solver)
 
 
 @dataclass(frozen=True)

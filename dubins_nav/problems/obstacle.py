@@ -90,7 +90,7 @@ def grid(cfg: ObstacleConfig) -> Grid:
 def memory_bytes(cfg: ObstacleConfig) -> int:
     """Peak bytes of the solve: the chain and one solve (``chain_bytes``)."""
     g = grid(cfg)
-    return chain_bytes(g, [g.size], len(cfg.model.turn_rates), cfg.solver.anderson, cfg.solver.policy_sweeps)
+    return chain_bytes(g, [g.size], len(cfg.model.turn_rates), cfg.solver)
 
 
 @dataclass(frozen=True)

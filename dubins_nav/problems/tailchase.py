@@ -116,7 +116,7 @@ def memory_bytes(cfg: TailchaseConfig) -> int:
     g = grid(cfg)
     m = cfg.model
     return chain_bytes(g, [g.size], max(len(m.controls_blue), len(m.controls_red)),
-                       cfg.solver.anderson, cfg.solver.policy_sweeps) + 14 * 8 * g.size
+                       cfg.solver) + 14 * 8 * g.size
 
 
 @dataclass(frozen=True)

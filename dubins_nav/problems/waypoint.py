@@ -79,7 +79,7 @@ def memory_bytes(cfg: WaypointConfig) -> int:
     g = grid(cfg)
     if cfg.model.dynamics == "deterministic":
         return 24 * 8 * g.size
-    return chain_bytes(g, [g.size], len(cfg.model.turn_rates), cfg.solver.anderson, cfg.solver.policy_sweeps)
+    return chain_bytes(g, [g.size], len(cfg.model.turn_rates), cfg.solver)
 
 
 @dataclass(frozen=True)
