@@ -10,10 +10,12 @@ What it measures, one process, paper resolution (``--quick``: small grids, to ch
 * each case is solved by ``pipeline.solve_min_time`` (the value, then the expected time of its
   policy) once per method: ``baseline`` = ``method=gauss-seidel, stop=residual, anderson=0`` (the
   engine the project started from), ``line`` = line relaxation and the error stop, plain value
-  iteration (``anderson=0``), ``anderson`` = the same sweeps after policy iteration with
-  Anderson-accelerated evaluations (``anderson=5``, experimental), ``multigrid`` =
-  ``method=multigrid, stop=error``; every other solver setting is the config's (tolerance,
-  coarse levels, extrapolation);
+  iteration (``anderson=0``), the time table by BiCGSTAB over sweep pairs (``krylov``, the
+  default), ``sweeps`` = the same with the time table by plain line sweeps (``krylov=false``),
+  ``mpi`` = ``line`` with modified policy iteration (``policy_sweeps=2``), ``anderson`` = the
+  same sweeps after policy iteration with Anderson-accelerated evaluations (``anderson=5``,
+  experimental), ``multigrid`` = ``method=multigrid, stop=error``; every other solver setting is
+  the config's (tolerance, coarse levels, extrapolation);
 * per case x method: fine-grid sweeps (and the coarse-level sweeps before them), seconds, converged,
   the solver's error estimate, the last sweep's max|dV|, the peak memory (tracemalloc peak over the
   whole solve_min_time call: numpy and Python allocations; numba-internal allocations are not
@@ -93,8 +95,9 @@ CASES = {
                     "grid.phi_o.step=45*deg"],
                    lambda cfg, g: navigation.chain(cfg, g), navigation.grid),
 }
-METHODS = {"baseline": dict(method="gauss-seidel", stop="residual", anderson=0, policy_sweeps=0),
-           "line": dict(method="line", stop="error", anderson=0, policy_sweeps=0),
+METHODS = {"baseline": dict(method="gauss-seidel", stop="residual", anderson=0, policy_sweeps=0, krylov=False),
+           "line": dict(method="line", stop="error", anderson=0, policy_sweeps=0, krylov=True),
+           "sweeps": dict(method="line", stop="error", anderson=0, policy_sweeps=0, krylov=False),
            "mpi": dict(method="line", stop="error", anderson=0, policy_sweeps=2),
            "anderson": dict(method="line", stop="error", anderson=5, policy_sweeps=0),
            "multigrid": dict(method="multigrid", stop="error", anderson=0)}
@@ -385,7 +388,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", default=",".join(CASES), help=f"comma list of: {', '.join(CASES)}")
     ap.add_argument("--methods", default="baseline,line,mpi",
-                    help="comma list of: baseline, line, mpi, anderson, multigrid")
+                    help="comma list of: " + ", ".join(METHODS))
     ap.add_argument("--baseline-limit", type=float, default=300.0,
                     help="wall-clock seconds per baseline solve (value, time) and for the peer")
     ap.add_argument("--limit", type=float, default=300.0, help="wall-clock seconds per solve of the other methods")

@@ -17,4 +17,5 @@ grid:
   phi_o: {step: 5*deg}
 solver:
   tol: 1.0e-6
+  krylov: false          # no noise in the waypoint block: transport, where BiCGSTAB gains too slowly (docs/engine.md)
   coarse_levels: 0       # required: the coarse start would resample through 4-D meshes

@@ -16,3 +16,4 @@ grid:
   alpha: {step: 5*deg}
 solver:
   tol: 1.0e-6
+  krylov: false          # stiff noise: the time tables are transport-like and BiCGSTAB gives up (docs/engine.md)

@@ -340,6 +340,9 @@ class SolverConfig:
                          "evaluation Anderson-accelerated with this many past steps (0: plain value "
                          "iteration; 3-4x fewer sweeps on coarse slow-mixing grids, more at paper "
                          "resolution; not used by multigrid; 16 anderson + 32 bytes a cell; docs/engine.md)")
+    krylov: bool = spec(True, help="fixed-policy solves (the expected-time tables) by BiCGSTAB over line "
+                        "sweep pairs first, then plain sweeps for the error stop (method line; 5-35x fewer "
+                        "sweeps at paper resolution; 56 bytes a cell; docs/engine.md)")
     order: Literal["auto", "lexicographic", "zebra"] = spec(
         "auto", help="sweep order; zebra = parallel even/odd slabs of the first axis")
 

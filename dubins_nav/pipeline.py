@@ -79,7 +79,7 @@ def _solve(chain_for, grid: Grid, solver: SolverConfig, improve: bool, V0, polic
     return policy_evaluation(chain.time_chain() if time else chain, policy, tol, solver.max_sweeps,
                              V0=V0, order=solver.order, extrapolate=solver.extrapolate,
                              progress=progress_cb, method=solver.method, stop=solver.stop,
-                             anderson=solver.anderson)
+                             anderson=solver.anderson, krylov=solver.krylov)
 
 
 def solve_value(chain_for: Callable[[Grid], Chain], grid: Grid, solver: SolverConfig, above: float,

@@ -4,7 +4,9 @@ The reference is plain Gauss-Seidel (``solver.method: gauss-seidel``, the engine
 started from); ``line`` solves each line of the periodic axes exactly per sweep (mca/relax.py);
 ``multigrid`` runs FAS cycles over coarser grids with line sweeps (mca/multigrid.py);
 ``line+correction`` adds the one-aggregate correction after each line sweep of value iteration
-(``solver.correction: global``, mca/relax.py).
+(``solver.correction: global``, mca/relax.py). The line method evaluates a fixed policy by
+BiCGSTAB over its sweep pairs first (``solver.krylov``, mca/krylov.py); ``line+sweeps`` by plain
+line sweeps alone.
 """
 
 from __future__ import annotations
@@ -39,9 +41,10 @@ def solve(chain_for, grid, method, tol, improve=True, V0=None, policy=None, max_
     method, _, extra = method.partition("+")
     # the reference and the experimental extras without modified policy iteration, as measured;
     # "+vi": plain value iteration
+    # "+sweeps": evaluations by plain line sweeps alone (solver.krylov off)
     cfg = SolverConfig(method=method, stop=stop, tol=tol, max_sweeps=max_sweeps,
                        correction="global" if extra == "correction" else "none",
-                       anderson=5 if extra == "anderson" else 0,
+                       anderson=5 if extra == "anderson" else 0, krylov=extra != "sweeps",
                        policy_sweeps=0 if method == "gauss-seidel" or extra else SolverConfig().policy_sweeps)
     return _solve(chain_for, grid, cfg, improve, V0, policy, tol, None, time=time)
 
@@ -70,6 +73,26 @@ def test_exit_time_and_probability_match_closed_form(method):
     assert T.stats.converged and P.stats.converged
     assert np.max(np.abs(T.V - T_exact)) < 0.03   # first order in h (test_engine_analytic)
     assert np.max(np.abs(P.V - P_exact)) < 0.006
+
+
+# a fixed policy's evaluation (the expected-time tables): the Krylov phase of the line method and
+# the plain sweeps of every method
+EVAL_METHODS = ["gauss-seidel", "line", "line+sweeps", "multigrid", "line+anderson"]
+
+
+@pytest.mark.parametrize("method", EVAL_METHODS)
+def test_fixed_policy_exit_time_and_probability_match_closed_form(method):
+    zero = np.zeros(81, np.int8)
+    chain_for, g = brownian(81, 1.0, 0.0)
+    T = solve(chain_for, g, method, 1e-11, improve=False, V0=0.0, policy=zero, stop="error")
+    chain_for, g = brownian(81, 0.0, 1.0)
+    P = solve(chain_for, g, method, 1e-12, improve=False, V0=0.0, policy=zero, stop="error")
+    T_exact, P_exact = exact_exit(g.axes[0].coords())
+    assert T.stats.converged and P.stats.converged
+    assert np.max(np.abs(T.V - T_exact)) < 0.03   # first order in h, as above
+    assert np.max(np.abs(P.V - P_exact)) < 0.006
+    if method == "line":
+        assert "krylov" in T.stats.method and T.stats.cycles > 0
 
 
 @pytest.mark.parametrize("method", METHODS)
@@ -170,7 +193,7 @@ def inspection_small():
     return cfg, inspection.grid(cfg)
 
 
-@pytest.mark.parametrize("method", ["line", "multigrid", "line+correction", "line+anderson",
+@pytest.mark.parametrize("method", ["line", "line+sweeps", "multigrid", "line+correction", "line+anderson",
                                     "gauss-seidel+anderson"])
 def test_methods_give_gauss_seidels_inspection_tables(inspection_small, method):
     cfg, g = inspection_small
@@ -237,7 +260,8 @@ def small_redrole():
     ("multigrid", "fast-mixing inspection"), ("gauss-seidel", "slow-mixing red role"),
     ("line", "slow-mixing red role"), ("line+correction", "fast-mixing inspection"),
     ("line+correction", "slow-mixing red role"), ("line+anderson", "fast-mixing inspection"),
-    ("line+anderson", "slow-mixing red role")])
+    ("line+anderson", "slow-mixing red role"), ("line+sweeps", "fast-mixing inspection"),
+    ("line+sweeps", "slow-mixing red role")])
 def test_error_estimate_is_not_below_the_actual_error(method, problem, inspection_small):
     """Stop on the estimate at tol and compare with a solve converged 1e4 x tighter."""
     if problem.startswith("fast"):
@@ -281,6 +305,11 @@ def test_cells_that_cannot_reach_the_target_are_reported_unconverged():
         return build_chain(gg, [blk], [0.0], term, 0.0)
     for method in ("gauss-seidel", "line", "line+correction", "line+anderson"):
         res = solve(chain_for, g, method, 1e-8, max_sweeps=3000, stop="error")
+        assert not res.stats.converged
+    # the same for a fixed policy's evaluation, Krylov phase first (its singular system)
+    for method in ("line", "line+sweeps"):
+        res = solve(chain_for, g, method, 1e-8, improve=False, policy=np.zeros((n, m), np.int8),
+                    max_sweeps=3000, stop="error")
         assert not res.stats.converged
 
 
@@ -409,6 +438,38 @@ def test_anderson_solve_does_not_depend_on_the_thread_count(inspection_small):
     for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
         numba.set_num_threads(threads)
         out.append(solve(chain_for, g, "line+anderson", 1e-6, V0=cfg.model.penalty, stop="error").V)
+    numba.set_num_threads(before)
+    assert np.array_equal(out[0], out[-1])
+
+
+def test_krylov_evaluation_cuts_the_sweeps_of_the_slow_mixing_red_role_time_table():
+    """The red role's expected time at 30 x 24 x 24 (the chaser is slower: slow mixing): BiCGSTAB
+    over line sweep pairs reaches the plain sweeps' table in a fraction of their sweeps, and its
+    stored estimate still bounds the actual error."""
+    cfg, g, chain_for = small_redrole()
+    M = cfg.model.penalty
+    value = solve(chain_for, g, "line", 1e-6, V0=M, stop="error")
+    ref = solve(chain_for, g, "line+sweeps", 1e-10, improve=False, V0=0.0, policy=value.policy, time=True,
+                stop="error")
+    plain = solve(chain_for, g, "line+sweeps", 1e-6, improve=False, V0=0.0, policy=value.policy, time=True,
+                  stop="error")
+    fast = solve(chain_for, g, "line", 1e-6, improve=False, V0=0.0, policy=value.policy, time=True,
+                 stop="error")
+    assert plain.stats.converged and fast.stats.converged and fast.stats.method.endswith("+krylov")
+    assert fast.stats.sweeps < 0.5 * plain.stats.sweeps
+    assert np.max(np.abs(fast.V - ref.V)) <= fast.stats.error_estimate <= 1e-6
+
+
+def test_krylov_evaluation_does_not_depend_on_the_thread_count(inspection_small):
+    cfg, g = inspection_small
+    chain_for = lambda gg: inspection.chain(cfg, gg)  # noqa: E731
+    value = solve(chain_for, g, "line", 1e-6, V0=cfg.model.penalty, stop="error")
+    before = numba.get_num_threads()
+    out = []
+    for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
+        numba.set_num_threads(threads)
+        out.append(solve(chain_for, g, "line", 1e-8, improve=False, V0=0.0, policy=value.policy, time=True,
+                         stop="error").V)
     numba.set_num_threads(before)
     assert np.array_equal(out[0], out[-1])
 

@@ -151,8 +151,10 @@ FOLLOWER_BYTES = 8 * 8 + 1
 def chain_bytes(grid: Grid, block_cells: list[int], n_controls: int, solver=None) -> int:
     """Bytes a chain and one solve need at their peak: the drift arrays a problem builds, the
     rates (raw and folded for the kernels), V, T, policy, masks, the table written and, by the
-    ``solver`` settings (a SolverConfig; none: neither), the workspace of ``solver.anderson`` and
-    with ``solver.policy_sweeps`` the one-policy operator of grids of up to 3 axes."""
+    ``solver`` settings (a SolverConfig; none: neither), the workspace of ``solver.anderson``,
+    with ``solver.policy_sweeps`` the one-policy operator of grids of up to 3 axes and with
+    ``solver.krylov`` (method line) the BiCGSTAB vectors of the evaluations."""
+    from . import krylov
     from .anderson import workspace_bytes
 
     anderson = solver.anderson if solver is not None else 0
@@ -162,7 +164,13 @@ def chain_bytes(grid: Grid, block_cells: list[int], n_controls: int, solver=None
     per_block_cell = n_controls * 8 * (3 * d + 8 + 8 + len(block_cells))
     per_cell = 8 * 6 + 4 * 6 + 2  # V, T, terminal value, meshes, outputs (float32), masks
     follower = FOLLOWER_BYTES * n if policy_sweeps and d <= 3 else 0
-    return k * per_block_cell + n * per_cell + workspace_bytes(n, anderson) + follower
+    bicgstab = krylov.workspace_bytes(n) if krylov_in_use(solver) else 0
+    return k * per_block_cell + n * per_cell + workspace_bytes(n, anderson) + follower + bicgstab
+
+
+def krylov_in_use(solver) -> bool:
+    """Whether a solve with these settings (a SolverConfig, or None) evaluates policies by BiCGSTAB."""
+    return solver is not None and solver.krylov and solver.method == "line" and solver.anderson == 0
 
 
 def available_bytes() -> int:

@@ -376,10 +376,14 @@ def value_iteration(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0:
 
 def _solve(chain: Chain, V, policy, improve: bool, tol: float, max_sweeps: int, policy_sweeps: int,
            order: str, progress: Progress | None, name: str, extrapolate: bool, method: str, stop: str,
-           correct: bool, anderson: int) -> Result:
-    """The accelerated phase (when ``anderson`` > 0), then the plain sweeps (_run) on the same
-    operator from where it left off; the stats count both phases."""
+           correct: bool, anderson: int, krylov: bool = False) -> Result:
+    """The accelerated phase (when ``anderson`` > 0, or for an evaluation by the line method when
+    ``krylov``), then the plain sweeps (_run) on the same operator from where it left off; the
+    stats count both phases."""
     sweep = _sweeper(chain, method, order, correct, policy=None if improve else policy)
+    if krylov and not improve and anderson <= 0 and method == "line":
+        return _krylov_then_plain(chain, V, policy, tol, max_sweeps, order, progress, name, method,
+                                  stop, sweep, extrapolate)
     if anderson <= 0:
         return _run(chain, V, policy, improve, tol, max_sweeps, policy_sweeps, order, progress, name,
                     extrapolate, method, stop, correct, sweep)
@@ -393,14 +397,37 @@ def _solve(chain: Chain, V, policy, improve: bool, tol: float, max_sweeps: int, 
     return Result(res.V, res.policy, res.control, stats)
 
 
+def _krylov_then_plain(chain: Chain, V, policy, tol: float, max_sweeps: int, order: str,
+                       progress: Progress | None, name: str, method: str, stop: str, sweep,
+                       extrapolate: bool) -> Result:
+    """A fixed policy's evaluation: BiCGSTAB over sweep pairs (krylov.py) to a pair change of
+    PHASE_TOL x tol, then plain sweeps under the method's stop, which measure the error estimate
+    (at least FINISH_SWEEPS of them; no extrapolation: no slow mode is left for it). Where the
+    Krylov phase gave up without progress, the plain sweeps run from the start as without it."""
+    from . import krylov
+
+    t0 = time.perf_counter()
+    done, iterations, moved = krylov.evaluate(lambda y: _pair(sweep, y, policy, False), V,
+                                              PHASE_TOL * tol, max_sweeps, progress)
+    shifted = None if progress is None else (lambda k, r: progress(done + k, r))
+    name += "+krylov" if moved else "+krylov(gave up)"
+    res = _run(chain, V, policy, False, tol, max(max_sweeps - done, 1), 0, order, shifted, name,
+               extrapolate and not moved, method, stop, False, sweep, handover=moved)
+    stats = dataclasses.replace(res.stats, sweeps=res.stats.sweeps + done,
+                                seconds=time.perf_counter() - t0, cycles=iterations)
+    return Result(res.V, res.policy, res.control, stats)
+
+
 def policy_evaluation(chain: Chain, policy: np.ndarray, tol: float, max_sweeps: int, V0=None,
                       order: str = "auto", extrapolate: bool = False,
                       progress: Progress | None = None, method: str = "gauss-seidel",
-                      stop: str = "residual", correct: bool = False, anderson: int = 0) -> Result:
+                      stop: str = "residual", correct: bool = False, anderson: int = 0,
+                      krylov: bool = False) -> Result:
     """Value of a fixed policy (grid-shaped control indices): the backward Kolmogorov equation.
-    ``method``, ``stop`` and ``anderson`` as in ``value_iteration``."""
+    ``method``, ``stop`` and ``anderson`` as in ``value_iteration``; ``krylov`` (method "line",
+    ``anderson`` 0): BiCGSTAB over the sweep pairs first (krylov.py), then the plain sweeps."""
     V = _initial(chain, V0)
     pol = np.ascontiguousarray(policy, dtype=np.int8).ravel().copy()
     name = method + ("+correction" if correct else "") + "-policy"
     return _solve(chain, V, pol, False, tol, max_sweeps, 0, order, progress, name, extrapolate, method,
-                  stop, correct, anderson)
+                  stop, correct, anderson, krylov)
