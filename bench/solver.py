@@ -10,8 +10,8 @@ What it measures, one process, paper resolution (``--quick``: small grids, to ch
 * each case is solved by ``pipeline.solve_min_time`` (the value, then the expected time of its
   policy) once per method: ``baseline`` = ``method=gauss-seidel, stop=residual, anderson=0`` (the
   engine the project started from), ``line`` = line relaxation and the error stop, plain value
-  iteration (``anderson=0``), the time table by BiCGSTAB over sweep pairs (``krylov``, the
-  default), ``sweeps`` = the same with the time table by plain line sweeps (``krylov=false``),
+  iteration (``anderson=0``), the time table by BiCGSTAB over sweep pairs where the config
+  keeps ``krylov`` on (the default), ``sweeps`` = the same with ``krylov=false`` (plain line sweeps),
   ``mpi`` = ``line`` with modified policy iteration (``policy_sweeps=2``), ``anderson`` = the
   same sweeps after policy iteration with Anderson-accelerated evaluations (``anderson=5``,
   experimental), ``multigrid`` = ``method=multigrid, stop=error``; every other solver setting is
@@ -96,7 +96,7 @@ CASES = {
                    lambda cfg, g: navigation.chain(cfg, g), navigation.grid),
 }
 METHODS = {"baseline": dict(method="gauss-seidel", stop="residual", anderson=0, policy_sweeps=0, krylov=False),
-           "line": dict(method="line", stop="error", anderson=0, policy_sweeps=0, krylov=True),
+           "line": dict(method="line", stop="error", anderson=0, policy_sweeps=0),
            "sweeps": dict(method="line", stop="error", anderson=0, policy_sweeps=0, krylov=False),
            "mpi": dict(method="line", stop="error", anderson=0, policy_sweeps=2),
            "anderson": dict(method="line", stop="error", anderson=5, policy_sweeps=0),

@@ -474,6 +474,32 @@ def test_krylov_evaluation_does_not_depend_on_the_thread_count(inspection_small)
     assert np.array_equal(out[0], out[-1])
 
 
+def test_krylov_phase_solves_a_slow_linear_pair_map_and_leaves_one_without_fixed_point_alone():
+    """x <- A x + b with one mode at 0.999 a pair: plain pairs need ~14,000 to a change of 1e-9,
+    BiCGSTAB a handful of iterations; the map x <- x + 1 has no fixed point (its Krylov space
+    is degenerate), and V is returned untouched for the plain sweeps to report."""
+    from dubins_nav.mca import krylov
+
+    rates = np.array([0.999, 0.5, 0.2, 0.1, 0.0] * 40)
+    b = np.linspace(1.0, 2.0, rates.size)
+
+    def pair(x):
+        x *= rates
+        x += b
+        return 0.0
+    V = np.zeros(rates.size)
+    sweeps, iterations, moved = krylov.evaluate(pair, V, 1e-9, 10_000)
+    assert moved and iterations <= 10 and sweeps <= 4 * iterations + 2
+    assert np.max(np.abs(V - b / (1 - rates))) < 1e-8
+
+    def drift(x):
+        x += 1.0
+        return 1.0
+    V = np.zeros(rates.size)
+    _, _, moved = krylov.evaluate(drift, V, 1e-9, 10_000)
+    assert not moved and np.all(V == 0.0)
+
+
 def test_anderson_mixing_solves_a_slow_linear_map_in_few_steps():
     """x = A x + b with one mode at 0.999 a step: plain iteration needs ~14,000 steps to 1e-6,
     Anderson mixing of depth 5 (GMRES on the same Krylov space) under 60."""
