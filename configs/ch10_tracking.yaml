@@ -24,4 +24,6 @@ grid:
   phi_T: {step: 5*deg}
   r_o: {lo: 2.5, hi: 102.5, points: 51}
   phi_o: {step: 5*deg}
-solver: {tol: 1.0e-3, coarse_levels: 0}
+# policy_sweeps 2: modified policy iteration, 1.71x faster on this table, within one float32 step
+# of plain value iteration's (docs/tracking.md)
+solver: {tol: 1.0e-3, coarse_levels: 0, policy_sweeps: 2}

@@ -17,5 +17,6 @@ grid:
   phi_o: {step: 5*deg}
 solver:
   tol: 1.0e-6
+  policy_sweeps: 2        # modified policy iteration: the paper table in 26 min, within one float32 step of plain VI's (docs/navigation.md)
   krylov: false          # no noise in the waypoint block: transport, where BiCGSTAB gains too slowly (docs/engine.md)
   coarse_levels: 0       # required: the coarse start would resample through 4-D meshes
