@@ -164,13 +164,9 @@ def chain_bytes(grid: Grid, block_cells: list[int], n_controls: int, solver=None
     per_block_cell = n_controls * 8 * (3 * d + 8 + 8 + len(block_cells))
     per_cell = 8 * 6 + 4 * 6 + 2  # V, T, terminal value, meshes, outputs (float32), masks
     follower = FOLLOWER_BYTES * n if policy_sweeps and d <= 3 else 0
-    bicgstab = krylov.workspace_bytes(n) if krylov_in_use(solver) else 0
+    bicgstab = (krylov.workspace_bytes(n) if solver is not None
+                and krylov.in_use(solver.krylov, solver.method, solver.anderson) else 0)
     return k * per_block_cell + n * per_cell + workspace_bytes(n, anderson) + follower + bicgstab
-
-
-def krylov_in_use(solver) -> bool:
-    """Whether a solve with these settings (a SolverConfig, or None) evaluates policies by BiCGSTAB."""
-    return solver is not None and solver.krylov and solver.method == "line" and solver.anderson == 0
 
 
 def available_bytes() -> int:

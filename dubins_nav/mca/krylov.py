@@ -13,10 +13,11 @@ The unknown is the correction ``y`` on the free cells (0 on terminal ones), appl
 ``A y = y - (G(V + y) - G(V))``: the residual of BiCGSTAB is then exactly the change a plain pair
 would make, ``G(V) - V``, and the stop asks that of its max norm. The vector kernels sum over
 fixed blocks of cells in parallel and add the block sums in order, so the iterates do not depend
-on the thread count. A breakdown (a vanishing inner product), or a residual that stops
-falling or falls too slowly (transport rather than a few slow modes) ends the phase early, and a correction larger than JUMP times the first plain change (a system
-with no fixed point) is not applied: the plain sweeps that follow (mca/solve.py) converge from wherever it
-left off, and measure the error estimate the table stores.
+on the thread count. A breakdown (a vanishing inner product), or a residual that stops falling
+or falls too slowly (transport rather than a few slow modes), ends the phase early; a correction
+larger than JUMP times the first plain change (a system with no fixed point) is not applied. The
+plain sweeps that follow (mca/solve.py) converge from wherever it left off, and measure the error
+estimate the table stores.
 """
 
 from __future__ import annotations
@@ -27,9 +28,9 @@ from collections.abc import Callable
 import numpy as np
 from numba import njit, prange
 
-from .anderson import JUMP  # the largest correction accepted, in units of the first plain change
+# BLOCK: cells per partial sum; JUMP: the largest correction accepted, in first plain changes
+from .anderson import BLOCK, JUMP
 
-BLOCK = 4096  # cells per partial sum: fixed, so sums do not depend on the thread count
 # vectors of the workspace, each a float64 per cell: r (then s), r0, p, v, t, the swept copy and G(V)
 VECTORS = 7
 # The phase gives up after STALL iterations without a new smallest change (the max norm of the
@@ -44,6 +45,12 @@ VECTORS = 7
 STALL = 25
 SLOW = 40
 DECADE = 10.0
+
+
+def in_use(enabled: bool, method: str, anderson: int) -> bool:
+    """Whether evaluations run the BiCGSTAB phase: ``solver.krylov`` on, the line method, and no
+    Anderson-accelerated policy iteration (which evaluates by its own mixing)."""
+    return enabled and method == "line" and anderson <= 0
 
 
 def workspace_bytes(n_cells: int) -> int:
@@ -116,14 +123,9 @@ def _change(out: np.ndarray, G: np.ndarray, V: np.ndarray) -> None:
         out[i] = d if abs(d) < math.inf else 0.0
 
 
-@njit(cache=True, parallel=True)
-def _shifted(out: np.ndarray, V: np.ndarray, y: np.ndarray) -> None:
-    for i in prange(out.shape[0]):
-        out[i] = V[i] + y[i]
-
 
 def evaluate(pair: Callable[[np.ndarray], float], V: np.ndarray, target: float, max_sweeps: int,
-             progress: Callable[[int, float], None] | None = None) -> tuple[int, int]:
+             progress: Callable[[int, float], None] | None = None) -> tuple[int, int, bool]:
     """Move ``V`` (in place) towards the fixed point of the sweep pair ``pair`` (forward then
     backward sweep of one policy, in place on its argument; returns its max |dV|) by BiCGSTAB,
     until the change a plain pair would make is below ``target`` everywhere, or ``max_sweeps``
@@ -145,7 +147,7 @@ def evaluate(pair: Callable[[np.ndarray], float], V: np.ndarray, target: float, 
     r0, p, v, t, work = r.copy(), r.copy(), np.empty(n), np.empty(n), np.empty(n)
 
     def apply(x: np.ndarray, out: np.ndarray) -> None:
-        _shifted(work, V, x)
+        combine(work, V, 1.0, x, 1.0)
         pair(work)
         _defect(out, x, work, G)
 

@@ -381,7 +381,9 @@ def _solve(chain: Chain, V, policy, improve: bool, tol: float, max_sweeps: int, 
     ``krylov``), then the plain sweeps (_run) on the same operator from where it left off; the
     stats count both phases."""
     sweep = _sweeper(chain, method, order, correct, policy=None if improve else policy)
-    if krylov and not improve and anderson <= 0 and method == "line":
+    from .krylov import in_use
+
+    if not improve and in_use(krylov, method, anderson):
         return _krylov_then_plain(chain, V, policy, tol, max_sweeps, order, progress, name, method,
                                   stop, sweep, extrapolate)
     if anderson <= 0:

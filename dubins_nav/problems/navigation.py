@@ -157,12 +157,13 @@ PER_CELL_WRITE = 8 + 8 + 8 + 1 + 5 * 4  # V, T, control, policy and the float32 
 def memory_bytes(cfg: NavigationConfig, g: Grid | None = None) -> int:
     """Estimated peak bytes of ``solve``: per-cell arrays (see PER_CELL) plus the per-block rates."""
     from ..mca import krylov
-    from ..mca.chain import chain_bytes, krylov_in_use
+    from ..mca.chain import chain_bytes
 
     grid_ = grid(cfg) if g is None else g
 
     # the time solve's BiCGSTAB vectors replace the value solve's extrapolation copies
-    krylov_cell = PER_CELL_PLAIN + krylov.VECTORS * 8 if krylov_in_use(cfg.solver) else 0
+    sv = cfg.solver
+    krylov_cell = PER_CELL_PLAIN + krylov.VECTORS * 8 if krylov.in_use(sv.krylov, sv.method, sv.anderson) else 0
     per = max(PER_CELL if cfg.solver.extrapolate else PER_CELL_PLAIN, PER_CELL_WRITE, krylov_cell)
     k = max(int(np.prod(grid_.shape[:2])), int(np.prod(grid_.shape[2:])))
     rates = chain_bytes(Grid(grid_.axes[:2]), [k], len(cfg.model.turn_rates)) if k else 0
