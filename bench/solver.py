@@ -97,8 +97,9 @@ CASES = {
 }
 METHODS = {"baseline": dict(method="gauss-seidel", stop="residual", anderson=0, policy_sweeps=0, krylov=False),
            "line": dict(method="line", stop="error", anderson=0, policy_sweeps=0),
+           "vi": dict(method="line", stop="error", anderson=0, policy_sweeps=0, policy_iteration=False),
            "sweeps": dict(method="line", stop="error", anderson=0, policy_sweeps=0, krylov=False),
-           "mpi": dict(method="line", stop="error", anderson=0, policy_sweeps=2),
+           "mpi": dict(method="line", stop="error", anderson=0, policy_sweeps=2, policy_iteration=False),
            "anderson": dict(method="line", stop="error", anderson=5, policy_sweeps=0),
            "multigrid": dict(method="multigrid", stop="error", anderson=0)}
 

@@ -25,5 +25,6 @@ grid:
   r_o: {lo: 2.5, hi: 102.5, points: 51}
   phi_o: {step: 5*deg}
 # policy_sweeps 2: modified policy iteration, 1.71x faster on this table, within one float32 step
-# of plain value iteration's (docs/tracking.md)
-solver: {tol: 1.0e-3, coarse_levels: 0, policy_sweeps: 2}
+# of plain value iteration's (docs/tracking.md); policy iteration is slower on this discounted
+# table (41x36x26x36: 304 sweeps / 11.4 s against 71 x 3 / 7.3 s, docs/engine.md)
+solver: {tol: 1.0e-3, coarse_levels: 0, policy_sweeps: 2, policy_iteration: false}

@@ -343,6 +343,10 @@ class SolverConfig:
     krylov: bool = spec(True, help="fixed-policy solves (the expected-time tables) by BiCGSTAB over line "
                         "sweep pairs first, then plain sweeps for the error stop (method line; 5-35x fewer "
                         "sweeps at paper resolution; 56 bytes a cell; docs/engine.md)")
+    policy_iteration: bool = spec(True, help="value solves by policy iteration, each policy's evaluation by the "
+                                  "BiCGSTAB phase, then plain sweeps for the error stop (where krylov is in use: "
+                                  "method line, anderson 0; otherwise value iteration; 2.2-2.5x faster at paper "
+                                  "resolution; docs/engine.md)")
     order: Literal["auto", "lexicographic", "zebra"] = spec(
         "auto", help="sweep order; zebra = parallel even/odd slabs of the first axis")
 

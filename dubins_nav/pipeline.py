@@ -75,7 +75,8 @@ def _solve(chain_for, grid: Grid, solver: SolverConfig, improve: bool, V0, polic
         return value_iteration(chain, tol, solver.max_sweeps, V0=V0, policy_sweeps=solver.policy_sweeps,
                                order=solver.order, extrapolate=solver.extrapolate, progress=progress_cb,
                                method=solver.method, stop=solver.stop,
-                               correct=solver.correction == "global", anderson=solver.anderson)
+                               correct=solver.correction == "global", anderson=solver.anderson,
+                               krylov=solver.krylov, policy_iteration=solver.policy_iteration)
     return policy_evaluation(chain.time_chain() if time else chain, policy, tol, solver.max_sweeps,
                              V0=V0, order=solver.order, extrapolate=solver.extrapolate,
                              progress=progress_cb, method=solver.method, stop=solver.stop,

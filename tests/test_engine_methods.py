@@ -5,8 +5,9 @@ started from); ``line`` solves each line of the periodic axes exactly per sweep 
 ``multigrid`` runs FAS cycles over coarser grids with line sweeps (mca/multigrid.py);
 ``line+correction`` adds the one-aggregate correction after each line sweep of value iteration
 (``solver.correction: global``, mca/relax.py). The line method evaluates a fixed policy by
-BiCGSTAB over its sweep pairs first (``solver.krylov``, mca/krylov.py); ``line+sweeps`` by plain
-line sweeps alone.
+BiCGSTAB over its sweep pairs first (``solver.krylov``, mca/krylov.py) and solves for the value by
+policy iteration with those evaluations (``solver.policy_iteration``); ``line+vi`` by plain value
+iteration, its evaluations still BiCGSTAB's; ``line+sweeps`` by plain line sweeps alone.
 """
 
 from __future__ import annotations
@@ -40,11 +41,12 @@ def solve(chain_for, grid, method, tol, improve=True, V0=None, policy=None, max_
     """A solve through the pipeline's dispatch, as ``dubins-nav solve`` runs it."""
     method, _, extra = method.partition("+")
     # the reference and the experimental extras without modified policy iteration, as measured;
-    # "+vi": plain value iteration
+    # "+vi": plain value iteration (the evaluations still by BiCGSTAB); no extra: the default engine
     # "+sweeps": evaluations by plain line sweeps alone (solver.krylov off)
     cfg = SolverConfig(method=method, stop=stop, tol=tol, max_sweeps=max_sweeps,
                        correction="global" if extra == "correction" else "none",
                        anderson=5 if extra == "anderson" else 0, krylov=extra != "sweeps",
+                       policy_iteration=not extra,
                        policy_sweeps=0 if method == "gauss-seidel" or extra else SolverConfig().policy_sweeps)
     return _solve(chain_for, grid, cfg, improve, V0, policy, tol, None, time=time)
 
@@ -193,8 +195,8 @@ def inspection_small():
     return cfg, inspection.grid(cfg)
 
 
-@pytest.mark.parametrize("method", ["line", "line+sweeps", "multigrid", "line+correction", "line+anderson",
-                                    "gauss-seidel+anderson"])
+@pytest.mark.parametrize("method", ["line", "line+vi", "line+sweeps", "multigrid", "line+correction",
+                                    "line+anderson", "gauss-seidel+anderson"])
 def test_methods_give_gauss_seidels_inspection_tables(inspection_small, method):
     cfg, g = inspection_small
     M = cfg.model.penalty
@@ -261,7 +263,8 @@ def small_redrole():
     ("line", "slow-mixing red role"), ("line+correction", "fast-mixing inspection"),
     ("line+correction", "slow-mixing red role"), ("line+anderson", "fast-mixing inspection"),
     ("line+anderson", "slow-mixing red role"), ("line+sweeps", "fast-mixing inspection"),
-    ("line+sweeps", "slow-mixing red role")])
+    ("line+sweeps", "slow-mixing red role"), ("line+vi", "fast-mixing inspection"),
+    ("line+vi", "slow-mixing red role")])
 def test_error_estimate_is_not_below_the_actual_error(method, problem, inspection_small):
     """Stop on the estimate at tol and compare with a solve converged 1e4 x tighter."""
     if problem.startswith("fast"):
@@ -303,7 +306,7 @@ def test_cells_that_cannot_reach_the_target_are_reported_unconverged():
         term = np.zeros((n, m), bool)
         term[0] = True
         return build_chain(gg, [blk], [0.0], term, 0.0)
-    for method in ("gauss-seidel", "line", "line+correction", "line+anderson"):
+    for method in ("gauss-seidel", "line", "line+vi", "line+correction", "line+anderson"):
         res = solve(chain_for, g, method, 1e-8, max_sweeps=3000, stop="error")
         assert not res.stats.converged
     # the same for a fixed policy's evaluation, Krylov phase first (its singular system)
@@ -422,7 +425,7 @@ def test_anderson_policy_iteration_cuts_the_sweeps_of_the_slow_mixing_red_role()
     (measured: 254 against 833 line sweeps, tables within 4e-9)."""
     cfg, g, chain_for = small_redrole()
     M = cfg.model.penalty
-    plain = solve(chain_for, g, "line", 1e-7, V0=M, stop="error")
+    plain = solve(chain_for, g, "line+vi", 1e-7, V0=M, stop="error")
     fast = solve(chain_for, g, "line+anderson", 1e-7, V0=M, stop="error")
     assert plain.stats.converged and fast.stats.converged
     assert fast.stats.sweeps < 0.5 * plain.stats.sweeps
@@ -448,7 +451,10 @@ def test_krylov_evaluation_cuts_the_sweeps_of_the_slow_mixing_red_role_time_tabl
     stored estimate still bounds the actual error."""
     cfg, g, chain_for = small_redrole()
     M = cfg.model.penalty
-    value = solve(chain_for, g, "line", 1e-6, V0=M, stop="error")
+    # value iteration's policy: under policy iteration's (near-ties chosen otherwise) the plain
+    # sweeps' reference reached rounding level (8.5e-14 a sweep on times up to 149 s) without its
+    # estimate ever falling below 1e-10 (30,000 sweeps); under value iteration's, in 631 sweeps
+    value = solve(chain_for, g, "line+vi", 1e-6, V0=M, stop="error")
     ref = solve(chain_for, g, "line+sweeps", 1e-10, improve=False, V0=0.0, policy=value.policy, time=True,
                 stop="error")
     plain = solve(chain_for, g, "line+sweeps", 1e-6, improve=False, V0=0.0, policy=value.policy, time=True,
@@ -458,6 +464,36 @@ def test_krylov_evaluation_cuts_the_sweeps_of_the_slow_mixing_red_role_time_tabl
     assert plain.stats.converged and fast.stats.converged and fast.stats.method.endswith("+krylov")
     assert fast.stats.sweeps < 0.5 * plain.stats.sweeps
     assert np.max(np.abs(fast.V - ref.V)) <= fast.stats.error_estimate <= 1e-6
+
+
+def test_policy_iteration_cuts_the_sweeps_of_the_slow_mixing_red_role_value():
+    """The red role's value at 30 x 24 x 24 from M: policy iteration with BiCGSTAB evaluations
+    reaches value iteration's table in a fraction of its sweeps, and its stored estimate (the
+    finishing plain sweeps') still bounds the actual error (measured: 282 sweeps over 14 policies
+    against 749, error 1.6e-6 under its estimate 7.5e-6)."""
+    cfg, g, chain_for = small_redrole()
+    M = cfg.model.penalty
+    tol = 1e-5
+    ref = solve(chain_for, g, "line+vi", tol * 1e-4, V0=M, stop="error")
+    plain = solve(chain_for, g, "line+vi", tol, V0=M, stop="error")
+    fast = solve(chain_for, g, "line", tol, V0=M, stop="error")
+    assert plain.stats.converged and fast.stats.converged and "+pi+" in fast.stats.method + "+"
+    assert fast.stats.cycles >= 2                         # more than one policy was evaluated
+    assert fast.stats.sweeps < 0.5 * plain.stats.sweeps
+    assert np.max(np.abs(fast.V - ref.V)) <= fast.stats.error_estimate <= tol
+    assert np.mean(fast.policy != ref.policy) < 0.005     # near-ties aside
+
+
+def test_policy_iteration_does_not_depend_on_the_thread_count(inspection_small):
+    cfg, g = inspection_small
+    chain_for = lambda gg: inspection.chain(cfg, gg)  # noqa: E731
+    before = numba.get_num_threads()
+    out = []
+    for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
+        numba.set_num_threads(threads)
+        out.append(solve(chain_for, g, "line", 1e-6, V0=cfg.model.penalty, stop="error").V)
+    numba.set_num_threads(before)
+    assert np.array_equal(out[0], out[-1])
 
 
 def test_krylov_evaluation_does_not_depend_on_the_thread_count(inspection_small):

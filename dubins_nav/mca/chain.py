@@ -89,6 +89,22 @@ class Chain:
         return out
 
     @cached_property
+    def value_floor(self) -> float:
+        """A lower bound of every policy's values: with no negative running cost, no value is below
+        the least value the chain can end in, or 0 (a path that never ends costs at least 0);
+        -inf where some running cost is negative."""
+        if self.cost.size and float(self.cost.min()) < 0.0:
+            return -np.inf
+        ends = [0.0]
+        if self.terminal.any():
+            ends.append(float(self.terminal_value[self.terminal].min()))
+        for a in range(len(self.grid.axes)):
+            for mode, value in ((self.lo_mode[a], self.lo_value[a]), (self.hi_mode[a], self.hi_value[a])):
+                if mode == ABSORB:
+                    ends.append(float(value))
+        return min(ends)
+
+    @cached_property
     def kernel_args(self) -> tuple:
         """The arguments the sweep kernels take after (V, policy, improve), padded to 4 axes.
 
@@ -152,8 +168,8 @@ def chain_bytes(grid: Grid, block_cells: list[int], n_controls: int, solver=None
     """Bytes a chain and one solve need at their peak: the drift arrays a problem builds, the
     rates (raw and folded for the kernels), V, T, policy, masks, the table written and, by the
     ``solver`` settings (a SolverConfig; none: neither), the workspace of ``solver.anderson``,
-    with ``solver.policy_sweeps`` the one-policy operator of grids of up to 3 axes and with
-    ``solver.krylov`` (method line) the BiCGSTAB vectors of the evaluations."""
+    with ``solver.policy_sweeps`` or policy iteration the one-policy operator of grids of up to 3
+    axes and with ``solver.krylov`` (method line) the BiCGSTAB vectors of the evaluations."""
     from . import krylov
     from .anderson import workspace_bytes
 
@@ -163,10 +179,13 @@ def chain_bytes(grid: Grid, block_cells: list[int], n_controls: int, solver=None
     k = max(block_cells)
     per_block_cell = n_controls * 8 * (3 * d + 8 + 8 + len(block_cells))
     per_cell = 8 * 6 + 4 * 6 + 2  # V, T, terminal value, meshes, outputs (float32), masks
-    follower = FOLLOWER_BYTES * n if policy_sweeps and d <= 3 else 0
+    pi = solver is not None and krylov.in_value_solves(solver.policy_iteration, solver.krylov,
+                                                       solver.method, solver.anderson)
+    follower = FOLLOWER_BYTES * n if (policy_sweeps or pi) and d <= 3 else 0
     bicgstab = (krylov.workspace_bytes(n) if solver is not None
                 and krylov.in_use(solver.krylov, solver.method, solver.anderson) else 0)
-    return k * per_block_cell + n * per_cell + workspace_bytes(n, anderson) + follower + bicgstab
+    start = krylov.PI_COPY_BYTES * n if pi else 0
+    return k * per_block_cell + n * per_cell + workspace_bytes(n, anderson) + follower + bicgstab + start
 
 
 def available_bytes() -> int:

@@ -53,6 +53,16 @@ def in_use(enabled: bool, method: str, anderson: int) -> bool:
     return enabled and method == "line" and anderson <= 0
 
 
+# policy iteration (mca/solve.py) keeps the values and policy it started from, to fall back on
+PI_COPY_BYTES = 8 + 1
+
+
+def in_value_solves(policy_iteration: bool, enabled: bool, method: str, anderson: int) -> bool:
+    """Whether value solves run policy iteration with BiCGSTAB evaluations (mca/solve.py):
+    ``solver.policy_iteration`` on where evaluations run the BiCGSTAB phase (``in_use``)."""
+    return policy_iteration and in_use(enabled, method, anderson)
+
+
 def workspace_bytes(n_cells: int) -> int:
     """Bytes the BiCGSTAB phase allocates for a grid of ``n_cells``."""
     return VECTORS * 8 * n_cells

@@ -79,10 +79,13 @@ class Operator:
         if d == 4 and n_blocks == 2 and list(chain.block_of_axis) == [0, 0, 1, 1]:
             k0, k1 = grid.shape[0] * grid.shape[1], grid.shape[2] * grid.shape[3]
             n_u = rates4.shape[1]
-            R0 = np.ascontiguousarray(rates4[:k0, :, 0:2, :].reshape(k0, n_u, 4))
-            R1 = np.ascontiguousarray(rates4[:k1, :, 2:4, :].reshape(k1, n_u, 4))
-            A0 = np.ascontiguousarray(blocks4[:k0, :, 0, :])
-            A1 = np.ascontiguousarray(blocks4[:k1, :, 1, :])
+            # per control, block cells last (relax.py): a line's coefficients are contiguous
+            def per_control(a):
+                return np.ascontiguousarray(a.transpose(1, 2, 0))
+            R0 = per_control(rates4[:k0, :, 0:2, :].reshape(k0, n_u, 4))
+            R1 = per_control(rates4[:k1, :, 2:4, :].reshape(k1, n_u, 4))
+            A0 = per_control(blocks4[:k0, :, 0, :])
+            A1 = per_control(blocks4[:k1, :, 1, :])
             per = np.array([chain.lo_mode[a] == PERIODIC for a in range(4)])
             data = (R0, A0, R1, A1, float(beta), np.array(grid.shape, dtype=np.int64), per)
             return cls(chain, "product", data)
@@ -113,7 +116,7 @@ class Operator:
                 qmax = 1.0 / self.data[2].max(axis=1)
         else:
             R0, A0, R1, A1 = self.data[:4]
-            qmax = (A0[:, :, 0].max(axis=1)[:, None] + A1[:, :, 0].max(axis=1)[None, :]).ravel()
+            qmax = (A0[:, 0, :].max(axis=0)[:, None] + A1[:, 0, :].max(axis=0)[None, :]).ravel()
         with np.errstate(divide="ignore"):
             w = np.where(qmax > 0, 1.0 / np.where(qmax > 0, qmax, 1.0), 0.0)
         w[self.terminal] = 0.0

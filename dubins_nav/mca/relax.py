@@ -420,51 +420,99 @@ def residual_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic
 
 
 # ---------------------------------------------------------------- product form (4-D, blocks 2+2)
+# Block arrays are stored per control, block cells last, so that the coefficients of a line load as
+# contiguous vectors: R_b (U, 4, K_b) the in-grid rates of block b's two axes (lam-, lam+ of its
+# first axis, then its second), A_b (U, 4, K_b) = (q, reflected rate, absorbed rate * outside
+# value, running cost). A cell of the 4-D grid is (k0, k1) = (its block-0 cell, its block-1 cell).
 
 @njit(cache=True, inline="always")
 def _product_backup(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, m3, p3, R0, A0, R1, A1, beta):
     """(B_u, a-, a+, den) at one cell: the update without the line's own terms split out."""
-    q = A0[k0, u, 0] + A1[k1, u, 0]
+    q = A0[u, 0, k0] + A1[u, 0, k1]
     if q <= 0.0:
         return math.inf, 0.0, 0.0, 0.0
     g = math.exp(-beta / q) if beta > 0.0 else 1.0
-    den = q - g * (A0[k0, u, 1] + A1[k1, u, 1])
+    den = q - g * (A0[u, 1, k0] + A1[u, 1, k1])
     if den <= 1e-15 * q:
         return math.inf, 0.0, 0.0, 0.0
-    s = (A0[k0, u, 2] + A1[k1, u, 2]
-         + R0[k0, u, 0] * V[m0] + R0[k0, u, 1] * V[p0] + R0[k0, u, 2] * V[m1] + R0[k0, u, 3] * V[p1]
-         + R1[k1, u, 0] * V[m2] + R1[k1, u, 1] * V[p2] + R1[k1, u, 2] * V[m3] + R1[k1, u, 3] * V[p3])
-    c = A0[k0, u, 3] + A1[k1, u, 3] - fi
-    return (c + g * s) / den, g * R1[k1, u, 2] / den, g * R1[k1, u, 3] / den, den
+    s = (A0[u, 2, k0] + A1[u, 2, k1]
+         + R0[u, 0, k0] * V[m0] + R0[u, 1, k0] * V[p0] + R0[u, 2, k0] * V[m1] + R0[u, 3, k0] * V[p1]
+         + R1[u, 0, k1] * V[m2] + R1[u, 1, k1] * V[p2] + R1[u, 2, k1] * V[m3] + R1[u, 3, k1] * V[p3])
+    c = A0[u, 3, k0] + A1[u, 3, k1] - fi
+    return (c + g * s) / den, g * R1[u, 2, k1] / den, g * R1[u, 3, k1] / den, den
 
 
 @njit(cache=True, inline="always")
-def _product_split(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, m3, p3, R0, A0, R1, A1, beta):
-    """(B_u, the part of B_u from off the axis-3 line, a-, a+) at one cell, from one reciprocal:
-    ``_product_backup`` split for the line system (inf where the cell cannot move)."""
-    q = A0[k0, u, 0] + A1[k1, u, 0]
-    if q <= 0.0:
-        return math.inf, math.inf, 0.0, 0.0
+def _off_line(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A1, beta):
+    """(the part of B_u from off the axis-3 line, a-, a+) at one cell, from one reciprocal; (inf,
+    0, 0) where the cell cannot move under u. ``m0 .. p2``: the cell's neighbours off the line."""
+    q = A0[u, 0, k0] + A1[u, 0, k1]
     g = math.exp(-beta / q) if beta > 0.0 else 1.0
-    den = q - g * (A0[k0, u, 1] + A1[k1, u, 1])
-    if den <= 1e-15 * q:
-        return math.inf, math.inf, 0.0, 0.0
+    den = q - g * (A0[u, 1, k0] + A1[u, 1, k1])
     r = 1.0 / den
-    s_off = (A0[k0, u, 2] + A1[k1, u, 2]
-             + R0[k0, u, 0] * V[m0] + R0[k0, u, 1] * V[p0] + R0[k0, u, 2] * V[m1] + R0[k0, u, 3] * V[p1]
-             + R1[k1, u, 0] * V[m2] + R1[k1, u, 1] * V[p2])
-    a_m = g * R1[k1, u, 2] * r
-    a_p = g * R1[k1, u, 3] * r
-    off = (A0[k0, u, 3] + A1[k1, u, 3] - fi + g * s_off) * r
-    return off + a_m * V[m3] + a_p * V[p3], off, a_m, a_p
+    s_off = (A0[u, 2, k0] + A1[u, 2, k1]
+             + R0[u, 0, k0] * V[m0] + R0[u, 1, k0] * V[p0] + R0[u, 2, k0] * V[m1] + R0[u, 3, k0] * V[p1]
+             + R1[u, 0, k1] * V[m2] + R1[u, 1, k1] * V[p2])
+    ok = q > 0.0 and den > 1e-15 * q
+    off = (A0[u, 3, k0] + A1[u, 3, k1] - fi + g * s_off) * r if ok else math.inf
+    return off, g * R1[u, 2, k1] * r if ok else 0.0, g * R1[u, 3, k1] * r if ok else 0.0
+
+
+@njit(cache=True, inline="always")
+def _off_lines(u, k0, kb, base, n3, fa, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A1, beta, OFF, AM, AP):
+    """``_off_line`` for control u at every cell j of a line (block-1 cells kb + j, grid cells
+    base + j, neighbours m0 + j ...) into row u of OFF, AM, AP. The line's block-0 terms are
+    loaded once and its block-1 terms as slices, so the loop runs as vectors (measured on
+    chapter 11's chain at 41 x 36 x 41 x 36, 2 threads, sweeps choosing controls: 31.9 ns a cell
+    cell by cell, 38.7 with the terms indexed inside this loop, 28.1 so)."""
+    q0 = A0[u, 0, k0]
+    l0 = A0[u, 1, k0]
+    a0 = A0[u, 2, k0]
+    c0 = A0[u, 3, k0]
+    w0 = R0[u, 0, k0]
+    w1 = R0[u, 1, k0]
+    w2 = R0[u, 2, k0]
+    w3 = R0[u, 3, k0]
+    q1 = A1[u, 0, kb:kb + n3]
+    l1 = A1[u, 1, kb:kb + n3]
+    a1 = A1[u, 2, kb:kb + n3]
+    c1 = A1[u, 3, kb:kb + n3]
+    w4 = R1[u, 0, kb:kb + n3]
+    w5 = R1[u, 1, kb:kb + n3]
+    w6 = R1[u, 2, kb:kb + n3]
+    w7 = R1[u, 3, kb:kb + n3]
+    off = OFF[u]
+    am = AM[u]
+    ap = AP[u]
+    for j in range(n3):
+        q = q0 + q1[j]
+        g = math.exp(-beta / q) if beta > 0.0 else 1.0
+        den = q - g * (l0 + l1[j])
+        r = 1.0 / den
+        s_off = (a0 + a1[j] + w0 * V[m0 + j] + w1 * V[p0 + j] + w2 * V[m1 + j] + w3 * V[p1 + j]
+                 + w4[j] * V[m2 + j] + w5[j] * V[p2 + j])
+        ok = q > 0.0 and den > 1e-15 * q
+        off[j] = (c0 + c1[j] - fa[base + j] + g * s_off) * r if ok else math.inf
+        am[j] = g * w6[j] * r if ok else 0.0
+        ap[j] = g * w7[j] * r if ok else 0.0
 
 
 @njit(cache=True, error_model="numpy")
 def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic, l0, l1,
                    forward, exact):
+    """Lines l0..l1-1 along axis 3, each in three passes: the part of every control's update from
+    off the line, for the whole line at once (no cell of the line enters it, so the loop runs as
+    vectors); the point pass along the line choosing each cell's control (Gauss-Seidel); the
+    exact solve. The same arithmetic, in the same order, as the cell-at-a-time form it replaced,
+    so the same values bit for bit; sweeps choosing controls 1.14x faster on chapter 11's chain
+    and 1.25x on chapter 10's, those of one policy about the same (docs/engine.md)."""
     n0, n1, n2, n3 = shape[0], shape[1], shape[2], shape[3]
     s0, s1, s2 = n1 * n2 * n3, n2 * n3, n3
-    n_u = A0.shape[1]
+    n_u = A0.shape[0]
+    rows = n_u if improve else 1
+    OFF = np.empty((rows, n3))      # per control (improve) or the cell's own (row 0), per cell
+    AM = np.empty((rows, n3))
+    AP = np.empty((rows, n3))
     am = np.zeros(n3)
     ap = np.zeros(n3)
     rhs = np.zeros(n3)
@@ -473,6 +521,7 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
     cp = np.zeros(n3)
     z = np.zeros(n3)
     uu = np.zeros(n3)
+    c3 = periodic[3]
     res = 0.0
     for t in range(l1 - l0):
         line = l0 + t if forward else l1 - 1 - t
@@ -480,7 +529,21 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
         j1 = (line // n2) % n1
         j0 = line // (n1 * n2)
         k0 = j0 * n1 + j1
+        kb = j2 * n3
         base = line * n3
+        # the first cells of the neighbouring lines: the line's cells share their other indices
+        m0, p0 = _around(base, j0, n0, s0, periodic[0])
+        m1, p1 = _around(base, j1, n1, s1, periodic[1])
+        m2, p2 = _around(base, j2, n2, s2, periodic[2])
+        if improve:
+            for u in range(n_u):
+                _off_lines(u, k0, kb, base, n3, f, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A1, beta,
+                           OFF, AM, AP)
+        else:
+            for j in range(n3):
+                OFF[0, j], AM[0, j], AP[0, j] = _off_line(policy[base + j], k0, kb + j, f[base + j], V,
+                                                          m0 + j, p0 + j, m1 + j, p1 + j, m2 + j,
+                                                          p2 + j, R0, A0, R1, A1, beta)
         for q in range(n3):
             j3 = q if forward else n3 - 1 - q
             i = base + j3
@@ -490,30 +553,28 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
                 ap[j3] = 0.0
                 rhs[j3] = V[i]
                 continue
-            k1 = j2 * n3 + j3
-            m0, p0 = _around(i, j0, n0, s0, periodic[0])
-            m1, p1 = _around(i, j1, n1, s1, periodic[1])
-            m2, p2 = _around(i, j2, n2, s2, periodic[2])
-            m3, p3 = _around(i, j3, n3, 1, periodic[3])
-            fi = f[i]
-            u0 = 0 if improve else policy[i]
-            u1 = n_u if improve else u0 + 1
+            m3, p3 = _around(i, j3, n3, 1, c3)
+            vm = V[m3]
+            vp = V[p3]
             best = math.inf
-            bu = policy[i]
-            b_off = math.inf
-            bm = 0.0
-            bp = 0.0
-            for u in range(u0, u1):
-                val, off, a_m, a_p = _product_split(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, m3, p3,
-                                                    R0, A0, R1, A1, beta)
-                if val < best:
-                    best, bu, b_off, bm, bp = val, u, off, a_m, a_p
-            policy[i] = bu
-            am[j3] = bm
-            ap[j3] = bp
-            rhs[j3] = b_off
+            bu = 0
+            for u in range(rows):   # a select, not a branch: controls change unpredictably
+                val = OFF[u, j3] + AM[u, j3] * vm + AP[u, j3] * vp
+                lower = val < best
+                best = val if lower else best
+                bu = u if lower else bu
+            if best < math.inf:
+                if improve:
+                    policy[i] = bu
+                am[j3] = AM[bu, j3]
+                ap[j3] = AP[bu, j3]
+                rhs[j3] = OFF[bu, j3]
+            else:           # no control moves the cell: its policy stays
+                am[j3] = 0.0
+                ap[j3] = 0.0
+                rhs[j3] = math.inf
             V[i] = best
-        d = _finish_line(V, terminal, base, 1, n3, exact, periodic[3], am, ap, rhs, old, x, cp, z, uu)
+        d = _finish_line(V, terminal, base, 1, n3, exact, c3, am, ap, rhs, old, x, cp, z, uu)
         if d > res or d != d:
             res = d
     return res
@@ -524,9 +585,7 @@ def sweep_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, 
                   exact):
     """One serial line sweep of the product form (4-D, lines along axis 3); max |dV|.
 
-    R_b: (K_b, U, 4) in-grid rates of block b's two axes (lam-, lam+ of its first axis, then its
-    second); A_b: (K_b, U, 4) = (q, reflected rate, absorbed rate * outside value, running cost);
-    shape: (4,) int64; periodic: (4,) bool."""
+    R_b, A_b: (U, 4, K_b), see above; shape: (4,) int64; periodic: (4,) bool."""
     return _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic, 0,
                           V.shape[0] // shape[3], forward, exact)
 
@@ -557,7 +616,7 @@ def residual_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shap
     """``out = f - F(V)`` per cell of the product form (0 on terminal cells), generator units."""
     n0, n1, n2, n3 = shape[0], shape[1], shape[2], shape[3]
     s0, s1, s2 = n1 * n2 * n3, n2 * n3, n3
-    n_u = A0.shape[1]
+    n_u = A0.shape[0]
     for line in prange(V.shape[0] // n3):
         j2 = line % n2
         j1 = (line // n2) % n1
@@ -679,25 +738,25 @@ def correction_sums_product(V, policy, terminal, f, R0, A0, R1, A1, beta, shape,
                                              R0, A0, R1, A1, beta)
             if not den > 0.0:
                 continue
-            q = A0[k0, u, 0] + A1[k1, u, 0]
+            q = A0[u, 0, k0] + A1[u, 0, k1]
             g = math.exp(-beta / q) if beta > 0.0 else 1.0
             s = 0.0
             if not terminal[m0]:
-                s += R0[k0, u, 0]
+                s += R0[u, 0, k0]
             if not terminal[p0]:
-                s += R0[k0, u, 1]
+                s += R0[u, 1, k0]
             if not terminal[m1]:
-                s += R0[k0, u, 2]
+                s += R0[u, 2, k0]
             if not terminal[p1]:
-                s += R0[k0, u, 3]
+                s += R0[u, 3, k0]
             if not terminal[m2]:
-                s += R1[k1, u, 0]
+                s += R1[u, 0, k1]
             if not terminal[p2]:
-                s += R1[k1, u, 1]
+                s += R1[u, 1, k1]
             if not terminal[m3]:
-                s += R1[k1, u, 2]
+                s += R1[u, 2, k1]
             if not terminal[p3]:
-                s += R1[k1, u, 3]
+                s += R1[u, 3, k1]
             sd += val - V[i]
             sm += abs(val - V[i])
             sa += 1.0 - g * s / den

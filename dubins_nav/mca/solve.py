@@ -193,6 +193,13 @@ def _sweeper(chain: Chain, method: str, order: str, correct: bool = False,
     raise ValueError(f"unknown method {method!r} (gauss-seidel, line)")
 
 
+def _evaluator(sweep):
+    """The fixed-policy sweep ``(V, policy, forward) -> max |dV|`` of a method's sweep: its cheaper
+    one-policy sweep where it has one (the stencil form's follower), else its own with the policy
+    held."""
+    return getattr(sweep, "evaluate", None) or (lambda V, policy, forward: sweep(V, policy, False, forward))
+
+
 def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: float, max_sweeps: int,
          policy_sweeps: int, order: str, progress: Progress | None, method: str, extrapolate: bool,
          sweep_method: str = "gauss-seidel", stop: str = "residual", correct: bool = False,
@@ -208,8 +215,7 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
     extra = _Extrapolator(free) if extrapolate else None
     history: list[float] = []
     evaluated: list[float] = []  # the fixed-policy sweeps' max |dV|
-    # their sweep: the method's cheaper one where it has one, else its own with the policy held
-    evaluate = getattr(sweep, "evaluate", None) or (lambda V, policy, forward: sweep(V, policy, False, forward))
+    evaluate = _evaluator(sweep)
     t0 = time.perf_counter()
     sweeps, residual, forward, jumped, rho_min = 0, math.inf, True, 0, 0.0
     vmax, rho_before, err = float(np.abs(V).max()), math.nan, math.inf
@@ -351,10 +357,97 @@ def _accelerated(sweep, V: np.ndarray, policy: np.ndarray, improve: bool, depth:
     return sweeps, outer
 
 
+# Policy iteration with BiCGSTAB evaluations (``policy_iteration`` where ``krylov`` is in use). Each
+# Bellman pair is followed by the evaluation of the controls it chose, by the Krylov phase
+# (krylov.py), to EVAL_FRACTION of the Bellman pair's change: inexact, as the first pairs' controls
+# are far from final. Measured from the coarse-grid start as the pipeline runs it (100 x 72 x 72, 2
+# threads, to a Bellman change of tol / 100): the inspection value 624 sweeps / 12.7 s against plain
+# value iteration's 722 / 26.7 s, chapter 7's red role 1,764 / 33.1 s against 2,489 / 82.5 s
+# (fractions 0.01 and 0.3: 632 / 12.0 s and 582 / 11.9 s on inspection). The sweeps of an
+# evaluation are the one-policy operator's, about 0.65 of a Bellman sweep's cost.
+EVAL_FRACTION = 0.1
+# policies in a row whose Bellman pair did not leave a new smallest change before the plain sweeps
+# take over (the measured runs set a new smallest change at least every 2 to 3 policies; ties between
+# controls could otherwise keep two policies alternating)
+POLICY_STALL = 8
+# Policy iteration runs only where its target, PHASE_TOL x tol, is at least this many rounding
+# units of the values, and hands over once a Bellman pair's change falls below it: the plain
+# sweeps that follow must see changes above rounding to read the contraction their error
+# estimate needs. Handed over at rounding level, they assume the rate ROUNDING_RHO, whose estimate
+# a tolerance that tight never meets (chapter 7's red role at 30 x 24 x 24 and tol 1e-8: 7e-8;
+# the obstacle hazard table at tol 1e-8: 3.6e-8, after 200,000 sweeps); value iteration reads
+# its rate on the way down.
+PI_ROUNDING = 1e3
+
+
+def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, max_sweeps: int,
+                      progress: Progress | None, floor: float = -math.inf) -> tuple[int, int, bool]:
+    """Policy iteration in place until a Bellman pair changes no value by ``target``: a Bellman pair,
+    then the BiCGSTAB evaluation of its controls. Stops early (for the plain sweeps to take over)
+    on a change that is not finite (cells that never end), near rounding level (PI_ROUNDING: the
+    values grow from where they started), after POLICY_STALL policies without a smaller change, or on an evaluation that
+    gave up (transport, where BiCGSTAB gains too slowly). An evaluation that left a value below
+    ``floor`` (a lower bound of every policy's values, Chain.value_floor) was no evaluation: V and
+    the policy go back to where they started, for value iteration (chapter 4's noise at
+    16 x 12 x 12: the second policy's came out 6.6e4 below the solution, where no value can be,
+    and value iteration from there had a change of 9.9 after 2,000 sweeps, against 95 sweeps from
+    M). Returns (sweeps, policies, whether it gave up)."""
+    from . import krylov
+
+    evaluate = _evaluator(sweep)
+    start_V, start_policy = V.copy(), policy.copy()
+    sweeps = outer = 0
+    best, best_outer = math.inf, 0
+    while sweeps + 2 <= max_sweeps:
+        r = _pair(sweep, V, policy, True)
+        sweeps += 2
+        outer += 1
+        if progress is not None:
+            progress(sweeps, r)
+        if not (r >= target) or not math.isfinite(r) or r <= PI_ROUNDING * EPS64 * _scale(V):
+            return sweeps, outer, False
+        if r < best:
+            best, best_outer = r, outer
+        elif outer - best_outer >= POLICY_STALL:
+            return sweeps, outer, False
+        pair = lambda y: max(evaluate(y, policy, True), evaluate(y, policy, False))  # noqa: E731
+        start = sweeps
+        shifted = None if progress is None else (lambda k, res: progress(start + k, res))
+        done, iterations, moved = krylov.evaluate(pair, V, max(target, EVAL_FRACTION * r),
+                                                  max_sweeps - sweeps, shifted)
+        sweeps += done
+        if moved and _below(V, floor):
+            V[:] = start_V
+            policy[:] = start_policy
+            return sweeps, outer, True
+        if moved and math.isfinite(floor):
+            # rounding in the Krylov sums leaves values of ~0 slightly below the floor (-1.6e-20 on
+            # the demo obstacle table, whose probabilities then came out negative); the sweeps
+            # keep values above it once they are, so lift them to it
+            np.maximum(V, floor, out=V)
+        if iterations > 0 and not moved:
+            return sweeps, outer, True
+    return sweeps, outer, False
+
+
+def _scale(V: np.ndarray) -> float:
+    """The largest finite |V| (0 if none)."""
+    return float(np.abs(V[np.isfinite(V)]).max(initial=0.0))
+
+
+def _below(V: np.ndarray, floor: float) -> bool:
+    """Whether a finite value of V lies below ``floor`` by more than rounding."""
+    if not math.isfinite(floor):
+        return False
+    low = float(np.nanmin(np.where(np.isfinite(V), V, np.inf)))
+    return low < floor - 64 * EPS64 * max(1.0, abs(floor), _scale(V))
+
+
 def value_iteration(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0: np.ndarray | None = None,
                     policy_sweeps: int = 0, order: str = "auto", extrapolate: bool = False,
                     progress: Progress | None = None, method: str = "gauss-seidel",
-                    stop: str = "residual", correct: bool = False, anderson: int = 0) -> Result:
+                    stop: str = "residual", correct: bool = False, anderson: int = 0,
+                    krylov: bool = False, policy_iteration: bool = False) -> Result:
     """Minimise over the chain's controls by Gauss-Seidel value iteration.
 
     ``method``: "gauss-seidel" (point sweeps, the reference) or "line" (each line of the last
@@ -364,28 +457,43 @@ def value_iteration(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0:
     fixed-policy sweeps after each Bellman sweep; ``extrapolate`` removes the slowest error mode
     when it dominates (see _Extrapolator). ``anderson`` > 0: policy iteration first, each policy
     evaluated by Anderson mixing of that depth (see _accelerated), then the plain sweeps and stop
-    from its result. ``V0``: initial values of free cells (default 0).
+    from its result. ``policy_iteration`` with ``krylov`` (method "line", ``anderson`` 0): policy
+    iteration with BiCGSTAB evaluations first (see _policy_iteration), then the plain sweeps and
+    stop from its result. ``V0``: initial values of free cells (default 0).
     """
     V = _initial(chain, V0)
     policy = (np.zeros(chain.grid.size, dtype=np.int8) if policy0 is None
               else np.ascontiguousarray(policy0, dtype=np.int8).ravel().copy())
     name = method + ("+correction" if correct else "") + (f"+mpi{policy_sweeps}" if policy_sweeps else "")
     return _solve(chain, V, policy, True, tol, max_sweeps, policy_sweeps, order, progress, name,
-                  extrapolate, method, stop, correct, anderson)
+                  extrapolate, method, stop, correct, anderson, krylov, policy_iteration)
 
 
 def _solve(chain: Chain, V, policy, improve: bool, tol: float, max_sweeps: int, policy_sweeps: int,
            order: str, progress: Progress | None, name: str, extrapolate: bool, method: str, stop: str,
-           correct: bool, anderson: int, krylov: bool = False) -> Result:
-    """The accelerated phase (when ``anderson`` > 0, or for an evaluation by the line method when
-    ``krylov``), then the plain sweeps (_run) on the same operator from where it left off; the
-    stats count both phases."""
+           correct: bool, anderson: int, krylov: bool = False, policy_iteration: bool = False) -> Result:
+    """The accelerated phase (when ``anderson`` > 0, or by the line method when ``krylov``: an
+    evaluation's BiCGSTAB phase, a value solve's policy iteration when ``policy_iteration``), then
+    the plain sweeps (_run) on the same operator from where it left off; the stats count both
+    phases."""
     sweep = _sweeper(chain, method, order, correct, policy=None if improve else policy)
-    from .krylov import in_use
+    from .krylov import in_use, in_value_solves
 
     if not improve and in_use(krylov, method, anderson):
         return _krylov_then_plain(chain, V, policy, tol, max_sweeps, order, progress, name, method,
                                   stop, sweep, extrapolate)
+    if (improve and in_value_solves(policy_iteration, krylov, method, anderson)
+            and PHASE_TOL * tol >= PI_ROUNDING * EPS64 * _scale(V)):
+        t0 = time.perf_counter()
+        done, outer, gave_up = _policy_iteration(sweep, V, policy, PHASE_TOL * tol, max_sweeps, progress,
+                                                 chain.value_floor)
+        shifted = None if progress is None else (lambda k, r: progress(done + k, r))
+        res = _run(chain, V, policy, True, tol, max(max_sweeps - done, 1), policy_sweeps, order, shifted,
+                   f"{name}+pi" + ("(gave up)" if gave_up else ""), extrapolate, method, stop, correct,
+                   sweep, handover=True)
+        stats = dataclasses.replace(res.stats, sweeps=res.stats.sweeps + done,
+                                    seconds=time.perf_counter() - t0, cycles=outer)
+        return Result(res.V, res.policy, res.control, stats)
     if anderson <= 0:
         return _run(chain, V, policy, improve, tol, max_sweeps, policy_sweeps, order, progress, name,
                     extrapolate, method, stop, correct, sweep)

@@ -146,18 +146,24 @@ def chain(cfg: TrackingConfig, g: Grid):
 NS_PER_CELL_CONTROL = 55.0
 
 
-def solve_bytes(g: Grid, n_controls: int, extrapolate: bool, anderson: int = 0) -> int:
+def solve_bytes(g: Grid, n_controls: int, solver) -> int:
     """Peak bytes of a tracking solve: per cell the terminal mask and value (9), V (8), policy and
     masks (3), the control values and two float32 outputs (16), and the free values copied by
-    the extrapolation (up to 6 x 8) or by the initial fill (8); plus the per-block rates (as the
-    engine's estimate counts them, small) and the workspace of ``solver.anderson``."""
+    the extrapolation (up to 6 x 8) or by the initial fill (8), or the BiCGSTAB vectors of policy
+    iteration's evaluations where they are larger (they are freed before the plain sweeps
+    extrapolate) and its start copy; plus the per-block rates (as the engine's estimate counts them, small) and the
+    workspace of ``solver.anderson``. ``solver``: a SolverConfig."""
+    from ..mca import krylov
     from ..mca.anderson import workspace_bytes
 
-    per_cell = 9 + 8 + 3 + 16 + (48 if extrapolate else 8)
+    copies = 48 if solver.extrapolate else 8
+    if krylov.in_value_solves(solver.policy_iteration, solver.krylov, solver.method, solver.anderson):
+        copies = max(copies, krylov.VECTORS * 8) + krylov.PI_COPY_BYTES
+    per_cell = 9 + 8 + 3 + 16 + copies
     d = len(g.axes)
     blocks = [g.axes[k].n * g.axes[k + 1].n for k in range(0, d, 2)]
     per_block_cell = n_controls * 8 * (3 * d + 16 + len(blocks))
-    return g.size * per_cell + max(blocks) * per_block_cell + workspace_bytes(g.size, anderson)
+    return g.size * per_cell + max(blocks) * per_block_cell + workspace_bytes(g.size, solver.anderson)
 
 
 def discount_sweeps(cfg: TrackingConfig, g: Grid) -> int:
@@ -178,14 +184,14 @@ def discount_sweeps(cfg: TrackingConfig, g: Grid) -> int:
 
 def memory_bytes(cfg: TrackingConfig) -> int:
     """Peak bytes of the solve (``solve_bytes`` on the config's grid), for the command's check."""
-    return solve_bytes(grid(cfg), len(cfg.model.turn_rates), cfg.solver.extrapolate, cfg.solver.anderson)
+    return solve_bytes(grid(cfg), len(cfg.model.turn_rates), cfg.solver)
 
 
 def check(cfg: TrackingConfig, g: Grid) -> int:
     """Refuse (GridTooLarge) a grid whose solve would not fit in memory; returns the bytes."""
     from ..mca.chain import GridTooLarge, available_bytes
 
-    need = solve_bytes(g, len(cfg.model.turn_rates), cfg.solver.extrapolate, cfg.solver.anderson)
+    need = solve_bytes(g, len(cfg.model.turn_rates), cfg.solver)
     have = available_bytes()
     if need > 0.8 * have:
         raise GridTooLarge(
@@ -200,7 +206,7 @@ def estimate(cfg: TrackingConfig, g: Grid) -> str:
     import numba
 
     n_u = len(cfg.model.turn_rates)
-    need = solve_bytes(g, n_u, cfg.solver.extrapolate, cfg.solver.anderson)
+    need = solve_bytes(g, n_u, cfg.solver)
     per_sweep = g.size * n_u * NS_PER_CELL_CONTROL * 1e-9 / max(1, numba.get_num_threads())
     bound = discount_sweeps(cfg, g)
     sweeps = min(bound, cfg.solver.max_sweeps)
