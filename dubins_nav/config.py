@@ -345,8 +345,8 @@ class SolverConfig:
                         "sweeps at paper resolution; 56 bytes a cell; docs/engine.md)")
     policy_iteration: bool = spec(True, help="value solves by policy iteration, each policy's evaluation by the "
                                   "BiCGSTAB phase, then plain sweeps for the error stop (where krylov is in use: "
-                                  "method line, anderson 0; otherwise value iteration; 2.2-2.5x faster at paper "
-                                  "resolution; docs/engine.md)")
+                                  "method line, anderson 0, a tol above rounding; otherwise value iteration; value + time "
+                                  "solves 1.75-2.2x faster at paper resolution; docs/engine.md)")
     order: Literal["auto", "lexicographic", "zebra"] = spec(
         "auto", help="sweep order; zebra = parallel even/odd slabs of the first axis")
 
