@@ -385,17 +385,25 @@ def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, m
     """Policy iteration in place until a Bellman pair changes no value by ``target``: a Bellman pair,
     then the BiCGSTAB evaluation of its controls. Stops early (for the plain sweeps to take over)
     on a change that is not finite (cells that never end), near rounding level (PI_ROUNDING: the
-    values grow from where they started), after POLICY_STALL policies without a smaller change, or on an evaluation that
-    gave up (transport, where BiCGSTAB gains too slowly). An evaluation that left a value below
-    ``floor`` (a lower bound of every policy's values, Chain.value_floor) was no evaluation: V and
-    the policy go back to where they started, for value iteration (chapter 4's noise at
-    16 x 12 x 12: the second policy's came out 6.6e4 below the solution, where no value can be,
-    and value iteration from there had a change of 9.9 after 2,000 sweeps, against 95 sweeps from
-    M). Returns (sweeps, policies, whether it gave up)."""
+    values grow from where they started), on an evaluation that gave up (transport, where
+    BiCGSTAB gains too slowly), after POLICY_STALL policies without a smaller change, or on an
+    evaluation that left a value below ``floor`` (a lower bound of every policy's values,
+    Chain.value_floor): that was no evaluation. In the last two cases V and the policy go back to
+    where the smallest Bellman change left them, for value iteration to go on from there: from
+    the values of a bad evaluation it crawls (chapter 4's noise at 16 x 12 x 12: the second
+    policy's values came out 6.6e4 below the solution, and value iteration from there had a
+    change of 9.9 after 2,000 sweeps, against 95 sweeps from M; chapter 7's red role at 2-degree
+    steps: a change of 40 rose to 300-600 after one evaluation and stayed there).
+    Returns (sweeps, policies, whether it gave up)."""
     from . import krylov
 
     evaluate = _evaluator(sweep)
-    start_V, start_policy = V.copy(), policy.copy()
+    best_V, best_policy = V.copy(), policy.copy()  # where the smallest Bellman change left them
+
+    def back_to_best() -> None:
+        V[:] = best_V
+        policy[:] = best_policy
+
     sweeps = outer = 0
     best, best_outer = math.inf, 0
     while sweeps + 2 <= max_sweeps:
@@ -408,8 +416,11 @@ def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, m
             return sweeps, outer, False
         if r < best:
             best, best_outer = r, outer
+            best_V[:] = V
+            best_policy[:] = policy
         elif outer - best_outer >= POLICY_STALL:
-            return sweeps, outer, False
+            back_to_best()
+            return sweeps, outer, True
         pair = lambda y: max(evaluate(y, policy, True), evaluate(y, policy, False))  # noqa: E731
         start = sweeps
         shifted = None if progress is None else (lambda k, res: progress(start + k, res))
@@ -417,8 +428,7 @@ def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, m
                                                   max_sweeps - sweeps, shifted)
         sweeps += done
         if moved and _below(V, floor):
-            V[:] = start_V
-            policy[:] = start_policy
+            back_to_best()
             return sweeps, outer, True
         if moved and math.isfinite(floor):
             # rounding in the Krylov sums leaves values of ~0 slightly below the floor (-1.6e-20 on
