@@ -433,14 +433,15 @@ def test_anderson_policy_iteration_cuts_the_sweeps_of_the_slow_mixing_red_role()
     assert fast.stats.cycles > 1 and "anderson5" in fast.stats.method
 
 
-def test_anderson_solve_does_not_depend_on_the_thread_count(inspection_small):
+@pytest.mark.parametrize("method", ["line+anderson", "line"])   # Anderson's, and BiCGSTAB's policy iteration
+def test_accelerated_value_solve_does_not_depend_on_the_thread_count(inspection_small, method):
     cfg, g = inspection_small
     chain_for = lambda gg: inspection.chain(cfg, gg)  # noqa: E731
     before = numba.get_num_threads()
     out = []
     for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
         numba.set_num_threads(threads)
-        out.append(solve(chain_for, g, "line+anderson", 1e-6, V0=cfg.model.penalty, stop="error").V)
+        out.append(solve(chain_for, g, method, 1e-6, V0=cfg.model.penalty, stop="error").V)
     numba.set_num_threads(before)
     assert np.array_equal(out[0], out[-1])
 
@@ -482,18 +483,6 @@ def test_policy_iteration_cuts_the_sweeps_of_the_slow_mixing_red_role_value():
     assert fast.stats.sweeps < 0.5 * plain.stats.sweeps
     assert np.max(np.abs(fast.V - ref.V)) <= fast.stats.error_estimate <= tol
     assert np.mean(fast.policy != ref.policy) < 0.005     # near-ties aside
-
-
-def test_policy_iteration_does_not_depend_on_the_thread_count(inspection_small):
-    cfg, g = inspection_small
-    chain_for = lambda gg: inspection.chain(cfg, gg)  # noqa: E731
-    before = numba.get_num_threads()
-    out = []
-    for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
-        numba.set_num_threads(threads)
-        out.append(solve(chain_for, g, "line", 1e-6, V0=cfg.model.penalty, stop="error").V)
-    numba.set_num_threads(before)
-    assert np.array_equal(out[0], out[-1])
 
 
 def test_krylov_evaluation_does_not_depend_on_the_thread_count(inspection_small):
