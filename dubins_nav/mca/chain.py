@@ -184,8 +184,8 @@ def chain_bytes(grid: Grid, block_cells: list[int], n_controls: int, solver=None
     follower = FOLLOWER_BYTES * n if (policy_sweeps or pi) and d <= 3 else 0
     bicgstab = (krylov.workspace_bytes(n) if solver is not None
                 and krylov.in_use(solver.krylov, solver.method, solver.anderson) else 0)
-    start = krylov.PI_COPY_BYTES * n if pi else 0
-    return k * per_block_cell + n * per_cell + workspace_bytes(n, anderson) + follower + bicgstab + start
+    fallback = krylov.PI_COPY_BYTES * n if pi else 0
+    return k * per_block_cell + n * per_cell + workspace_bytes(n, anderson) + follower + bicgstab + fallback
 
 
 def available_bytes() -> int:

@@ -443,58 +443,47 @@ def _product_backup(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, m3, p3, R0, A0, R1
 
 
 @njit(cache=True, inline="always")
-def _off_line(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A1, beta):
-    """(the part of B_u from off the axis-3 line, a-, a+) at one cell, from one reciprocal; (inf,
-    0, 0) where the cell cannot move under u. ``m0 .. p2``: the cell's neighbours off the line."""
-    q = A0[u, 0, k0] + A1[u, 0, k1]
+def _off_terms(q0, q1, l0, l1, a0, a1, c0, c1, w0, w1, w2, w3, w4, w5, w6, w7, v0, v1, v2, v3, v4,
+               v5, fi, beta):
+    """(the part of B_u from off the axis-3 line, a-, a+) at one cell from its two blocks' terms
+    (q, reflected rate, absorbed rate * outside value, running cost: block 0's then block 1's),
+    the in-grid rates w0 .. w7 (block 0's two axes, then block 1's) and the values v0 .. v5 of its
+    neighbours off the line; one reciprocal; (inf, 0, 0) where the cell cannot move."""
+    q = q0 + q1
     g = math.exp(-beta / q) if beta > 0.0 else 1.0
-    den = q - g * (A0[u, 1, k0] + A1[u, 1, k1])
+    den = q - g * (l0 + l1)
     r = 1.0 / den
-    s_off = (A0[u, 2, k0] + A1[u, 2, k1]
-             + R0[u, 0, k0] * V[m0] + R0[u, 1, k0] * V[p0] + R0[u, 2, k0] * V[m1] + R0[u, 3, k0] * V[p1]
-             + R1[u, 0, k1] * V[m2] + R1[u, 1, k1] * V[p2])
+    s_off = a0 + a1 + w0 * v0 + w1 * v1 + w2 * v2 + w3 * v3 + w4 * v4 + w5 * v5
     ok = q > 0.0 and den > 1e-15 * q
-    off = (A0[u, 3, k0] + A1[u, 3, k1] - fi + g * s_off) * r if ok else math.inf
-    return off, g * R1[u, 2, k1] * r if ok else 0.0, g * R1[u, 3, k1] * r if ok else 0.0
+    off = (c0 + c1 - fi + g * s_off) * r if ok else math.inf
+    return off, g * w6 * r if ok else 0.0, g * w7 * r if ok else 0.0
+
+
+@njit(cache=True, inline="always")
+def _off_line(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A1, beta):
+    """``_off_terms`` of one cell under control u (block cells k0, k1; neighbours m0 .. p2)."""
+    return _off_terms(A0[u, 0, k0], A1[u, 0, k1], A0[u, 1, k0], A1[u, 1, k1], A0[u, 2, k0],
+                      A1[u, 2, k1], A0[u, 3, k0], A1[u, 3, k1], R0[u, 0, k0], R0[u, 1, k0],
+                      R0[u, 2, k0], R0[u, 3, k0], R1[u, 0, k1], R1[u, 1, k1], R1[u, 2, k1],
+                      R1[u, 3, k1], V[m0], V[p0], V[m1], V[p1], V[m2], V[p2], fi, beta)
 
 
 @njit(cache=True, inline="always")
 def _off_lines(u, k0, kb, base, n3, fa, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A1, beta, OFF, AM, AP):
-    """``_off_line`` for control u at every cell j of a line (block-1 cells kb + j, grid cells
+    """``_off_terms`` for control u at every cell j of a line (block-1 cells kb + j, grid cells
     base + j, neighbours m0 + j ...) into row u of OFF, AM, AP. The line's block-0 terms are
     loaded once and its block-1 terms as slices, so the loop runs as vectors (measured on
     chapter 11's chain at 41 x 36 x 41 x 36, 2 threads, sweeps choosing controls: 31.9 ns a cell
     cell by cell, 38.7 with the terms indexed inside this loop, 28.1 so)."""
-    q0 = A0[u, 0, k0]
-    l0 = A0[u, 1, k0]
-    a0 = A0[u, 2, k0]
-    c0 = A0[u, 3, k0]
-    w0 = R0[u, 0, k0]
-    w1 = R0[u, 1, k0]
-    w2 = R0[u, 2, k0]
-    w3 = R0[u, 3, k0]
-    q1 = A1[u, 0, kb:kb + n3]
-    l1 = A1[u, 1, kb:kb + n3]
-    a1 = A1[u, 2, kb:kb + n3]
-    c1 = A1[u, 3, kb:kb + n3]
-    w4 = R1[u, 0, kb:kb + n3]
-    w5 = R1[u, 1, kb:kb + n3]
-    w6 = R1[u, 2, kb:kb + n3]
-    w7 = R1[u, 3, kb:kb + n3]
-    off = OFF[u]
-    am = AM[u]
-    ap = AP[u]
+    q0, l0, a0, c0 = A0[u, 0, k0], A0[u, 1, k0], A0[u, 2, k0], A0[u, 3, k0]
+    w0, w1, w2, w3 = R0[u, 0, k0], R0[u, 1, k0], R0[u, 2, k0], R0[u, 3, k0]
+    q1, l1, a1, c1 = A1[u, 0, kb:kb + n3], A1[u, 1, kb:kb + n3], A1[u, 2, kb:kb + n3], A1[u, 3, kb:kb + n3]
+    w4, w5, w6, w7 = R1[u, 0, kb:kb + n3], R1[u, 1, kb:kb + n3], R1[u, 2, kb:kb + n3], R1[u, 3, kb:kb + n3]
+    off, am, ap = OFF[u], AM[u], AP[u]
     for j in range(n3):
-        q = q0 + q1[j]
-        g = math.exp(-beta / q) if beta > 0.0 else 1.0
-        den = q - g * (l0 + l1[j])
-        r = 1.0 / den
-        s_off = (a0 + a1[j] + w0 * V[m0 + j] + w1 * V[p0 + j] + w2 * V[m1 + j] + w3 * V[p1 + j]
-                 + w4[j] * V[m2 + j] + w5[j] * V[p2 + j])
-        ok = q > 0.0 and den > 1e-15 * q
-        off[j] = (c0 + c1[j] - fa[base + j] + g * s_off) * r if ok else math.inf
-        am[j] = g * w6[j] * r if ok else 0.0
-        ap[j] = g * w7[j] * r if ok else 0.0
+        off[j], am[j], ap[j] = _off_terms(q0, q1[j], l0, l1[j], a0, a1[j], c0, c1[j], w0, w1, w2, w3,
+                                          w4[j], w5[j], w6[j], w7[j], V[m0 + j], V[p0 + j], V[m1 + j],
+                                          V[p1 + j], V[m2 + j], V[p2 + j], fa[base + j], beta)
 
 
 @njit(cache=True, error_model="numpy")

@@ -404,6 +404,9 @@ def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, m
         V[:] = best_V
         policy[:] = best_policy
 
+    def pair(y: np.ndarray) -> float:  # a fixed-policy pair of the controls ``policy`` holds now
+        return max(evaluate(y, policy, True), evaluate(y, policy, False))
+
     sweeps = outer = 0
     best, best_outer = math.inf, 0
     while sweeps + 2 <= max_sweeps:
@@ -421,7 +424,6 @@ def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, m
         elif outer - best_outer >= POLICY_STALL:
             back_to_best()
             return sweeps, outer, True
-        pair = lambda y: max(evaluate(y, policy, True), evaluate(y, policy, False))  # noqa: E731
         start = sweeps
         shifted = None if progress is None else (lambda k, res: progress(start + k, res))
         done, iterations, moved = krylov.evaluate(pair, V, max(target, EVAL_FRACTION * r),
@@ -449,8 +451,9 @@ def _below(V: np.ndarray, floor: float) -> bool:
     """Whether a finite value of V lies below ``floor`` by more than rounding."""
     if not math.isfinite(floor):
         return False
-    low = float(np.nanmin(np.where(np.isfinite(V), V, np.inf)))
-    return low < floor - 64 * EPS64 * max(1.0, abs(floor), _scale(V))
+    finite = V[np.isfinite(V)]
+    low = float(finite.min(initial=math.inf))
+    return low < floor - 64 * EPS64 * max(1.0, abs(floor), float(np.abs(finite).max(initial=0.0)))
 
 
 def value_iteration(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0: np.ndarray | None = None,
@@ -482,59 +485,39 @@ def value_iteration(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0:
 def _solve(chain: Chain, V, policy, improve: bool, tol: float, max_sweeps: int, policy_sweeps: int,
            order: str, progress: Progress | None, name: str, extrapolate: bool, method: str, stop: str,
            correct: bool, anderson: int, krylov: bool = False, policy_iteration: bool = False) -> Result:
-    """The accelerated phase (when ``anderson`` > 0, or by the line method when ``krylov``: an
-    evaluation's BiCGSTAB phase, a value solve's policy iteration when ``policy_iteration``), then
-    the plain sweeps (_run) on the same operator from where it left off; the stats count both
-    phases."""
+    """The accelerated phase, then the plain sweeps (_run) on the same operator from where it left
+    off, at least FINISH_SWEEPS of them, which measure the stored error estimate; the stats count
+    both phases. The phase: by the line method when ``krylov``, an evaluation's BiCGSTAB over
+    sweep pairs (krylov.py) to a pair change of PHASE_TOL x tol (then no extrapolation: no slow
+    mode is left for it; where it gave up without progress the plain sweeps run from the start as
+    without it), or a value solve's policy iteration when ``policy_iteration`` (_policy_iteration);
+    else, when ``anderson`` > 0, policy iteration or an evaluation with Anderson mixing."""
     sweep = _sweeper(chain, method, order, correct, policy=None if improve else policy)
-    from .krylov import in_use, in_value_solves
+    from .krylov import evaluate as krylov_evaluate, in_use, in_value_solves
 
+    t0 = time.perf_counter()
+    handover = True
     if not improve and in_use(krylov, method, anderson):
-        return _krylov_then_plain(chain, V, policy, tol, max_sweeps, order, progress, name, method,
-                                  stop, sweep, extrapolate)
-    if (improve and in_value_solves(policy_iteration, krylov, method, anderson)
+        done, cycles, handover = krylov_evaluate(lambda y: _pair(sweep, y, policy, False), V,
+                                                  PHASE_TOL * tol, max_sweeps, progress)
+        name += "+krylov" if handover else "+krylov(gave up)"
+        extrapolate, correct = extrapolate and not handover, False
+    elif (improve and in_value_solves(policy_iteration, krylov, method, anderson)
             and PHASE_TOL * tol >= PI_ROUNDING * EPS64 * _scale(V)):
-        t0 = time.perf_counter()
-        done, outer, gave_up = _policy_iteration(sweep, V, policy, PHASE_TOL * tol, max_sweeps, progress,
-                                                 chain.value_floor)
-        shifted = None if progress is None else (lambda k, r: progress(done + k, r))
-        res = _run(chain, V, policy, True, tol, max(max_sweeps - done, 1), policy_sweeps, order, shifted,
-                   f"{name}+pi" + ("(gave up)" if gave_up else ""), extrapolate, method, stop, correct,
-                   sweep, handover=True)
-        stats = dataclasses.replace(res.stats, sweeps=res.stats.sweeps + done,
-                                    seconds=time.perf_counter() - t0, cycles=outer)
-        return Result(res.V, res.policy, res.control, stats)
-    if anderson <= 0:
+        done, cycles, gave_up = _policy_iteration(sweep, V, policy, PHASE_TOL * tol, max_sweeps, progress,
+                                                  chain.value_floor)
+        name += "+pi" + ("(gave up)" if gave_up else "")
+    elif anderson > 0:
+        done, cycles = _accelerated(sweep, V, policy, improve, anderson, PHASE_TOL * tol, max_sweeps, progress)
+        name += f"+anderson{anderson}"
+    else:
         return _run(chain, V, policy, improve, tol, max_sweeps, policy_sweeps, order, progress, name,
                     extrapolate, method, stop, correct, sweep)
-    t0 = time.perf_counter()
-    done, outer = _accelerated(sweep, V, policy, improve, anderson, PHASE_TOL * tol, max_sweeps, progress)
     shifted = None if progress is None else (lambda k, r: progress(done + k, r))
     res = _run(chain, V, policy, improve, tol, max(max_sweeps - done, 1), policy_sweeps, order, shifted,
-               f"{name}+anderson{anderson}", extrapolate, method, stop, correct, sweep, handover=True)
+               name, extrapolate, method, stop, correct, sweep, handover=handover)
     stats = dataclasses.replace(res.stats, sweeps=res.stats.sweeps + done,
-                                seconds=time.perf_counter() - t0, cycles=outer)
-    return Result(res.V, res.policy, res.control, stats)
-
-
-def _krylov_then_plain(chain: Chain, V, policy, tol: float, max_sweeps: int, order: str,
-                       progress: Progress | None, name: str, method: str, stop: str, sweep,
-                       extrapolate: bool) -> Result:
-    """A fixed policy's evaluation: BiCGSTAB over sweep pairs (krylov.py) to a pair change of
-    PHASE_TOL x tol, then plain sweeps under the method's stop, which measure the error estimate
-    (at least FINISH_SWEEPS of them; no extrapolation: no slow mode is left for it). Where the
-    Krylov phase gave up without progress, the plain sweeps run from the start as without it."""
-    from . import krylov
-
-    t0 = time.perf_counter()
-    done, iterations, moved = krylov.evaluate(lambda y: _pair(sweep, y, policy, False), V,
-                                              PHASE_TOL * tol, max_sweeps, progress)
-    shifted = None if progress is None else (lambda k, r: progress(done + k, r))
-    name += "+krylov" if moved else "+krylov(gave up)"
-    res = _run(chain, V, policy, False, tol, max(max_sweeps - done, 1), 0, order, shifted, name,
-               extrapolate and not moved, method, stop, False, sweep, handover=moved)
-    stats = dataclasses.replace(res.stats, sweeps=res.stats.sweeps + done,
-                                seconds=time.perf_counter() - t0, cycles=iterations)
+                                seconds=time.perf_counter() - t0, cycles=cycles)
     return Result(res.V, res.policy, res.control, stats)
 
 

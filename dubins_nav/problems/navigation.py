@@ -165,7 +165,7 @@ def memory_bytes(cfg: NavigationConfig, g: Grid | None = None) -> int:
     sv = cfg.solver
     krylov_cell = PER_CELL_PLAIN + krylov.VECTORS * 8 if krylov.in_use(sv.krylov, sv.method, sv.anderson) else 0
     if krylov.in_value_solves(sv.policy_iteration, sv.krylov, sv.method, sv.anderson):
-        krylov_cell += krylov.PI_COPY_BYTES  # the value solve's policy iteration: its start copy
+        krylov_cell += krylov.PI_COPY_BYTES  # the value solve's policy iteration: its fallback copy
     per = max(PER_CELL if cfg.solver.extrapolate else PER_CELL_PLAIN, PER_CELL_WRITE, krylov_cell)
     k = max(int(np.prod(grid_.shape[:2])), int(np.prod(grid_.shape[2:])))
     rates = chain_bytes(Grid(grid_.axes[:2]), [k], len(cfg.model.turn_rates)) if k else 0
