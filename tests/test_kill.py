@@ -157,3 +157,31 @@ def test_kill_during_a_study_stops_the_workers_and_leaves_no_folder(tmp_path, ti
                            timeout=300)
     assert again.returncode == 0, again.stderr
     assert [p.name for p in tmp_path.iterdir()] == ["study"]  # the killed study's folder is gone
+
+
+def test_sigterm_raised_inside_a_callback_that_swallows_exceptions_still_interrupts():
+    """A SIGTERM whose handler runs inside a weakref callback (Python prints and drops exceptions
+    raised there; matplotlib's drawing runs such callbacks) is sent again and still ends the
+    command with exit 128 + SIGTERM, instead of being lost while the command runs on."""
+    import weakref
+
+    import typer
+
+    from dubins_nav.cli.common import fail_on_known
+
+    @fail_on_known
+    def command():
+        class Thing:
+            pass
+
+        thing = Thing()
+        ref = weakref.ref(thing, lambda _: signal.raise_signal(signal.SIGTERM))  # noqa: F841
+        del thing  # the callback runs here, and the handler's exception is dropped
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 10:  # the signal sent again interrupts this loop
+            pass
+        return "ran on"
+
+    with pytest.raises(typer.Exit) as exc:
+        command()
+    assert exc.value.exit_code == 128 + signal.SIGTERM

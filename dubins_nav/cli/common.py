@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Annotated
@@ -43,6 +44,24 @@ def _raise_interrupt(signum, frame):
     raise Interrupted(signum)
 
 
+def _unraisable(previous):
+    """A ``sys.unraisablehook`` that does not let an Interrupted be lost: raised by the handler
+    inside a callback whose exceptions Python only prints (a weakref callback of matplotlib's, in
+    the middle of drawing frames), the signal is sent again a moment later (from a timer thread:
+    sent from here, its handler would run inside this hook), to be raised where it can propagate."""
+    import threading
+
+    def hook(unraisable):
+        exc = unraisable.exc_value
+        if isinstance(exc, Interrupted):
+            again = threading.Timer(0.01, os.kill, (os.getpid(), exc.signum))
+            again.daemon = True
+            again.start()
+            return
+        previous(unraisable)
+    return hook
+
+
 def _install_signals() -> dict:
     old = {}
     for sig in (signal.SIGTERM, signal.SIGHUP):
@@ -50,6 +69,9 @@ def _install_signals() -> dict:
             old[sig] = signal.signal(sig, _raise_interrupt)
         except (ValueError, OSError):  # not the main thread (e.g. some test runners)
             pass
+    if old:
+        old["unraisablehook"] = sys.unraisablehook
+        sys.unraisablehook = _unraisable(sys.unraisablehook)
     return old
 
 
@@ -93,7 +115,10 @@ def fail_on_known(fn):
             raise typer.Exit(128 + signum) from None
         finally:
             for sig, handler in old.items():
-                signal.signal(sig, handler)
+                if sig == "unraisablehook":
+                    sys.unraisablehook = handler
+                else:
+                    signal.signal(sig, handler)
     return wrapper
 
 
