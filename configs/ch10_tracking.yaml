@@ -27,4 +27,4 @@ grid:
 # policy_sweeps 2: modified policy iteration, 1.71x faster on this table, within one float32 step
 # of plain value iteration's (docs/tracking.md); policy iteration is slower on this discounted
 # table (41x36x26x36: 304 sweeps / 11.4 s against 71 x 3 / 7.3 s, docs/engine.md)
-solver: {tol: 1.0e-3, coarse_levels: 0, policy_sweeps: 2, policy_iteration: false}
+solver: {tol: 1.0e-3, coarse_levels: 2, policy_sweeps: 2, policy_iteration: false}

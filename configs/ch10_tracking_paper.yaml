@@ -19,4 +19,4 @@ grid:
   phi_T: {step: 1*deg}
   r_o: {lo: 2.5, hi: 102.5, points: 100}
   phi_o: {points: 126}
-solver: {tol: 1.0e-3, coarse_levels: 0, extrapolate: false}
+solver: {tol: 1.0e-3, coarse_levels: 2, extrapolate: false}

@@ -19,4 +19,4 @@ solver:
   tol: 1.0e-6
   policy_sweeps: 2        # modified policy iteration: the paper table in 26 min, within one float32 step of plain VI's (docs/navigation.md)
   krylov: false          # no noise in the waypoint block: transport, where BiCGSTAB gains too slowly (docs/engine.md)
-  coarse_levels: 0       # required: the coarse start would resample through 4-D meshes
+  coarse_levels: 2       # start from the 51 x 36 x 51 x 36 and 26 x 18 x 26 x 18 solutions (docs/navigation.md)

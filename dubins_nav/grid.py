@@ -151,6 +151,23 @@ class Grid:
         return out
 
     def resample(self, values: np.ndarray, coarse: Grid) -> np.ndarray:
-        """Multilinear interpolation of ``values`` given on ``coarse`` onto this grid's points."""
-        pts = np.stack(self.mesh(), axis=-1)
-        return coarse.lookup(values, pts, method="linear")
+        """Multilinear interpolation of ``values`` given on ``coarse`` onto this grid's points
+        (float64, this grid's shape), as ``lookup(..., method="linear")`` at every point gives it.
+
+        Multilinear interpolation on a tensor grid is linear interpolation along one axis after
+        another, so no coordinate mesh is built: the largest temporaries are two arrays of this
+        grid's size (the coarse-to-fine start of the 4-D tables, 52.9 M cells, needs ~0.85 GB, not
+        the ~10 GB of a mesh of points and corner weights)."""
+        out = np.asarray(values, dtype=float)
+        for k, (fine_ax, coarse_ax) in enumerate(zip(self.axes, coarse.axes)):
+            i0, i1, w = coarse_ax.bracket(fine_ax.coords())
+            shape = [1] * out.ndim
+            shape[k] = w.size
+            w = w.reshape(shape)
+            upper = np.take(out, i1, axis=k)
+            upper *= w
+            out = np.take(out, i0, axis=k)
+            out *= 1.0 - w
+            out += upper
+            del upper
+        return out

@@ -14,6 +14,7 @@ import numpy as np
 from .config import SolverConfig
 from .grid import Axis, Grid
 from .mca import Chain, Result, policy_evaluation, value_iteration
+from .mca.krylov import in_use
 from .progress import SweepProgress
 
 
@@ -83,35 +84,73 @@ def _solve(chain_for, grid: Grid, solver: SolverConfig, improve: bool, V0, polic
                              anderson=solver.anderson, krylov=solver.krylov)
 
 
+def start_bytes(solver: SolverConfig) -> int:
+    """Bytes a cell that the coarse-to-fine start adds at a solve's peak: the resampled values,
+    alive beside the solve's own copy of them (the memory estimates of the 4-D problems)."""
+    return 8 if solver.coarse_levels > 0 else 0
+
+
+def ladder(grid: Grid, levels: int) -> list[Grid]:
+    """``grid`` and up to ``levels`` coarser grids (``coarsen``), coarsest first."""
+    grids = [grid]
+    while len(grids) <= levels and (g := coarsen(grids[-1])) is not None:
+        grids.append(g)
+    return grids[::-1]
+
+
 def solve_value(chain_for: Callable[[Grid], Chain], grid: Grid, solver: SolverConfig, above: float,
-                progress: SweepProgress, label: str = "value", levels: int | None = None) -> Result:
-    """Value iteration on ``grid`` by ``solver.method``, started from the solution on coarser grids
-    when asked, else from ``above`` or 0 (``solver.init``)."""
-    levels = solver.coarse_levels if levels is None else levels
-    V0 = above if solver.init == "above" else 0.0
-    chain = chain_for(grid)  # first: a grid too large fails before any coarse solve
-    coarse = coarsen(grid) if levels > 0 else None
-    if coarse is not None:
-        res = solve_value(chain_for, coarse, solver, above, progress, label, levels - 1)
-        V0 = grid.resample(res.V, coarse)
-    name = f"{label} {'x'.join(map(str, grid.shape))}"
-    with progress.stage(name, solver.max_sweeps, solver.tol) as cb:
-        return _solve(chain_for, grid, solver, True, V0, None, solver.tol, cb, chain=chain)
+                progress: SweepProgress, label: str = "value") -> Result:
+    """Value iteration on ``grid`` by ``solver.method``, started from the solution on
+    ``solver.coarse_levels`` coarser grids (multilinear resampling), the coarsest from ``above``
+    or 0 (``solver.init``)."""
+    return _coarse_to_fine(chain_for, grid, solver, above, progress, label, "", with_time=False)[0]
 
 
 def solve_min_time(chain_for: Callable[[Grid], Chain], grid: Grid, solver: SolverConfig, penalty: float,
                    progress: SweepProgress, label: str = "") -> MinTime:
-    """Cost-to-go by value iteration, then the expected time of its policy (backward Kolmogorov).
+    """Cost-to-go by value iteration, then the expected time of its policy (backward Kolmogorov),
+    the value started on each finer grid from the coarser grid's solution.
 
     The time solve starts from 0: started from the cost-to-go (an upper bound, M-sized where P is
     likely) it took 2230 sweeps against 1940, and 597 with the extrapolation, which the M-sized
-    start defeats (measured on the 50x36x36 inspection grid)."""
+    start defeats (measured on the 50x36x36 inspection grid). Where it runs plain sweeps (no
+    BiCGSTAB phase: ``solver.krylov`` off, as for chapter 11's table) the coarse grids solve their
+    time too and each finer time solve starts from it: chapter 11's table at 41 x 36 x 41 x 36,
+    179 sweeps from 0 against 139 from the 21 x 18 x 21 x 18 time. BiCGSTAB gains nothing from that
+    start (the inspection time 216 sweeps from 0, 234 from the coarse time, at 100 x 72 x 72)."""
     pre = f"{label} " if label else ""
-    value = solve_value(chain_for, grid, solver, penalty, progress, f"{pre}value")
-    tol = solver.time_tol or solver.tol
-    with progress.stage(f"{pre}time {'x'.join(map(str, grid.shape))}", solver.max_sweeps, tol) as cb:
-        time = _solve(chain_for, grid, solver, False, 0.0, value.policy, tol, cb, time=True)
+    value, time = _coarse_to_fine(chain_for, grid, solver, penalty, progress, f"{pre}value", f"{pre}time",
+                                  with_time=True)
     return MinTime(value, time, grid)
+
+
+def _coarse_to_fine(chain_for, grid: Grid, solver: SolverConfig, above: float, progress: SweepProgress,
+                    value_label: str, time_label: str, with_time: bool) -> tuple[Result, Result | None]:
+    """The value (and with ``with_time`` the expected time of its policy) on each grid of
+    ``ladder(grid, solver.coarse_levels)``, each level started from the last one's solution."""
+    chain = chain_for(grid)  # first: a grid too large fails before any coarse solve
+    V0 = above if solver.init == "above" else 0.0
+    T0 = 0.0
+    value = time = prev = None
+    time_tol = solver.time_tol or solver.tol
+    coarse_time = with_time and not in_use(solver.krylov, solver.method, solver.anderson)
+    for g in ladder(grid, solver.coarse_levels):
+        ch = chain if g is grid else chain_for(g)
+        if prev is not None:
+            V0 = g.resample(value.V, prev)
+        shape = "x".join(map(str, g.shape))
+        with progress.stage(f"{value_label} {shape}", solver.max_sweeps, solver.tol) as cb:
+            value = _solve(chain_for, g, solver, True, V0, None, solver.tol, cb, chain=ch)
+        del V0
+        if with_time and (coarse_time or g is grid):
+            if time is not None:
+                T0 = g.resample(time.V, prev)
+            with progress.stage(f"{time_label} {shape}", solver.max_sweeps, time_tol) as cb:
+                time = _solve(chain_for, g, solver, False, T0, value.policy, time_tol, cb, time=True, chain=ch)
+            del T0
+        del ch
+        prev = g
+    return value, time
 
 
 def smallest_nonzero(T: np.ndarray, free: np.ndarray, grid: Grid, rel: float = 1e-9):

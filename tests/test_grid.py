@@ -43,3 +43,17 @@ def test_resample_from_coarse_grid_reproduces_affine_field():
     coarse = Grid((Axis.span("r", 0.0, 2.0, 11),))
     v = 3.0 * coarse.axes[0].coords()
     assert np.max(np.abs(fine.resample(v, coarse) - 3.0 * fine.axes[0].coords())) < 1e-12
+
+
+def test_resample_axis_by_axis_equals_pointwise_multilinear_lookup():
+    """The mesh-free resample (one axis after another) gives what ``lookup(..., "linear")`` at every
+    fine point gives, on a 4-D grid with periodic and clamped axes, to rounding (1e-14)."""
+    from dubins_nav.pipeline import coarsen
+
+    fine = Grid((Axis.span("r_w", 0.05, 2.04, 21), Axis.angle("phi_w", 16),
+                 Axis.span("r_o", 0.05, 2.04, 11), Axis.angle("phi_o", 18)))
+    coarse = coarsen(fine)
+    assert coarse.shape == (11, 8, 6, 9)
+    v = np.random.default_rng(3).random(coarse.shape)
+    naive = coarse.lookup(v, np.stack(fine.mesh(), axis=-1), method="linear")
+    assert np.max(np.abs(fine.resample(v, coarse) - naive)) < 1e-14

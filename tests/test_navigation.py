@@ -63,6 +63,28 @@ def test_obstacle_free_table_is_the_planar_waypoint_table():
     assert err < 1e-6, err
 
 
+def test_coarse_to_fine_start_gives_the_same_4d_tables_in_fewer_sweeps():
+    """Started from the 8 x 9 x 8 x 9 solution (resampled axis by axis, no 4-D mesh), the demo
+    grid's value and time solves stop at the tables of a start from M and 0 (within 1e-5 s at
+    tol 1e-7), with fewer value sweeps on the fine grid."""
+    from dubins_nav import config
+    from dubins_nav.pipeline import solve_min_time
+    from dubins_nav.problems import navigation
+    from dubins_nav.progress import SweepProgress
+
+    sols = []
+    for levels in (0, 1):
+        cfg, _ = config.load(DEMO, ["solver.tol=1e-7", f"solver.coarse_levels={levels}"])
+        g = navigation.grid(cfg)
+        sols.append(solve_min_time(lambda gg: navigation.chain(cfg, gg), g, cfg.solver, cfg.model.penalty,
+                                   SweepProgress(quiet=True)))
+    plain, started = sols
+    assert all(s.value.stats.converged and s.time.stats.converged for s in sols)
+    assert np.abs(started.value.V - plain.value.V).max() < 1e-5
+    assert np.abs(started.time.V - plain.time.V).max() < 1e-5
+    assert started.value.stats.sweeps < plain.value.stats.sweeps
+
+
 def test_hazard_over_M_is_the_chains_hit_probability(nav_cfg, nav_table):
     """(11.40) on the chain: H / M = V/M - T/M equals the policy evaluation of the probability of
     ending in r_o <= d (cost 0, 1 on collision, 0 on the target) to 1e-5."""
@@ -180,8 +202,6 @@ def test_cli_solve_refuses_a_grid_too_large_and_bad_config(tmp_path):
     assert "Traceback" not in p.stderr and not out.exists()
     p = cli("solve", "navigation", str(DEMO), "-o", str(out), "--set", "model.d=0.01")
     assert p.returncode == 2 and "model.d" in p.stderr and not out.exists()
-    p = cli("solve", "navigation", str(DEMO), "-o", str(out), "--set", "solver.coarse_levels=2")
-    assert p.returncode == 2 and "solver.coarse_levels" in p.stderr
 
 
 def test_memory_estimate_of_the_paper_grid():

@@ -16,4 +16,3 @@ grid:                    # coarser than the paper's 101 x 72 x 101 x 72
   phi_o: {step: 20*deg}
 solver:
   tol: 1.0e-6
-  coarse_levels: 0       # required: the coarse start would resample through 4-D meshes

@@ -53,7 +53,7 @@ def in_use(enabled: bool, method: str, anderson: int) -> bool:
     return enabled and method == "line" and anderson <= 0
 
 
-# policy iteration (mca/solve.py) keeps the values and policy of its smallest Bellman change, to fall back on
+# policy iteration (mca/solve.py) keeps the values and policy it started from, to give up to
 PI_COPY_BYTES = 8 + 1
 
 

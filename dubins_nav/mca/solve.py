@@ -385,24 +385,27 @@ def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, m
     """Policy iteration in place until a Bellman pair changes no value by ``target``: a Bellman pair,
     then the BiCGSTAB evaluation of its controls. Stops early (for the plain sweeps to take over)
     on a change that is not finite (cells that never end), near rounding level (PI_ROUNDING: the
-    values grow from where they started), on an evaluation that gave up (transport, where
-    BiCGSTAB gains too slowly), after POLICY_STALL policies without a smaller change, or on an
-    evaluation that left a value below ``floor`` (a lower bound of every policy's values,
-    Chain.value_floor): that was no evaluation. In the last two cases V and the policy go back to
-    where the smallest Bellman change left them, for value iteration to go on from there: from
-    the values of a bad evaluation it crawls (chapter 4's noise at 16 x 12 x 12: the second
-    policy's values came out 6.6e4 below the solution, and value iteration from there had a
-    change of 9.9 after 2,000 sweeps, against 95 sweeps from M; chapter 7's red role at 2-degree
-    steps: a change of 40 rose to 300-600 after one evaluation and stayed there).
+    values grow from where they started), after POLICY_STALL policies without a smaller change,
+    on an evaluation that gave up (transport, where BiCGSTAB gains too slowly), or on one that
+    left a value below ``floor`` (a lower bound of every policy's values, Chain.value_floor): that
+    was no evaluation. In the last three cases V and the policy go back to where they started,
+    and value iteration runs as it would have without this phase: from the values of inexact
+    evaluations it can crawl or worse (chapter 4's noise at 16 x 12 x 12: the second policy's
+    values came out 6.6e4 below the solution, and value iteration from there had a change of
+    9.9 after 2,000 sweeps, against 95 sweeps from M; chapter 7's blue role at 100 x 72 x 72,
+    its start changed by rounding only: the Bellman change fell to 13.7, then rose to ~1,500
+    for 8 policies, and value iteration from the values of that smallest change kept changes
+    of 2-556 for 6,000 sweeps; the inspection table in one run: a line sweep from there gave a
+    value that was not finite, the line of an improper policy being singular).
     Returns (sweeps, policies, whether it gave up)."""
     from . import krylov
 
     evaluate = _evaluator(sweep)
-    best_V, best_policy = V.copy(), policy.copy()  # where the smallest Bellman change left them
+    start_V, start_policy = V.copy(), policy.copy()  # to give up to
 
-    def back_to_best() -> None:
-        V[:] = best_V
-        policy[:] = best_policy
+    def give_up() -> None:
+        V[:] = start_V
+        policy[:] = start_policy
 
     def pair(y: np.ndarray) -> float:  # a fixed-policy pair of the controls ``policy`` holds now
         return max(evaluate(y, policy, True), evaluate(y, policy, False))
@@ -419,10 +422,8 @@ def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, m
             return sweeps, outer, False
         if r < best:
             best, best_outer = r, outer
-            best_V[:] = V
-            best_policy[:] = policy
         elif outer - best_outer >= POLICY_STALL:
-            back_to_best()
+            give_up()
             return sweeps, outer, True
         start = sweeps
         shifted = None if progress is None else (lambda k, res: progress(start + k, res))
@@ -430,7 +431,7 @@ def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, m
                                                   max_sweeps - sweeps, shifted)
         sweeps += done
         if moved and _below(V, floor):
-            back_to_best()
+            give_up()
             return sweeps, outer, True
         if moved and math.isfinite(floor):
             # rounding in the Krylov sums leaves values of ~0 slightly below the floor (-1.6e-20 on
@@ -438,6 +439,7 @@ def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, m
             # keep values above it once they are, so lift them to it
             np.maximum(V, floor, out=V)
         if iterations > 0 and not moved:
+            give_up()
             return sweeps, outer, True
     return sweeps, outer, False
 

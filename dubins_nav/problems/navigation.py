@@ -20,9 +20,9 @@ target set r_w <= R_min (11.18, the first r_w row); a cell in both counts as a c
 ends reflect (the dissertation's V(R_max) = V(R_max - dr)). The expected time T (11.36) is the
 policy evaluation of V's policy with T = 0 on both sets, H = V - T (11.37) and P = H / M (11.40).
 
-Memory: 52.9 M cells at the paper's resolution. Nothing here builds a 4-D coordinate mesh; the
-sets are broadcast from 1-D masks, the solve runs with no coarse grids (their resampling would
-build full meshes) and the table is written in float32.
+Memory: 52.9 M cells at the paper's resolution. Nothing here builds a 4-D coordinate mesh: the
+sets are broadcast from 1-D masks, the coarse-to-fine start resamples one axis at a time
+(``Grid.resample``) and the table is written in float32.
 """
 
 from __future__ import annotations
@@ -72,7 +72,7 @@ class NavigationConfig:
     problem: Literal["navigation"]
     model: NavigationModelConfig = spec(help="the model (11.21)-(11.33)")
     grid: NavigationGridConfig = spec(help="the 4-D grid")
-    solver: SolverConfig = spec(SolverConfig(coarse_levels=0))
+    solver: SolverConfig = spec(SolverConfig())
     memory_fraction: float = spec(0.8, gt=0, le=1, help="refuse a solve whose estimated peak memory exceeds "
                                   "this fraction of the memory available")
 
@@ -83,9 +83,6 @@ class NavigationConfig:
                           "set must hold at least the first r_o row)")
         if m.d >= g.r_o.hi:
             raise Invalid("model.d", f"got {m.d:g}; expected a radius below grid.r_o.hi = {g.r_o.hi:g}")
-        if self.solver.coarse_levels != 0:
-            raise Invalid("solver.coarse_levels", f"got {self.solver.coarse_levels}; expected 0: the "
-                          "coarse-to-fine start resamples through full 4-D coordinate meshes")
 
 
 CONFIG = NavigationConfig
@@ -155,9 +152,11 @@ PER_CELL_WRITE = 8 + 8 + 8 + 1 + 5 * 4  # V, T, control, policy and the float32 
 
 
 def memory_bytes(cfg: NavigationConfig, g: Grid | None = None) -> int:
-    """Estimated peak bytes of ``solve``: per-cell arrays (see PER_CELL) plus the per-block rates."""
+    """Estimated peak bytes of ``solve``: per-cell arrays (see PER_CELL; with the coarse-to-fine
+    start, its resampled values) plus the per-block rates."""
     from ..mca import krylov
     from ..mca.chain import chain_bytes
+    from ..pipeline import start_bytes
 
     grid_ = grid(cfg) if g is None else g
 
@@ -167,6 +166,7 @@ def memory_bytes(cfg: NavigationConfig, g: Grid | None = None) -> int:
     if krylov.in_value_solves(sv.policy_iteration, sv.krylov, sv.method, sv.anderson):
         krylov_cell += krylov.PI_COPY_BYTES  # the value solve's policy iteration: its fallback copy
     per = max(PER_CELL if cfg.solver.extrapolate else PER_CELL_PLAIN, PER_CELL_WRITE, krylov_cell)
+    per += start_bytes(sv)
     k = max(int(np.prod(grid_.shape[:2])), int(np.prod(grid_.shape[2:])))
     rates = chain_bytes(Grid(grid_.axes[:2]), [k], len(cfg.model.turn_rates)) if k else 0
     from ..mca.anderson import workspace_bytes

@@ -94,9 +94,6 @@ class TrackingConfig:
         if not g.r_o.lo <= m.D < g.r_o.hi:
             raise Invalid("model.D", f"got {m.D:g}; expected grid.r_o.lo = {g.r_o.lo:g} <= D < grid.r_o.hi "
                           f"= {g.r_o.hi:g} (the penalty set must hold the first row)")
-        if self.solver.coarse_levels > 0:
-            raise Invalid("solver.coarse_levels", f"got {self.solver.coarse_levels}; expected 0 for the 4-D "
-                          "table (the coarse-to-fine start resamples through full 4-D coordinate meshes)")
 
 
 CONFIG = TrackingConfig
@@ -151,15 +148,16 @@ def solve_bytes(g: Grid, n_controls: int, solver) -> int:
     masks (3), the control values and two float32 outputs (16), and the free values copied by
     the extrapolation (up to 6 x 8) or by the initial fill (8), or the BiCGSTAB vectors of policy
     iteration's evaluations where they are larger (they are freed before the plain sweeps
-    extrapolate) and its fallback copy; plus the per-block rates (as the engine's estimate counts
+    extrapolate) and its fallback copy, and the coarse-to-fine start's values (8, ``start_bytes``); plus the per-block rates (as the engine's estimate counts
     them, small) and the workspace of ``solver.anderson``. ``solver``: a SolverConfig."""
     from ..mca import krylov
     from ..mca.anderson import workspace_bytes
+    from ..pipeline import start_bytes
 
     copies = 48 if solver.extrapolate else 8
     if krylov.in_value_solves(solver.policy_iteration, solver.krylov, solver.method, solver.anderson):
         copies = max(copies, krylov.VECTORS * 8) + krylov.PI_COPY_BYTES
-    per_cell = 9 + 8 + 3 + 16 + copies
+    per_cell = 9 + 8 + 3 + 16 + copies + start_bytes(solver)
     d = len(g.axes)
     blocks = [g.axes[k].n * g.axes[k + 1].n for k in range(0, d, 2)]
     per_block_cell = n_controls * 8 * (3 * d + 16 + len(blocks))
