@@ -308,8 +308,8 @@ def _root_scales(f):
     order = None
     for grp in [f] + [v for v in f.values() if hasattr(v, "keys")]:
         for v in grp.values():
-            if getattr(v, "ndim", 0) > 1 and all(len(d) for d in v.dims):
-                order = [v.dims[k][0].name.strip("/") for k in range(v.ndim)]
+            if getattr(v, "ndim", 0) > 1 and "DIMENSION_LIST" in v.attrs:
+                order = _scale_names(v)
                 break
         if order:
             break
@@ -317,6 +317,23 @@ def _root_scales(f):
         return scales
     by_name = {s.name.strip("/"): s for s in scales}
     return [by_name[n] for n in order]
+
+
+def _scale_names(ds) -> list[str]:
+    """The names of the scales attached to each dimension of ``ds``, read from its DIMENSION_LIST
+    attribute as plain data: h5py's ``dims`` hands that attribute to the HDF5 library unchecked,
+    and a damaged one (its type changed) crashed the process rather than raising."""
+    import h5py
+
+    lists = ds.attrs["DIMENSION_LIST"]
+    if not isinstance(lists, np.ndarray) or lists.shape != (ds.ndim,):
+        raise TableError(f"{ds.file.filename}: damaged table (the dimension list of {ds.name}); solve it again")
+    names = []
+    for refs in lists:
+        if not isinstance(refs, np.ndarray) or refs.size < 1 or not isinstance(refs.flat[0], h5py.Reference):
+            raise TableError(f"{ds.file.filename}: damaged table (the dimension list of {ds.name}); solve it again")
+        names.append(ds.file[refs.flat[0]].name.strip("/"))
+    return names
 
 
 def _plain(v):
