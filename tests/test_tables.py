@@ -47,6 +47,19 @@ def test_round_trip_keeps_axes_arrays_and_solver_stats(tmp_path):
         assert f["value"].dims[1][0].name == "/phi" and f["phi"].attrs["periodic"] == 1
 
 
+@pytest.mark.parametrize("damage", [7, "r phi alpha", np.zeros(3), np.array([1, 2], dtype=np.int8)])
+def test_a_damaged_dimension_list_is_one_table_error(tmp_path, damage):
+    """The axis order comes from a dataset's DIMENSION_LIST; replaced by other data it is refused
+    as a damaged table naming the file (read as plain data, never handed to the HDF5 library)."""
+    path = tables.write(tmp_path / "t.h5", _data(), _yaml())
+    with h5py.File(path, "a") as f:
+        for name in ("target", "time", "value"):
+            del f[name].attrs["DIMENSION_LIST"]
+            f[name].attrs["DIMENSION_LIST"] = damage
+    with pytest.raises(TableError, match=f"{path}: damaged table"):
+        Table(path)
+
+
 def test_crash_during_write_leaves_no_file(tmp_path, monkeypatch):
     data = _data()
     original = h5py.Group.create_dataset
