@@ -85,9 +85,11 @@ def _solve(chain_for, grid: Grid, solver: SolverConfig, improve: bool, V0, polic
 
 
 def start_bytes(solver: SolverConfig) -> int:
-    """Bytes a cell that the coarse-to-fine start adds at a solve's peak: the resampled values,
-    alive beside the solve's own copy of them (the memory estimates of the 4-D problems)."""
-    return 8 if solver.coarse_levels > 0 else 0
+    """Bytes a cell that the coarse-to-fine start adds at a solve's peak (the memory estimates of
+    the 4-D problems): the resampled values, alive beside the solve's own copy of them, and a
+    temporary of the resampling. Counted as 8 alone, the paper-resolution chapter 11 solve peaked
+    at 5.25 GiB RSS against 5.13 GiB estimated."""
+    return 16 if solver.coarse_levels > 0 else 0
 
 
 def ladder(grid: Grid, levels: int) -> list[Grid]:

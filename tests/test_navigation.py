@@ -206,7 +206,7 @@ def test_cli_solve_refuses_a_grid_too_large_and_bad_config(tmp_path):
 
 def test_memory_estimate_of_the_paper_grid():
     """The paper grid's 52.9 M cells: the estimate counts every per-cell array of the solve (about
-    99 bytes a cell, 5.1 GiB with the extrapolation and the coarse start; docs/navigation.md compares it
+    107 bytes a cell, 5.5 GiB with the extrapolation and the coarse start; docs/navigation.md compares it
     with RSS)."""
     from dubins_nav import config
     from dubins_nav.problems import navigation
