@@ -150,7 +150,6 @@ def _coarse_to_fine(chain_for, grid: Grid, solver: SolverConfig, above: float, p
             with progress.stage(f"{time_label} {shape}", solver.max_sweeps, time_tol) as cb:
                 time = _solve(chain_for, g, solver, False, T0, value.policy, time_tol, cb, time=True, chain=ch)
             del T0
-        del ch
         prev = g
     return value, time
 

@@ -325,13 +325,14 @@ def _scale_names(ds) -> list[str]:
     and a damaged one (its type changed) crashed the process rather than raising."""
     import h5py
 
+    damaged = TableError(f"{ds.file.filename}: damaged table (the dimension list of {ds.name}); solve it again")
     lists = ds.attrs["DIMENSION_LIST"]
     if not isinstance(lists, np.ndarray) or lists.shape != (ds.ndim,):
-        raise TableError(f"{ds.file.filename}: damaged table (the dimension list of {ds.name}); solve it again")
+        raise damaged
     names = []
     for refs in lists:
         if not isinstance(refs, np.ndarray) or refs.size < 1 or not isinstance(refs.flat[0], h5py.Reference):
-            raise TableError(f"{ds.file.filename}: damaged table (the dimension list of {ds.name}); solve it again")
+            raise damaged
         names.append(ds.file[refs.flat[0]].name.strip("/"))
     return names
 

@@ -172,14 +172,14 @@ def test_sigterm_raised_inside_a_callback_that_swallows_exceptions_still_interru
     @fail_on_known
     def command():
         class Thing:
-            pass
+            """Anything a weak reference can point at."""
 
         thing = Thing()
         ref = weakref.ref(thing, lambda _: signal.raise_signal(signal.SIGTERM))  # noqa: F841
         del thing  # the callback runs here, and the handler's exception is dropped
         t0 = time.monotonic()
-        while time.monotonic() - t0 < 10:  # the signal sent again interrupts this loop
-            pass
+        while time.monotonic() - t0 < 10:  # the signal sent again interrupts this wait
+            time.sleep(0.001)
         return "ran on"
 
     with pytest.raises(typer.Exit) as exc:

@@ -62,17 +62,24 @@ def _unraisable(previous):
     return hook
 
 
-def _install_signals() -> dict:
+def _install_signals() -> Callable[[], None]:
+    """SIGTERM and SIGHUP raised as Interrupted (and never lost: ``_unraisable``); returns the
+    function that puts the previous handlers back."""
     old = {}
     for sig in (signal.SIGTERM, signal.SIGHUP):
         try:
             old[sig] = signal.signal(sig, _raise_interrupt)
         except (ValueError, OSError):  # not the main thread (e.g. some test runners)
             pass
+    hook = sys.unraisablehook
     if old:
-        old["unraisablehook"] = sys.unraisablehook
-        sys.unraisablehook = _unraisable(sys.unraisablehook)
-    return old
+        sys.unraisablehook = _unraisable(hook)
+
+    def restore() -> None:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+        sys.unraisablehook = hook
+    return restore
 
 
 def error_line(text: str) -> str:
@@ -95,7 +102,7 @@ def fail_on_known(fn):
         from ..tables import TableError
 
         known = (ConfigError, Fail, GridTooLarge, TableError, NoSolution, ScenarioError, OutputError)
-        old = _install_signals()
+        restore = _install_signals()
         try:
             return fn(*args, **kwargs)
         except known as exc:
@@ -114,11 +121,7 @@ def fail_on_known(fn):
             typer.echo(f"interrupted ({name}); nothing was written", err=True)
             raise typer.Exit(128 + signum) from None
         finally:
-            for sig, handler in old.items():
-                if sig == "unraisablehook":
-                    sys.unraisablehook = handler
-                else:
-                    signal.signal(sig, handler)
+            restore()
     return wrapper
 
 

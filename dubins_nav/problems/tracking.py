@@ -148,8 +148,9 @@ def solve_bytes(g: Grid, n_controls: int, solver) -> int:
     masks (3), the control values and two float32 outputs (16), and the free values copied by
     the extrapolation (up to 6 x 8) or by the initial fill (8), or the BiCGSTAB vectors of policy
     iteration's evaluations where they are larger (they are freed before the plain sweeps
-    extrapolate) and its fallback copy, and the coarse-to-fine start's values (8, ``start_bytes``); plus the per-block rates (as the engine's estimate counts
-    them, small) and the workspace of ``solver.anderson``. ``solver``: a SolverConfig."""
+    extrapolate) and its fallback copy, and the coarse-to-fine start (``pipeline.start_bytes``);
+    plus the per-block rates (as the engine's estimate counts them, small) and the workspace of
+    ``solver.anderson``. ``solver``: a SolverConfig."""
     from ..mca import krylov
     from ..mca.anderson import workspace_bytes
     from ..pipeline import start_bytes
