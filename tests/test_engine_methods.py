@@ -354,6 +354,67 @@ def test_interleaved_line_solves_match_the_one_line_reference(periodic):
     assert ok[3] == (not periodic)        # singular only when the loop closes
 
 
+def _product_line_sweep_naive(V, policy, terminal, data, forward):
+    """One serial Gauss-Seidel sweep of the product form with lines along axis 3, written out in
+    Python: each line's system under each cell's control in ``policy`` built from the block rates
+    and solved densely, from the latest values of the cells off the line."""
+    R0, A0, R1, A1, beta, shape, periodic = data
+    n0, n1, n2, n3 = (int(n) for n in shape)
+    V = V.reshape(n0, n1, n2, n3)
+    policy, terminal = policy.reshape(V.shape), terminal.reshape(V.shape)
+
+    def at(j, a):  # the neighbour index along axis a of size n: wrapped, or the cell itself
+        n = int(shape[a])
+        return (j % n) if periodic[a] else min(max(j, 0), n - 1)
+
+    lines = [(j0, j1, j2) for j0 in range(n0) for j1 in range(n1) for j2 in range(n2)]
+    for j0, j1, j2 in (lines if forward else lines[::-1]):
+        k0 = j0 * n1 + j1
+        A, rhs = np.eye(n3), np.zeros(n3)
+        for j3 in range(n3):
+            if terminal[j0, j1, j2, j3]:
+                rhs[j3] = V[j0, j1, j2, j3]
+                continue
+            u, k1 = policy[j0, j1, j2, j3], j2 * n3 + j3
+            q = A0[u, 0, k0] + A1[u, 0, k1]
+            g = np.exp(-beta / q) if beta > 0 else 1.0
+            den = q - g * (A0[u, 1, k0] + A1[u, 1, k1])
+            off = (A0[u, 2, k0] + A1[u, 2, k1]
+                   + R0[u, 0, k0] * V[at(j0 - 1, 0), j1, j2, j3] + R0[u, 1, k0] * V[at(j0 + 1, 0), j1, j2, j3]
+                   + R0[u, 2, k0] * V[j0, at(j1 - 1, 1), j2, j3] + R0[u, 3, k0] * V[j0, at(j1 + 1, 1), j2, j3]
+                   + R1[u, 0, k1] * V[j0, j1, at(j2 - 1, 2), j3] + R1[u, 1, k1] * V[j0, j1, at(j2 + 1, 2), j3])
+            rhs[j3] = (A0[u, 3, k0] + A1[u, 3, k1] + g * off) / den
+            A[j3, at(j3 - 1, 3)] -= g * R1[u, 2, k1] / den
+            A[j3, at(j3 + 1, 3)] -= g * R1[u, 3, k1] / den
+        V[j0, j1, j2] = np.linalg.solve(A, rhs)
+    return V.ravel()
+
+
+def test_one_policy_product_line_sweeps_solve_each_line_exactly_in_order():
+    # the 4-D kernel's fixed-policy path (relax._policy_line: each line's system built from the
+    # cells' own controls, no point pass) against the written-out reference, forward and back
+    from dubins_nav.mca.operator import Operator
+    from dubins_nav.problems import navigation
+
+    cfg, _ = config.load(ROOT / "configs/demo/navigation.yaml",
+                         ["grid.r_w.points=6", "grid.r_o.points=7", "grid.phi_w.step=45*deg",
+                          "grid.phi_o.step=40*deg"])
+    chain = navigation.chain(cfg, navigation.grid(cfg)).time_chain()
+    op = Operator.of(chain)
+    rng = np.random.default_rng(11)
+    n = chain.grid.size
+    policy = rng.integers(0, len(chain.controls), n).astype(np.int8)
+    V = np.where(op.terminal, chain.terminal_value.ravel(), rng.uniform(0.0, 20.0, n))
+    f = np.zeros(n)
+    ref = V.copy()
+    for forward in (True, False, True):
+        change = op.sweep(V, policy, False, f, forward, True, False)
+        before = ref.copy()
+        ref = _product_line_sweep_naive(ref, policy, op.terminal, op.data, forward)
+        assert np.max(np.abs(V - ref)) < 1e-12 * np.abs(ref).max()
+        assert change == pytest.approx(np.max(np.abs(ref - before)), rel=1e-9)
+
+
 def test_one_policy_operator_sweeps_bit_for_bit_as_the_full_one(inspection_small):
     from dubins_nav.mca.operator import Operator
 

@@ -168,8 +168,7 @@ def _finish_lines(V, terminal, bases, stride, n, nb, exact, periodic, am, ap, rh
                     continue
                 km = k - 1 if k > 0 else n - 1
                 kp = k + 1 if k < n - 1 else 0
-                x[k, b] = rhs[k, b] + am[k, b] * x[km, b] + ap[k, b] * x[kp, b]
-                V[base + k * stride] = x[k, b]
+                V[base + k * stride] = rhs[k, b] + am[k, b] * x[km, b] + ap[k, b] * x[kp, b]
     res = 0.0
     for b in range(nb):
         base = bases[b]
@@ -194,14 +193,14 @@ def _finish_line(V, terminal, base, stride, n, exact, periodic, am, ap, rhs, old
         if ok:
             # one pass of the line's own update over the exact solution: the same fixed point,
             # but each value a sum of non-negative terms again, so rounding in the cyclic
-            # elimination cannot push a probability below 0 (measured: -1e-20 without it)
+            # elimination cannot push a probability below 0 (measured: -1e-20 without it); from
+            # the solution itself, not in place, so that no recurrence runs through the pass
             for k in range(n):
                 if terminal[base + k * stride]:
                     continue
                 km = k - 1 if k > 0 else n - 1
                 kp = k + 1 if k < n - 1 else 0
-                x[k] = rhs[k] + am[k] * x[km] + ap[k] * x[kp]
-                V[base + k * stride] = x[k]
+                V[base + k * stride] = rhs[k] + am[k] * x[km] + ap[k] * x[kp]
     res = 0.0
     for k in range(n):
         d = abs(V[base + k * stride] - old[k])
@@ -486,6 +485,54 @@ def _off_lines(u, k0, kb, base, n3, fa, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A
                                           V[p1 + j], V[m2 + j], V[p2 + j], fa[base + j], beta)
 
 
+@njit(cache=True, inline="always")
+def _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n, periodic, m0, p0, m1,
+                 p1, m2, p2, am, ap, rhs, old, x, cp, z, u):
+    """The exact solve of one line of one policy (cells base .. base + n - 1 along axis 3, each
+    under its own control ``policy``): its system built cell by cell, with no staging per control
+    and no point pass, then the line's own update once over the solution as in ``_finish_line``,
+    here from the solution itself rather than in place, so that no recurrence runs through it
+    (the same values as ``_off_line`` gives, the same solve). Measured on chapter 11's chain at 41
+    x 36 x 41 x 36, 1 thread, its time-table policy: 63.9 ms a sweep against 99.4 ms for the
+    point pass and solve of the cells' controls. Returns max |dV| over the line, or -1 with V
+    untouched where a cell cannot move, the system is singular or its solution is not finite."""
+    for j in range(n):
+        i = base + j
+        old[j] = V[i]
+        if terminal[i]:
+            am[j] = 0.0
+            ap[j] = 0.0
+            rhs[j] = V[i]
+        else:
+            uc = policy[i]
+            k1 = kb + j
+            q = A0[uc, 0, k0] + A1[uc, 0, k1]
+            g = math.exp(-beta / q) if beta > 0.0 else 1.0
+            den = q - g * (A0[uc, 1, k0] + A1[uc, 1, k1])
+            r = 1.0 / den
+            s = (A0[uc, 2, k0] + A1[uc, 2, k1] + R0[uc, 0, k0] * V[m0 + j] + R0[uc, 1, k0] * V[p0 + j]
+                 + R0[uc, 2, k0] * V[m1 + j] + R0[uc, 3, k0] * V[p1 + j] + R1[uc, 0, k1] * V[m2 + j]
+                 + R1[uc, 1, k1] * V[p2 + j])
+            rhs[j] = (A0[uc, 3, k0] + A1[uc, 3, k1] - f[i] + g * s) * r
+            am[j] = g * R1[uc, 2, k1] * r
+            ap[j] = g * R1[uc, 3, k1] * r
+            if not (q > 0.0 and den > 1e-15 * q):
+                return -1.0
+    if not solve_line(am, ap, rhs, x, periodic, cp, z, u):
+        return -1.0
+    for j in range(n):
+        if not (x[j] == x[j]) or abs(x[j]) == math.inf:
+            return -1.0
+    res = 0.0
+    for j in range(n):
+        jm = j - 1 if j > 0 else n - 1
+        jp = j + 1 if j < n - 1 else 0
+        y = rhs[j] + am[j] * x[jm] + ap[j] * x[jp]    # terminal cells: rhs = V, am = ap = 0
+        V[base + j] = y
+        res = max(res, abs(y - old[j]))
+    return res
+
+
 @njit(cache=True, error_model="numpy")
 def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic, l0, l1,
                    forward, exact):
@@ -528,6 +575,19 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
             for u in range(n_u):
                 _off_lines(u, k0, kb, base, n3, f, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A1, beta,
                            OFF, AM, AP)
+        elif exact:
+            # one policy: the line's system straight from each cell's own control, solved; the
+            # point pass only where the solve fails
+            d = _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n3, c3, m0,
+                             p0, m1, p1, m2, p2, am, ap, rhs, old, x, cp, z, uu)
+            if d >= 0.0:
+                if d > res:
+                    res = d
+                continue
+            for j in range(n3):
+                OFF[0, j], AM[0, j], AP[0, j] = _off_line(policy[base + j], k0, kb + j, f[base + j], V,
+                                                          m0 + j, p0 + j, m1 + j, p1 + j, m2 + j,
+                                                          p2 + j, R0, A0, R1, A1, beta)
         else:
             for j in range(n3):
                 OFF[0, j], AM[0, j], AP[0, j] = _off_line(policy[base + j], k0, kb + j, f[base + j], V,
