@@ -17,6 +17,7 @@ grid:
   phi_o: {step: 5*deg}
 solver:
   tol: 1.0e-6
-  policy_sweeps: 2        # modified policy iteration: the paper table in 26 min, within one float32 step of plain VI's (docs/navigation.md)
-  krylov: false          # no noise in the waypoint block: transport, where BiCGSTAB gains too slowly (docs/engine.md)
+  policy_sweeps: 2        # modified policy iteration: within one float32 step of plain VI's table (docs/navigation.md)
+  krylov: true           # the time table by BiCGSTAB from the coarse grid's time: 296 sweeps / 345 s against 383 / 478 s (docs/navigation.md)
+  policy_iteration: false  # the value by modified policy iteration (policy_sweeps), not by BiCGSTAB evaluations: 15.6 s against 22.6 s at 51 x 36 x 51 x 36
   coarse_levels: 2       # start from the 51 x 36 x 51 x 36 and 26 x 18 x 26 x 18 solutions (docs/navigation.md)

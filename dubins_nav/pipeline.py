@@ -113,13 +113,14 @@ def solve_min_time(chain_for: Callable[[Grid], Chain], grid: Grid, solver: Solve
     """Cost-to-go by value iteration, then the expected time of its policy (backward Kolmogorov),
     the value started on each finer grid from the coarser grid's solution.
 
-    The time solve starts from 0: started from the cost-to-go (an upper bound, M-sized where P is
-    likely) it took 2230 sweeps against 1940, and 597 with the extrapolation, which the M-sized
-    start defeats (measured on the 50x36x36 inspection grid). Where it runs plain sweeps (no
-    BiCGSTAB phase: ``solver.krylov`` off, as for chapter 11's table) the coarse grids solve their
-    time too and each finer time solve starts from it: chapter 11's table at 41 x 36 x 41 x 36,
-    179 sweeps from 0 against 139 from the 21 x 18 x 21 x 18 time. BiCGSTAB gains nothing from that
-    start (the inspection time 216 sweeps from 0, 234 from the coarse time, at 100 x 72 x 72)."""
+    The time solve does not start from the cost-to-go (an upper bound, M-sized where P is likely:
+    2230 sweeps against 1940 from 0, and 597 with the extrapolation, which the M-sized start
+    defeats; the 50x36x36 inspection grid). Where it runs plain sweeps (``solver.krylov`` off, as
+    for chapter 4's tables) or on a 4-D grid the coarse grids solve their time too and each finer
+    time solve starts from it: chapter 11's table at 41 x 36 x 41 x 36, 179 plain sweeps from 0
+    against 139 from the 21 x 18 x 21 x 18 time, and at the paper's grid BiCGSTAB from the coarse
+    time 296 sweeps against 383 plain. A 3-D BiCGSTAB time solve starts from 0 (the inspection
+    time 216 sweeps from 0, 234 from the coarse time, at 100 x 72 x 72)."""
     pre = f"{label} " if label else ""
     value, time = _coarse_to_fine(chain_for, grid, solver, penalty, progress, f"{pre}value", f"{pre}time",
                                   with_time=True)
@@ -135,7 +136,10 @@ def _coarse_to_fine(chain_for, grid: Grid, solver: SolverConfig, above: float, p
     T0 = 0.0
     value = time = prev = None
     time_tol = solver.time_tol or solver.tol
-    coarse_time = with_time and not in_use(solver.krylov, solver.method, solver.anderson)
+    # where BiCGSTAB runs the time solve, a 3-D table's starts better from 0 (the inspection time
+    # 216 sweeps from 0, 234 from the coarse time, at 100 x 72 x 72) but a 4-D table's from the
+    # coarse time (chapter 11's at 51 x 36 x 51 x 36: 148 sweeps against 204 from 0)
+    coarse_time = with_time and (len(grid.axes) == 4 or not in_use(solver.krylov, solver.method, solver.anderson))
     for g in ladder(grid, solver.coarse_levels):
         ch = chain if g is grid else chain_for(g)
         if prev is not None:
