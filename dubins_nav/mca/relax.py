@@ -168,7 +168,8 @@ def _finish_lines(V, terminal, bases, stride, n, nb, exact, periodic, am, ap, rh
                     continue
                 km = k - 1 if k > 0 else n - 1
                 kp = k + 1 if k < n - 1 else 0
-                V[base + k * stride] = rhs[k, b] + am[k, b] * x[km, b] + ap[k, b] * x[kp, b]
+                x[k, b] = rhs[k, b] + am[k, b] * x[km, b] + ap[k, b] * x[kp, b]
+                V[base + k * stride] = x[k, b]
     res = 0.0
     for b in range(nb):
         base = bases[b]
@@ -193,14 +194,14 @@ def _finish_line(V, terminal, base, stride, n, exact, periodic, am, ap, rhs, old
         if ok:
             # one pass of the line's own update over the exact solution: the same fixed point,
             # but each value a sum of non-negative terms again, so rounding in the cyclic
-            # elimination cannot push a probability below 0 (measured: -1e-20 without it); from
-            # the solution itself, not in place, so that no recurrence runs through the pass
+            # elimination cannot push a probability below 0 (measured: -1e-20 without it)
             for k in range(n):
                 if terminal[base + k * stride]:
                     continue
                 km = k - 1 if k > 0 else n - 1
                 kp = k + 1 if k < n - 1 else 0
-                V[base + k * stride] = rhs[k] + am[k] * x[km] + ap[k] * x[kp]
+                x[k] = rhs[k] + am[k] * x[km] + ap[k] * x[kp]
+                V[base + k * stride] = x[k]
     res = 0.0
     for k in range(n):
         d = abs(V[base + k * stride] - old[k])
