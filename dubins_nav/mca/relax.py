@@ -572,23 +572,19 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
         m0, p0 = _around(base, j0, n0, s0, periodic[0])
         m1, p1 = _around(base, j1, n1, s1, periodic[1])
         m2, p2 = _around(base, j2, n2, s2, periodic[2])
-        if improve:
-            for u in range(n_u):
-                _off_lines(u, k0, kb, base, n3, f, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A1, beta,
-                           OFF, AM, AP)
-        elif exact:
+        if exact and not improve:
             # one policy: the line's system straight from each cell's own control, solved; the
-            # point pass only where the solve fails
+            # point pass below only where the solve fails
             d = _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n3, c3, m0,
                              p0, m1, p1, m2, p2, am, ap, rhs, old, x, cp, z, uu)
             if d >= 0.0:
                 if d > res:
                     res = d
                 continue
-            for j in range(n3):
-                OFF[0, j], AM[0, j], AP[0, j] = _off_line(policy[base + j], k0, kb + j, f[base + j], V,
-                                                          m0 + j, p0 + j, m1 + j, p1 + j, m2 + j,
-                                                          p2 + j, R0, A0, R1, A1, beta)
+        if improve:
+            for u in range(n_u):
+                _off_lines(u, k0, kb, base, n3, f, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A1, beta,
+                           OFF, AM, AP)
         else:
             for j in range(n3):
                 OFF[0, j], AM[0, j], AP[0, j] = _off_line(policy[base + j], k0, kb + j, f[base + j], V,
