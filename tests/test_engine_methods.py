@@ -390,17 +390,35 @@ def _product_line_sweep_naive(V, policy, terminal, data, forward):
     return V.ravel()
 
 
-def test_one_policy_product_line_sweeps_solve_each_line_exactly_in_order():
+def _small_product_chain(problem):
+    """A few-hundred-cell 4-D chain: chapter 11's time chain (undiscounted) or chapter 10's
+    shadow table (discounted, beta = 0.1 /s; on so coarse a grid some cells' beta/q is above the
+    1/8 where ``relax._discount`` leaves its series for libm, so both branches run)."""
+    if problem == "navigation":
+        from dubins_nav.problems import navigation
+        cfg, _ = config.load(ROOT / "configs/demo/navigation.yaml",
+                             ["grid.r_w.points=6", "grid.r_o.points=7", "grid.phi_w.step=45*deg",
+                              "grid.phi_o.step=40*deg"])
+        return navigation.chain(cfg, navigation.grid(cfg)).time_chain()
+    from dubins_nav.problems import tracking
+    cfg, _ = config.load(ROOT / "configs/demo/tracking.yaml",
+                         ["grid.r_T.points=6", "grid.phi_T.points=8", "grid.r_o.points=5",
+                          "grid.phi_o.points=10"])
+    return tracking.chain(cfg, tracking.grid(cfg))
+
+
+@pytest.mark.parametrize("problem", ["navigation", "tracking"])
+def test_one_policy_product_line_sweeps_solve_each_line_exactly_in_order(problem):
     # the 4-D kernel's fixed-policy path (relax._policy_line: each line's system built from the
     # cells' own controls, no point pass) against the written-out reference, forward and back
     from dubins_nav.mca.operator import Operator
-    from dubins_nav.problems import navigation
 
-    cfg, _ = config.load(ROOT / "configs/demo/navigation.yaml",
-                         ["grid.r_w.points=6", "grid.r_o.points=7", "grid.phi_w.step=45*deg",
-                          "grid.phi_o.step=40*deg"])
-    chain = navigation.chain(cfg, navigation.grid(cfg)).time_chain()
+    chain = _small_product_chain(problem)
     op = Operator.of(chain)
+    R0, A0, R1, A1, beta = op.data[:5]
+    q = (A0[:, 0, :, None] + A1[:, 0, None, :]).ravel()
+    if problem == "tracking":
+        assert beta > 0 and (q < 8 * beta).any() and (q >= 8 * beta).any()
     rng = np.random.default_rng(11)
     n = chain.grid.size
     policy = rng.integers(0, len(chain.controls), n).astype(np.int8)
@@ -413,6 +431,29 @@ def test_one_policy_product_line_sweeps_solve_each_line_exactly_in_order():
         ref = _product_line_sweep_naive(ref, policy, op.terminal, op.data, forward)
         assert np.max(np.abs(V - ref)) < 1e-12 * np.abs(ref).max()
         assert change == pytest.approx(np.max(np.abs(ref - before)), rel=1e-9)
+
+
+def test_discount_of_a_step_is_exp_to_an_ulp():
+    # relax._discount: the Taylor series where beta/q <= 1/8, libm beyond; its line form the same
+    from numba import njit
+    from dubins_nav.mca.relax import _discount, _discount_line
+
+    @njit
+    def scalar(beta, Q):
+        return np.array([_discount(beta, q) for q in Q])
+
+    @njit
+    def line(beta, Q):
+        G = np.empty_like(Q)
+        _discount_line(Q, G, beta, Q.shape[0])
+        return G
+
+    beta = 0.1
+    Q = np.concatenate([beta / np.logspace(-14, np.log10(0.125), 4001), beta / np.linspace(0.125, 40.0, 500)])
+    exact = np.exp(-beta / Q)
+    assert np.max(np.abs(scalar(beta, Q) / exact - 1)) <= 2.3e-16
+    assert np.array_equal(line(beta, Q), scalar(beta, Q))
+    assert np.all(scalar(0.0, Q) == 1.0)
 
 
 def test_one_policy_operator_sweeps_bit_for_bit_as_the_full_one(inspection_small):

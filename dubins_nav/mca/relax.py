@@ -419,6 +419,55 @@ def residual_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic
             out[i] = f[i] - best if best < math.inf else 0.0
 
 
+# ---------------------------------------------------------------- the discount of one step
+
+_EXP_SERIES = (1.0, -1.0, 1.0 / 2, -1.0 / 6, 1.0 / 24, -1.0 / 120, 1.0 / 720, -1.0 / 5040,
+               1.0 / 40320, -1.0 / 362880, 1.0 / 3628800)
+
+
+@njit(cache=True, inline="always")
+def _exp_series(x):
+    """exp(-x) by its Taylor series to degree 10 (Horner): within about 1 ulp for 0 <= x <= 1/8,
+    where the truncation is below 3e-18."""
+    c = _EXP_SERIES
+    p = c[10]
+    p = p * x + c[9]
+    p = p * x + c[8]
+    p = p * x + c[7]
+    p = p * x + c[6]
+    p = p * x + c[5]
+    p = p * x + c[4]
+    p = p * x + c[3]
+    p = p * x + c[2]
+    p = p * x + c[1]
+    return p * x + c[0]
+
+
+@njit(cache=True, inline="always")
+def _discount(beta, q):
+    """g = exp(-beta / q): the discount over one step of mean length 1/q s (1 when beta = 0).
+
+    The product-form sweeps need it at every cell and control of every sweep, and libm's exp was
+    a third of a fixed-policy sweep of chapter 10's table (45.0 against 28.8 ns a cell with beta
+    = 0, 1 thread). Where beta/q <= 1/8 (everywhere on that table: beta/q <= 0.053) the series
+    gives it, elsewhere libm; ``_discount_line`` is the same for a line at once."""
+    if beta <= 0.0:
+        return 1.0
+    return math.exp(-beta / q) if q < 8.0 * beta else _exp_series(beta / q)
+
+
+@njit(cache=True, inline="always")
+def _discount_line(Q, G, beta, n):
+    """G[j] = ``_discount(beta, Q[j])`` for j < n, beta > 0: the series over the whole line in one
+    loop, which runs as vectors (1.5 ns a value against libm's 6.3), then libm where it is
+    needed (q < 8 beta: coarse grids)."""
+    for j in range(n):
+        G[j] = _exp_series(beta / Q[j])
+    for j in range(n):
+        if Q[j] < 8.0 * beta:
+            G[j] = math.exp(-beta / Q[j])
+
+
 # ---------------------------------------------------------------- product form (4-D, blocks 2+2)
 # Block arrays are stored per control, block cells last, so that the coefficients of a line load as
 # contiguous vectors: R_b (U, 4, K_b) the in-grid rates of block b's two axes (lam-, lam+ of its
@@ -431,7 +480,7 @@ def _product_backup(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, m3, p3, R0, A0, R1
     q = A0[u, 0, k0] + A1[u, 0, k1]
     if q <= 0.0:
         return math.inf, 0.0, 0.0, 0.0
-    g = math.exp(-beta / q) if beta > 0.0 else 1.0
+    g = _discount(beta, q)
     den = q - g * (A0[u, 1, k0] + A1[u, 1, k1])
     if den <= 1e-15 * q:
         return math.inf, 0.0, 0.0, 0.0
@@ -444,13 +493,13 @@ def _product_backup(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, m3, p3, R0, A0, R1
 
 @njit(cache=True, inline="always")
 def _off_terms(q0, q1, l0, l1, a0, a1, c0, c1, w0, w1, w2, w3, w4, w5, w6, w7, v0, v1, v2, v3, v4,
-               v5, fi, beta):
+               v5, fi, g):
     """(the part of B_u from off the axis-3 line, a-, a+) at one cell from its two blocks' terms
     (q, reflected rate, absorbed rate * outside value, running cost: block 0's then block 1's),
-    the in-grid rates w0 .. w7 (block 0's two axes, then block 1's) and the values v0 .. v5 of its
-    neighbours off the line; one reciprocal; (inf, 0, 0) where the cell cannot move."""
+    the in-grid rates w0 .. w7 (block 0's two axes, then block 1's), the values v0 .. v5 of its
+    neighbours off the line and its discount g = ``_discount(beta, q0 + q1)``; one reciprocal;
+    (inf, 0, 0) where the cell cannot move."""
     q = q0 + q1
-    g = math.exp(-beta / q) if beta > 0.0 else 1.0
     den = q - g * (l0 + l1)
     r = 1.0 / den
     s_off = a0 + a1 + w0 * v0 + w1 * v1 + w2 * v2 + w3 * v3 + w4 * v4 + w5 * v5
@@ -462,16 +511,20 @@ def _off_terms(q0, q1, l0, l1, a0, a1, c0, c1, w0, w1, w2, w3, w4, w5, w6, w7, v
 @njit(cache=True, inline="always")
 def _off_line(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A1, beta):
     """``_off_terms`` of one cell under control u (block cells k0, k1; neighbours m0 .. p2)."""
+    g = _discount(beta, A0[u, 0, k0] + A1[u, 0, k1])
     return _off_terms(A0[u, 0, k0], A1[u, 0, k1], A0[u, 1, k0], A1[u, 1, k1], A0[u, 2, k0],
                       A1[u, 2, k1], A0[u, 3, k0], A1[u, 3, k1], R0[u, 0, k0], R0[u, 1, k0],
                       R0[u, 2, k0], R0[u, 3, k0], R1[u, 0, k1], R1[u, 1, k1], R1[u, 2, k1],
-                      R1[u, 3, k1], V[m0], V[p0], V[m1], V[p1], V[m2], V[p2], fi, beta)
+                      R1[u, 3, k1], V[m0], V[p0], V[m1], V[p1], V[m2], V[p2], fi, g)
 
 
 @njit(cache=True, inline="always")
-def _off_lines(u, k0, kb, base, n3, fa, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A1, beta, OFF, AM, AP):
+def _off_lines(u, k0, kb, base, n3, fa, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A1, beta, OFF, AM, AP,
+               G):
     """``_off_terms`` for control u at every cell j of a line (block-1 cells kb + j, grid cells
-    base + j, neighbours m0 + j ...) into row u of OFF, AM, AP. The line's block-0 terms are
+    base + j, neighbours m0 + j ...) into row u of OFF, AM, AP; discounts from row u of G (where
+    beta > 0, by ``_line_discounts``: computed inside this loop, the series kept the loop from
+    running as vectors, 84-88 ns a cell against 66-68 on chapter 11's). The line's block-0 terms are
     loaded once and its block-1 terms as slices, so the loop runs as vectors (measured on
     chapter 11's chain at 41 x 36 x 41 x 36, 2 threads, sweeps choosing controls: 31.9 ns a cell
     cell by cell, 38.7 with the terms indexed inside this loop, 28.1 so)."""
@@ -483,12 +536,24 @@ def _off_lines(u, k0, kb, base, n3, fa, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A
     for j in range(n3):
         off[j], am[j], ap[j] = _off_terms(q0, q1[j], l0, l1[j], a0, a1[j], c0, c1[j], w0, w1, w2, w3,
                                           w4[j], w5[j], w6[j], w7[j], V[m0 + j], V[p0 + j], V[m1 + j],
-                                          V[p1 + j], V[m2 + j], V[p2 + j], fa[base + j], beta)
+                                          V[p1 + j], V[m2 + j], V[p2 + j], fa[base + j],
+                                          G[u, j] if beta > 0.0 else 1.0)
+
+
+@njit(cache=True)
+def _line_discounts(A0, A1, k0, kb, n3, beta, Q, G):
+    """G[u, j] = the discount of control u at cell j of the line (block cells k0, kb + j); beta > 0.
+    Not inlined: inlined into the sweep it slowed the loops of the beta = 0 tables too."""
+    for u in range(A0.shape[0]):
+        q0 = A0[u, 0, k0]
+        for j in range(n3):
+            Q[j] = q0 + A1[u, 0, kb + j]
+        _discount_line(Q, G[u], beta, n3)
 
 
 @njit(cache=True, inline="always")
 def _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n, periodic, m0, p0, m1,
-                 p1, m2, p2, am, ap, rhs, old, x, cp, z, u):
+                 p1, m2, p2, am, ap, rhs, old, x, cp, z, u, Q, G):
     """The exact solve of one line of one policy (cells base .. base + n - 1 along axis 3, each
     under its own control ``policy``): its system built cell by cell, with no staging per control
     and no point pass, then the line's own update once over the solution as in ``_finish_line``,
@@ -496,7 +561,14 @@ def _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n, 
     (the same values as ``_off_line`` gives, the same solve). Measured on chapter 11's chain at 41
     x 36 x 41 x 36, 1 thread, its time-table policy: 63.9 ms a sweep against 99.4 ms for the
     point pass and solve of the cells' controls. Returns max |dV| over the line, or -1 with V
-    untouched where a cell cannot move, the system is singular or its solution is not finite."""
+    untouched where a cell cannot move, the system is singular or its solution is not finite.
+    Discounts (beta > 0) for the line at once into G (Q scratch): 45.0 -> 34.5 ns a cell on
+    chapter 10's table at 41 x 72 x 26 x 72, 1 thread."""
+    if beta > 0.0:
+        for j in range(n):
+            uc = policy[base + j]
+            Q[j] = A0[uc, 0, k0] + A1[uc, 0, kb + j]
+        _discount_line(Q, G, beta, n)
     for j in range(n):
         i = base + j
         old[j] = V[i]
@@ -508,7 +580,7 @@ def _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n, 
             uc = policy[i]
             k1 = kb + j
             q = A0[uc, 0, k0] + A1[uc, 0, k1]
-            g = math.exp(-beta / q) if beta > 0.0 else 1.0
+            g = G[j] if beta > 0.0 else 1.0
             den = q - g * (A0[uc, 1, k0] + A1[uc, 1, k1])
             r = 1.0 / den
             s = (A0[uc, 2, k0] + A1[uc, 2, k1] + R0[uc, 0, k0] * V[m0 + j] + R0[uc, 1, k0] * V[p0 + j]
@@ -558,6 +630,8 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
     cp = np.zeros(n3)
     z = np.zeros(n3)
     uu = np.zeros(n3)
+    Q = np.ones(n3)             # per cell of the line: a total rate
+    G = np.ones((n_u, n3))      # per control (improve) or the cell's own (row 0): its discount
     c3 = periodic[3]
     res = 0.0
     for t in range(l1 - l0):
@@ -576,15 +650,17 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
             # one policy: the line's system straight from each cell's own control, solved; the
             # point pass below only where the solve fails
             d = _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n3, c3, m0,
-                             p0, m1, p1, m2, p2, am, ap, rhs, old, x, cp, z, uu)
+                             p0, m1, p1, m2, p2, am, ap, rhs, old, x, cp, z, uu, Q, G[0])
             if d >= 0.0:
                 if d > res:
                     res = d
                 continue
         if improve:
+            if beta > 0.0:
+                _line_discounts(A0, A1, k0, kb, n3, beta, Q, G)
             for u in range(n_u):
                 _off_lines(u, k0, kb, base, n3, f, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A1, beta,
-                           OFF, AM, AP)
+                           OFF, AM, AP, G)
         else:
             for j in range(n3):
                 OFF[0, j], AM[0, j], AP[0, j] = _off_line(policy[base + j], k0, kb + j, f[base + j], V,
@@ -785,7 +861,7 @@ def correction_sums_product(V, policy, terminal, f, R0, A0, R1, A1, beta, shape,
             if not den > 0.0:
                 continue
             q = A0[u, 0, k0] + A1[u, 0, k1]
-            g = math.exp(-beta / q) if beta > 0.0 else 1.0
+            g = _discount(beta, q)
             s = 0.0
             if not terminal[m0]:
                 s += R0[u, 0, k0]
