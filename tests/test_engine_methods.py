@@ -556,9 +556,10 @@ def test_krylov_evaluation_cuts_the_sweeps_of_the_slow_mixing_red_role_time_tabl
     M = cfg.model.penalty
     # value iteration's policy: under policy iteration's (near-ties chosen otherwise) the plain
     # sweeps' reference reached rounding level (8.5e-14 a sweep on times up to 149 s) without its
-    # estimate ever falling below 1e-10 (30,000 sweeps); under value iteration's, in 631 sweeps
+    # estimate ever falling below 1e-10 (30,000 sweeps); under value iteration's it reaches 1e-9 in
+    # 561 sweeps (1e-10 lies below what the rounding floor, 2.1e-12 a sweep, lets it claim)
     value = solve(chain_for, g, "line+vi", 1e-6, V0=M, stop="error")
-    ref = solve(chain_for, g, "line+sweeps", 1e-10, improve=False, V0=0.0, policy=value.policy, time=True,
+    ref = solve(chain_for, g, "line+sweeps", 1e-9, improve=False, V0=0.0, policy=value.policy, time=True,
                 stop="error")
     plain = solve(chain_for, g, "line+sweeps", 1e-6, improve=False, V0=0.0, policy=value.policy, time=True,
                   stop="error")

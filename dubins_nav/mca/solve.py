@@ -12,6 +12,7 @@ import numba
 import numpy as np
 
 from . import kernels
+from .aitken import Extrapolator
 from .chain import PERIODIC, Chain
 
 Progress = Callable[[int, float], None]
@@ -79,80 +80,6 @@ def _rate(history: list[float], window: int = 40) -> float:
     return (history[-1] / history[-1 - window]) ** (1.0 / window)
 
 
-class _Extrapolator:
-    """Removes the slowest error mode once it dominates (vector Aitken extrapolation).
-
-    Value iteration here contracts by rho ~ 0.99 per sweep pair: long-lived states decay slowly
-    and set the sweep count. Over a forward+backward pair the update is a fixed map while the
-    policy holds still; once its differences D_k = V_k - V_{k-1} shrink by one steady ratio rho,
-    the error is ~ D_k rho/(1-rho) and is removed in one step. Only the starting point of the
-    next sweeps moves: the fixed point and the stopping test (a plain sweep's max |dV|) are
-    unchanged. A jump that has not lowered max |dV| ``gap`` pairs later is undone and the next
-    one must wait for a steadier ratio; after three such failures the extrapolation is off, so the
-    worst case is plain Gauss-Seidel plus those pairs.
-    """
-
-    def __init__(self, free: np.ndarray, steady: float = 2e-3, gap: int = 10):
-        # steady: how still rho must be, relative to 1 - rho (measured on the inspection problem:
-        # 1e-2 lets fast modes through); gap: sweep pairs to wait before judging a jump.
-        self.free, self.steady, self.gap = free, steady, gap
-        self.count = 0
-        self.failures = 0
-        self.enabled = True
-        self._reset()
-        self.prev_policy: np.ndarray | None = None
-        self.saved: np.ndarray | None = None
-        self.saved_residual = math.inf
-        self.wait = 0
-        self.rho = 0.0
-
-    def _reset(self) -> None:
-        self.prev_V: np.ndarray | None = None
-        self.prev_D: np.ndarray | None = None
-        self.prev_rho = math.nan
-
-    def after_pair(self, V: np.ndarray, policy: np.ndarray, residual: float) -> None:
-        if not self.enabled:
-            return
-        if self.wait > 0:
-            self.wait -= 1
-            if self.wait == 0 and residual >= self.saved_residual:
-                # the jump did not help (early, fast modes still alive): undo it, then ask for a
-                # steadier ratio and a longer wait; give up after three failures
-                V[self.free] = self.saved
-                self.count -= 1
-                self.failures += 1
-                self.steady, self.gap = self.steady / 4, self.gap * 2
-                self.enabled = self.failures < 3
-            return
-        x = V[self.free]
-        # the map is linear only while the policy holds still: restart the estimate when it moves
-        # (in more than a few cells: near-ties flicker for ever and barely matter)
-        moved = (self.prev_policy is None
-                 or np.count_nonzero(policy != self.prev_policy) > 1e-4 * policy.size)
-        self.prev_policy = policy.copy()
-        if moved or self.prev_V is None or not np.all(np.isfinite(x)):
-            self._reset()
-            self.prev_V = x.copy()
-            return
-        D = x - self.prev_V
-        self.prev_V = x.copy()
-        if self.prev_D is not None:
-            # plain sums, not BLAS dot: OpenBLAS threads spinning after a call starve numba's
-            dd = float((self.prev_D * self.prev_D).sum())
-            rho = float((D * self.prev_D).sum()) / dd if dd > 0 else math.nan
-            if 0.5 < rho < 0.99999 and abs(rho - self.prev_rho) < self.steady * (1 - rho):
-                self.saved, self.saved_residual = x, residual
-                self.rho = rho  # the slow mode's rate per pair, for the error estimate
-                V[self.free] = x + D * (rho / (1.0 - rho))
-                self.count += 1
-                self.wait = self.gap
-                self._reset()
-                return
-            self.prev_rho = rho
-        self.prev_D = D
-
-
 def _sweeper(chain: Chain, method: str, order: str, correct: bool = False,
              policy: np.ndarray | None = None):
     """The in-place sweep ``(V, policy, improve, forward) -> max |dV|`` of a method; ``correct``:
@@ -212,13 +139,16 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
     min_sweeps = FINISH_SWEEPS if handover else (MPI_MIN_SWEEPS if policy_sweeps else 0)
     sweep = _sweeper(chain, sweep_method, order, correct) if sweep is None else sweep
     free = ~chain.terminal.ravel()
-    extra = _Extrapolator(free) if extrapolate else None
+    extra = Extrapolator(free) if extrapolate else None
     history: list[float] = []
     evaluated: list[float] = []  # the fixed-policy sweeps' max |dV|
     evaluate = _evaluator(sweep)
     t0 = time.perf_counter()
     sweeps, residual, forward, jumped, rho_min = 0, math.inf, True, 0, 0.0
-    vmax, rho_before, err = float(np.abs(V).max()), math.nan, math.inf
+    rho_before, err, floor = math.nan, math.inf, 0.0
+    # the rounding floor's scale max|V|, refreshed near rounding; vbound >= max|V| meanwhile (a
+    # sweep moves no value by more than its residual), so a solve from V = 0 finds its scale too
+    vmax = vbound = float(np.abs(V).max())
     # the one-aggregate correction (relax.py) after each sweep of value iteration, whose slow mode
     # is near-constant (a fixed policy's evaluation converges fast without it and is slowed by it:
     # inspection time table 103 sweeps plain, 703 corrected, 30x24x24)
@@ -239,8 +169,9 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
         # last extrapolation jump; "residual": the change itself
         if stop == "error":
             since = history[-(sweeps - jumped):] if sweeps > jumped else []
-            if residual < 1e3 * EPS64 * vmax:  # near rounding: refresh the scale of the values
-                vmax = float(np.abs(V).max())
+            vbound += residual
+            if residual < 1e3 * EPS64 * vbound:  # near rounding: refresh the scale of the values
+                vmax = vbound = float(np.abs(V).max())
             floor = 64 * EPS64 * vmax
             rho = contraction(since, 2, 4, rho_min)
             if rho < 1.0 and residual > floor:
@@ -262,13 +193,17 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
             break
         for _ in range(policy_sweeps):
             evaluated.append(evaluate(V, policy, forward))
+            vbound += evaluated[-1]
             forward = not forward
-        if extra is not None and forward:  # a forward+backward pair has just ended
+        # (a forward+backward pair has just ended; at the rounding floor there is no slow mode
+        # left to remove, and a jump on noise would only restart the stopping history)
+        if extra is not None and forward and residual > floor:
             count = extra.count
             extra.after_pair(V, policy, residual)
             if extra.count != count:  # a jump, or a jump undone: the history restarts here
                 jumped = sweeps
                 rho_min = math.sqrt(extra.rho) if extra.count > count else 0.0
+                vbound = float(np.abs(V).max())
     seconds = time.perf_counter() - t0
     if stop == "error":
         converged = bool(err < tol and np.all(np.isfinite(V)))
@@ -470,7 +405,7 @@ def value_iteration(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0:
     estimate (``stop="error"``) or a sweep's max |dV| (``stop="residual"``) is below ``tol``, or
     after ``max_sweeps``. ``policy_sweeps`` > 0 gives modified policy iteration: that many cheaper
     fixed-policy sweeps after each Bellman sweep; ``extrapolate`` removes the slowest error mode
-    when it dominates (see _Extrapolator). ``anderson`` > 0: policy iteration first, each policy
+    when it dominates (see aitken.py). ``anderson`` > 0: policy iteration first, each policy
     evaluated by Anderson mixing of that depth (see _accelerated), then the plain sweeps and stop
     from its result. ``policy_iteration`` with ``krylov`` (method "line", ``anderson`` 0): policy
     iteration with BiCGSTAB evaluations first (see _policy_iteration), then the plain sweeps and
