@@ -13,6 +13,7 @@ import math
 import operator
 import types
 import typing
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -79,7 +80,12 @@ def eval_number(text: str) -> float:
         raise ValueError(text)
 
     try:
-        return float(ev(ast.parse(text.strip(), mode="eval")))
+        with warnings.catch_warnings():
+            # Python warns on stderr about text such as "1or 2" before parsing it; the expression
+            # is accepted or refused here with one config error, so the warning is noise
+            warnings.simplefilter("ignore", SyntaxWarning)
+            tree = ast.parse(text.strip(), mode="eval")
+        return float(ev(tree))
     except (RecursionError, MemoryError):  # deeply nested brackets
         raise ValueError(text) from None
 

@@ -205,9 +205,9 @@ def test_cli_solve_refuses_a_grid_too_large_and_bad_config(tmp_path):
 
 
 def test_memory_estimate_of_the_paper_grid():
-    """The paper grid's 52.9 M cells: the estimate counts every per-cell array of the solve (123
-    bytes a cell at the BiCGSTAB time solve with the coarse start, 6.31 GiB; the solve peaked at
-    5.97 GiB RSS: docs/navigation.md compares them)."""
+    """The paper grid's 52.9 M cells: the estimate counts every per-cell array of the solve (115
+    bytes a cell at the BiCGSTAB time solve with the coarse start, 5.92 GiB; the solve peaked at
+    5.58 GiB RSS, 5,849,300 kB: docs/navigation.md compares them)."""
     from dubins_nav import config
     from dubins_nav.problems import navigation
 
@@ -215,7 +215,7 @@ def test_memory_estimate_of_the_paper_grid():
     g = navigation.grid(cfg)
     assert g.shape == (101, 72, 101, 72) and g.size == 52_881_984
     need = navigation.memory_bytes(cfg, g)
-    assert 5.97 * 2**30 < need < 6.5 * 2**30   # not below the measured peak, nor far above it
+    assert 5.58 * 2**30 < need < 6.2 * 2**30   # not below the measured peak, nor far above it
 
 
 # ---------------------------------------------------------------- the scenario (section 11.5)

@@ -246,7 +246,7 @@ def _finish(op: Operator, V, policy, sweeps, residual, t0, tol, err, stop, metho
                         method, stop=stop, cycles=cycles, work=float(work))
     shape = op.chain.grid.shape
     pol = policy.reshape(shape)
-    return Result(V.reshape(shape), pol, op.chain.controls[pol], stats)
+    return Result(V.reshape(shape), pol, op.chain.controls, stats)
 
 
 def _start(op: Operator, V0, policy0):

@@ -44,12 +44,19 @@ class SolverStats:
 
 @dataclass(frozen=True)
 class Result:
-    """V: grid-shaped float64; policy: grid-shaped int8 control indices; control: their values."""
+    """V: grid-shaped float64; policy: grid-shaped int8 control indices; controls: the chain's
+    control values, indexed by the policy."""
 
     V: np.ndarray
     policy: np.ndarray
-    control: np.ndarray
+    controls: np.ndarray
     stats: SolverStats
+
+    @property
+    def control(self) -> np.ndarray:
+        """The policy's control values, grid-shaped float64, made on each call: not kept beside
+        the value while a time table is solved (8 bytes a cell, 0.4 GiB on chapter 11's grid)."""
+        return self.controls[self.policy]
 
 
 def _use_zebra(chain: Chain, order: str) -> bool:
@@ -216,7 +223,7 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
     stats = SolverStats(sweeps, float(residual), seconds, tol, converged, float(err), method, stop=stop)
     shape_t = chain.grid.shape
     pol = policy.reshape(shape_t)
-    return Result(V.reshape(shape_t), pol, chain.controls[pol], stats)
+    return Result(V.reshape(shape_t), pol, chain.controls, stats)
 
 
 # Policy iteration with Anderson-accelerated evaluation (``anderson`` > 0). Each Bellman pair
@@ -455,7 +462,7 @@ def _solve(chain: Chain, V, policy, improve: bool, tol: float, max_sweeps: int, 
                name, extrapolate, method, stop, correct, sweep, handover=handover)
     stats = dataclasses.replace(res.stats, sweeps=res.stats.sweeps + done,
                                 seconds=time.perf_counter() - t0, cycles=cycles)
-    return Result(res.V, res.policy, res.control, stats)
+    return Result(res.V, res.policy, res.controls, stats)
 
 
 def policy_evaluation(chain: Chain, policy: np.ndarray, tol: float, max_sweeps: int, V0=None,

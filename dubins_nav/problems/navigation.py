@@ -35,6 +35,7 @@ import numpy as np
 from ..config import Invalid, SolverConfig, spec
 from ..grid import EDGE_EPS as EPS
 from ..grid import Axis, Grid
+from ..mca import aitken
 from .planar import TurnRateControls
 from .schema import AngleAxisConfig, RadialAxisConfig
 
@@ -141,14 +142,17 @@ def chain(cfg: NavigationConfig, grid: Grid):
 # ---------------------------------------------------------------- memory
 
 # Bytes per 4-D cell at the peak of ``solve`` (measured against peak RSS in docs/navigation.md):
-# the chain's terminal mask and value (1 + 8), the time chain's terminal value (8), V, its
-# policy and control values (8 + 1 + 8), T (8), the extrapolation's copies of the free values
-# (prev, difference, previous difference, saved and the products: 5 x 8), the stopping mask (1),
+# the chain's terminal mask and value (1 + 8), the time chain's terminal value (8), V and its
+# policy (8 + 1; the control values are made from the policy when written), T (8), the
+# extrapolation's copies and its last policy (aitken.COPIES x 8 + 1), the stopping mask (1),
 # and 8 more: the paper-resolution solve peaked at 4.72 GiB RSS (4,948,752 kB) against 4.34 GiB
 # estimated without them, about 8 bytes a cell (the time solve's values beside the value's).
-PER_CELL = 1 + 8 + 8 + 8 + 1 + 8 + 8 + 5 * 8 + 1 + 8
-PER_CELL_PLAIN = PER_CELL - 5 * 8
-PER_CELL_WRITE = 8 + 8 + 8 + 1 + 5 * 4  # V, T, control, policy and the float32 outputs
+# With the extrapolation, 8 more for |V|'s temporary when the rounding scale is read: point
+# Gauss-Seidel on the paper grid (value and time extrapolated) peaked at 3.62 GiB RSS
+# (3,793,500 kB) against 3.56 GiB counted without it.
+PER_CELL_PLAIN = 1 + 8 + 8 + 8 + 1 + 8 + 1 + 8
+PER_CELL = PER_CELL_PLAIN + aitken.COPIES * 8 + 1 + 8
+PER_CELL_WRITE = 8 + 8 + 1 + 5 * 4  # V, T, policy and the float32 outputs
 
 
 def memory_bytes(cfg: NavigationConfig, g: Grid | None = None) -> int:
@@ -214,7 +218,7 @@ def solve(cfg: NavigationConfig, progress):
     built.clear()
     f32 = np.float32
     V, T = sol.value.V.astype(f32), sol.time.V.astype(f32)
-    control = sol.value.control.astype(f32)
+    control = sol.value.controls.astype(f32)[sol.value.policy]
     stats = {"value": sol.value.stats.as_attrs(), "time": sol.time.stats.as_attrs()}
     del sol
     H = V - T  # (11.37), float32
