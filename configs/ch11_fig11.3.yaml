@@ -5,7 +5,8 @@
 # discs: the corridor has no gaps) - our layout.
 scenario: navigation
 table: tables/ch11_navigation.h5
-search: {controller: bfsc, n_max: 5}      # section 11.5: n_max = 5, actions {-1, -0.5, 0, 0.5, 1}
+search: {controller: bfsc, n_max: 5,     # section 11.5: n_max = 5, actions {-1, -0.5, 0, 0.5, 1}
+         on_failure: planner}       # a failed search asks the planner for help (stationary scenes; docs/navigation.md)
 vehicle: {x: 0.0, y: 0.75, heading: 0.0}
 waypoint: {x: 3.0, y: 0.75}
 obstacle_sigma: 0.0                      # stationary

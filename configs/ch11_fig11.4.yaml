@@ -4,7 +4,8 @@
 # -90 to +90 degrees (0.13 m apart: the discs overlap, the wall has no gap) - our layout.
 scenario: navigation
 table: tables/ch11_navigation.h5
-search: {controller: bfsc, n_max: 5}
+search: {controller: bfsc, n_max: 5,
+         on_failure: planner}   # asks the planner for help: without it the UAV flies into the wall
 vehicle: {x: -0.75, y: 0.0, heading: 0.0}
 waypoint: {x: 1.0, y: 0.0}
 obstacle_sigma: 0.0

@@ -233,6 +233,37 @@ def test_search_decision_is_the_plain_python_search(more_tables, controller):
     assert failed < 15
 
 
+def test_search_navigator_with_the_planners_help_flies_round_the_wall(more_tables):
+    """Fig. 11.4's wall of 12 round the start: the navigator alone flies into it; with
+    ``on_failure="planner"``, the previous decision's ``help`` passed back each step, it reaches the
+    waypoint, never within 0.15 m of an obstacle; a wrong on_failure is refused by name."""
+    import yaml
+
+    from dubins_nav.control import SearchNavigator
+    from dubins_nav.sim.kinematics import arc_step
+
+    wall = yaml.safe_load(open(ROOT / "configs/ch11_fig11.4.yaml"))["obstacles"]
+    O = np.array([[o["x"], o["y"]] for o in wall])
+    W = np.array([1.0, 0.0])
+    outcomes = {}
+    for how in ("max_hazard", "planner"):
+        nav = SearchNavigator.from_table(more_tables["navigation"], "bfsc", 3, [-1, 0, 1], on_failure=how)
+        X, d, dmin, helped = np.array([-0.75, 0.0, 0.0]), None, np.inf, 0
+        for k in range(600):
+            if nav.event(X, W, O):
+                break
+            d = nav(X, W, O, help=d.help if d is not None else None)
+            helped += d.help is not None
+            px, py, th = arc_step(X[0], X[1], X[2], nav.speed, d.u, np.array([nav.step]))
+            X = np.array([px[-1], py[-1], th[-1]])
+            dmin = min(dmin, np.hypot(*(O - X[:2]).T).min())
+        outcomes[how] = (nav.event(X, W, O), k, dmin, helped)
+    assert outcomes["max_hazard"][0] == "collided" and outcomes["max_hazard"][1] < 40
+    assert outcomes["planner"][0] == "reached" and outcomes["planner"][2] > 0.15 and outcomes["planner"][3] > 50
+    with pytest.raises(ValueError, match="on_failure"):
+        SearchNavigator.from_table(more_tables["navigation"], on_failure="pray")
+
+
 # ---------------------------------------------------------------- chapter 10 tracking
 
 def test_tracker_orbits_far_from_buildings_and_escapes_a_shadow(tracking_tables):

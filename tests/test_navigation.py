@@ -295,15 +295,17 @@ def test_single_run_series_and_plots_then_cli_study(nav_table, tmp_path):
     assert p.returncode == 2 and "nowhere.h5" in p.stderr and "Traceback" not in p.stderr
 
 
-def test_compiled_flight_loop_equals_the_python_loop(nav_table):
+@pytest.mark.parametrize("on_failure", ["max_hazard", "planner"])
+def test_compiled_flight_loop_equals_the_python_loop(nav_table, on_failure):
     """The compiled step loop (Monte Carlo) and the recorded Python loop fly the same flight: same
-    outcome, steps, failures and depth, times to 1e-9 s, on 6 study worlds for every controller."""
+    outcome, steps, failures, depth and helped steps, times to 1e-9 s, on 6 study worlds for every
+    controller, with either answer to a failed search."""
     from dubins_nav.sim.engine import child_seeds
     from dubins_nav.sim.navigation import loop, world as nav_world
     from dubins_nav.sim.montecarlo import run_seeds
 
     _, _, path = nav_table
-    cfg = _study_cfg(path, "random.counts=[3, 12]")
+    cfg = _study_cfg(path, "random.counts=[3, 12]", f"search.on_failure={on_failure}")
     s = nav_world.setup(cfg)
     for k, seed in enumerate(run_seeds(3, 6)):
         n = nav_world.obstacle_count(cfg, k)
@@ -313,6 +315,64 @@ def test_compiled_flight_loop_equals_the_python_loop(nav_table):
         for c in ("bfs", "dfs", "bfsc", "lookahead", "max_hazard"):
             a = loop.fly(cfg, s, c, X, W, O, noise, record=True)
             b = loop.fly(cfg, s, c, X, W, O, noise, record=False)
-            same = (a.outcome, a.steps, a.failures, a.max_depth) == (b.outcome, b.steps, b.failures, b.max_depth)
+            same = ((a.outcome, a.steps, a.failures, a.max_depth, a.help_steps)
+                    == (b.outcome, b.steps, b.failures, b.max_depth, b.help_steps))
             assert same, (k, c, a, b)
             assert abs(a.time - b.time) < 1e-9 and abs(a.min_distance - b.min_distance) < 1e-12
+
+
+def test_planner_path_is_the_known_detour_round_one_disc_and_matches_the_naive_graph():
+    """The planner's shortest path round one disc of radius c from (-1, 0) to (1, 0): two tangents
+    and the arc between, 2 sqrt(1 - c^2) + c (pi - 2 acos(c)); the 16-corner polygon keeps the
+    clearance, so its path is longer, by at most 1 / cos(pi / 16) - 1 = 2 %. On random worlds the
+    compiled A* gives the naive graph's (shapely and scipy's Dijkstra) length to 1e-12 and its
+    first corner; a clear line ends at the goal itself."""
+    import math
+
+    from dubins_nav.control import planner
+
+    c = 0.3
+    x, y, L, ok = planner.shortest_path_corner(-1.0, 0.0, 1.0, 0.0, np.array([0.0]), np.array([0.0]), c)
+    exact = 2 * math.sqrt(1 - c * c) + c * (math.pi - 2 * math.acos(c))
+    assert ok and exact <= L <= exact * 1.0197 and math.hypot(x, y) >= c
+    assert planner.shortest_path_corner(-1.0, 0.5, 1.0, 0.5, np.array([0.0]), np.array([0.0]), c)[:3] == (
+        1.0, 0.5, 2.0)
+    rng = np.random.default_rng(5)
+    for N in (6, 15, 30):
+        O = rng.uniform(-1.5, 1.5, (N, 2))
+        fast = planner.shortest_path_corner(-1.5, 0.1, 1.4, -0.2, O[:, 0].copy(), O[:, 1].copy(), 0.2)
+        slow = planner.naive_corner(-1.5, 0.1, 1.4, -0.2, O[:, 0], O[:, 1], 0.2)
+        assert fast[3] == slow[3]
+        if fast[3]:
+            assert abs(fast[2] - slow[2]) <= 1e-12 * slow[2] and fast[:2] == slow[:2]
+
+
+def test_planner_help_takes_the_uav_round_the_semicircular_wall(nav_table):
+    """Fig. 11.4's wall (12 obstacles on a half circle round the start, the UAV facing it): every
+    0.3 s sequence raises V_upper and the max-hazard fallback flies into the wall (collided within
+    4 s); asking the planner for help (search.on_failure: planner) reaches the waypoint, never
+    nearer an obstacle than 0.2 m, after a detour round the wall's end (more than the 17.5 s of the
+    straight line, less than 60 s). The compiled loop flies the helped flight the Python loop does."""
+    from dubins_nav import config, sim
+    from dubins_nav.sim.navigation import loop, world as nav_world
+
+    _, _, path = nav_table
+    base = [f"table={path}", "search.actions=[-1, 0, 1]", "search.n_max=3", "timing.max_time=60"]
+    flights = {}
+    for how in ("max_hazard", "planner"):
+        cfg, _ = config.load_as(ROOT / "configs/ch11_fig11.4.yaml", [*base, f"search.on_failure={how}"], "scenario",
+                                sim.registry(), "navigation")
+        s = nav_world.setup(cfg)
+        X, W, O = nav_world.initial_world(cfg, 12, np.random.default_rng(0))
+        noise = np.zeros((600, 12, 2))
+        flights[how] = loop.fly(cfg, s, "bfsc", X, W, O, noise, record=False)
+    alone, helped = flights["max_hazard"], flights["planner"]
+    assert alone.outcome == "collided" and alone.time < 4.0 and alone.help_steps == 0
+    assert helped.outcome == "reached" and 17.5 < helped.time < 40.0
+    assert helped.min_distance > 0.15 and helped.failures >= 1 and helped.help_steps > 50
+    recorded = loop.fly(cfg, s, "bfsc", X, W, O, noise, record=True)
+    assert (recorded.outcome, recorded.steps, recorded.failures, recorded.help_steps) == (
+        helped.outcome, helped.steps, helped.failures, helped.help_steps)
+    assert abs(recorded.time - helped.time) < 1e-9
+    rows = [r for r in recorded.series.rows if r["agent"] == "B" and "helped" in r]
+    assert sum(r["helped"] for r in rows) == helped.help_steps

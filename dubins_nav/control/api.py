@@ -415,7 +415,9 @@ class SearchNavigator:
     """A vehicle to a waypoint among N obstacles on the one 4-D navigation table (chapter 11).
 
     ``controller``: ``bfs``, ``dfs``, ``bfsc`` (the multi-step search (11.58)-(11.63) up to
-    ``n_max`` steps of ``step`` s), ``lookahead`` (one step) or ``max_hazard`` (11.56). Build with
+    ``n_max`` steps of ``step`` s), ``lookahead`` (one step) or ``max_hazard`` (11.56).
+    ``on_failure``: what a failed search does, ``max_hazard`` (11.56) or ``planner`` (ask the
+    planner of ``control.planner`` for help, keeping ``clearance`` m from every obstacle). Build with
     ``from_table``."""
 
     table: _navigation.NavigationTable
@@ -424,12 +426,16 @@ class SearchNavigator:
     actions: np.ndarray = field(default_factory=lambda: np.zeros(0))
     step: float = 0.1
     lookup: str = "linear"
+    on_failure: str = "max_hazard"
+    clearance: float = 0.2
 
     @classmethod
     def from_table(cls, path: str | Path, controller: str = "bfsc", n_max: int = 3, actions=None,
-                   step: float = 0.1, lookup: str = "linear") -> SearchNavigator:
+                   step: float = 0.1, lookup: str = "linear", on_failure: str = "max_hazard",
+                   clearance: float | None = None) -> SearchNavigator:
         """The navigator on the navigation table ``path``; ``actions`` the turn rates searched
-        (default the table's controls), ``step`` the decision step (s; section 11.5: 0.1)."""
+        (default the table's controls), ``step`` the decision step (s; section 11.5: 0.1);
+        ``clearance`` the planner's (m, default the table's d plus one turn radius v / u_max)."""
         _problem(path, ("navigation",), "SearchNavigator", "dubins-nav solve navigation")
         tbl = _navigation.load_navigation_table(path, hazard=True)
         if not (isinstance(n_max, int) and 1 <= n_max <= 8):
@@ -437,25 +443,32 @@ class SearchNavigator:
         if not step > 0:
             raise ValueError(f"step: expected seconds > 0, got {step!r}")
         acts = _rates("actions", tbl.controls if actions is None else actions, tbl.u_max, str(path))
+        clearance = tbl.d + tbl.v / tbl.u_max if clearance is None else clearance
+        if not clearance > 0:
+            raise ValueError(f"clearance: expected metres > 0, got {clearance!r}")
         return cls(tbl, _choice("controller", controller, _navigation.CONTROLLERS), n_max, acts, float(step),
-                   _choice("lookup", lookup, LOOKUPS))
+                   _choice("lookup", lookup, LOOKUPS), _choice("on_failure", on_failure, ("max_hazard", "planner")),
+                   float(clearance))
 
     @property
     def speed(self) -> float:
         """The vehicle's speed v (the table's)."""
         return self.table.v
 
-    def __call__(self, own_pose, waypoint, obstacles=()) -> SearchDecision:
+    def __call__(self, own_pose, waypoint, obstacles=(), help=None) -> SearchDecision:
         """The decision at ``own_pose`` (x, y, heading) for the waypoint (x, y) and the obstacle
-        centres (N, 2) (N may be 0); every obstacle is read from the table (no range cut)."""
+        centres (N, 2) (N may be 0); every obstacle is read from the table (no range cut). With
+        ``on_failure="planner"`` pass the previous decision's ``help`` (None at the start)."""
         X = _pose("own_pose", own_pose)
         W = _one("waypoint", waypoint, 2, "x, y")
         O = _rows("obstacles", obstacles, 2, "x, y")
-        r_w, phi_w = _tracking.relative(X, W)
         r_o, phi_o = _tracking.relative(X, O)
-        d = _navigation.decide(self.table, self.controller, float(r_w), float(phi_w), r_o, phi_o, self.actions,
-                               self.step, self.n_max, self.lookup == "linear")
-        return d
+        if self.on_failure == "planner":
+            return _navigation.guide(self.table, self.controller, X, W, O, r_o, phi_o, self.actions, self.step,
+                                     self.n_max, self.lookup == "linear", self.clearance, help)
+        r_w, phi_w = _tracking.relative(X, W)
+        return _navigation.decide(self.table, self.controller, float(r_w), float(phi_w), r_o, phi_o, self.actions,
+                                  self.step, self.n_max, self.lookup == "linear")
 
     def event(self, own_pose, waypoint, obstacles=()) -> str:
         """``collided`` within d of an obstacle centre, ``reached`` within R_min of the waypoint,

@@ -12,9 +12,11 @@ The predicted state of a node is the chain's mean motion over one decision step 
 (11.13)-(11.16) times the step; the obstacles' mean positions stay put). When no sequence within
 n_max lowers V_upper the search *fails* (the text's "ask for help"): the decision says so and
 carries the first action of the least V_upper found (``u_search``). The vehicle cannot stop, so
-while it waits for help it flies the max-hazard control (11.56): the single-obstacle optimal control
-for the most hazardous obstacle, which Theorem 1 makes safe for that obstacle (the least-V_upper
-action was measured to fly straight into the wall of Fig. 11.4: every action raises V_upper there).
+``decide`` flies the max-hazard control (11.56): the single-obstacle optimal control for the most
+hazardous obstacle, which Theorem 1 makes safe for that obstacle (the least-V_upper action was
+measured to fly straight into the wall of Fig. 11.4: every action raises V_upper there). ``guide``
+answers the call for help instead: the UAV flies to the first corner of a planner's shortest path
+round every obstacle (``control.planner``) until the way to the waypoint is clear.
 
 ``reference_decide`` is a plain-Python implementation of the same searches (queues, recursion and
 ``Grid.lookup``), slow and obviously correct; tests check the compiled ones against it.
@@ -22,6 +24,7 @@ action was measured to fly straight into the wall of Fig. 11.4: every action rai
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
 from dataclasses import dataclass
@@ -104,12 +107,21 @@ def cached_navigation_table(path: str | Path, hazard: bool = False) -> Navigatio
 
 
 @dataclass(frozen=True)
+class Help:
+    """The planner's help in progress (``control.planner``): the corner flown to (x, y, m)."""
+
+    x: float
+    y: float
+
+
+@dataclass(frozen=True)
 class SearchDecision:
     """One decision: turn rate u (rad/s); depth of the accepted sequence (0 for the one-step and
     max-hazard controllers' no-search decisions); failed: no sequence within n_max lowered V_upper
     ("ask for help"; u is then the max-hazard control when the table has it); V_upper at the
     current state and of the chosen node; nodes evaluated; the max-hazard obstacle (-1: none);
-    u_search: the search's own choice (on failure the first action of the least V_upper found)."""
+    u_search: the search's own choice (on failure the first action of the least V_upper found);
+    help: the planner's help in progress after this decision (``guide``; None: not helped)."""
 
     u: float
     depth: int
@@ -119,6 +131,7 @@ class SearchDecision:
     nodes: int
     obstacle: int = -1
     u_search: float = math.nan
+    help: Help | None = None
 
 
 def decide(table: NavigationTable, controller: str, rw: float, pw: float, ro: np.ndarray, po: np.ndarray,
@@ -155,8 +168,45 @@ def _max_hazard(table, lo, step, n, periodic, linear, rw, pw, ro, po) -> tuple[f
     if table.hazard is None or table.control is None:
         raise ValueError("max_hazard needs the table loaded with hazard=True")
     i, _ = search.max_hazard(table.hazard, lo, step, n, periodic, linear, rw, pw, ro, po)
-    r_o, p_o = (ro[i], po[i]) if i >= 0 else (table.grid.axes[2].hi, -math.pi)
-    return float(table.control[table.grid.nearest(np.array([rw, pw, r_o, p_o]))]), int(i)
+    return float(search.control_at(table.control, lo, step, n, periodic, rw, pw, ro, po, i)), int(i)
+
+
+def guide(table: NavigationTable, controller: str, pose, W, O, ro: np.ndarray, po: np.ndarray, actions: np.ndarray,
+          ds: float, n_max: int, linear: bool, clearance: float, help: Help | None) -> SearchDecision:
+    """``decide`` with the planner's help (``search.on_failure: planner``) for the UAV at ``pose``
+    (x, y, heading), the waypoint ``W`` (2,) and obstacles ``O`` (N, 2) at (ro, po) from the UAV.
+    A failed search asks the planner for the shortest path keeping ``clearance`` (m) from every
+    obstacle; while helped (``help`` not None) the UAV flies to the path's first corner
+    (``planner.follow``) by the table's control for it with no obstacle in reach, until the
+    straight line to the waypoint keeps the clearance. Pass the previous decision's ``help`` (None at the start). The compiled flight loop
+    takes the same steps."""
+    from . import planner, search
+
+    x, y, th = (float(c) for c in pose)
+    wx, wy = float(W[0]), float(W[1])
+    Ox, Oy = np.ascontiguousarray(O[:, 0], dtype=float), np.ascontiguousarray(O[:, 1], dtype=float)
+    if help is not None:
+        gx, gy, on = planner.follow(x, y, help.x, help.y, wx, wy, Ox, Oy, clearance)
+        help = Help(gx, gy) if on else None
+    asked = None
+    rw = float(np.hypot(wx - x, wy - y))
+    pw = float(wrap(math.atan2(wy - y, wx - x) - th))
+    if help is None:
+        asked = decide(table, controller, rw, pw, ro, po, actions, ds, n_max, linear)
+        if not asked.failed:
+            return asked
+        gx, gy, _, found = planner.shortest_path_corner(x, y, wx, wy, Ox, Oy, clearance)
+        if not found or (gx == wx and gy == wy):
+            return asked
+        help = Help(gx, gy)
+    lo, step, n, periodic = table.axes_arrays
+    grw = float(np.hypot(help.x - x, help.y - y))
+    gpw = float(wrap(math.atan2(help.y - y, help.x - x) - th))
+    u = float(search.control_at(table.control, lo, step, n, periodic, grw, gpw, ro, po, -1))
+    if asked is not None:  # the failed search that asked for help, flown the helped way
+        return dataclasses.replace(asked, u=u, obstacle=-1, help=help)
+    v0 = float(search.v_upper(table.value, lo, step, n, periodic, linear, rw, pw, ro, po))  # for the record
+    return SearchDecision(u, 0, False, v0, math.nan, 0, -1, math.nan, help)
 
 
 def tree_nodes(p: int, n_max: int) -> int:

@@ -203,3 +203,17 @@ def bfsc(V, lo, step, n, periodic, linear, rw, pw, ro, po, actions, ds, v, sig2,
 def max_hazard(H, lo, step, n, periodic, linear, rw, pw, ro, po):
     """(11.56): index of the obstacle of the largest hazard and that hazard (-1, -inf for none)."""
     return _largest(H, lo, step, n, periodic, linear, rw, pw, ro, po)
+
+
+@njit(cache=True)
+def control_at(C, lo, step, n, periodic, rw, pw, ro, po, i):
+    """The table's control (nearest cell) for the waypoint at (rw, pw) and obstacle ``i`` of
+    (ro, po); with none (i < 0) one at R_max straight behind."""
+    if i >= 0:
+        r_o, p_o = ro[i], po[i]
+    else:
+        r_o, p_o = lo[2] + (n[2] - 1) * step[2], -math.pi
+    return C[lookup.nearest_index(rw, lo[0], step[0], n[0], periodic[0]),
+             lookup.nearest_index(pw, lo[1], step[1], n[1], periodic[1]),
+             lookup.nearest_index(r_o, lo[2], step[2], n[2], periodic[2]),
+             lookup.nearest_index(p_o, lo[3], step[3], n[3], periodic[3])]

@@ -24,13 +24,17 @@ def _navigation_panel(ax, s: dict, meta: dict, k: int, size: float) -> None:
         if p.get_fill():
             p.set_color("m")
     _vehicle(ax, b["x"][k], b["y"][k], b["heading"][k], "tab:blue", size)
+    if "helped" in b and k < len(b["helped"]) and b["helped"][k] > 0:  # the planner's corner steered to
+        ax.plot([b["x"][k], b["goal_x"][k]], [b["y"][k], b["goal_y"][k]], ":", color="tab:green", lw=1)
+        ax.plot(b["goal_x"][k], b["goal_y"][k], "+", color="tab:green", ms=9, mew=2)
 
 
 def _navigation_title(meta: dict, t: np.ndarray) -> str:
     return (f"{meta['controller'].upper()} n_max = {meta['n_max']}, actions "
             f"{', '.join(f'{a:g}' for a in meta['actions'])}; {meta['obstacles']} obstacles "
             f"(d = {meta['d']:g} m, sigma_o = {meta['sigma_o']:g}): {meta['outcome']} at {t[-1]:.1f} s, "
-            f"{meta['failures']} failed decisions")
+            f"{meta['failures']} failed decisions"
+            + (f", {meta['help_steps']} on the planner's help" if meta.get("help_steps") else ""))
 
 
 def scene(series_csv: Path, meta: dict):
@@ -85,6 +89,12 @@ def navigation_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 4) 
     axes[2].step(t, b["control"], where="post", color="tab:blue")
     axes[2].set_ylabel("turn rate (rad/s)")
     axes[2].set_xlabel("time (s)")
+    if "helped" in b:  # the steps flown to the planner's corner, shaded
+        helped = live & (np.nan_to_num(b["helped"]) > 0)
+        for ax in axes:
+            ax.fill_between(t, 0, 1, where=helped, step="post", color="tab:green", alpha=0.15, lw=0,
+                            transform=ax.get_xaxis_transform(), label="on the planner's help")
+        axes[2].legend(fontsize=8)
     fig.tight_layout()
     out.append(outdir / "search.png")
     save_png(fig, out[-1])

@@ -64,15 +64,18 @@ def run(cfg: NavigationScenarioConfig, seed: np.random.SeedSequence, record: boo
             primary = f
             summary = {"outcome": f.outcome, "time": f.time, "controller": c, **summary,
                        "steps": f.steps, "failures": f.failures, "max_depth": f.max_depth,
-                       "min_distance": f.min_distance}
+                       "min_distance": f.min_distance, "help_steps": f.help_steps}
         summary.update({f"outcome_{c}": f.outcome, f"time_{c}": f.time, f"steps_{c}": f.steps,
-                        f"failures_{c}": f.failures})
+                        f"failures_{c}": f.failures, f"help_steps_{c}": f.help_steps})
     t = s.table
     meta = {"scenario": "navigation", "outcome": primary.outcome, "d": t.d, "r_min": t.r_min,
             "controller": cfg.search.controller, "n_max": cfg.search.n_max,
             "actions": [float(a) for a in s.actions], "obstacles": n, "sigma_o": s.sigma_o,
-            "failures": primary.failures,
-            "on_failure": "flies the max-hazard control (11.56) while it asks for help"}
+            "failures": primary.failures, "help_steps": primary.help_steps,
+            "on_failure": ("flies to the first corner of the planner's shortest path around the obstacles "
+                           f"(clearance {s.clearance:g} m) until the straight line to the waypoint is clear"
+                           if cfg.search.on_failure == "planner" else
+                           "flies the max-hazard control (11.56) while it asks for help")}
     return RunResult(summary, primary.series, meta)
 
 

@@ -12,9 +12,8 @@ import math
 import numpy as np
 from numba import njit
 
-from ... import lookup
 from ...angles import wrap_scalar
-from ...control import search
+from ...control import planner, search
 from ..outcomes import COLLIDED, REACHED, TIMEOUT
 
 CODES = {"bfs": 0, "dfs": 1, "bfsc": 2, "lookahead": 3, "max_hazard": 4}
@@ -66,21 +65,15 @@ def _swept(px, py, sx, sy, ex, ey, radius):
 @njit(cache=True)
 def _max_hazard_u(H, C, lo, step, n, periodic, linear, rw, pw, ro, po):
     i, _ = search.max_hazard(H, lo, step, n, periodic, linear, rw, pw, ro, po)
-    if i >= 0:
-        r_o, p_o = ro[i], po[i]
-    else:
-        r_o, p_o = lo[2] + (n[2] - 1) * step[2], -math.pi
-    return C[lookup.nearest_index(rw, lo[0], step[0], n[0], periodic[0]),
-             lookup.nearest_index(pw, lo[1], step[1], n[1], periodic[1]),
-             lookup.nearest_index(r_o, lo[2], step[2], n[2], periodic[2]),
-             lookup.nearest_index(p_o, lo[3], step[3], n[3], periodic[3])]
+    return search.control_at(C, lo, step, n, periodic, rw, pw, ro, po, i)
 
 
 @njit(cache=True)
 def fly_loop(V, H, C, lo, step, n, periodic, linear, code, actions, n_max, x0, y0, th0, wx, wy, O0, noise,
-             scale, dt, d, r_min, v, sig2, substeps):
+             scale, dt, d, r_min, v, sig2, substeps, help_on, clearance):
     """One flight; returns (outcome (``outcomes.FLIGHT_NAMES``), time, steps, failures,
-    largest depth, least obstacle distance)."""
+    largest depth, least obstacle distance, steps flown on the planner's help). ``help_on``: a
+    failed search asks the planner (``control.planner``) instead of flying the max-hazard control."""
     N = O0.shape[0]
     Ox, Oy = O0[:, 0].copy(), O0[:, 1].copy()
     x, y, th = x0, y0, th0
@@ -94,7 +87,8 @@ def fly_loop(V, H, C, lo, step, n, periodic, linear, code, actions, n_max, x0, y
         outcome = COLLIDED
     elif math.hypot(wx - x, wy - y) <= r_min:
         outcome = REACHED
-    t, k, failures, max_depth = 0.0, 0, 0, 0
+    t, k, failures, max_depth, help_steps = 0.0, 0, 0, 0, 0
+    helping, gx, gy = False, wx, wy
     px, py = np.empty(substeps + 1), np.empty(substeps + 1)
     O1x, O1y = np.empty(N), np.empty(N)
     while outcome == TIMEOUT and k < noise.shape[0]:
@@ -105,24 +99,34 @@ def fly_loop(V, H, C, lo, step, n, periodic, linear, code, actions, n_max, x0, y
         rw = math.hypot(wx - x, wy - y)
         pw = wrap_scalar(math.atan2(wy - y, wx - x) - th)
         failed, depth = False, 0
-        if code == 4:
-            u = _max_hazard_u(H, C, lo, step, n, periodic, linear, rw, pw, ro, po)
-        else:
-            nm = 1 if code == 3 else n_max
-            if code == 1:
-                a, depth, failed, _, _, _ = search.dfs(V, lo, step, n, periodic, linear, rw, pw, ro, po, actions,
-                                                       dt, v, sig2, nm)
-            elif code == 2:
-                a, depth, failed, _, _, _ = search.bfsc(V, lo, step, n, periodic, linear, rw, pw, ro, po, actions,
-                                                        dt, v, sig2, nm)
-            else:
-                a, depth, failed, _, _, _ = search.bfs(V, lo, step, n, periodic, linear, rw, pw, ro, po, actions,
-                                                       dt, v, sig2, nm)
-            if code == 3:
-                depth, failed = 0, False
-            u = actions[a]
-            if failed:
+        if helping:
+            gx, gy, helping = planner.follow(x, y, gx, gy, wx, wy, Ox, Oy, clearance)
+        if not helping:
+            if code == 4:
                 u = _max_hazard_u(H, C, lo, step, n, periodic, linear, rw, pw, ro, po)
+            else:
+                nm = 1 if code == 3 else n_max
+                if code == 1:
+                    a, depth, failed, _, _, _ = search.dfs(V, lo, step, n, periodic, linear, rw, pw, ro, po,
+                                                           actions, dt, v, sig2, nm)
+                elif code == 2:
+                    a, depth, failed, _, _, _ = search.bfsc(V, lo, step, n, periodic, linear, rw, pw, ro, po,
+                                                            actions, dt, v, sig2, nm)
+                else:
+                    a, depth, failed, _, _, _ = search.bfs(V, lo, step, n, periodic, linear, rw, pw, ro, po,
+                                                           actions, dt, v, sig2, nm)
+                if code == 3:
+                    depth, failed = 0, False
+                u = actions[a]
+                if failed and help_on:
+                    gx, gy, _, found = planner.shortest_path_corner(x, y, wx, wy, Ox, Oy, clearance)
+                    helping = found and not (gx == wx and gy == wy)
+                if failed and not helping:
+                    u = _max_hazard_u(H, C, lo, step, n, periodic, linear, rw, pw, ro, po)
+        if helping:  # to the planner's corner by the table's control with no obstacle in reach
+            u = search.control_at(C, lo, step, n, periodic, math.hypot(gx - x, gy - y),
+                                  wrap_scalar(math.atan2(gy - y, gx - x) - th), ro, po, -1)
+            help_steps += 1
         failures += failed
         max_depth = max(max_depth, depth)
         for i in range(N):
@@ -158,4 +162,4 @@ def fly_loop(V, H, C, lo, step, n, periodic, linear, code, actions, n_max, x0, y
         x, y, th = px[S], py[S], th_j
         for i in range(N):
             Ox[i], Oy[i] = O1x[i], O1y[i]
-    return outcome, t, k, failures, max_depth, min_dist
+    return outcome, t, k, failures, max_depth, min_dist, help_steps

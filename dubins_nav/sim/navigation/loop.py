@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...control.navigation import decide
+from ...control.navigation import decide, guide
 from ..culling import swept_contact
 from ..engine import Series, add_world
 from ..kinematics import arc_step, wrap
@@ -29,6 +29,7 @@ class Flight:
     failures: int
     max_depth: int
     min_distance: float
+    help_steps: int  # steps flown on the planner's help
     series: Series | None
 
 
@@ -52,20 +53,29 @@ def fly(cfg: NavigationScenarioConfig, s: Setup, controller: str, X, W, O, noise
     min_dist = float(dist0.min()) if n else math.inf
     outcome = "collided" if n and dist0.min() <= d else (
         "reached" if float(np.hypot(W[0] - X[0], W[1] - X[1])) <= r_min else "timeout")
-    t, k, failures, max_depth = 0.0, 0, 0, 0
+    t, k, failures, max_depth, help_steps = 0.0, 0, 0, 0, 0
+    helped = cfg.search.on_failure == "planner"
+    help = None
     while outcome == "timeout" and k < n_steps:
         dx, dy = O[:, 0] - X[0], O[:, 1] - X[1]
         ro, po = np.hypot(dx, dy), wrap(np.arctan2(dy, dx) - X[2])
         rw = float(np.hypot(W[0] - X[0], W[1] - X[1]))  # C hypot, as the compiled loop
         pw = float(wrap(math.atan2(W[1] - X[1], W[0] - X[0]) - X[2]))
-        dec = decide(t_, controller, rw, pw, ro, po, s.actions, dt, cfg.search.n_max, linear)
+        if helped:
+            dec = guide(t_, controller, X, W, O, ro, po, s.actions, dt, cfg.search.n_max, linear, s.clearance, help)
+            help = dec.help
+        else:
+            dec = decide(t_, controller, rw, pw, ro, po, s.actions, dt, cfg.search.n_max, linear)
+        help_steps += help is not None
         failures += dec.failed
         max_depth = max(max_depth, dec.depth)
         if n:
             min_dist = min(min_dist, float(ro.min()))
         if record:
+            gx, gy = (help.x, help.y) if help is not None else (W[0], W[1])
             add_world(series, t, X, dec.u, W, O, names, r_w=rw, phi_w=pw, V_upper=dec.v_upper,
-                      V_best=dec.v_best, depth=dec.depth, failed=int(dec.failed), nodes=dec.nodes)
+                      V_best=dec.v_best, depth=dec.depth, failed=int(dec.failed), nodes=dec.nodes,
+                      helped=int(help is not None), goal_x=gx, goal_y=gy)
         O1 = O + scale * noise[k] if scale > 0 else O
         S = 1 if dec.u == 0.0 else cfg.substeps
         frac = np.arange(S + 1) / S
@@ -87,7 +97,7 @@ def fly(cfg: NavigationScenarioConfig, s: Setup, controller: str, X, W, O, noise
         O = O1
     if record:
         add_world(series, t, X, 0.0, W, O, names)
-    return Flight(outcome, t, k, failures, max_depth, min_dist, series)
+    return Flight(outcome, t, k, failures, max_depth, min_dist, help_steps, series)
 
 
 def _fly_compiled(cfg: NavigationScenarioConfig, s: Setup, controller: str, X, W, O, noise) -> Flight:
@@ -97,9 +107,9 @@ def _fly_compiled(cfg: NavigationScenarioConfig, s: Setup, controller: str, X, W
     t_ = s.table
     lo, step, n, periodic = t_.axes_arrays
     dt = cfg.timing.sample_time
-    out, t, k, failures, depth, dmin = fly_loop(
+    out, t, k, failures, depth, dmin, help_steps = fly_loop(
         t_.value, t_.hazard, t_.control, lo, step, n, periodic, cfg.search.lookup == "linear", CODES[controller],
         s.actions, cfg.search.n_max, float(X[0]), float(X[1]), float(X[2]), float(W[0]), float(W[1]),
         np.ascontiguousarray(O, dtype=float).reshape(-1, 2), noise, s.sigma_o * math.sqrt(dt), dt, t_.d, t_.r_min,
-        t_.v, t_.sigma_o ** 2, cfg.substeps)
-    return Flight(FLIGHT_NAMES[out], float(t), int(k), int(failures), int(depth), float(dmin), None)
+        t_.v, t_.sigma_o ** 2, cfg.substeps, cfg.search.on_failure == "planner", s.clearance)
+    return Flight(FLIGHT_NAMES[out], float(t), int(k), int(failures), int(depth), float(dmin), int(help_steps), None)

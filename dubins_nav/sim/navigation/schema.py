@@ -21,6 +21,12 @@ class SearchConfig:
     n_max: int = spec(3, ge=1, le=8, help="largest search depth (steps of timing.sample_time)")
     actions: tuple[float, ...] | None = spec(None, help="turn rates searched (default the table's controls)")
     lookup: Literal["linear", "nearest"] = spec("linear", help="table lookup: multilinear or nearest cell")
+    on_failure: Literal["max_hazard", "planner"] = spec(
+        "max_hazard", help="when no sequence within n_max lowers V_upper: max_hazard flies (11.56) for that step; "
+        "planner asks for help: the UAV flies to the first corner of the shortest path around all the obstacles "
+        "until the straight line to the waypoint is clear (control.planner)")
+    clearance: float | None = spec(None, gt=0, help="planner: distance its path keeps from every obstacle's centre (m); "
+                                   "default the table's d plus one turn radius v / u_max")
 
 
 @dataclass(frozen=True)

@@ -28,6 +28,7 @@ def study_rows(rows: list[dict]) -> list[dict]:
                         "p_collided": k / len(sel), "lo": lo, "hi": hi,
                         "failed_decisions": fails, "decisions": steps,
                         "failure_rate": fails / steps if steps else math.nan,
+                        "helped_decisions": sum(int(r.get(f"help_steps_{c}", 0)) for r in sel),
                         "runs_with_failure": sum(int(r[f"failures_{c}"]) > 0 for r in sel)})
     return out
 

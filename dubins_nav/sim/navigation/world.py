@@ -17,6 +17,7 @@ class Setup:
     table: object
     actions: np.ndarray
     sigma_o: float
+    clearance: float  # the planner's (m)
 
 
 def setup(cfg: NavigationScenarioConfig) -> Setup:
@@ -31,7 +32,8 @@ def setup(cfg: NavigationScenarioConfig) -> Setup:
     if np.abs(acts).max() > t.u_max * (1 + 1e-12):
         raise ScenarioError(f"search.actions: expected turn rates within +-u_max = {t.u_max:g} of {cfg.table}")
     sigma = cfg.obstacle_sigma if cfg.obstacle_sigma is not None else t.sigma_o
-    return Setup(t, acts, float(sigma))
+    clearance = cfg.search.clearance if cfg.search.clearance is not None else t.d + t.v / t.u_max
+    return Setup(t, acts, float(sigma), float(clearance))
 
 
 def run_index(seed: np.random.SeedSequence) -> int:
