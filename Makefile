@@ -247,7 +247,7 @@ bench-sim: tables/ch7_tailchase.h5
 figures: fig-4.6 fig-4.7 fig-7.5-vr075 fig-7.6 fig-7.7 fig-7.8
 
 # Chapter 11: the 4-D waypoint-and-obstacle table (101 x 72 x 101 x 72 = 52.9 M cells, 5.6 GiB at
-# the peak; 12-17 minutes on 2 cores, docs/navigation.md) and its scenarios. NAV_TABLE picks the table the figures use:
+# the peak; 12-24 minutes on 2 cores, docs/navigation.md) and its scenarios. NAV_TABLE picks the table the figures use:
 # `make tables/ch11_navigation_small.h5` solves a 41 x 36 x 41 x 36 one in about a minute for
 # trying them (make fig-11.6 NAV_TABLE=tables/ch11_navigation_small.h5 NAV_RUNS=50).
 # Figs. 11.6-11.8: NAV_RUNS runs per noise level, run k with N = 2, 4, ..., 50 as k mod 25 (5000 =
