@@ -1,7 +1,10 @@
 """Decision latency of the chapter 11 controllers with 50 obstacles: the compiled searches
 (control.search) against the plain-Python reference (control.navigation.reference_decide), in this
 one process, at n_max = 3 / 3 actions (the text's study) and n_max = 5 / 5 actions (its full search).
-Prints and writes results/bench_navigation.csv.
+Prints and writes results/bench_navigation.csv. Then the help of ``search.on_failure: planner``:
+one call of the compiled planner (control.planner.shortest_path_corner, A*) against its naive
+reference (naive_corner: shapely and scipy's Dijkstra) on random worlds of 12, 24 and 50 obstacles,
+their lengths compared, to results/bench_planner.csv.
 
 Scenes are random (UAV at the origin, waypoint 1.5 m ahead, N obstacles uniform in the 3.5 m square
 of configs/ch11_study.yaml); "failing" scenes are those whose search fails, so the whole tree
@@ -84,6 +87,41 @@ def main() -> None:
         w.writeheader()
         w.writerows(rows)
     print(f"wrote {out} (table {a.table}, grid {'x'.join(map(str, t.grid.shape))})")
+    _planner(rng, a.scenes, out.parent / "bench_planner.csv")
+
+
+def _planner(rng, count: int, out: Path) -> None:
+    """The planner's latency (median ms a call) and its agreement with the naive graph."""
+    from dubins_nav.control import planner
+
+    rows = []
+    for n in (12, 24, 50):
+        worlds = [np.column_stack([rng.uniform(-1.75, 1.75, n), rng.uniform(-1.75, 1.75, n)]) for _ in range(count)]
+        call = lambda O: planner.shortest_path_corner(-1.5, 0.0, 0.0, 0.0, O[:, 0].copy(), O[:, 1].copy(), 0.2)  # noqa: E731
+        call(worlds[0])  # compile / warm up
+        fast, slow, gap = [], [], 0.0
+        for k, O in enumerate(worlds):
+            t0 = time.perf_counter()
+            for _ in range(20):
+                x = call(O)
+            fast.append((time.perf_counter() - t0) / 20)
+            if k < 3:
+                t0 = time.perf_counter()
+                y = planner.naive_corner(-1.5, 0.0, 0.0, 0.0, O[:, 0], O[:, 1], 0.2)
+                slow.append(time.perf_counter() - t0)
+                if x[3] and y[3]:
+                    gap = max(gap, abs(x[2] - y[2]) / y[2])
+        rows.append({"obstacles": n, "worlds": count, "compiled_ms": float(np.median(fast)) * 1e3,
+                     "compiled_max_ms": float(np.max(fast)) * 1e3, "naive_ms": float(np.median(slow)) * 1e3,
+                     "length_rel_gap": gap})
+        r = rows[-1]
+        print(f"planner, {n} obstacles ({count} worlds): compiled {r['compiled_ms']:.3f} ms median, "
+              f"{r['compiled_max_ms']:.2f} ms at most; naive {r['naive_ms']:.0f} ms; lengths within {gap:.1e}")
+    with open(out, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    print(f"wrote {out}")
 
 
 if __name__ == "__main__":
