@@ -236,7 +236,8 @@ def test_search_decision_is_the_plain_python_search(more_tables, controller):
 def test_search_navigator_with_the_planners_help_flies_round_the_wall(more_tables):
     """Fig. 11.4's wall of 12 round the start: the navigator alone flies into it; with
     ``on_failure="planner"``, the previous decision's ``help`` passed back each step, it reaches the
-    waypoint, never within 0.15 m of an obstacle; a wrong on_failure is refused by name."""
+    waypoint, never within 0.15 m of an obstacle; a wrong on_failure, or a clearance within the
+    collision distance, is refused by name."""
     import yaml
 
     from dubins_nav.control import SearchNavigator
@@ -262,6 +263,8 @@ def test_search_navigator_with_the_planners_help_flies_round_the_wall(more_table
     assert outcomes["planner"][0] == "reached" and outcomes["planner"][2] > 0.15 and outcomes["planner"][3] > 50
     with pytest.raises(ValueError, match="on_failure"):
         SearchNavigator.from_table(more_tables["navigation"], on_failure="pray")
+    with pytest.raises(ValueError, match="clearance: expected metres above the collision distance d = 0.1"):
+        SearchNavigator.from_table(more_tables["navigation"], on_failure="planner", clearance=0.05)
 
 
 # ---------------------------------------------------------------- chapter 10 tracking

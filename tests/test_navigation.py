@@ -258,7 +258,8 @@ def test_study_runs_are_reproducible_with_common_random_numbers(nav_table):
 def test_single_run_series_and_plots_then_cli_study(nav_table, tmp_path):
     """A single run records per step V_upper, the depth used and failures, the obstacles stay put
     when stationary, and plot_run writes the two PNGs; a 4-run CLI study writes study.csv with one
-    row per (controller, N) and the collision rates' Wilson intervals; a missing table is one line."""
+    row per (controller, N) and the collision rates' Wilson intervals; a missing table, or a planner
+    clearance within the collision distance, is one line and no output."""
     import csv
 
     from dubins_nav import config, sim
@@ -293,6 +294,10 @@ def test_single_run_series_and_plots_then_cli_study(nav_table, tmp_path):
     p = cli("simulate", "navigation", str(ROOT / "configs/ch11_study.yaml"), "--set", "table=nowhere.h5", "-o",
             str(tmp_path / "x"), "-q")
     assert p.returncode == 2 and "nowhere.h5" in p.stderr and "Traceback" not in p.stderr
+    p = cli("simulate", "navigation", str(ROOT / "configs/ch11_fig11.4.yaml"), "--set", f"table={path}", "--set",
+            "search.clearance=0.1", "-o", str(tmp_path / "y"), "-q")
+    assert p.returncode == 2 and "search.clearance: expected more than the collision distance d = 0.1" in p.stderr
+    assert "Traceback" not in p.stderr and not (tmp_path / "y").exists()
 
 
 @pytest.mark.parametrize("on_failure", ["max_hazard", "planner"])

@@ -444,8 +444,9 @@ class SearchNavigator:
             raise ValueError(f"step: expected seconds > 0, got {step!r}")
         acts = _rates("actions", tbl.controls if actions is None else actions, tbl.u_max, str(path))
         clearance = tbl.d + tbl.v / tbl.u_max if clearance is None else clearance
-        if not clearance > 0:
-            raise ValueError(f"clearance: expected metres > 0, got {clearance!r}")
+        if not clearance > tbl.d:
+            raise ValueError(f"clearance: expected metres above the collision distance d = {tbl.d:g} of {path}, "
+                             f"got {clearance!r}")
         return cls(tbl, _choice("controller", controller, _navigation.CONTROLLERS), n_max, acts, float(step),
                    _choice("lookup", lookup, LOOKUPS), _choice("on_failure", on_failure, ("max_hazard", "planner")),
                    float(clearance))

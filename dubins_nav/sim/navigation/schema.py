@@ -25,8 +25,8 @@ class SearchConfig:
         "max_hazard", help="when no sequence within n_max lowers V_upper: max_hazard flies (11.56) for that step; "
         "planner asks for help: the UAV flies to the first corner of the shortest path around all the obstacles "
         "until the straight line to the waypoint is clear (control.planner)")
-    clearance: float | None = spec(None, gt=0, help="planner: distance its path keeps from every obstacle's centre (m); "
-                                   "default the table's d plus one turn radius v / u_max")
+    clearance: float | None = spec(None, gt=0, help="planner: distance its path keeps from every obstacle's centre (m, more "
+                                   "than the table's d); default d plus one turn radius v / u_max")
 
 
 @dataclass(frozen=True)

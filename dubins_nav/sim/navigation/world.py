@@ -33,6 +33,9 @@ def setup(cfg: NavigationScenarioConfig) -> Setup:
         raise ScenarioError(f"search.actions: expected turn rates within +-u_max = {t.u_max:g} of {cfg.table}")
     sigma = cfg.obstacle_sigma if cfg.obstacle_sigma is not None else t.sigma_o
     clearance = cfg.search.clearance if cfg.search.clearance is not None else t.d + t.v / t.u_max
+    if clearance <= t.d:
+        raise ScenarioError(f"search.clearance: expected more than the collision distance d = {t.d:g} m of "
+                            f"{cfg.table}, got {clearance:g}")
     return Setup(t, acts, float(sigma), float(clearance))
 
 
