@@ -73,16 +73,17 @@ def graph_nodes(sx, sy, gx, gy, Ox, Oy, clearance, K):
 
 
 @njit(cache=True)
-def _edge_clear(xs, ys, a, b, Ox, Oy, r_start, r_goal, clearance):
-    """Whether the segment between nodes a and b keeps its clearance from every obstacle (the
-    start's and the goal's own, smaller ones on the segments that touch them)."""
+def _segment_clear(ax, ay, bx, by, Ox, Oy, clearance, relax_a, relax_b):
+    """Whether the segment ab keeps ``clearance`` from every obstacle; at an end marked ``relax``
+    (the UAV, the goal) an obstacle already nearer than the clearance need only keep its distance
+    from that end."""
     for i in range(Ox.shape[0]):
         r = clearance
-        if a == 0 or b == 0:
-            r = min(r, r_start[i])
-        if a == 1 or b == 1:
-            r = min(r, r_goal[i])
-        if _segment_distance(xs[a], ys[a], xs[b], ys[b], Ox[i], Oy[i]) < r * (1.0 - 1e-12):
+        if relax_a:
+            r = min(r, math.hypot(ax - Ox[i], ay - Oy[i]))
+        if relax_b:
+            r = min(r, math.hypot(bx - Ox[i], by - Oy[i]))
+        if _segment_distance(ax, ay, bx, by, Ox[i], Oy[i]) < r * (1.0 - 1e-12):
             return False
     return True
 
@@ -93,11 +94,7 @@ def shortest_path_corner(sx, sy, gx, gy, Ox, Oy, clearance, K=CORNERS):
     keeps ``clearance`` (m) from the obstacles at (Ox, Oy) (N,), its length (m), and whether one
     exists. The corner is the goal itself when the straight line is clear."""
     xs, ys = graph_nodes(sx, sy, gx, gy, Ox, Oy, clearance, K)
-    M, N = xs.shape[0], Ox.shape[0]
-    r_start, r_goal = np.empty(N), np.empty(N)
-    for i in range(N):
-        r_start[i] = min(clearance, math.hypot(sx - Ox[i], sy - Oy[i]))
-        r_goal[i] = min(clearance, math.hypot(gx - Ox[i], gy - Oy[i]))
+    M = xs.shape[0]
     dist = np.full(M, math.inf)
     prev = np.full(M, -1, dtype=np.int64)
     done = np.zeros(M, dtype=np.bool_)
@@ -117,7 +114,7 @@ def shortest_path_corner(sx, sy, gx, gy, Ox, Oy, clearance, K=CORNERS):
             if done[b]:
                 continue
             w = dist[a] + math.hypot(xs[b] - xs[a], ys[b] - ys[a])
-            if w < dist[b] and _edge_clear(xs, ys, a, b, Ox, Oy, r_start, r_goal, clearance):
+            if w < dist[b] and _segment_clear(xs[a], ys[a], xs[b], ys[b], Ox, Oy, clearance, a < 2, b < 2):
                 dist[b], prev[b] = w, a
     if not math.isfinite(dist[1]):
         return sx, sy, math.inf, False
@@ -178,13 +175,7 @@ def follow(sx, sy, cx, cy, gx, gy, Ox, Oy, clearance, K=CORNERS):
     if nx == cx and ny == cy:
         return cx, cy, True
     via = math.inf
-    clear = True
-    for i in range(Ox.shape[0]):
-        r = min(clearance, math.hypot(sx - Ox[i], sy - Oy[i]))
-        if _segment_distance(sx, sy, cx, cy, Ox[i], Oy[i]) < r * (1.0 - 1e-12):
-            clear = False
-            break
-    if clear:
+    if _segment_clear(sx, sy, cx, cy, Ox, Oy, clearance, True, False):
         _, _, rest, ok_c = shortest_path_corner(cx, cy, gx, gy, Ox, Oy, clearance, K)
         if ok_c:
             via = math.hypot(cx - sx, cy - sy) + rest
