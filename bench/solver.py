@@ -14,8 +14,10 @@ What it measures, one process, paper resolution (``--quick``: small grids, to ch
   keeps ``krylov`` on (the default), ``sweeps`` = the same with ``krylov=false`` (plain line sweeps),
   ``mpi`` = ``line`` with modified policy iteration (``policy_sweeps=2``), ``anderson`` = the
   same sweeps after policy iteration with Anderson-accelerated evaluations (``anderson=5``,
-  experimental), ``multigrid`` = ``method=multigrid, stop=error``; every other solver setting is
-  the config's (tolerance, coarse levels, extrapolation);
+  experimental), ``multigrid`` = ``method=multigrid, stop=error``, ``whole`` = ``line`` on the whole
+  grid of a mirror-symmetric case (``solver.mirror=false``; ``line`` solves every case but the 2-D
+  obstacle table on its mirror half, mca/mirror.py); every other solver setting is the config's
+  (tolerance, coarse levels, extrapolation);
 * per case x method: fine-grid sweeps (and the coarse-level sweeps before them), seconds, converged,
   the solver's error estimate, the last sweep's max|dV|, the peak memory (tracemalloc peak over the
   whole solve_min_time call: numpy and Python allocations; numba-internal allocations are not
@@ -76,15 +78,19 @@ REL_TINY = ["grid.r.points=12", "grid.phi.step=20*deg", "grid.alpha.step=20*deg"
 
 
 CASES = {
-    # name: (config, --set overrides, quick overrides, tiny overrides (warm-up), chain(cfg, grid), grid(cfg))
+    # name: (config, --set overrides, quick overrides, tiny overrides (warm-up), chain(cfg, grid), grid(cfg)
+    # [, mirror(cfg, grid): the problem's reflection symmetry, which solver.mirror then uses])
     "inspection": ("configs/ch9_inspection.yaml", [], REL_QUICK, REL_TINY,
-                   lambda cfg, g: inspection.chain(cfg, g), inspection.grid),
+                   lambda cfg, g: inspection.chain(cfg, g), inspection.grid, inspection.mirror),
     "ch7-red": ("configs/ch7_tailchase.yaml", [], REL_QUICK, REL_TINY,
-                lambda cfg, g: tailchase.role_chain(cfg, g, "red"), tailchase.grid),
+                lambda cfg, g: tailchase.role_chain(cfg, g, "red"), tailchase.grid,
+                lambda cfg, g: tailchase.mirror(cfg, g, "red")),
     "ch7-blue": ("configs/ch7_tailchase.yaml", [], REL_QUICK, REL_TINY,
-                 lambda cfg, g: tailchase.role_chain(cfg, g, "blue"), tailchase.grid),
+                 lambda cfg, g: tailchase.role_chain(cfg, g, "blue"), tailchase.grid,
+                 lambda cfg, g: tailchase.mirror(cfg, g, "blue")),
     "ch4-red": ("configs/ch4_tailchase.yaml", [], REL_QUICK, REL_TINY,
-                lambda cfg, g: tailchase.role_chain(cfg, g, "red"), tailchase.grid),
+                lambda cfg, g: tailchase.role_chain(cfg, g, "red"), tailchase.grid,
+                lambda cfg, g: tailchase.mirror(cfg, g, "red")),
     "obstacle": ("configs/ch5_obstacle.yaml", [], ["grid.r.points=40", "grid.phi.step=10*deg"],
                  ["grid.r.points=12", "grid.phi.step=30*deg"],
                  lambda cfg, g: obstacle.chain(cfg, g), obstacle.grid),
@@ -93,7 +99,7 @@ CASES = {
                     "grid.phi_o.step=30*deg"],
                    ["grid.r_w.points=8", "grid.r_o.points=8", "grid.phi_w.step=45*deg",
                     "grid.phi_o.step=45*deg"],
-                   lambda cfg, g: navigation.chain(cfg, g), navigation.grid),
+                   lambda cfg, g: navigation.chain(cfg, g), navigation.grid, navigation.mirror),
 }
 METHODS = {"baseline": dict(method="gauss-seidel", stop="residual", anderson=0, policy_sweeps=0, krylov=False),
            "line": dict(method="line", stop="error", anderson=0, policy_sweeps=0),
@@ -101,7 +107,8 @@ METHODS = {"baseline": dict(method="gauss-seidel", stop="residual", anderson=0, 
            "sweeps": dict(method="line", stop="error", anderson=0, policy_sweeps=0, krylov=False),
            "mpi": dict(method="line", stop="error", anderson=0, policy_sweeps=2, policy_iteration=False),
            "anderson": dict(method="line", stop="error", anderson=5, policy_sweeps=0),
-           "multigrid": dict(method="multigrid", stop="error", anderson=0)}
+           "multigrid": dict(method="multigrid", stop="error", anderson=0),
+           "whole": dict(method="line", stop="error", anderson=0, policy_sweeps=0, mirror=False)}
 
 
 class _Timeout(Exception):
@@ -170,8 +177,9 @@ def probe_rate(chain, solver, n: int = 10) -> float:
     return r.stats.seconds / max(r.stats.sweeps, 1)
 
 
-def run_case(name: str, cfg, chain_for, grid, method: str, limit: float) -> tuple[dict, object]:
-    """One solve_min_time of ``cfg`` by ``method`` under a wall-clock ``limit`` per solve."""
+def run_case(name: str, cfg, chain_for, grid, method: str, limit: float, mirror=None) -> tuple[dict, object]:
+    """One solve_min_time of ``cfg`` by ``method`` under a wall-clock ``limit`` per solve (on the
+    mirror half where ``mirror`` is given and the method uses it)."""
     solver = dataclasses.replace(cfg.solver, **METHODS[method])
     rate = probe_rate(chain_for(grid), solver)
     cap = max(50, int(limit / rate)) if rate > 0 else solver.max_sweeps
@@ -184,7 +192,7 @@ def run_case(name: str, cfg, chain_for, grid, method: str, limit: float) -> tupl
     t0 = time.perf_counter()
     sol, aborted = None, ""
     try:
-        sol = solve_min_time(chain_for, grid, solver, M, watch)
+        sol = solve_min_time(chain_for, grid, solver, M, watch, mirror=mirror)
     except _Timeout as exc:
         aborted = str(exc)
     wall = time.perf_counter() - t0
@@ -421,7 +429,8 @@ def main() -> None:
           "solve_min_time call; peak = tracemalloc peak (numpy/Python allocations, not numba's)\n", flush=True)
     rows: list[dict] = []
     for name in cases:
-        path, sets, quick, tiny, chain_fn, grid_fn = CASES[name]
+        path, sets, quick, tiny, chain_fn, grid_fn, *rest = CASES[name]
+        mirror_fn = rest[0] if rest else (lambda cfg, g: None)
         cfg, _ = config.load(ROOT / path, sets + (quick if args.quick else []))
         grid = grid_fn(cfg)
         built: dict = {}
@@ -439,7 +448,8 @@ def main() -> None:
         tgrid = grid_fn(tcfg)
         for m in methods:
             s = dataclasses.replace(tcfg.solver, **METHODS[m], max_sweeps=400)
-            solve_min_time(lambda g: chain_fn(tcfg, g), tgrid, s, tcfg.model.penalty, Watch(1e9, "warm", 1e9))
+            solve_min_time(lambda g: chain_fn(tcfg, g), tgrid, s, tcfg.model.penalty, Watch(1e9, "warm", 1e9),
+                           mirror=mirror_fn(tcfg, tgrid))
             probe_rate(chain_fn(tcfg, tgrid), s, 2)
         print(f"== {name}: {path} {' '.join(sets + (quick if args.quick else []))}  grid "
               f"{'x'.join(map(str, grid.shape))} ({grid.size:,} cells), tol {cfg.solver.tol:g}, "
@@ -448,7 +458,7 @@ def main() -> None:
         case_rows: dict = {}
         for m in methods:
             limit = args.baseline_limit if m == "baseline" else args.limit
-            row, sol = run_case(name, cfg, chain_for, grid, m, limit)
+            row, sol = run_case(name, cfg, chain_for, grid, m, limit, mirror_fn(cfg, grid))
             row["maxrss_mib"] = round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)
             sols[m] = sol
             case_rows[m] = row

@@ -355,6 +355,10 @@ class SolverConfig:
                                   "solves 1.75-2.2x faster at paper resolution; docs/engine.md)")
     order: Literal["auto", "lexicographic", "zebra"] = spec(
         "auto", help="sweep order; zebra = parallel even/odd slabs of the first axis")
+    mirror: bool = spec(True, help="where the problem is symmetric under reflection of the plane (every "
+                        "relative and 4-D table with symmetric controls and an even number of bearings) solve "
+                        "the half with phi in [-pi, 0] and unfold it (method line; gauss-seidel solves the "
+                        "whole grid): about half the memory and seconds; docs/engine.md")
 
     def validate(self) -> None:
         if self.correction != "none" and self.method != "line":

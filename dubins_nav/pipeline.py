@@ -6,6 +6,7 @@ steps shared by the minimum-time problems and returns TableData for ``tables.wri
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -15,6 +16,7 @@ from .config import SolverConfig
 from .grid import Axis, Grid
 from .mca import Chain, Result, policy_evaluation, value_iteration
 from .mca.krylov import in_use
+from .mca.mirror import Mirror
 from .progress import SweepProgress
 
 
@@ -101,17 +103,22 @@ def ladder(grid: Grid, levels: int) -> list[Grid]:
 
 
 def solve_value(chain_for: Callable[[Grid], Chain], grid: Grid, solver: SolverConfig, above: float,
-                progress: SweepProgress, label: str = "value") -> Result:
+                progress: SweepProgress, label: str = "value", mirror: Mirror | None = None) -> Result:
     """Value iteration on ``grid`` by ``solver.method``, started from the solution on
     ``solver.coarse_levels`` coarser grids (multilinear resampling), the coarsest from ``above``
-    or 0 (``solver.init``)."""
-    return _coarse_to_fine(chain_for, grid, solver, above, progress, label, "", with_time=False)[0]
+    or 0 (``solver.init``); ``mirror`` as in ``solve_min_time``."""
+    return _coarse_to_fine(chain_for, grid, solver, above, progress, label, "", with_time=False,
+                           mirror=mirror)[0]
 
 
 def solve_min_time(chain_for: Callable[[Grid], Chain], grid: Grid, solver: SolverConfig, penalty: float,
-                   progress: SweepProgress, label: str = "") -> MinTime:
+                   progress: SweepProgress, label: str = "", mirror: Mirror | None = None) -> MinTime:
     """Cost-to-go by value iteration, then the expected time of its policy (backward Kolmogorov),
     the value started on each finer grid from the coarser grid's solution.
+
+    ``mirror``: the problem's reflection symmetry on this grid (``Mirror.applies``), or None. With
+    ``solver.mirror`` and method line, every grid of the ladder is solved on its half
+    (mca/mirror.py) and the results come back unfolded onto ``grid``.
 
     The time solve does not start from the cost-to-go (an upper bound, M-sized where P is likely:
     2230 sweeps against 1940 from 0, and 597 with the extrapolation, which the M-sized start
@@ -123,14 +130,46 @@ def solve_min_time(chain_for: Callable[[Grid], Chain], grid: Grid, solver: Solve
     time 216 sweeps from 0, 234 from the coarse time, at 100 x 72 x 72)."""
     pre = f"{label} " if label else ""
     value, time = _coarse_to_fine(chain_for, grid, solver, penalty, progress, f"{pre}value", f"{pre}time",
-                                  with_time=True)
+                                  with_time=True, mirror=mirror)
     return MinTime(value, time, grid)
 
 
+def uses_mirror(solver: SolverConfig) -> bool:
+    """Whether a solve by these settings runs on half of a mirror-symmetric problem: the line
+    method's kernels have mirror ends, point Gauss-Seidel's and the one-aggregate correction's
+    have none."""
+    return solver.mirror and solver.method == "line" and solver.correction == "none"
+
+
+def _unfold(res: Result, mirror: Mirror, grid: Grid, terminal: np.ndarray) -> Result:
+    """A half grid's result on the whole ``grid`` (``terminal``: the half chain's terminal cells),
+    its method named ``+mirror``."""
+    V = mirror.unfold(res.V, grid)
+    policy = mirror.unfold_policy(res.policy, grid, len(res.controls), terminal)
+    stats = dataclasses.replace(res.stats, method=res.stats.method + "+mirror")
+    return Result(V, policy, res.controls, stats)
+
+
 def _coarse_to_fine(chain_for, grid: Grid, solver: SolverConfig, above: float, progress: SweepProgress,
-                    value_label: str, time_label: str, with_time: bool) -> tuple[Result, Result | None]:
+                    value_label: str, time_label: str, with_time: bool,
+                    mirror: Mirror | None = None) -> tuple[Result, Result | None]:
     """The value (and with ``with_time`` the expected time of its policy) on each grid of
-    ``ladder(grid, solver.coarse_levels)``, each level started from the last one's solution."""
+    ``ladder(grid, solver.coarse_levels)``, each level started from the last one's solution; with
+    ``mirror`` (and ``uses_mirror(solver)``) on each grid's mirror half, unfolded onto ``grid``."""
+    if mirror is not None and uses_mirror(solver):
+        half = mirror.half(grid)
+        terminal = []
+
+        def chain_half(g: Grid) -> Chain:
+            ch = mirror.mark(chain_for(g))
+            if g == half and not terminal:
+                terminal.append(ch.terminal)
+            return ch
+
+        value, time = _coarse_to_fine(chain_half, half, solver, above, progress, value_label, time_label,
+                                      with_time)
+        return (_unfold(value, mirror, grid, terminal[0]),
+                None if time is None else _unfold(time, mirror, grid, terminal[0]))
     chain = chain_for(grid)  # first: a grid too large fails before any coarse solve
     V0 = above if solver.init == "above" else 0.0
     T0 = 0.0

@@ -6,6 +6,7 @@ import os
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -41,8 +42,29 @@ def small_inspection_solution(small_inspection):
     cfg, _ = small_inspection
     grid = inspection.grid(cfg)
     sol = solve_min_time(lambda g: inspection.chain(cfg, g), grid, cfg.solver, cfg.model.penalty,
-                         SweepProgress(quiet=True))
+                         SweepProgress(quiet=True), mirror=inspection.mirror(cfg, grid))
     return cfg, grid, inspection.chain(cfg, grid), sol
+
+
+def dense_expected_time(chain, policy):
+    """Expected time to the terminal set under ``policy`` by a sparse direct solve of the chain's
+    one-step law (``chain_law``, independent of the sweep kernels), flat (N,); cells that never
+    end (a singular system) are not meant to be asked about."""
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import spsolve
+
+    from dubins_nav.mca import chain_law
+
+    targets, probs, dt = chain_law(chain, np.asarray(policy).ravel())
+    n = targets.shape[0]
+    free = ~chain.terminal.ravel()
+    rows = np.repeat(np.arange(n), targets.shape[1])
+    inside = targets.ravel() >= 0
+    P = sp.csr_matrix((probs.ravel()[inside], (rows[inside], targets.ravel()[inside])), shape=(n, n))
+    A = sp.identity(n, format="csr")[free][:, free] - P[free][:, free]
+    T = np.zeros(n)
+    T[free] = spsolve(A.tocsc(), dt[free])
+    return T
 
 
 # tiny grids of the demo configs (every table under a second): the hostile-input tests' inputs

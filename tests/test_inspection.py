@@ -63,3 +63,46 @@ def test_time_and_value_solves_converged(small_inspection_solution):
     _, _, _, sol = small_inspection_solution
     assert sol.value.stats.converged and sol.time.stats.converged
     assert np.all(sol.hazard > -1e-4)  # V >= T up to the tolerance of the two solves
+
+
+def test_mirror_half_solve_gives_the_whole_grids_tables_and_its_chains_expected_time():
+    """The 3-axis line kernels with mirror ends (phi cut to [-pi, 0], alpha negated across its
+    ends): the table solved on the half (20 x 13 x 24) and unfolded equals the whole grid's
+    (solver.mirror: false) to 1e-9 relative at tol 1e-8 (measured 9e-13), the controls the same
+    except on cells that are their own image (phi and alpha each -pi or 0), where u and -u tie;
+    and the half's expected times equal a sparse direct solve of the half chain's one-step law
+    (chain_law, no kernel in it) to 1e-8 s."""
+    import dataclasses
+
+    from conftest import dense_expected_time
+    from dubins_nav import config
+    from dubins_nav.mca import policy_evaluation
+    from dubins_nav.progress import SweepProgress
+    from conftest import ROOT
+
+    cfg, _ = config.load(ROOT / "configs/ch9_inspection.yaml", ["grid.r.points=20", "grid.phi.step=15*deg",
+                                                                "grid.alpha.step=15*deg", "solver.tol=1e-8"])
+    g = inspection.grid(cfg)
+    m = inspection.mirror(cfg, g)
+    half = inspection.solve(cfg, SweepProgress(quiet=True))
+    whole = inspection.solve(dataclasses.replace(cfg, solver=dataclasses.replace(cfg.solver, mirror=False)),
+                             SweepProgress(quiet=True))
+    a, b = half.groups["/"], whole.groups["/"]
+    assert half.solver["/"]["value"]["method"].endswith("+mirror")
+    for name in ("value", "time", "hazard"):
+        assert np.max(np.abs(a[name] - b[name]) / np.maximum(np.abs(b[name]), 1.0)) < 1e-9, name
+    differ = a["control"] != b["control"]
+    own = np.zeros(g.shape, dtype=bool)
+    for j1 in (0, g.shape[1] // 2):
+        for j2 in (0, g.shape[2] // 2):
+            own[:, j1, j2] = True
+    assert differ.any() and np.all(own[differ]) and np.all(a["control"][differ] == -b["control"][differ])
+    # the half chain alone: the kernel's evaluation against the direct solve of its law
+    h = m.half(g)
+    ch = m.mark(inspection.chain(cfg, h)).time_chain()
+    controls = np.array(cfg.model.controls)
+    policy = np.abs(a["control"][:, :h.shape[1], :, None] - controls).argmin(axis=-1).astype(np.int8)
+    T = policy_evaluation(ch, policy, 1e-11, 200_000, method="line").V.ravel()
+    T_dense = dense_expected_time(ch, policy)
+    free = ~ch.terminal.ravel()
+    assert np.abs(T[free] - T_dense[free]).max() < 1e-8

@@ -205,17 +205,24 @@ def test_cli_solve_refuses_a_grid_too_large_and_bad_config(tmp_path):
 
 
 def test_memory_estimate_of_the_paper_grid():
-    """The paper grid's 52.9 M cells: the estimate counts every per-cell array of the solve (115
-    bytes a cell at the BiCGSTAB time solve with the coarse start, 5.92 GiB; the solve peaked at
-    5.58 GiB RSS, 5,849,300 kB: docs/navigation.md compares them)."""
+    """The paper grid's 52.9 M cells, solved on its mirror half (27.2 M): the estimate counts every
+    per-cell array of the solve (115 bytes a half-grid cell at the BiCGSTAB time solve with the
+    coarse start) or of the unfolding and writing where larger: 3.17 GiB; the solve peaked at
+    2.94 GiB RSS (3,078,900 kB). On the whole grid (solver.mirror: false) 5.92 GiB against a
+    measured 5.58 GiB (5,849,300 kB). docs/navigation.md compares them."""
+    import dataclasses
+
     from dubins_nav import config
     from dubins_nav.problems import navigation
 
     cfg, _ = config.load(ROOT / "configs/ch11_navigation.yaml")
     g = navigation.grid(cfg)
     assert g.shape == (101, 72, 101, 72) and g.size == 52_881_984
+    assert navigation.solved_grid(cfg, g).shape == (101, 37, 101, 72)
     need = navigation.memory_bytes(cfg, g)
-    assert 5.58 * 2**30 < need < 6.2 * 2**30   # not below the measured peak, nor far above it
+    assert 2.94 * 2**30 < need < 3.4 * 2**30   # not below the measured peak, nor far above it
+    whole = dataclasses.replace(cfg, solver=dataclasses.replace(cfg.solver, mirror=False))
+    assert 5.58 * 2**30 < navigation.memory_bytes(whole, g) < 6.2 * 2**30
 
 
 # ---------------------------------------------------------------- the scenario (section 11.5)
@@ -381,3 +388,104 @@ def test_planner_help_takes_the_uav_round_the_semicircular_wall(nav_table):
     assert abs(recorded.time - helped.time) < 1e-9
     rows = [r for r in recorded.series.rows if r["agent"] == "B" and "helped" in r]
     assert sum(r["helped"] for r in rows) == helped.help_steps
+
+
+def _self_images(grid):
+    """Cells that the reflection (phi_w, phi_o) -> (-phi_w, -phi_o) maps onto themselves: where
+    u and -u tie exactly, so a solve may take either."""
+    n1, n3 = grid.shape[1], grid.shape[3]
+    own = np.zeros(grid.shape, dtype=bool)
+    for j1 in (0, n1 // 2):
+        for j3 in (0, n3 // 2):
+            own[:, j1, :, j3] = True
+    return own
+
+
+def test_mirror_half_solve_gives_the_whole_grids_tables(nav_cfg, nav_table):
+    """The demo table solved on its mirror half (16 x 10 x 16 x 18, the default) and unfolded
+    equals the whole grid's solve (solver.mirror: false) to 1e-6 of the value (tol 1e-8; float32
+    tables, H = V - T rounded at V's scale; measured 1.1e-7), the control wherever it is not an exact tie: only on cells that are their own image,
+    where the two solves take u and -u."""
+    from dubins_nav.problems import navigation
+    from dubins_nav.progress import SweepProgress
+
+    cfg, half, _ = nav_table
+    whole = dataclasses.replace(cfg, solver=dataclasses.replace(cfg.solver, mirror=False))
+    full = navigation.solve(whole, SweepProgress(quiet=True))
+    a, b = half.groups["/"], full.groups["/"]
+    assert half.solver["/"]["value"]["method"].endswith("+mirror")
+    assert not full.solver["/"]["value"]["method"].endswith("+mirror")
+    scale = np.maximum(np.abs(b["value"]).astype(float), 1.0)  # H = V - T in float32: V's rounding
+    for name in ("value", "time", "hazard"):
+        assert np.max(np.abs(a[name].astype(float) - b[name]) / scale) < 1e-6, name
+    g = navigation.grid(cfg)
+    differ = a["control"] != b["control"]
+    assert np.all(_self_images(g)[differ])
+    assert np.all(a["control"][differ] == -b["control"][differ])
+    # the unfolded tables are symmetric: V(phi_w, phi_o) = V(-phi_w, -phi_o)
+    n1, n3 = g.shape[1], g.shape[3]
+    image = a["value"][:, (n1 - np.arange(n1)) % n1][:, :, :, (n3 - np.arange(n3)) % n3]
+    assert np.max(np.abs(image.astype(float) - a["value"]) / np.maximum(np.abs(a["value"]), 1.0)) < 1e-6
+
+
+def test_mirror_chain_moves_across_its_ends_onto_the_image_and_solves_like_a_dense_system():
+    """The half chain's law (chain_law, independent of the kernels) sends a move off phi_w = 0 to
+    the image cell (index n/2 - 1, phi_o negated) and one off phi_w = -pi to index 1; the
+    expected time of one symmetric policy from a dense solve of that law equals the line kernel's
+    evaluation on the half (mirror ends read by the kernel) and the whole grid's, to 1e-8 s."""
+    from conftest import dense_expected_time
+    from dubins_nav import config
+    from dubins_nav.mca import chain_law, policy_evaluation, value_iteration
+    from dubins_nav.problems import navigation
+
+    cfg, _ = config.load(DEMO, ["grid.r_w.points=8", "grid.r_o.points=6", "grid.phi_w.step=45*deg",
+                                "grid.phi_o.step=45*deg"])
+    g = navigation.grid(cfg)
+    m = navigation.mirror(cfg, g)
+    assert m is not None
+    half = m.half(g)
+    assert half.shape == (8, 5, 6, 8)
+    ch_half = m.mark(navigation.chain(cfg, half))
+    targets, probs, dt = chain_law(ch_half, np.zeros(half.size, dtype=np.int8))
+    idx = np.arange(half.size).reshape(half.shape)
+    c = (4, 4, 3, 3)                                   # phi_w = 0, phi_o = -45 deg
+    assert targets[idx[c], 3] == idx[4, 3, 3, 5]       # up from phi_w = 0: the image of +45 deg
+    c = (4, 0, 3, 2)                                   # phi_w = -pi, phi_o = -90 deg
+    assert targets[idx[c], 2] == idx[4, 1, 3, 6]       # down from -pi: the image of -pi - 45 deg
+    # a symmetric policy: the whole grid's value solve, its half's controls, unfolded
+    res = value_iteration(navigation.chain(cfg, g), 1e-9, 100_000, V0=cfg.model.penalty, method="line")
+    pol_half = np.ascontiguousarray(res.policy[:, :half.shape[1]])
+    policy = m.unfold_policy(pol_half, g, len(cfg.model.turn_rates), ch_half.terminal)
+    T_whole = policy_evaluation(navigation.chain(cfg, g).time_chain(), policy, 1e-11, 200_000,
+                                method="line").V
+    tchain = ch_half.time_chain()
+    T_half = policy_evaluation(tchain, pol_half, 1e-11, 200_000, method="line").V
+    T_dense = dense_expected_time(tchain, pol_half)
+    free = ~tchain.terminal.ravel()
+    finite = np.isfinite(T_whole[:, :half.shape[1]]).ravel() & free
+    assert finite.sum() > 0.9 * free.sum()
+    assert np.abs(T_dense[finite] - T_half.ravel()[finite]).max() < 1e-8
+    assert np.abs(T_half.ravel()[finite] - T_whole[:, :half.shape[1]].ravel()[finite]).max() < 1e-8
+
+
+def test_mirror_is_not_used_where_the_symmetry_or_the_kernel_is_missing():
+    """Asymmetric controls or an odd number of bearings: the whole grid is solved; point
+    Gauss-Seidel refuses a mirrored chain rather than sweep it wrongly."""
+    from dubins_nav import config
+    from dubins_nav.mca import value_iteration
+    from dubins_nav.mca.operator import UnsupportedChain
+    from dubins_nav.pipeline import uses_mirror
+    from dubins_nav.problems import navigation
+
+    cfg, _ = config.load(DEMO, ["model.controls=[-1, 0, 0.5]"])
+    assert navigation.mirror(cfg, navigation.grid(cfg)) is None
+    cfg, _ = config.load(DEMO, ["grid.phi_w.step=24*deg"])           # 15 bearings
+    assert navigation.mirror(cfg, navigation.grid(cfg)) is None
+    cfg, _ = config.load(DEMO, ["solver.method=gauss-seidel"])
+    assert not uses_mirror(cfg.solver)
+    assert navigation.solved_grid(cfg, navigation.grid(cfg)) == navigation.grid(cfg)
+    g = navigation.grid(cfg)
+    m = navigation.mirror(cfg, g)
+    ch = m.mark(navigation.chain(cfg, m.half(g)))
+    with pytest.raises(UnsupportedChain, match="mirror"):
+        value_iteration(ch, 1e-6, 10, method="gauss-seidel")

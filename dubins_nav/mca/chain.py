@@ -21,8 +21,8 @@ import numpy as np
 
 from ..grid import Grid
 
-PERIODIC, REFLECT, ABSORB = 0, 1, 2
-END_CODES = {"reflect": REFLECT, "absorb": ABSORB}
+PERIODIC, REFLECT, ABSORB, MIRROR = 0, 1, 2, 3
+END_CODES = {"reflect": REFLECT, "absorb": ABSORB, "mirror": MIRROR}
 
 
 class GridTooLarge(RuntimeError):
@@ -47,7 +47,10 @@ class BlockModel:
 
 @dataclass(frozen=True)
 class End:
-    """What happens to a move off a non-periodic axis end: stay (reflect) or leave to ``value``."""
+    """What happens to a move off a non-periodic axis end: stay (reflect), leave to ``value``
+    (absorb), or land on the mirror image of the cell it would reach (mirror: the grid is half of a
+    symmetric problem, the move's target reflected back inside with ``Chain.flips`` negated;
+    mca/mirror.py)."""
 
     kind: str = "reflect"
     value: float = 0.0
@@ -60,7 +63,8 @@ class Chain:
     rates: (K, U, D, 2) float64, ``rates[k, u, a, 0]`` = lam_a- and ``[..., 1]`` = lam_a+ at block
     cell ``k`` of the block holding axis ``a``; cost: (K, U, B) running cost per block;
     terminal: grid-shaped bool; terminal_value: grid-shaped float64 (used where terminal);
-    controls: (U,) control values; beta: discount rate (1/s), 0 for none.
+    controls: (U,) control values; beta: discount rate (1/s), 0 for none; flips: the periodic
+    axes whose index a move across a mirror end negates (``k -> -k mod n``, mca/mirror.py).
     """
 
     grid: Grid
@@ -77,6 +81,12 @@ class Chain:
     terminal: np.ndarray
     terminal_value: np.ndarray
     beta: float = 0.0
+    flips: tuple[int, ...] = ()
+
+    @property
+    def mirrored(self) -> bool:
+        """Whether an axis end is a mirror (the chain is half of a symmetric problem)."""
+        return bool(np.any(self.lo_mode == MIRROR) or np.any(self.hi_mode == MIRROR))
 
     @property
     def block_stride(self) -> np.ndarray:
@@ -110,7 +120,8 @@ class Chain:
 
         Per block cell and control, ``blocks[k, u, b]`` = (total rate q, reflected (self) rate,
         sum of absorbed rate * outside value, running cost); in-grid rates per axis with the moves
-        off a non-periodic end zeroed. Ends are folded here so the kernel has no end logic.
+        off a reflecting or absorbing end zeroed. Those ends are folded here so the kernel has no
+        end logic; a mirror end's moves stay, for the kernel to read from the mirror image.
         """
         shape, d = self.grid.shape, len(self.grid.axes)
         pad = 4 - d
@@ -128,6 +139,8 @@ class Chain:
                 ja = (np.arange(k_max) // bstride[a]) % ax.n
                 for side, at_end, mode, value in ((0, ja == 0, self.lo_mode[a], self.lo_value[a]),
                                                   (1, ja == ax.n - 1, self.hi_mode[a], self.hi_value[a])):
+                    if mode == MIRROR:
+                        continue
                     off = lam[at_end, :, side]
                     if mode == REFLECT:
                         blocks[at_end, :, b, 1] += off
@@ -264,12 +277,14 @@ def build_chain(grid: Grid, blocks: list[BlockModel], controls, terminal: np.nda
                  lo_value, hi_value, terminal, tv, float(beta))
 
 
-def neighbour_targets(grid: Grid, idx: tuple[np.ndarray, ...], lo_mode, hi_mode) -> np.ndarray:
+def neighbour_targets(grid: Grid, idx: tuple[np.ndarray, ...], lo_mode, hi_mode,
+                      flips: tuple[int, ...] = ()) -> np.ndarray:
     """Flat indices of the 2D neighbours of cells ``idx`` (a tuple of D index arrays of one shape).
 
     Returns shape ``idx[0].shape + (2D,)``: move 2a is axis a downwards, 2a+1 upwards; periodic axes
     wrap; a move off a reflecting end targets the cell itself; off an absorbing end it targets
-    ``-1 - (2a + side)`` (that end's outside value).
+    ``-1 - (2a + side)`` (that end's outside value); off a mirror end, the mirror image of the cell
+    beyond it: index 1 (lower end) or n - 2 (upper) along the axis, every axis of ``flips`` negated.
     """
     shape, d = grid.shape, len(grid.axes)
     idx = tuple(np.asarray(i, dtype=np.int64) for i in idx)
@@ -284,7 +299,15 @@ def neighbour_targets(grid: Grid, idx: tuple[np.ndarray, ...], lo_mode, hi_mode)
             if not ax.periodic:
                 mode = lo_mode[a] if side == 0 else hi_mode[a]
                 inside = (j >= 0) & (j < ax.n)
-                tgt = np.where(inside, tgt, flat if mode == REFLECT else -1 - (2 * a + side))
+                if mode == MIRROR:
+                    image = list(moved)
+                    image[a] = np.full_like(j, 1 if side == 0 else ax.n - 2)
+                    for k in flips:
+                        image[k] = np.mod(-idx[k], grid.axes[k].n)
+                    outside = np.ravel_multi_index(tuple(np.broadcast_arrays(*image)), shape)
+                else:
+                    outside = flat if mode == REFLECT else -1 - (2 * a + side)
+                tgt = np.where(inside, tgt, outside)
             targets[..., 2 * a + side] = tgt
     return targets
 
@@ -322,7 +345,7 @@ def chain_law(chain: Chain, policy: np.ndarray) -> tuple[np.ndarray, np.ndarray,
         k = (flat // chain.block_div[ib]) % chain.block_mod[ib]
         for side in (0, 1):
             lams[:, 2 * a + side] = chain.rates[k, pol, a, side]
-    targets = neighbour_targets(grid, idx, chain.lo_mode, chain.hi_mode)
+    targets = neighbour_targets(grid, idx, chain.lo_mode, chain.hi_mode, chain.flips)
     q = lams.sum(axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         return targets, lams / q[:, None], 1.0 / q

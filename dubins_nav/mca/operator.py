@@ -18,13 +18,16 @@ import numba
 import numpy as np
 
 from . import relax
-from .chain import PERIODIC, Chain
+from .chain import MIRROR, PERIODIC, Chain
 
 
 # the correction is applied only while the sweep's changes are mostly of one sign (|sum d| >= this
 # x sum |d|), the mark of a near-constant error: measured at 30x24x24, 0.5 took the inspection
 # value in 322 sweeps and chapter 7's red role in 637; 0.9 in 165 and 8,113
 ONE_SIGNED = 0.5
+
+
+NO_MIRROR = np.zeros(2, dtype=np.bool_)
 
 
 class UnsupportedChain(ValueError):
@@ -39,6 +42,11 @@ class Operator:
     chain: Chain
     form: str
     data: tuple
+    mirror: np.ndarray = None  # (2,) bool: axis 1's ends that are mirrors (mca/mirror.py)
+
+    def __post_init__(self) -> None:
+        if self.mirror is None:
+            object.__setattr__(self, "mirror", NO_MIRROR)
 
     @classmethod
     def of(cls, chain: Chain, policy: np.ndarray | None = None) -> Operator:
@@ -51,6 +59,11 @@ class Operator:
         d = len(grid.axes)
         n_blocks = len(chain.block_div)
         terminal, shape4, strides4, periodic4, bst, boa, rates4, blocks4, beta, pad = chain.kernel_args
+        others = np.delete(np.stack([chain.lo_mode, chain.hi_mode]), 1, axis=1) if d > 1 else None
+        if chain.mirrored and not (d in (3, 4) and chain.flips == (d - 1,) and not np.any(others == MIRROR)):
+            raise UnsupportedChain("mirror ends need 3 axes, or 4 in two blocks of two, with the mirror "
+                                   "on axis 1 and the last axis negated")
+        mirror = np.array([chain.lo_mode[1] == MIRROR, chain.hi_mode[1] == MIRROR]) if d > 1 else NO_MIRROR
         if d <= 3:
             # per cell: each block's data at the cell's block index, summed over the blocks; the
             # controls as a second index axis (all of them, or the policy's one)
@@ -75,7 +88,7 @@ class Operator:
             per3 = np.array([False] * (3 - d) + [ax.periodic for ax in grid.axes])
             data = (np.ascontiguousarray(W), np.ascontiguousarray(C), np.ascontiguousarray(INV),
                     shape3, per3)
-            return cls(chain, "stencil", data)
+            return cls(chain, "stencil", data, mirror if d == 3 else NO_MIRROR)
         if d == 4 and n_blocks == 2 and list(chain.block_of_axis) == [0, 0, 1, 1]:
             k0, k1 = grid.shape[0] * grid.shape[1], grid.shape[2] * grid.shape[3]
             n_u = rates4.shape[1]
@@ -88,7 +101,8 @@ class Operator:
             A1 = per_control(blocks4[:k1, :, 1, :])
             per = np.array([chain.lo_mode[a] == PERIODIC for a in range(4)])
             data = (R0, A0, R1, A1, float(beta), np.array(grid.shape, dtype=np.int64), per)
-            return cls(chain, "product", data)
+            return cls(chain, "product", data, mirror)
+
         raise UnsupportedChain(
             f"no fast kernel for a {d}-D chain in {n_blocks} blocks (the fast methods take 1 to 3 "
             "axes, or 4 axes in two blocks of two); use solver.method: gauss-seidel")
@@ -101,7 +115,7 @@ class Operator:
         n = W.shape[0]
         W1, C1, INV1 = np.zeros((n, 1, 6)), np.zeros((n, 1)), np.zeros((n, 1))
         last = np.full(n, -1, dtype=np.int8)
-        one = Operator(self.chain, "stencil", (W1, C1, INV1, shape, periodic))
+        one = Operator(self.chain, "stencil", (W1, C1, INV1, shape, periodic), self.mirror)
         return one, lambda policy: relax.take_policy(W, C, INV, policy, last, W1, C1, INV1)
 
     @property
@@ -149,7 +163,8 @@ class Operator:
         shape, periodic = self.data[3], self.data[4]
         if shape[0] == 1:  # up to 2 axes: lines along r too (chapter 5's hazard: 125 sweeps, not 502)
             return tuple(a for a in (2, 1) if shape[a] > 2) or (2,)
-        axes = tuple(a for a in (2, 1, 0) if periodic[a] and shape[a] > 2)
+        # a mirror-halved axis 1 is an angle as well, its lines ending at the mirrors
+        axes = tuple(a for a in (2, 1, 0) if (periodic[a] or (a == 1 and self.mirror.any())) and shape[a] > 2)
         return axes or (2,)
 
     def relax(self, V, policy, improve: bool, f, forward: bool, zebra: bool = False) -> float:
@@ -167,13 +182,14 @@ class Operator:
             slab = (0 if axis != 0 else 1) if shape[0 if axis != 0 else 1] > 1 else (2 if axis != 2 else 1)
             zebra = zebra and shape[slab] >= 4 and not (self.data[4][slab] and shape[slab] % 2)
             kernel = relax.sweep_stencil_zebra if zebra else relax.sweep_stencil
-            return kernel(V, policy, improve, term, f, *self.data, axis, forward, exact)
+            return kernel(V, policy, improve, term, f, *self.data, self.mirror, axis, forward, exact)
         kernel = relax.sweep_product_zebra if zebra else relax.sweep_product
-        return kernel(V, policy, improve, term, f, *self.data, forward, exact)
+        return kernel(V, policy, improve, term, f, *self.data, self.mirror, forward, exact)
 
     def correct(self, V, policy, f) -> float:
         """The one-aggregate Galerkin correction (relax.py) for the controls in ``policy``: V += c
         on the free cells, in place; returns |c| (0 where the chain has no free cell or no exit)."""
+        self._not_mirrored("the one-aggregate correction")
         kernel = relax.correction_sums_stencil if self.form == "stencil" else relax.correction_sums_product
         sd, sa, sm = kernel(V, policy, self.terminal, f, *self.data)
         if not (sa > 0.0 and math.isfinite(sd)) or abs(sd) < ONE_SIGNED * sm:
@@ -184,7 +200,13 @@ class Operator:
 
     def residual(self, V, policy, improve: bool, f, out=None) -> np.ndarray:
         """``f - F(V)`` per cell in generator units (cost per second); 0 on terminal cells."""
+        self._not_mirrored("the residual (multigrid)")
         out = np.empty_like(V) if out is None else out
         kernel = relax.residual_stencil if self.form == "stencil" else relax.residual_product
         kernel(V, policy, improve, self.terminal, f, *self.data, out)
         return out
+
+    def _not_mirrored(self, what: str) -> None:
+        if self.chain.mirrored:
+            raise UnsupportedChain(f"{what} has no kernel for mirror ends; solve the whole grid "
+                                   "(solver.mirror: false)")

@@ -238,10 +238,14 @@ BLOCK = 8
 
 
 @njit(cache=True, error_model="numpy")
-def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, axis, l0, l1,
+def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mirror, axis, l0, l1,
                    forward, exact):
     """Lines l0..l1-1 along ``axis`` (of the padded 3-D grid); line l runs over ``axis`` at the
-    l-th combination of the other two indices in C order."""
+    l-th combination of the other two indices in C order. ``mirror`` (2,) bool: axis 1's lower /
+    upper end is a mirror (mca/mirror.py): the neighbour beyond it is the cell inside it with the
+    index along axis 2 negated; on lines along axis 1 that neighbour's term is taken off the line
+    (it lies on another line, or for alpha = 0 or pi on this one: the line is still solved
+    exactly for the rest, a block Gauss-Seidel step to the same fixed point)."""
     n0, n1, n2 = shape[0], shape[1], shape[2]
     st = (n1 * n2, n2, 1)
     c0, c1, c2 = periodic[0], periodic[1], periodic[2]
@@ -296,6 +300,14 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
                 m0, p0 = _around(i, j0, n0, st[0], c0)
                 m1, p1 = _around(i, j1, n1, n2, c1)
                 m2, p2 = _around(i, j2, n2, 1, c2)
+                lo_image = mirror[0] and j1 == 0
+                hi_image = mirror[1] and j1 == n1 - 1
+                if lo_image:
+                    m1 = j0 * st[0] + n2 + (n2 - j2) % n2
+                if hi_image:
+                    p1 = j0 * st[0] + (n1 - 2) * n2 + (n2 - j2) % n2
+                lo_off = lo_image and axis == 1     # the term beyond a mirror end, off this line
+                hi_off = hi_image and axis == 1
                 fi = f[i]
                 # the update split into the part from off the line (the line system's right-hand
                 # side, a sum of its own terms so that it keeps their sign) and the line's two
@@ -315,6 +327,10 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
                     elif axis == 1:
                         off = c + s0 + s2
                         val = off + s1
+                        if lo_off:
+                            off += W[i, u, 2] * V[m1]
+                        if hi_off:
+                            off += W[i, u, 3] * V[p1]
                     else:
                         off = c + s1 + s2
                         val = off + s0
@@ -323,8 +339,8 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
                         bu = u
                         b_off = off
                 policy[i] = bu
-                am[k, b] = W[i, bu, wm]
-                ap[k, b] = W[i, bu, wp]
+                am[k, b] = 0.0 if lo_off else W[i, bu, wm]
+                ap[k, b] = 0.0 if hi_off else W[i, bu, wp]
                 rhs[k, b] = b_off
                 V[i] = best
         d = _finish_lines(V, terminal, bases, sa, n, nb, exact, periodic[axis], am, ap, rhs, old, x,
@@ -336,19 +352,21 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
 
 
 @njit(cache=True, error_model="numpy")
-def sweep_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, axis, forward, exact):
+def sweep_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mirror, axis, forward,
+                  exact):
     """One serial line sweep of the stencil form, lines along ``axis`` of the padded 3-D grid,
     forward or backward; returns max |dV|.
 
     V, f: (N,) float64; policy: (N,) int8; terminal: (N,) bool; W: (N, U, 6); C, INV: (N, U);
-    shape: (3,) int64 padded grid shape; periodic: (3,) bool. ``exact`` False: point sweeps."""
-    return _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, axis, 0,
+    shape: (3,) int64 padded grid shape; periodic: (3,) bool; mirror: (2,) bool, axis 1's ends
+    that are mirrors (``_lines_stencil``). ``exact`` False: point sweeps."""
+    return _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mirror, axis, 0,
                           V.shape[0] // shape[axis], forward, exact)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def sweep_stencil_zebra(V, policy, improve, terminal, f, W, C, INV, shape, periodic, axis, forward,
-                        exact):
+def sweep_stencil_zebra(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mirror, axis,
+                        forward, exact):
     """Parallel line sweep: even slabs of the first axis other than ``axis`` with more than one
     point, then odd ones (same result for any thread count). Arguments as ``sweep_stencil``."""
     # lines are numbered in C order of the two other axes: a slab of the outer one (ob) is a run
@@ -367,7 +385,7 @@ def sweep_stencil_zebra(V, policy, improve, terminal, f, W, C, INV, shape, perio
         for t in prange(n_half):
             j = 2 * t + parity
             part[t] = _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic,
-                                     axis, j * lines, (j + 1) * lines, forward, exact)
+                                     mirror, axis, j * lines, (j + 1) * lines, forward, exact)
         for t in range(n_half):
             if part[t] > res or part[t] != part[t]:
                 res = part[t]
@@ -509,18 +527,19 @@ def _off_terms(q0, q1, l0, l1, a0, a1, c0, c1, w0, w1, w2, w3, w4, w5, w6, w7, v
 
 
 @njit(cache=True, inline="always")
-def _off_line(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A1, beta):
-    """``_off_terms`` of one cell under control u (block cells k0, k1; neighbours m0 .. p2)."""
+def _off_line(u, k0, k1, fi, V, m0, p0, V1m, m1, V1p, p1, m2, p2, R0, A0, R1, A1, beta):
+    """``_off_terms`` of one cell under control u (block cells k0, k1; neighbours m0 .. p2, those
+    along axis 1 read from V1m and V1p: V, or a mirror end's reversed line)."""
     g = _discount(beta, A0[u, 0, k0] + A1[u, 0, k1])
     return _off_terms(A0[u, 0, k0], A1[u, 0, k1], A0[u, 1, k0], A1[u, 1, k1], A0[u, 2, k0],
                       A1[u, 2, k1], A0[u, 3, k0], A1[u, 3, k1], R0[u, 0, k0], R0[u, 1, k0],
                       R0[u, 2, k0], R0[u, 3, k0], R1[u, 0, k1], R1[u, 1, k1], R1[u, 2, k1],
-                      R1[u, 3, k1], V[m0], V[p0], V[m1], V[p1], V[m2], V[p2], fi, g)
+                      R1[u, 3, k1], V[m0], V[p0], V1m[m1], V1p[p1], V[m2], V[p2], fi, g)
 
 
 @njit(cache=True, inline="always")
-def _off_lines(u, k0, kb, base, n3, fa, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A1, beta, OFF, AM, AP,
-               G):
+def _off_lines(u, k0, kb, base, n3, fa, V, m0, p0, V1m, m1, V1p, p1, m2, p2, R0, A0, R1, A1, beta, OFF,
+               AM, AP, G):
     """``_off_terms`` for control u at every cell j of a line (block-1 cells kb + j, grid cells
     base + j, neighbours m0 + j ...) into row u of OFF, AM, AP; discounts from row u of G (where
     beta > 0, by ``_line_discounts``: computed inside this loop, the series kept the loop from
@@ -535,8 +554,8 @@ def _off_lines(u, k0, kb, base, n3, fa, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A
     off, am, ap = OFF[u], AM[u], AP[u]
     for j in range(n3):
         off[j], am[j], ap[j] = _off_terms(q0, q1[j], l0, l1[j], a0, a1[j], c0, c1[j], w0, w1, w2, w3,
-                                          w4[j], w5[j], w6[j], w7[j], V[m0 + j], V[p0 + j], V[m1 + j],
-                                          V[p1 + j], V[m2 + j], V[p2 + j], fa[base + j],
+                                          w4[j], w5[j], w6[j], w7[j], V[m0 + j], V[p0 + j], V1m[m1 + j],
+                                          V1p[p1 + j], V[m2 + j], V[p2 + j], fa[base + j],
                                           G[u, j] if beta > 0.0 else 1.0)
 
 
@@ -552,8 +571,8 @@ def _line_discounts(A0, A1, k0, kb, n3, beta, Q, G):
 
 
 @njit(cache=True, inline="always")
-def _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n, periodic, m0, p0, m1,
-                 p1, m2, p2, am, ap, rhs, old, x, cp, z, u, Q, G):
+def _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n, periodic, m0, p0, side1,
+                 m2, p2, am, ap, rhs, old, x, cp, z, u, Q, G):
     """The exact solve of one line of one policy (cells base .. base + n - 1 along axis 3, each
     under its own control ``policy``): its system built cell by cell, with no staging per control
     and no point pass, then the line's own update once over the solution as in ``_finish_line``,
@@ -563,7 +582,11 @@ def _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n, 
     point pass and solve of the cells' controls. Returns max |dV| over the line, or -1 with V
     untouched where a cell cannot move, the system is singular or its solution is not finite.
     Discounts (beta > 0) for the line at once into G (Q scratch): 45.0 -> 34.5 ns a cell on
-    chapter 10's table at 41 x 72 x 26 x 72, 1 thread."""
+    chapter 10's table at 41 x 72 x 26 x 72, 1 thread. ``side1`` = (V1m, m1, V1p, p1), the
+    neighbours along axis 1 as ``_off_line`` reads them (one argument: a call of more than 30
+    compiles to one with *args, which numba does not inline, and the sweep of one policy was then
+    15 % slower)."""
+    V1m, m1, V1p, p1 = side1
     if beta > 0.0:
         for j in range(n):
             uc = policy[base + j]
@@ -584,7 +607,7 @@ def _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n, 
             den = q - g * (A0[uc, 1, k0] + A1[uc, 1, k1])
             r = 1.0 / den
             s = (A0[uc, 2, k0] + A1[uc, 2, k1] + R0[uc, 0, k0] * V[m0 + j] + R0[uc, 1, k0] * V[p0 + j]
-                 + R0[uc, 2, k0] * V[m1 + j] + R0[uc, 3, k0] * V[p1 + j] + R1[uc, 0, k1] * V[m2 + j]
+                 + R0[uc, 2, k0] * V1m[m1 + j] + R0[uc, 3, k0] * V1p[p1 + j] + R1[uc, 0, k1] * V[m2 + j]
                  + R1[uc, 1, k1] * V[p2 + j])
             rhs[j] = (A0[uc, 3, k0] + A1[uc, 3, k1] - f[i] + g * s) * r
             am[j] = g * R1[uc, 2, k1] * r
@@ -606,15 +629,30 @@ def _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n, 
     return res
 
 
+@njit(cache=True)
+def _beyond(V, out, image, start, n):
+    """The array a line's neighbours across axis 1 are read from: V itself, or where that end is
+    a mirror (``image``) ``out``, filled with the line from ``start`` (n cells along axis 3) as
+    its mirror image reads it, ``out[j] = V[start + (-j mod n)]``."""
+    if not image:
+        return V
+    out[0] = V[start]
+    for j in range(1, n):
+        out[j] = V[start + n - j]
+    return out
+
+
 @njit(cache=True, error_model="numpy")
-def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic, l0, l1,
-                   forward, exact):
+def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic, mirror, l0,
+                   l1, forward, exact):
     """Lines l0..l1-1 along axis 3, each in three passes: the part of every control's update from
     off the line, for the whole line at once (no cell of the line enters it, so the loop runs as
     vectors); the point pass along the line choosing each cell's control (Gauss-Seidel); the
     exact solve. The same arithmetic, in the same order, as the cell-at-a-time form it replaced,
     so the same values bit for bit; sweeps choosing controls 1.14x faster on chapter 11's chain
-    and 1.25x on chapter 10's, those of one policy about the same (docs/engine.md)."""
+    and 1.25x on chapter 10's, those of one policy about the same (docs/engine.md). ``mirror``
+    (2,) bool: axis 1's lower / upper end is a mirror (the grid is half of a symmetric problem,
+    see mca/mirror.py): the line beyond it is the line inside it read backwards along axis 3."""
     n0, n1, n2, n3 = shape[0], shape[1], shape[2], shape[3]
     s0, s1, s2 = n1 * n2 * n3, n2 * n3, n3
     n_u = A0.shape[0]
@@ -630,6 +668,8 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
     cp = np.zeros(n3)
     z = np.zeros(n3)
     uu = np.zeros(n3)
+    MRm = np.zeros(n3)          # a mirror end's line beyond axis 1's lower / upper end
+    MRp = np.zeros(n3)
     Q = np.ones(n3)             # per cell of the line: a total rate
     G = np.ones((n_u, n3))      # per control (improve) or the cell's own (row 0): its discount
     c3 = periodic[3]
@@ -646,11 +686,18 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
         m0, p0 = _around(base, j0, n0, s0, periodic[0])
         m1, p1 = _around(base, j1, n1, s1, periodic[1])
         m2, p2 = _around(base, j2, n2, s2, periodic[2])
+        # where the neighbours along axis 1 are read: V, or beyond a mirror end the reversed line
+        lo_image = mirror[0] and j1 == 0
+        hi_image = mirror[1] and j1 == n1 - 1
+        V1m = _beyond(V, MRm, lo_image, base + s1, n3)
+        V1p = _beyond(V, MRp, hi_image, base - s1, n3)
+        m1 = 0 if lo_image else m1
+        p1 = 0 if hi_image else p1
         if exact and not improve:
             # one policy: the line's system straight from each cell's own control, solved; the
             # point pass below only where the solve fails
             d = _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n3, c3, m0,
-                             p0, m1, p1, m2, p2, am, ap, rhs, old, x, cp, z, uu, Q, G[0])
+                             p0, (V1m, m1, V1p, p1), m2, p2, am, ap, rhs, old, x, cp, z, uu, Q, G[0])
             if d >= 0.0:
                 if d > res:
                     res = d
@@ -659,13 +706,13 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
             if beta > 0.0:
                 _line_discounts(A0, A1, k0, kb, n3, beta, Q, G)
             for u in range(n_u):
-                _off_lines(u, k0, kb, base, n3, f, V, m0, p0, m1, p1, m2, p2, R0, A0, R1, A1, beta,
-                           OFF, AM, AP, G)
+                _off_lines(u, k0, kb, base, n3, f, V, m0, p0, V1m, m1, V1p, p1, m2, p2, R0, A0, R1, A1,
+                           beta, OFF, AM, AP, G)
         else:
             for j in range(n3):
                 OFF[0, j], AM[0, j], AP[0, j] = _off_line(policy[base + j], k0, kb + j, f[base + j], V,
-                                                          m0 + j, p0 + j, m1 + j, p1 + j, m2 + j,
-                                                          p2 + j, R0, A0, R1, A1, beta)
+                                                          m0 + j, p0 + j, V1m, m1 + j, V1p, p1 + j,
+                                                          m2 + j, p2 + j, R0, A0, R1, A1, beta)
         for q in range(n3):
             j3 = q if forward else n3 - 1 - q
             i = base + j3
@@ -703,18 +750,19 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
 
 
 @njit(cache=True, error_model="numpy")
-def sweep_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic, forward,
-                  exact):
+def sweep_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic, mirror,
+                  forward, exact):
     """One serial line sweep of the product form (4-D, lines along axis 3); max |dV|.
 
-    R_b, A_b: (U, 4, K_b), see above; shape: (4,) int64; periodic: (4,) bool."""
-    return _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic, 0,
-                          V.shape[0] // shape[3], forward, exact)
+    R_b, A_b: (U, 4, K_b), see above; shape: (4,) int64; periodic: (4,) bool; mirror: (2,) bool,
+    whether axis 1's lower / upper end is a mirror (``_lines_product``)."""
+    return _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic, mirror,
+                          0, V.shape[0] // shape[3], forward, exact)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def sweep_product_zebra(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic,
-                        forward, exact):
+                        mirror, forward, exact):
     """Parallel line sweep of the product form: even slabs of axis 0, then odd ones."""
     n_slabs = shape[0]
     lines = shape[1] * shape[2]
@@ -726,7 +774,7 @@ def sweep_product_zebra(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, s
         for t in prange(n_half):
             j = 2 * t + parity
             part[t] = _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
-                                     periodic, j * lines, (j + 1) * lines, forward, exact)
+                                     periodic, mirror, j * lines, (j + 1) * lines, forward, exact)
         for t in range(n_half):
             if part[t] > res or part[t] != part[t]:
                 res = part[t]

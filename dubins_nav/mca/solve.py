@@ -94,6 +94,10 @@ def _sweeper(chain: Chain, method: str, order: str, correct: bool = False,
     change. ``policy``: every sweep evaluates that one policy (the line method then sweeps the
     compact one-policy operator, and ignores the policy it is passed)."""
     if method == "gauss-seidel":
+        if chain.mirrored:
+            from .operator import UnsupportedChain
+
+            raise UnsupportedChain("point Gauss-Seidel has no kernel for mirror ends (method line has)")
         kernel = kernels.sweep_zebra if _use_zebra(chain, order) else kernels.sweep
         args = chain.kernel_args
         return lambda V, policy, improve, forward: kernel(V, policy, improve, *args, forward)

@@ -76,10 +76,26 @@ def grid(cfg: InspectionConfig) -> Grid:
     return relative_grid(cfg.grid)
 
 
+def mirror(cfg: InspectionConfig, g: Grid):
+    """The reflection that maps the problem onto itself (phi and alpha negated, the controls too;
+    mca/mirror.py), or None where the grid or the controls break it."""
+    from ..mca.mirror import Mirror
+
+    m = Mirror(axis=1, flips=(2,))
+    return m if m.applies(g, cfg.model.controls) else None
+
+
 def memory_bytes(cfg: InspectionConfig) -> int:
-    """Peak bytes of the solve: the chain and one solve (``chain_bytes``)."""
+    """Peak bytes of the solve: the chain and one solve (``chain_bytes``) on the grid solved (its
+    mirror half where used, and then V, T and the policy unfolded onto the whole grid)."""
+    from ..pipeline import uses_mirror
+
     g = grid(cfg)
-    return chain_bytes(g, [g.size], len(cfg.model.controls), cfg.solver)
+    m = mirror(cfg, g)
+    if m is None or not uses_mirror(cfg.solver):
+        return chain_bytes(g, [g.size], len(cfg.model.controls), cfg.solver)
+    h = m.half(g)
+    return chain_bytes(h, [h.size], len(cfg.model.controls), cfg.solver) + g.size * (8 + 8 + 1)
 
 
 @dataclass(frozen=True)
@@ -143,7 +159,8 @@ def solve(cfg: InspectionConfig, progress):
     from ..tables import TableData
 
     g = grid(cfg)
-    sol = solve_min_time(lambda gg: chain(cfg, gg), g, cfg.solver, cfg.model.penalty, progress)
+    sol = solve_min_time(lambda gg: chain(cfg, gg), g, cfg.solver, cfg.model.penalty, progress,
+                         mirror=mirror(cfg, g))
     s = sets(cfg, g)
     tail, penalty = s.target, s.penalty
     free = ~(tail | penalty)

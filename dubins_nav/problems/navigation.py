@@ -153,30 +153,53 @@ def chain(cfg: NavigationConfig, grid: Grid):
 PER_CELL_PLAIN = 1 + 8 + 8 + 8 + 1 + 8 + 1 + 8
 PER_CELL = PER_CELL_PLAIN + aitken.COPIES * 8 + 1 + 8
 PER_CELL_WRITE = 8 + 8 + 1 + 5 * 4  # V, T, policy and the float32 outputs
+PER_CELL_HALF = 8 + 8 + 1  # a mirror half's V, T and policy, alive while they are unfolded
+
+
+def mirror(cfg: NavigationConfig, g: Grid):
+    """The reflection that maps the problem onto itself (phi_w and phi_o negated, the controls
+    too; mca/mirror.py), or None where the grid or the controls break it."""
+    from ..mca.mirror import Mirror
+
+    m = Mirror(axis=1, flips=(3,))
+    return m if m.applies(g, cfg.model.turn_rates) else None
+
+
+def solved_grid(cfg: NavigationConfig, g: Grid) -> Grid:
+    """The grid the sweeps run on: the mirror half of ``g`` where the solve uses it, else ``g``."""
+    from ..pipeline import uses_mirror
+
+    m = mirror(cfg, g)
+    return m.half(g) if m is not None and uses_mirror(cfg.solver) else g
 
 
 def memory_bytes(cfg: NavigationConfig, g: Grid | None = None) -> int:
-    """Estimated peak bytes of ``solve``: per-cell arrays (see PER_CELL; with the coarse-to-fine
-    start, its resampled values) plus the per-block rates."""
+    """Estimated peak bytes of ``solve``: per-cell arrays of the grid solved (see PER_CELL; with
+    the coarse-to-fine start, its resampled values; the mirror half where it is used) or, when
+    that is larger, the table written on the whole grid beside the solved values, plus the
+    per-block rates."""
     from ..mca import krylov
     from ..mca.chain import chain_bytes
     from ..pipeline import start_bytes
 
-    grid_ = grid(cfg) if g is None else g
+    whole = grid(cfg) if g is None else g
+    grid_ = solved_grid(cfg, whole)
 
     # the time solve's BiCGSTAB vectors replace the value solve's extrapolation copies
     sv = cfg.solver
     krylov_cell = PER_CELL_PLAIN + krylov.VECTORS * 8 if krylov.in_use(sv.krylov, sv.method, sv.anderson) else 0
     if krylov.in_value_solves(sv.policy_iteration, sv.krylov, sv.method, sv.anderson):
         krylov_cell += krylov.PI_COPY_BYTES  # the value solve's policy iteration: its fallback copy
-    per = max(PER_CELL if cfg.solver.extrapolate else PER_CELL_PLAIN, PER_CELL_WRITE, krylov_cell)
-    per += start_bytes(sv)
+    per = max(PER_CELL if cfg.solver.extrapolate else PER_CELL_PLAIN, krylov_cell) + start_bytes(sv)
+    # writing: V, T and the policy unfolded (when halved, beside the half's) and the float32 outputs
+    write = whole.size * PER_CELL_WRITE + (grid_.size * PER_CELL_HALF if grid_ is not whole else 0)
     k = max(int(np.prod(grid_.shape[:2])), int(np.prod(grid_.shape[2:])))
     rates = chain_bytes(Grid(grid_.axes[:2]), [k], len(cfg.model.turn_rates)) if k else 0
     from ..mca.anderson import workspace_bytes
 
     work = workspace_bytes(grid_.size, cfg.solver.anderson)
-    return grid_.size * per + work + rates + 256 * 2**20  # + interpreter, numpy, numba, h5py (measured ~230 MB)
+    solve = grid_.size * per + work
+    return max(solve, write) + rates + 256 * 2**20  # + interpreter, numpy, numba, h5py (measured ~230 MB)
 
 
 def check_memory(cfg: NavigationConfig, grid: Grid) -> tuple[int, int]:
@@ -201,7 +224,9 @@ def solve(cfg: NavigationConfig, progress):
 
     g = grid(cfg)
     need, have = check_memory(cfg, g)
-    progress.log(f"navigation {'x'.join(map(str, g.shape))} = {g.size:,} cells, "
+    solved = solved_grid(cfg, g)
+    half = "" if solved is g else f", solved on its mirror half {'x'.join(map(str, solved.shape))}"
+    progress.log(f"navigation {'x'.join(map(str, g.shape))} = {g.size:,} cells{half}, "
                  f"{len(cfg.model.turn_rates)} controls: about {need / 2**30:.2f} GiB at the peak "
                  f"({have / 2**30:.2f} GiB available)")
     built: dict[Grid, object] = {}
@@ -214,7 +239,7 @@ def solve(cfg: NavigationConfig, progress):
         return built[gg]
 
     M = cfg.model.penalty
-    sol = solve_min_time(chain_for, g, cfg.solver, M, progress)
+    sol = solve_min_time(chain_for, g, cfg.solver, M, progress, mirror=mirror(cfg, g))
     built.clear()
     f32 = np.float32
     V, T = sol.value.V.astype(f32), sol.time.V.astype(f32)

@@ -109,13 +109,27 @@ def grid(cfg: TailchaseConfig) -> Grid:
     return relative_grid(cfg.grid)
 
 
+def mirror(cfg: TailchaseConfig, g: Grid, role: str):
+    """The reflection that maps ``role``'s problem onto itself (phi and alpha negated, the
+    controls too; mca/mirror.py), or None where the grid or that role's controls break it."""
+    from ..mca.mirror import Mirror
+
+    m = Mirror(axis=1, flips=(2,))
+    return m if m.applies(g, role_model(cfg, role).controls) else None
+
+
 def memory_bytes(cfg: TailchaseConfig) -> int:
-    """Peak bytes of the solve: one chain and solve (``chain_bytes``) plus the results kept across
-    the avoidance passes (red's, blue's and blue's plain V, T, hazard and policy, the swapped
-    times and the masks: about 14 float64 arrays over the grid)."""
+    """Peak bytes of the solve: one chain and solve (``chain_bytes``, on the mirror half where
+    both roles use it) plus the results kept across the avoidance passes (red's, blue's and
+    blue's plain V, T, hazard and policy, the swapped times and the masks: about 14 float64
+    arrays over the grid)."""
+    from ..pipeline import uses_mirror
+
     g = grid(cfg)
     m = cfg.model
-    return chain_bytes(g, [g.size], max(len(m.controls_blue), len(m.controls_red)),
+    mirrors = [mirror(cfg, g, r) for r in ("blue", "red")]
+    solved = mirrors[0].half(g) if uses_mirror(cfg.solver) and None not in mirrors else g
+    return chain_bytes(solved, [solved.size], max(len(m.controls_blue), len(m.controls_red)),
                        cfg.solver) + 14 * 8 * g.size
 
 
@@ -214,11 +228,14 @@ def solve(cfg: TailchaseConfig, progress):
     s = sets(cfg, g)
     tail, collision = s.target, s.collision
     reach = cfg.model.reach_probability
-    red = solve_min_time(lambda gg: role_chain(cfg, gg, "red"), g, cfg.solver, M, progress, "red")
+    red = solve_min_time(lambda gg: role_chain(cfg, gg, "red"), g, cfg.solver, M, progress, "red",
+                         mirror=mirror(cfg, g, "red"))
     T_red_swapped = time_to_tail(red.time.V, red.hazard, M, reach, red.time.stats.converged)[swap_index(g)]
 
     avoid = collision.copy()
-    blue = solve_min_time(lambda gg: role_chain(cfg, gg, "blue"), g, cfg.solver, M, progress, "blue")
+    blue_mirror = mirror(cfg, g, "blue")
+    blue = solve_min_time(lambda gg: role_chain(cfg, gg, "blue"), g, cfg.solver, M, progress, "blue",
+                          mirror=blue_mirror)
     plain = blue
     added, sizes = [], []
     passes = {"none": 0, "once": 1, "iterate": cfg.model.max_iterations}[cfg.model.avoidance]
@@ -246,7 +263,7 @@ def solve(cfg: TailchaseConfig, progress):
         # a fresh solve from above, coarse grids seeing the set at their nearest fine cells: warm
         # starts from the last pass's V (a lower bound) took twice the sweeps
         blue = solve_min_time(lambda gg, a=avoid.copy(): role_chain(cfg, gg, "blue", sample(a, g, gg)),
-                              g, cfg.solver, M, progress, f"blue pass {k}")
+                              g, cfg.solver, M, progress, f"blue pass {k}", mirror=blue_mirror)
     else:
         if passes:
             progress.log(f"avoidance: stopped after {passes} passes (model.max_iterations) with cells still unsafe")

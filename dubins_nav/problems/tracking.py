@@ -181,16 +181,46 @@ def discount_sweeps(cfg: TrackingConfig, g: Grid) -> int:
     return int(math.ceil(math.log(max(m.penalty, 1.0) / cfg.solver.tol) * q / m.beta))
 
 
+def mirror(cfg: TrackingConfig, g: Grid):
+    """The reflection that maps the shadow table's problem onto itself (phi_T and phi_o negated,
+    the controls too; mca/mirror.py), or None (the 2-D orbit table, or a grid or control set
+    that breaks it)."""
+    from ..mca.mirror import Mirror
+
+    m = Mirror(axis=1, flips=(3,))
+    return m if len(g.axes) == 4 and m.applies(g, cfg.model.turn_rates) else None
+
+
+def solved_grid(cfg: TrackingConfig, g: Grid) -> Grid:
+    """The grid the sweeps run on: the mirror half of ``g`` where the solve uses it, else ``g``."""
+    from ..pipeline import uses_mirror
+
+    m = mirror(cfg, g)
+    return m.half(g) if m is not None and uses_mirror(cfg.solver) else g
+
+
+# a mirror half's solve unfolds V and the policy onto the whole grid beside the half's (8 + 1)
+UNFOLD_BYTES = 8 + 1
+
+
+def need_bytes(cfg: TrackingConfig, g: Grid) -> int:
+    """Peak bytes of the solve on ``g``: ``solve_bytes`` of the grid solved (its mirror half
+    where used, with the whole grid's unfolded values)."""
+    solved = solved_grid(cfg, g)
+    unfolded = g.size * UNFOLD_BYTES if solved is not g else 0
+    return solve_bytes(solved, len(cfg.model.turn_rates), cfg.solver) + unfolded
+
+
 def memory_bytes(cfg: TrackingConfig) -> int:
-    """Peak bytes of the solve (``solve_bytes`` on the config's grid), for the command's check."""
-    return solve_bytes(grid(cfg), len(cfg.model.turn_rates), cfg.solver)
+    """Peak bytes of the solve (``need_bytes`` on the config's grid), for the command's check."""
+    return need_bytes(cfg, grid(cfg))
 
 
 def check(cfg: TrackingConfig, g: Grid) -> int:
     """Refuse (GridTooLarge) a grid whose solve would not fit in memory; returns the bytes."""
     from ..mca.chain import GridTooLarge, available_bytes
 
-    need = solve_bytes(g, len(cfg.model.turn_rates), cfg.solver)
+    need = need_bytes(cfg, g)
     have = available_bytes()
     if need > 0.8 * have:
         raise GridTooLarge(
@@ -205,11 +235,13 @@ def estimate(cfg: TrackingConfig, g: Grid) -> str:
     import numba
 
     n_u = len(cfg.model.turn_rates)
-    need = solve_bytes(g, n_u, cfg.solver)
-    per_sweep = g.size * n_u * NS_PER_CELL_CONTROL * 1e-9 / max(1, numba.get_num_threads())
+    need = need_bytes(cfg, g)
+    solved = solved_grid(cfg, g)
+    per_sweep = solved.size * n_u * NS_PER_CELL_CONTROL * 1e-9 / max(1, numba.get_num_threads())
     bound = discount_sweeps(cfg, g)
     sweeps = min(bound, cfg.solver.max_sweeps)
-    return (f"tracking {cfg.table} {'x'.join(map(str, g.shape))}: {g.size:,} cells x {n_u} controls, "
+    half = "" if solved is g else f", solved on its mirror half {'x'.join(map(str, solved.shape))}"
+    return (f"tracking {cfg.table} {'x'.join(map(str, g.shape))}: {g.size:,} cells x {n_u} controls{half}, "
             f"about {need / 2**30:.2f} GiB; about {per_sweep:.2f} s a sweep; the discount bounds the "
             f"sweeps by about {bound:,}; {sweeps:,} sweeps would take about {per_sweep * sweeps / 3600:.2f} h")
 
@@ -222,7 +254,8 @@ def solve(cfg: TrackingConfig, progress):
     g = grid(cfg)
     check(cfg, g)
     m = cfg.model
-    res = solve_value(lambda gg: chain(cfg, gg), g, cfg.solver, m.penalty, progress, f"{cfg.table} value")
+    res = solve_value(lambda gg: chain(cfg, gg), g, cfg.solver, m.penalty, progress, f"{cfg.table} value",
+                      mirror=mirror(cfg, g))
     arrays = {"value": res.V, "control": res.control}
     attrs = {"table": cfg.table, "controls": np.array(m.turn_rates), "penalty": m.penalty, "beta": m.beta,
              "d": m.d, "D": m.D, "v": m.v, "u_max": m.u_max}
