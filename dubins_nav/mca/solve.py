@@ -327,7 +327,7 @@ PI_ROUNDING = 1e3
 
 
 def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, max_sweeps: int,
-                      progress: Progress | None, floor: float = -math.inf) -> tuple[int, int, bool]:
+                      progress: Progress | None, floor: float = -math.inf) -> tuple[int, int, str]:
     """Policy iteration in place until a Bellman pair changes no value by ``target``: a Bellman pair,
     then the BiCGSTAB evaluation of its controls. Stops early (for the plain sweeps to take over)
     on a change that is not finite (cells that never end), near rounding level (PI_ROUNDING: the
@@ -343,7 +343,9 @@ def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, m
     for 8 policies, and value iteration from the values of that smallest change kept changes
     of 2-556 for 6,000 sweeps; the inspection table in one run: a line sweep from there gave a
     value that was not finite, the line of an improper policy being singular).
-    Returns (sweeps, policies, whether it gave up)."""
+    An evaluation that gives up right after a Bellman pair that set a new smallest change leaves
+    V as that pair left it for the plain sweeps instead ("handed over").
+    Returns (sweeps, policies, "" or "gave up" or "handed over")."""
     from . import krylov
 
     evaluate = _evaluator(sweep)
@@ -365,12 +367,12 @@ def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, m
         if progress is not None:
             progress(sweeps, r)
         if not (r >= target) or not math.isfinite(r) or r <= PI_ROUNDING * EPS64 * _scale(V):
-            return sweeps, outer, False
+            return sweeps, outer, ""
         if r < best:
             best, best_outer = r, outer
         elif outer - best_outer >= POLICY_STALL:
             give_up()
-            return sweeps, outer, True
+            return sweeps, outer, "gave up"
         start = sweeps
         shifted = None if progress is None else (lambda k, res: progress(start + k, res))
         done, iterations, moved = krylov.evaluate(pair, V, max(target, EVAL_FRACTION * r),
@@ -378,16 +380,24 @@ def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, m
         sweeps += done
         if moved and _below(V, floor):
             give_up()
-            return sweeps, outer, True
+            return sweeps, outer, "gave up"
         if moved and math.isfinite(floor):
             # rounding in the Krylov sums leaves values of ~0 slightly below the floor (-1.6e-20 on
             # the demo obstacle table, whose probabilities then came out negative); the sweeps
             # keep values above it once they are, so lift them to it
             np.maximum(V, floor, out=V)
         if iterations > 0 and not moved:
+            if best_outer == outer:
+                # the evaluation failed, but the Bellman pair before it set a new smallest change:
+                # V is that pair's, values of policy iteration while it converged, so value iteration
+                # takes over from there (chapter 7's red role on its mirror half: an evaluation at a
+                # Bellman change of 0.0115 left BiCGSTAB at no smaller change than 0.0085 after 25
+                # iterations; value iteration from the start then took 3,015 sweeps / 71 s, from
+                # here 1,847 / 38 s, the table within 3.2e-6 of the whole grid's at tol 1e-5)
+                return sweeps, outer, "handed over"
             give_up()
-            return sweeps, outer, True
-    return sweeps, outer, False
+            return sweeps, outer, "gave up"
+    return sweeps, outer, ""
 
 
 def _scale(V: np.ndarray) -> float:
@@ -452,9 +462,9 @@ def _solve(chain: Chain, V, policy, improve: bool, tol: float, max_sweeps: int, 
         extrapolate, correct = extrapolate and not handover, False
     elif (improve and in_value_solves(policy_iteration, krylov, method, anderson)
             and PHASE_TOL * tol >= PI_ROUNDING * EPS64 * _scale(V)):
-        done, cycles, gave_up = _policy_iteration(sweep, V, policy, PHASE_TOL * tol, max_sweeps, progress,
+        done, cycles, status = _policy_iteration(sweep, V, policy, PHASE_TOL * tol, max_sweeps, progress,
                                                   chain.value_floor)
-        name += "+pi" + ("(gave up)" if gave_up else "")
+        name += "+pi" + (f"({status})" if status else "")
     elif anderson > 0:
         done, cycles = _accelerated(sweep, V, policy, improve, anderson, PHASE_TOL * tol, max_sweeps, progress)
         name += f"+anderson{anderson}"
