@@ -246,8 +246,8 @@ bench-sim: tables/ch7_tailchase.h5
 
 figures: fig-4.6 fig-4.7 fig-7.5-vr075 fig-7.6 fig-7.7 fig-7.8
 
-# Chapter 11: the 4-D waypoint-and-obstacle table (101 x 72 x 101 x 72 = 52.9 M cells, 5.6 GiB at
-# the peak; 12-24 minutes on 2 cores, docs/navigation.md) and its scenarios. NAV_TABLE picks the table the figures use:
+# Chapter 11: the 4-D waypoint-and-obstacle table (101 x 72 x 101 x 72 = 52.9 M cells, solved on its
+# mirror half: 2.9 GiB at the peak, 11 minutes on a slow 2-core machine, docs/navigation.md) and its scenarios. NAV_TABLE picks the table the figures use:
 # `make tables/ch11_navigation_small.h5` solves a 41 x 36 x 41 x 36 one in about a minute for
 # trying them (make fig-11.6 NAV_TABLE=tables/ch11_navigation_small.h5 NAV_RUNS=50).
 # Figs. 11.6-11.8: NAV_RUNS runs per noise level, run k with N = 2, 4, ..., 50 as k mod 25 (5000 =
@@ -263,9 +263,15 @@ tables/ch11_navigation_small.h5: configs/ch11_navigation.yaml | setup
 	$(CLI) solve navigation $< -o $@ -q --set grid.r_w.points=41 --set grid.r_o.points=41 \
 	    --set grid.phi_w.step=10*deg --set grid.phi_o.step=10*deg --set solver.tol=1e-4
 
+# the random scene of Fig. 11.5 is one draw of 24 moving obstacles: seed 1 is the first that the
+# UAV flies through, as in the text's figure; over seeds 0-29 it reached in 21 and collided in 9
+# (seed 0 at 36.5 s; docs/navigation.md). The stationary scenes do not depend on the seed.
+FIG_SEED_11.3 := 0
+FIG_SEED_11.4 := 0
+FIG_SEED_11.5 := 1
 fig-11.3 fig-11.4 fig-11.5: fig-%: configs/ch11_fig%.yaml $(NAV_TABLE)
 	@mkdir -p figures
-	$(CLI) simulate navigation $< --seed 0 --set table=$(NAV_TABLE) -o results/$@ -q
+	$(CLI) simulate navigation $< --seed $(FIG_SEED_$*) --set table=$(NAV_TABLE) -o results/$@ -q
 	cp results/$@/snapshots.png figures/$@.png
 	cp results/$@/search.png figures/$@-search.png
 	cp results/$@/series.csv figures/$@.csv
