@@ -122,3 +122,49 @@ def test_avoidance_swallowing_everything_is_an_error(monkeypatch):
     monkeypatch.setattr(tailchase, "unsafe_cells", lambda Tb, Tr, candidates: candidates)
     with pytest.raises(tailchase.NoControl, match="no control for blue exists"):
         tailchase.solve(cfg, SweepProgress(quiet=True))
+
+
+def test_tables_on_the_mirror_half_equal_the_whole_grids(small):
+    """Both roles and every avoidance pass solved on the mirror half (phi in [-pi, 0], the default)
+    and unfolded give the whole grid's tables (solver.mirror: false): values and times within 1e-9
+    relative at tol 1e-7, the same avoidance set, the controls the same but for ties: u and -u on
+    cells that are their own image (phi and alpha each -pi or 0), and elsewhere near-ties only:
+    where the two differ, the half's control is within 1e-6 of the best one-step backup of the
+    whole grid's values (chain_law), as the whole grid's own is (measured: blue 8 and red 38 of
+    5,184 cells differ)."""
+    from dubins_nav.mca import chain_law
+
+    cfg, half = small
+    whole = tailchase.solve(dataclasses.replace(cfg, solver=dataclasses.replace(cfg.solver, mirror=False)),
+                            SweepProgress(quiet=True))
+    g = tailchase.grid(cfg)
+    own = np.zeros(g.shape, dtype=bool)
+    for j1 in (0, g.shape[1] // 2):
+        for j2 in (0, g.shape[2] // 2):
+            own[:, j1, j2] = True
+    assert set(half.groups) == set(whole.groups) and "blue_plain" in half.groups
+    assert half.group_attrs["blue"]["avoidance_passes"] >= 1   # the passes ran on the half too
+    for grp in half.groups:
+        a, b = half.groups[grp], whole.groups[grp]
+        assert half.solver[grp]["value"]["method"].endswith("+mirror"), grp
+        for name in ("value", "time"):
+            fin = np.isfinite(b[name])
+            assert np.array_equal(fin, np.isfinite(a[name])), (grp, name)
+            err = np.abs(a[name][fin] - b[name][fin]) / np.maximum(np.abs(b[name][fin]), 1.0)
+            assert err.max() < 1e-9, (grp, name, err.max())
+        assert np.array_equal(a["avoid"], b["avoid"]), grp
+        differ = a["control"] != b["control"]
+        tie = differ & own
+        assert np.all(a["control"][tie] == -b["control"][tie]), grp
+        role = "red" if grp == "red" else "blue"
+        chain = tailchase.role_chain(cfg, g, role, None if grp != "blue" else a["avoid"])
+        V = b["value"].ravel()
+        backups = []
+        for k in range(len(chain.controls)):
+            targets, probs, dt = chain_law(chain, np.full(g.size, k, dtype=np.int8))
+            inside = targets >= 0
+            backups.append(dt + np.where(inside, probs * V[np.where(inside, targets, 0)], 0.0).sum(axis=1))
+        backups = np.array(backups)[:, differ.ravel()]
+        pick = [np.flatnonzero(np.isclose(chain.controls, u))[0] for u in a["control"][differ]]
+        gap = backups[pick, np.arange(len(pick))] - backups.min(axis=0)
+        assert np.all(gap <= 1e-6 * np.maximum(1.0, np.abs(V[differ.ravel()]))), (grp, gap.max())
