@@ -141,6 +141,11 @@ def uses_mirror(solver: SolverConfig) -> bool:
     return solver.mirror and solver.method == "line" and solver.correction == "none"
 
 
+def solved_grid(grid: Grid, mirror: Mirror | None, solver: SolverConfig) -> Grid:
+    """The grid the sweeps run on: the mirror half of ``grid`` where the solve uses it, else ``grid``."""
+    return mirror.half(grid) if mirror is not None and uses_mirror(solver) else grid
+
+
 def _unfold(res: Result, mirror: Mirror, grid: Grid, terminal: np.ndarray) -> Result:
     """A half grid's result on the whole ``grid`` (``terminal``: the half chain's terminal cells),
     its method named ``+mirror``."""

@@ -32,6 +32,14 @@ from ..grid import Axis, Grid
 from .chain import MIRROR, Chain
 
 
+def reflection(grid: Grid, controls) -> Mirror | None:
+    """The reflection of the plane on the project's grids of 3 or 4 axes, (r, phi, alpha) and
+    (r_a, phi_a, r_b, phi_b): axis 1 halved, the last axis negated; None where the grid or the
+    controls break it (``Mirror.applies``) or the grid has fewer axes."""
+    m = Mirror(axis=1, flips=(len(grid.axes) - 1,))
+    return m if len(grid.axes) >= 3 and m.applies(grid, controls) else None
+
+
 @dataclass(frozen=True)
 class Mirror:
     """The reflection of a problem's grid: ``axis`` (periodic, even points, from -pi) is halved,

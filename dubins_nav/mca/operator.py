@@ -12,7 +12,7 @@ multigrid cycle restricts.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numba
 import numpy as np
@@ -42,11 +42,7 @@ class Operator:
     chain: Chain
     form: str
     data: tuple
-    mirror: np.ndarray = None  # (2,) bool: axis 1's ends that are mirrors (mca/mirror.py)
-
-    def __post_init__(self) -> None:
-        if self.mirror is None:
-            object.__setattr__(self, "mirror", NO_MIRROR)
+    mirror: np.ndarray = field(default_factory=lambda: NO_MIRROR)  # (2,) bool: axis 1's mirror ends
 
     @classmethod
     def of(cls, chain: Chain, policy: np.ndarray | None = None) -> Operator:
@@ -59,8 +55,8 @@ class Operator:
         d = len(grid.axes)
         n_blocks = len(chain.block_div)
         terminal, shape4, strides4, periodic4, bst, boa, rates4, blocks4, beta, pad = chain.kernel_args
-        others = np.delete(np.stack([chain.lo_mode, chain.hi_mode]), 1, axis=1) if d > 1 else None
-        if chain.mirrored and not (d in (3, 4) and chain.flips == (d - 1,) and not np.any(others == MIRROR)):
+        ends = np.flatnonzero((chain.lo_mode == MIRROR) | (chain.hi_mode == MIRROR))
+        if chain.mirrored and not (d in (3, 4) and chain.flips == (d - 1,) and list(ends) == [1]):
             raise UnsupportedChain("mirror ends need 3 axes, or 4 in two blocks of two, with the mirror "
                                    "on axis 1 and the last axis negated")
         mirror = np.array([chain.lo_mode[1] == MIRROR, chain.hi_mode[1] == MIRROR]) if d > 1 else NO_MIRROR
@@ -88,7 +84,7 @@ class Operator:
             per3 = np.array([False] * (3 - d) + [ax.periodic for ax in grid.axes])
             data = (np.ascontiguousarray(W), np.ascontiguousarray(C), np.ascontiguousarray(INV),
                     shape3, per3)
-            return cls(chain, "stencil", data, mirror if d == 3 else NO_MIRROR)
+            return cls(chain, "stencil", data, mirror)
         if d == 4 and n_blocks == 2 and list(chain.block_of_axis) == [0, 0, 1, 1]:
             k0, k1 = grid.shape[0] * grid.shape[1], grid.shape[2] * grid.shape[3]
             n_u = rates4.shape[1]
@@ -102,7 +98,6 @@ class Operator:
             per = np.array([chain.lo_mode[a] == PERIODIC for a in range(4)])
             data = (R0, A0, R1, A1, float(beta), np.array(grid.shape, dtype=np.int64), per)
             return cls(chain, "product", data, mirror)
-
         raise UnsupportedChain(
             f"no fast kernel for a {d}-D chain in {n_blocks} blocks (the fast methods take 1 to 3 "
             "axes, or 4 axes in two blocks of two); use solver.method: gauss-seidel")

@@ -79,23 +79,20 @@ def grid(cfg: InspectionConfig) -> Grid:
 def mirror(cfg: InspectionConfig, g: Grid):
     """The reflection that maps the problem onto itself (phi and alpha negated, the controls too;
     mca/mirror.py), or None where the grid or the controls break it."""
-    from ..mca.mirror import Mirror
+    from ..mca.mirror import reflection
 
-    m = Mirror(axis=1, flips=(2,))
-    return m if m.applies(g, cfg.model.controls) else None
+    return reflection(g, cfg.model.controls)
 
 
 def memory_bytes(cfg: InspectionConfig) -> int:
     """Peak bytes of the solve: the chain and one solve (``chain_bytes``) on the grid solved (its
     mirror half where used, and then V, T and the policy unfolded onto the whole grid)."""
-    from ..pipeline import uses_mirror
+    from ..pipeline import solved_grid
 
     g = grid(cfg)
-    m = mirror(cfg, g)
-    if m is None or not uses_mirror(cfg.solver):
-        return chain_bytes(g, [g.size], len(cfg.model.controls), cfg.solver)
-    h = m.half(g)
-    return chain_bytes(h, [h.size], len(cfg.model.controls), cfg.solver) + g.size * (8 + 8 + 1)
+    h = solved_grid(g, mirror(cfg, g), cfg.solver)
+    unfolded = g.size * (8 + 8 + 1) if h is not g else 0
+    return chain_bytes(h, [h.size], len(cfg.model.controls), cfg.solver) + unfolded
 
 
 @dataclass(frozen=True)

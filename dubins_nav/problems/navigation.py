@@ -159,18 +159,16 @@ PER_CELL_HALF = 8 + 8 + 1  # a mirror half's V, T and policy, alive while they a
 def mirror(cfg: NavigationConfig, g: Grid):
     """The reflection that maps the problem onto itself (phi_w and phi_o negated, the controls
     too; mca/mirror.py), or None where the grid or the controls break it."""
-    from ..mca.mirror import Mirror
+    from ..mca.mirror import reflection
 
-    m = Mirror(axis=1, flips=(3,))
-    return m if m.applies(g, cfg.model.turn_rates) else None
+    return reflection(g, cfg.model.turn_rates)
 
 
 def solved_grid(cfg: NavigationConfig, g: Grid) -> Grid:
-    """The grid the sweeps run on: the mirror half of ``g`` where the solve uses it, else ``g``."""
-    from ..pipeline import uses_mirror
+    """The grid the sweeps run on (``pipeline.solved_grid``)."""
+    from .. import pipeline
 
-    m = mirror(cfg, g)
-    return m.half(g) if m is not None and uses_mirror(cfg.solver) else g
+    return pipeline.solved_grid(g, mirror(cfg, g), cfg.solver)
 
 
 def memory_bytes(cfg: NavigationConfig, g: Grid | None = None) -> int:

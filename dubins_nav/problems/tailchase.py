@@ -112,10 +112,9 @@ def grid(cfg: TailchaseConfig) -> Grid:
 def mirror(cfg: TailchaseConfig, g: Grid, role: str):
     """The reflection that maps ``role``'s problem onto itself (phi and alpha negated, the
     controls too; mca/mirror.py), or None where the grid or that role's controls break it."""
-    from ..mca.mirror import Mirror
+    from ..mca.mirror import reflection
 
-    m = Mirror(axis=1, flips=(2,))
-    return m if m.applies(g, role_model(cfg, role).controls) else None
+    return reflection(g, role_model(cfg, role).controls)
 
 
 def memory_bytes(cfg: TailchaseConfig) -> int:
@@ -123,12 +122,12 @@ def memory_bytes(cfg: TailchaseConfig) -> int:
     both roles use it) plus the results kept across the avoidance passes (red's, blue's and
     blue's plain V, T, hazard and policy, the swapped times and the masks: about 14 float64
     arrays over the grid)."""
-    from ..pipeline import uses_mirror
+    from ..pipeline import solved_grid
 
     g = grid(cfg)
     m = cfg.model
     mirrors = [mirror(cfg, g, r) for r in ("blue", "red")]
-    solved = mirrors[0].half(g) if uses_mirror(cfg.solver) and None not in mirrors else g
+    solved = solved_grid(g, mirrors[0], cfg.solver) if None not in mirrors else g
     return chain_bytes(solved, [solved.size], max(len(m.controls_blue), len(m.controls_red)),
                        cfg.solver) + 14 * 8 * g.size
 

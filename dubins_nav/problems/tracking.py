@@ -185,18 +185,16 @@ def mirror(cfg: TrackingConfig, g: Grid):
     """The reflection that maps the shadow table's problem onto itself (phi_T and phi_o negated,
     the controls too; mca/mirror.py), or None (the 2-D orbit table, or a grid or control set
     that breaks it)."""
-    from ..mca.mirror import Mirror
+    from ..mca.mirror import reflection
 
-    m = Mirror(axis=1, flips=(3,))
-    return m if len(g.axes) == 4 and m.applies(g, cfg.model.turn_rates) else None
+    return reflection(g, cfg.model.turn_rates)
 
 
 def solved_grid(cfg: TrackingConfig, g: Grid) -> Grid:
-    """The grid the sweeps run on: the mirror half of ``g`` where the solve uses it, else ``g``."""
-    from ..pipeline import uses_mirror
+    """The grid the sweeps run on (``pipeline.solved_grid``)."""
+    from .. import pipeline
 
-    m = mirror(cfg, g)
-    return m.half(g) if m is not None and uses_mirror(cfg.solver) else g
+    return pipeline.solved_grid(g, mirror(cfg, g), cfg.solver)
 
 
 # a mirror half's solve unfolds V and the policy onto the whole grid beside the half's (8 + 1)
