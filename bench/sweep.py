@@ -11,7 +11,11 @@ noisy neighbour slows all kernels alike):
 - ``line``: one sweep of ``solver.method: line`` as value iteration runs it (every line axis,
   controls chosen);
 - ``line, one policy``: one sweep of a policy's evaluation (the time table) as the solver runs it,
-  on the compact one-policy operator of the stencil form (the product form has no other).
+  on the stencil form's fixed operator of that policy (``mca/fixed.py``; the product form has no
+  other).
+
+The line sweeps run in the solver's default order: lexicographic in wavefront tiles on the 3-D
+grid, zebra slabs on the 4-D one.
 
 Cases: the paper inspection grid (100 x 72 x 72, stencil form) and a 4-D navigation grid
 (product form; 51 x 36 x 51 x 36 by default). Writes results/bench_sweep.csv. A bench, not a
@@ -62,7 +66,6 @@ def kernels_of(chain, rng) -> tuple[dict, int]:
     f = np.zeros(n)
     args = chain.kernel_args
     one = Operator.of(chain, policy) if op.form == "stencil" else op
-    zeros = np.zeros(n, dtype=np.int8)
 
     def par() -> bool:
         return numba.get_num_threads() > 1
@@ -78,13 +81,13 @@ def kernels_of(chain, rng) -> tuple[dict, int]:
         op.sweep(V, policy.copy(), True, f, True, False, par())
 
     def line():
-        op.relax(V, policy.copy(), True, f, True, par())
+        op.relax(V, policy.copy(), True, f, True, op.zebra_ok("auto"))
 
     def line_one():
         if one is op:
             op.relax(V, policy.copy(), False, f, True, par())
         else:
-            one.relax(V, zeros, False, f, True, par())
+            one.relax(V, None, False, None, True, one.zebra_ok("auto"))
 
     return {"reference": reference, "point": point, "line": line, "line, one policy": line_one}, n
 

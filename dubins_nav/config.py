@@ -354,7 +354,9 @@ class SolverConfig:
                                   "method line, anderson 0, a tol above rounding; otherwise value iteration; value + time "
                                   "solves 1.75-2.2x faster at paper resolution; docs/engine.md)")
     order: Literal["auto", "lexicographic", "zebra"] = spec(
-        "auto", help="sweep order; zebra = parallel even/odd slabs of the first axis")
+        "auto", help="sweep order; auto: lexicographic on grids of up to 3 axes (method line: in parallel "
+        "wavefront tiles, the same result), zebra on 4-D grids and for gauss-seidel; zebra = parallel even/odd "
+        "slabs of the first axis")
     mirror: bool = spec(True, help="where the problem is symmetric under reflection of the plane (every "
                         "relative and 4-D table with symmetric controls and an even number of bearings) solve "
                         "the half with phi in [-pi, 0] and unfold it (method line; gauss-seidel solves the "

@@ -456,25 +456,130 @@ def test_discount_of_a_step_is_exp_to_an_ulp():
     assert np.all(scalar(0.0, Q) == 1.0)
 
 
-def test_one_policy_operator_sweeps_bit_for_bit_as_the_full_one(inspection_small):
+def _fixed_line_sweep_naive(V, policy, terminal, W, C, shape, periodic, mirror, axis, forward):
+    """The written-out reference of a fixed-policy stencil sweep along ``axis`` (fixed.py): lines in
+    lexicographic order of the other two axes (reversed backward), each solved densely from the
+    latest values of the cells off it; a move beyond a mirror end of axis 1 goes to the image
+    cell (the next index inside, the last axis negated) and on lines along axis 1 is off the line."""
+    shape = tuple(int(n) for n in shape)
+    V = V.reshape(shape).copy()
+    other = [a for a in range(3) if a != axis]
+    lines = [(s, c) for s in range(shape[other[0]]) for c in range(shape[other[1]])]
+    n = shape[axis]
+    for s, c in (lines if forward else lines[::-1]):
+        A, rhs = np.eye(n), np.zeros(n)
+        for k in range(n):
+            j = [0, 0, 0]
+            j[axis], j[other[0]], j[other[1]] = k, s, c
+            i = np.ravel_multi_index(tuple(j), shape)
+            if terminal[i]:
+                rhs[k] = V[tuple(j)]
+                continue
+            u = policy[i]
+            rhs[k] = C[i, u]
+            for b in range(3):
+                for side in (0, 1):
+                    w = W[i, u, 2 * b + side]
+                    if w == 0.0:
+                        continue
+                    nj, off = list(j), False
+                    nj[b] += 1 if side else -1
+                    if b == 1 and not 0 <= nj[1] < shape[1] and mirror[side]:
+                        nj[1] = 1 if side == 0 else shape[1] - 2
+                        nj[2] = (-nj[2]) % shape[2]
+                        off = axis == 1
+                    elif periodic[b]:
+                        nj[b] %= shape[b]
+                    else:
+                        nj[b] = min(max(nj[b], 0), shape[b] - 1)
+                    if not off and all(nj[a] == j[a] for a in other):
+                        A[k, nj[axis]] -= w
+                    else:
+                        rhs[k] += w * V[tuple(nj)]
+        idx = [slice(None)] * 3
+        idx[other[0]], idx[other[1]] = s, c
+        V[tuple(idx)] = np.linalg.solve(A, rhs)
+    return V.ravel()
+
+
+@pytest.mark.parametrize("half", [False, True])
+def test_fixed_policy_stencil_sweeps_solve_each_line_exactly_in_order(inspection_small, half):
+    # the fixed-policy kernel (fixed.py: lines eliminated once, tiles of the wavefront schedule)
+    # against the written-out reference, both line axes, forward and back, whole grid and mirror half
     from dubins_nav.mca.operator import Operator
 
     cfg, g = inspection_small
-    chain = inspection.chain(cfg, g)
+    if half:
+        mirror = inspection.mirror(cfg, g)
+        g = mirror.half(g)
+        chain = mirror.mark(inspection.chain(cfg, g))
+    else:
+        chain = inspection.chain(cfg, g)
+    full = Operator.of(chain)
+    W, C, _, shape, periodic = full.data
     rng = np.random.default_rng(2)
     policy = rng.integers(0, len(chain.controls), g.size).astype(np.int8)
-    full, one = Operator.of(chain), Operator.of(chain, policy)
-    assert one.data[0].shape[1] == 1
-    V0 = np.where(full.terminal, chain.terminal_value.ravel(), rng.uniform(0, 50, g.size))
+    one = Operator.of(chain, policy)
+    assert one.form == "fixed" and one.line_axes == (2, 1)
+    V = np.where(one.terminal, chain.terminal_value.ravel(), rng.uniform(0, 50, g.size))
+    ref = V.copy()
+    for forward in (True, False, True):
+        for axis in one.line_axes:
+            change = one.sweep(V, None, False, None, forward, True, False, axis)
+            before = ref.copy()
+            ref = _fixed_line_sweep_naive(ref, policy, one.terminal, W, C, shape, periodic, one.mirror,
+                                          axis, forward)
+            assert np.max(np.abs(V - ref)) < 1e-12 * np.abs(ref).max()
+            assert change == pytest.approx(np.max(np.abs(ref - before)), rel=1e-9)
+
+
+@pytest.mark.parametrize("form", ["stencil", "fixed"])
+def test_wavefront_tiles_give_the_lexicographic_sweep_bit_for_bit(inspection_small, form):
+    # relax.schedule: the tiles on anti-diagonals, each phase's tiles at once, on 1 and 2 threads,
+    # against one tile (the serial lexicographic sweep), with the mirror ends in play
+    from dubins_nav.mca import fixed, relax
+    from dubins_nav.mca.operator import Operator
+
+    cfg, g = inspection_small
+    mirror = inspection.mirror(cfg, g)
+    g = mirror.half(g)
+    chain = mirror.mark(inspection.chain(cfg, g))
+    rng = np.random.default_rng(5)
+    policy = rng.integers(0, len(chain.controls), g.size).astype(np.int8)
+    op = Operator.of(chain, policy if form == "fixed" else None)
+    shape = op.data[-2]
+    V0 = np.where(op.terminal, chain.terminal_value.ravel(), rng.uniform(0, 50, g.size))
     f = np.zeros(g.size)
-    a, b = V0.copy(), V0.copy()
-    for k in range(6):
-        full.relax(a, policy.copy(), False, f, k % 2 == 0)
-        one.relax(b, np.zeros(g.size, dtype=np.int8), False, f, k % 2 == 0)
-    assert np.array_equal(a, b)
+
+    def sweeps(order):
+        V, pol = V0.copy(), policy.copy()
+        changes = []
+        for k in range(4):
+            for axis in op.line_axes:
+                tiles, phases = relax.schedule(shape, axis, order, 2)  # the tiles of 2 threads
+                if form == "fixed":
+                    changes.append(fixed.sweep(V, *op.data, op.mirror, axis, *op.lines[axis], tiles, phases,
+                                               k % 2 == 0))
+                else:
+                    changes.append(relax.sweep_stencil(V, pol, True, op.terminal, f, *op.data, op.mirror,
+                                                       axis, tiles, phases, k % 2 == 0, True))
+        return V, pol, changes
+
+    tiles, phases = relax.schedule(shape, 1, "wavefront", 2)
+    assert len(phases) - 1 > 3 and np.diff(phases).max() > 1   # several tiles at once
+    serial = sweeps("serial")
+    before = numba.get_num_threads()
+    try:
+        for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
+            numba.set_num_threads(threads)
+            wave = sweeps("wavefront")
+            assert np.array_equal(wave[0], serial[0]) and np.array_equal(wave[1], serial[1])
+            assert wave[2] == serial[2]
+    finally:
+        numba.set_num_threads(before)
 
 
-def test_follower_holds_the_one_policy_operator_of_each_policy_it_follows(inspection_small):
+def test_follower_holds_the_fixed_operator_of_each_policy_it_follows(inspection_small):
     from dubins_nav.mca.operator import Operator
 
     cfg, g = inspection_small
@@ -486,8 +591,11 @@ def test_follower_holds_the_one_policy_operator_of_each_policy_it_follows(inspec
         policy[rng.choice(g.size, changed, replace=False)] = rng.integers(0, len(chain.controls), changed)
         follow(policy)
         ref = Operator.of(chain, policy)
-        for a, b in zip(one.data[:3], ref.data[:3]):
+        for a, b in zip(one.data[:2], ref.data[:2]):
             assert np.array_equal(a, b)
+        for axis in ref.line_axes:
+            for a, b in zip(one.lines[axis], ref.lines[axis]):
+                assert np.array_equal(a, b)
 
 
 def test_modified_policy_iteration_reaches_value_iteration_within_tol(inspection_small):

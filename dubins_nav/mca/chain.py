@@ -172,11 +172,6 @@ def rates_from_drift(b: np.ndarray, s: np.ndarray, h: float) -> tuple[np.ndarray
     return np.maximum(-b, 0.0) / h + diff, np.maximum(b, 0.0) / h + diff
 
 
-# the one-policy copy of a stencil operator that modified policy iteration sweeps (Operator.follower):
-# 6 weights, C and INV in float64 and the control it holds, per cell
-FOLLOWER_BYTES = 8 * 8 + 1
-
-
 def chain_bytes(grid: Grid, block_cells: list[int], n_controls: int, solver=None) -> int:
     """Bytes a chain and one solve need at their peak: the drift arrays a problem builds, the
     rates (raw and folded for the kernels), V, T, policy, masks, the table written and, by the
@@ -185,6 +180,7 @@ def chain_bytes(grid: Grid, block_cells: list[int], n_controls: int, solver=None
     axes and with ``solver.krylov`` (method line) the BiCGSTAB vectors of the evaluations."""
     from . import krylov
     from .anderson import workspace_bytes
+    from .fixed import FIXED_BYTES
 
     anderson = solver.anderson if solver is not None else 0
     policy_sweeps = solver.policy_sweeps if solver is not None else 0
@@ -194,7 +190,8 @@ def chain_bytes(grid: Grid, block_cells: list[int], n_controls: int, solver=None
     per_cell = 8 * 6 + 4 * 6 + 2  # V, T, terminal value, meshes, outputs (float32), masks
     pi = solver is not None and krylov.in_value_solves(solver.policy_iteration, solver.krylov,
                                                        solver.method, solver.anderson)
-    follower = FOLLOWER_BYTES * n if (policy_sweeps or pi) and d <= 3 else 0
+    # the fixed operator that evaluations and modified policy iteration sweep (Operator.follower)
+    follower = FIXED_BYTES * n if (policy_sweeps or pi) and d <= 3 else 0
     bicgstab = (krylov.workspace_bytes(n) if solver is not None
                 and krylov.in_use(solver.krylov, solver.method, solver.anderson) else 0)
     fallback = krylov.PI_COPY_BYTES * n if pi else 0

@@ -4,9 +4,11 @@
 - *stencil* for chains of 1 to 3 axes (the blocks' rates summed per cell): per cell and
   control the neighbour weights W = g lam / (q - g lam_self), the constant C = (c + g s_abs) INV and
   INV = 1 / (q - g lam_self);
-- *product* for 4-D chains of two blocks of two axes: the rates stay per block cell.
-Both sweep lines along the last axis (relax.py) and evaluate the generator-form residual that the
-multigrid cycle restricts.
+- *product* for 4-D chains of two blocks of two axes: the rates stay per block cell;
+- *fixed*: one policy of a stencil chain, its line eliminations computed once (fixed.py), for
+  evaluations.
+The first two sweep lines along the last axis (relax.py) and evaluate the generator-form residual
+that the multigrid cycle restricts.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from . import relax
+from . import fixed, relax
 from .chain import MIRROR, PERIODIC, Chain
 
 
@@ -25,6 +27,9 @@ from .chain import MIRROR, PERIODIC, Chain
 # x sum |d|), the mark of a near-constant error: measured at 30x24x24, 0.5 took the inspection
 # value in 322 sweeps and chapter 7's red role in 637; 0.9 in 165 and 8,113
 ONE_SIGNED = 0.5
+# stencil sweeps of grids this large run in the tiles of the wavefront schedule (relax.schedule),
+# in parallel where there are threads; smaller ones in one tile (the same result)
+WAVEFRONT_CELLS = 20_000
 
 
 NO_MIRROR = np.zeros(2, dtype=np.bool_)
@@ -36,21 +41,24 @@ class UnsupportedChain(ValueError):
 
 @dataclass(frozen=True, eq=False)
 class Operator:
-    """A chain ready for line sweeps; ``form`` is "stencil" or "product"; ``data`` the arrays
-    the kernels take after (V, policy, improve, terminal, f)."""
+    """A chain ready for line sweeps; ``form`` is "stencil", "product" or "fixed"; ``data`` the
+    arrays the kernels take after (V, policy, improve, terminal, f), for "fixed" (Wt, K, shape,
+    periodic) of ``fixed.fold`` and ``lines`` the eliminations per line axis (``fixed.factors``)."""
 
     chain: Chain
     form: str
     data: tuple
     mirror: np.ndarray = field(default_factory=lambda: NO_MIRROR)  # (2,) bool: axis 1's mirror ends
+    lines: dict = field(default_factory=dict, repr=False)
+    _schedules: dict = field(default_factory=dict, repr=False)
 
     @classmethod
     def of(cls, chain: Chain, policy: np.ndarray | None = None) -> Operator:
         """The chain's operator over all its controls, or with ``policy`` (per cell control
-        indices) the stencil form of that one policy alone: a control axis of length 1, to be
-        swept with a zero policy. An evaluation reads a third of the weights then (measured on
-        the paper inspection grid: fixed-policy line sweeps 1.3-1.6x faster). The product form
-        keeps its per-block rates either way."""
+        indices) on grids of up to 3 axes the "fixed" form of that one policy (fixed.py), for
+        evaluations: a third of the weights to read on three controls and no division in the line
+        solves (measured on the paper inspection grid's mirror half, 2 threads: 8.3-9.5 against
+        17.9-22.1 ms a sweep). The product form keeps its per-block rates either way."""
         grid = chain.grid
         d = len(grid.axes)
         n_blocks = len(chain.block_div)
@@ -82,6 +90,8 @@ class Operator:
                     W[:, :, 2 * (3 - d + a) + s] = g * rates4[kb[chain.block_of_axis[a]], uc, pad + a, s] * INV
             shape3 = np.array((1,) * (3 - d) + grid.shape, dtype=np.int64)
             per3 = np.array([False] * (3 - d) + [ax.periodic for ax in grid.axes])
+            if policy is not None:
+                return cls._fixed(chain, W, C, np.zeros(grid.size, dtype=np.int8), shape3, per3, mirror)
             data = (np.ascontiguousarray(W), np.ascontiguousarray(C), np.ascontiguousarray(INV),
                     shape3, per3)
             return cls(chain, "stencil", data, mirror)
@@ -102,16 +112,41 @@ class Operator:
             f"no fast kernel for a {d}-D chain in {n_blocks} blocks (the fast methods take 1 to 3 "
             "axes, or 4 axes in two blocks of two); use solver.method: gauss-seidel")
 
+    @classmethod
+    def _fixed(cls, chain: Chain, W, C, policy, shape3, per3, mirror) -> Operator:
+        """The "fixed" operator of ``policy`` over the stencil arrays W (N, U, 6), C (N, U)."""
+        n = chain.grid.size
+        Wt, K = np.zeros((6, n)), np.zeros(n)
+        fixed.fold(W, C, np.ascontiguousarray(policy, dtype=np.int8).ravel(), chain.terminal.ravel(),
+                   chain.terminal_value.ravel().astype(float), np.full(n, -1, dtype=np.int8), Wt, K)
+        op = cls(chain, "fixed", (Wt, K, shape3, per3), mirror)
+        if 0 in op.line_axes:
+            raise UnsupportedChain("the fixed-policy kernel sweeps lines along the last two axes only")
+        op._factor()
+        return op
+
+    def _factor(self) -> None:
+        Wt, _, shape, periodic = self.data
+        for a in self.line_axes:
+            self.lines[a] = fixed.factors(Wt, shape, periodic, a)
+
     def follower(self):
-        """For a stencil operator over all controls: a one-policy operator and the function
-        ``follow(policy)`` that makes it that policy's, copying only the cells whose control
-        changed since its last call (the fixed-policy sweeps of modified policy iteration)."""
+        """For a stencil operator over all controls: the "fixed" operator of a policy and the
+        function ``follow(policy)`` that makes it that policy's, copying only the cells whose
+        control changed since its last call and eliminating its lines again if any did (the
+        evaluations of policy iteration, the fixed-policy sweeps of modified policy iteration)."""
         W, C, INV, shape, periodic = self.data
         n = W.shape[0]
-        W1, C1, INV1 = np.zeros((n, 1, 6)), np.zeros((n, 1)), np.zeros((n, 1))
-        last = np.full(n, -1, dtype=np.int8)
-        one = Operator(self.chain, "stencil", (W1, C1, INV1, shape, periodic), self.mirror)
-        return one, lambda policy: relax.take_policy(W, C, INV, policy, last, W1, C1, INV1)
+        one = Operator._fixed(self.chain, W, C, np.zeros(n, dtype=np.int8), shape, periodic, self.mirror)
+        last = np.zeros(n, dtype=np.int8)
+        Wt, K = one.data[:2]
+        terminal, value = self.chain.terminal.ravel(), self.chain.terminal_value.ravel().astype(float)
+
+        def follow(policy: np.ndarray) -> None:
+            if fixed.fold(W, C, policy, terminal, value, last, Wt, K):
+                one._factor()
+
+        return one, follow
 
     @property
     def terminal(self) -> np.ndarray:
@@ -120,6 +155,8 @@ class Operator:
     def step_scale(self) -> np.ndarray:
         """Per cell, 1 / (largest total rate over the controls) in seconds: turns generator-unit
         residuals into value units (0 on terminal cells)."""
+        if self.form == "fixed":
+            raise UnsupportedChain("a fixed-policy operator has no step scale (multigrid sweeps the full one)")
         if self.form == "stencil":
             with np.errstate(divide="ignore"):
                 qmax = 1.0 / self.data[2].max(axis=1)
@@ -141,6 +178,11 @@ class Operator:
         ok = n0 >= 4 and not (grid.axes[0].periodic and n0 % 2)
         if order == "zebra":
             return ok
+        if self.form != "product":
+            # lexicographic: the wavefront schedule runs it in parallel (relax.schedule), and on
+            # slow mixing it needs about half zebra's sweeps (the paper inspection value on its
+            # mirror half: 404 against 696)
+            return False
         # a slab must hold enough work to pay for the threads (measured on the 201 x 144 obstacle
         # table, 144 cells a slab: 2 threads took 30 ms a sweep against 1.8 ms on one)
         return ok and grid.size >= 20_000 and grid.size // n0 >= 2_000 and numba.get_num_threads() > 1
@@ -155,7 +197,7 @@ class Operator:
         axes every axis; the last axis of the product form."""
         if self.form == "product":
             return (3,)
-        shape, periodic = self.data[3], self.data[4]
+        shape, periodic = self.data[-2], self.data[-1]
         if shape[0] == 1:  # up to 2 axes: lines along r too (chapter 5's hazard: 125 sweeps, not 502)
             return tuple(a for a in (2, 1) if shape[a] > 2) or (2,)
         # a mirror-halved axis 1 is an angle as well, its lines ending at the mirrors
@@ -163,7 +205,8 @@ class Operator:
         return axes or (2,)
 
     def relax(self, V, policy, improve: bool, f, forward: bool, zebra: bool = False) -> float:
-        """One sweep of the line method: lines along each of ``line_axes`` in turn; max |dV|."""
+        """One sweep of the line method: lines along each of ``line_axes`` in turn; max |dV|. A
+        "fixed" operator sweeps its own policy, with ``improve`` False and no source (``f`` None)."""
         return max(self.sweep(V, policy, improve, f, forward, True, zebra, a) for a in self.line_axes)
 
     def sweep(self, V, policy, improve: bool, f, forward: bool, exact: bool = True,
@@ -171,20 +214,37 @@ class Operator:
         """One line sweep in place (controls chosen when ``improve``), lines along ``axis``
         (default the last); returns max |dV|."""
         term = self.terminal
+        if self.form == "fixed":
+            if improve or f is not None or not exact:
+                raise ValueError("a fixed-policy operator sweeps its own policy exactly, with no source")
+            axis = 2 if axis is None else axis
+            return fixed.sweep(V, *self.data, self.mirror, axis, *self.lines[axis],
+                               *self._schedule(axis, zebra), forward)
         if self.form == "stencil":
             axis = 2 if axis is None else axis
-            shape = self.data[3]
-            slab = (0 if axis != 0 else 1) if shape[0 if axis != 0 else 1] > 1 else (2 if axis != 2 else 1)
-            zebra = zebra and shape[slab] >= 4 and not (self.data[4][slab] and shape[slab] % 2)
-            kernel = relax.sweep_stencil_zebra if zebra else relax.sweep_stencil
-            return kernel(V, policy, improve, term, f, *self.data, self.mirror, axis, forward, exact)
+            return relax.sweep_stencil(V, policy, improve, term, f, *self.data, self.mirror, axis,
+                                       *self._schedule(axis, zebra), forward, exact)
         kernel = relax.sweep_product_zebra if zebra else relax.sweep_product
         return kernel(V, policy, improve, term, f, *self.data, self.mirror, forward, exact)
+
+    def _schedule(self, axis: int, zebra: bool) -> tuple[np.ndarray, np.ndarray]:
+        """The tiles and phases (relax.schedule) of a stencil sweep along ``axis``: zebra where asked
+        and the slabs allow it, else the lexicographic order, in wavefront tiles on large grids."""
+        shape, periodic = self.data[-2], self.data[-1]
+        slab = (0 if axis != 0 else 1) if shape[0 if axis != 0 else 1] > 1 else (2 if axis != 2 else 1)
+        zebra = zebra and shape[slab] >= 4 and not (periodic[slab] and shape[slab] % 2)
+        order = ("zebra" if zebra else "wavefront" if self.chain.grid.size >= WAVEFRONT_CELLS and shape[0] > 1
+                 else "serial")
+        key = (axis, order, numba.get_num_threads())
+        if key not in self._schedules:
+            self._schedules[key] = relax.schedule(shape, axis, order, key[2])
+        return self._schedules[key]
 
     def correct(self, V, policy, f) -> float:
         """The one-aggregate Galerkin correction (relax.py) for the controls in ``policy``: V += c
         on the free cells, in place; returns |c| (0 where the chain has no free cell or no exit)."""
         self._not_mirrored("the one-aggregate correction")
+        self._not_fixed("the one-aggregate correction")
         kernel = relax.correction_sums_stencil if self.form == "stencil" else relax.correction_sums_product
         sd, sa, sm = kernel(V, policy, self.terminal, f, *self.data)
         if not (sa > 0.0 and math.isfinite(sd)) or abs(sd) < ONE_SIGNED * sm:
@@ -196,6 +256,7 @@ class Operator:
     def residual(self, V, policy, improve: bool, f, out=None) -> np.ndarray:
         """``f - F(V)`` per cell in generator units (cost per second); 0 on terminal cells."""
         self._not_mirrored("the residual (multigrid)")
+        self._not_fixed("the residual (multigrid)")
         out = np.empty_like(V) if out is None else out
         kernel = relax.residual_stencil if self.form == "stencil" else relax.residual_product
         kernel(V, policy, improve, self.terminal, f, *self.data, out)
@@ -205,3 +266,7 @@ class Operator:
         if self.chain.mirrored:
             raise UnsupportedChain(f"{what} has no kernel for mirror ends; solve the whole grid "
                                    "(solver.mirror: false)")
+
+    def _not_fixed(self, what: str) -> None:
+        if self.form == "fixed":
+            raise UnsupportedChain(f"{what} takes the full operator, not a fixed-policy one")

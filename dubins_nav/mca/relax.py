@@ -25,8 +25,10 @@ Two storage forms, one kernel family each:
 - *product* (4-D, two blocks of two axes): rates per block cell and control, summed in the kernel,
   because per-cell storage of a 50 M-cell grid would not fit in memory.
 
-Parallel sweeps update even slabs of the first axis at once, then odd ones ("zebra"): a slab
-reads only itself and its two neighbours, so the result does not depend on the thread count.
+Sweeps run in the tiles of a schedule (``schedule``): the stencil form's lexicographic order in
+wavefront tiles, in parallel with the same result as one thread; or even slabs of the first axis
+at once, then odd ones ("zebra", the product form's parallel order): a slab reads only itself and
+its two neighbours, so that result does not depend on the thread count either.
 """
 
 from __future__ import annotations
@@ -238,21 +240,22 @@ BLOCK = 8
 
 
 @njit(cache=True, error_model="numpy")
-def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mirror, axis, l0, l1,
-                   forward, exact):
-    """Lines l0..l1-1 along ``axis`` (of the padded 3-D grid); line l runs over ``axis`` at the
-    l-th combination of the other two indices in C order. ``mirror`` (2,) bool: axis 1's lower /
-    upper end is a mirror (mca/mirror.py): the neighbour beyond it is the cell inside it with the
-    index along axis 2 negated; on lines along axis 1 that neighbour's term is taken off the line
-    (it lies on another line, or for alpha = 0 or pi on this one: the line is still solved
-    exactly for the rest, a block Gauss-Seidel step to the same fixed point)."""
+def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mirror, axis, slab_lo,
+                   slab_hi, line_lo, line_hi, forward, exact):
+    """The lines of one tile (``tiles``) along ``axis`` (of the padded 3-D grid): slabs slab_lo..slab_hi-1
+    of the outer other axis, in each the lines line_lo..line_hi-1 of the inner one, in that order (reversed
+    backward); lines along axis 1 in blocks of BLOCK at indices that are multiples of BLOCK.
+    ``mirror`` (2,) bool: axis 1's lower / upper end is a mirror (mca/mirror.py): the neighbour
+    beyond it is the cell inside it with the index along axis 2 negated; on lines along axis 1
+    that neighbour's term is taken off the line (it lies on another line, or for alpha = 0 or pi
+    on this one: the line is still solved exactly for the rest, a block Gauss-Seidel step to the
+    same fixed point)."""
     n0, n1, n2 = shape[0], shape[1], shape[2]
     st = (n1 * n2, n2, 1)
-    c0, c1, c2 = periodic[0], periodic[1], periodic[2]
+    c0_, c1_, c2_ = periodic[0], periodic[1], periodic[2]
     ob = 0 if axis != 0 else 1          # the other two axes, in order
     oc = 2 if axis != 2 else 1
     n = shape[axis]
-    nc = shape[oc]
     sa = st[axis]
     n_u = C.shape[1]
     wm = 2 * axis
@@ -270,141 +273,166 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
     jcs = np.zeros(block, dtype=np.int64)
     bases = np.zeros(block, dtype=np.int64)
     res = 0.0
-    lines = l1 - l0
-    t0 = 0
-    while t0 < lines:
-        nb = min(block, lines - t0)
-        for b in range(nb):
-            line = l0 + t0 + b if forward else l1 - 1 - t0 - b
-            jbs[b] = line // nc
-            jcs[b] = line % nc
-            bases[b] = jbs[b] * st[ob] + jcs[b] * st[oc]
-        for q in range(n):
-            k = q if forward else n - 1 - q
+    b_first, b_last = line_lo // block, (line_hi - 1) // block
+    for sq in range(slab_hi - slab_lo):
+        slab = slab_lo + sq if forward else slab_hi - 1 - sq
+        for bq in range(b_last - b_first + 1):
+            bi = b_first + bq if forward else b_last - bq
+            lo, hi = max(line_lo, bi * block), min(line_hi, (bi + 1) * block)
+            nb = hi - lo
             for b in range(nb):
-                jb = jbs[b]
-                jc = jcs[b]
-                i = bases[b] + k * sa
-                old[k, b] = V[i]
-                if terminal[i]:
-                    am[k, b] = 0.0
-                    ap[k, b] = 0.0
-                    rhs[k, b] = V[i]
-                    continue
-                if axis == 0:
-                    j0, j1, j2 = k, jb, jc
-                elif axis == 1:
-                    j0, j1, j2 = jb, k, jc
-                else:
-                    j0, j1, j2 = jb, jc, k
-                m0, p0 = _around(i, j0, n0, st[0], c0)
-                m1, p1 = _around(i, j1, n1, n2, c1)
-                m2, p2 = _around(i, j2, n2, 1, c2)
-                lo_image = mirror[0] and j1 == 0
-                hi_image = mirror[1] and j1 == n1 - 1
-                if lo_image:
-                    m1 = j0 * st[0] + n2 + (n2 - j2) % n2
-                if hi_image:
-                    p1 = j0 * st[0] + (n1 - 2) * n2 + (n2 - j2) % n2
-                lo_off = lo_image and axis == 1     # the term beyond a mirror end, off this line
-                hi_off = hi_image and axis == 1
-                fi = f[i]
-                # the update split into the part from off the line (the line system's right-hand
-                # side, a sum of its own terms so that it keeps their sign) and the line's two
-                u0 = 0 if improve else policy[i]
-                u1 = n_u if improve else u0 + 1
-                best = math.inf
-                bu = policy[i]
-                b_off = math.inf
-                for u in range(u0, u1):
-                    s0 = W[i, u, 0] * V[m0] + W[i, u, 1] * V[p0]
-                    s1 = W[i, u, 2] * V[m1] + W[i, u, 3] * V[p1]
-                    s2 = W[i, u, 4] * V[m2] + W[i, u, 5] * V[p2]
-                    c = C[i, u] - fi * INV[i, u]
-                    if axis == 2:
-                        off = c + s0 + s1
-                        val = off + s2
+                jbs[b] = slab
+                jcs[b] = lo + b if forward else hi - 1 - b
+                bases[b] = jbs[b] * st[ob] + jcs[b] * st[oc]
+            for q in range(n):
+                k = q if forward else n - 1 - q
+                for b in range(nb):
+                    jb = jbs[b]
+                    jc = jcs[b]
+                    i = bases[b] + k * sa
+                    old[k, b] = V[i]
+                    if terminal[i]:
+                        am[k, b] = 0.0
+                        ap[k, b] = 0.0
+                        rhs[k, b] = V[i]
+                        continue
+                    if axis == 0:
+                        j0, j1, j2 = k, jb, jc
                     elif axis == 1:
-                        off = c + s0 + s2
-                        val = off + s1
-                        if lo_off:
-                            off += W[i, u, 2] * V[m1]
-                        if hi_off:
-                            off += W[i, u, 3] * V[p1]
+                        j0, j1, j2 = jb, k, jc
                     else:
-                        off = c + s1 + s2
-                        val = off + s0
-                    if val < best:
-                        best = val
-                        bu = u
-                        b_off = off
-                policy[i] = bu
-                am[k, b] = 0.0 if lo_off else W[i, bu, wm]
-                ap[k, b] = 0.0 if hi_off else W[i, bu, wp]
-                rhs[k, b] = b_off
-                V[i] = best
-        d = _finish_lines(V, terminal, bases, sa, n, nb, exact, periodic[axis], am, ap, rhs, old, x,
-                          cp, z, ok)
-        if d > res or d != d:
-            res = d
-        t0 += nb
+                        j0, j1, j2 = jb, jc, k
+                    m0, p0 = _around(i, j0, n0, st[0], c0_)
+                    m1, p1 = _around(i, j1, n1, n2, c1_)
+                    m2, p2 = _around(i, j2, n2, 1, c2_)
+                    lo_image = mirror[0] and j1 == 0
+                    hi_image = mirror[1] and j1 == n1 - 1
+                    if lo_image:
+                        m1 = j0 * st[0] + n2 + (n2 - j2) % n2
+                    if hi_image:
+                        p1 = j0 * st[0] + (n1 - 2) * n2 + (n2 - j2) % n2
+                    lo_off = lo_image and axis == 1     # the term beyond a mirror end, off this line
+                    hi_off = hi_image and axis == 1
+                    fi = f[i]
+                    # the update split into the part from off the line (the line system's right-hand
+                    # side, a sum of its own terms so that it keeps their sign) and the line's two
+                    u0 = 0 if improve else policy[i]
+                    u1 = n_u if improve else u0 + 1
+                    best = math.inf
+                    bu = policy[i]
+                    b_off = math.inf
+                    for u in range(u0, u1):
+                        s0 = W[i, u, 0] * V[m0] + W[i, u, 1] * V[p0]
+                        s1 = W[i, u, 2] * V[m1] + W[i, u, 3] * V[p1]
+                        s2 = W[i, u, 4] * V[m2] + W[i, u, 5] * V[p2]
+                        c = C[i, u] - fi * INV[i, u]
+                        if axis == 2:
+                            off = c + s0 + s1
+                            val = off + s2
+                        elif axis == 1:
+                            off = c + s0 + s2
+                            val = off + s1
+                            if lo_off:
+                                off += W[i, u, 2] * V[m1]
+                            if hi_off:
+                                off += W[i, u, 3] * V[p1]
+                        else:
+                            off = c + s1 + s2
+                            val = off + s0
+                        if val < best:
+                            best = val
+                            bu = u
+                            b_off = off
+                    policy[i] = bu
+                    am[k, b] = 0.0 if lo_off else W[i, bu, wm]
+                    ap[k, b] = 0.0 if hi_off else W[i, bu, wp]
+                    rhs[k, b] = b_off
+                    V[i] = best
+            d = _finish_lines(V, terminal, bases, sa, n, nb, exact, periodic[axis], am, ap, rhs, old, x,
+                              cp, z, ok)
+            if d > res or d != d:
+                res = d
     return res
 
 
-@njit(cache=True, error_model="numpy")
-def sweep_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mirror, axis, forward,
-                  exact):
-    """One serial line sweep of the stencil form, lines along ``axis`` of the padded 3-D grid,
-    forward or backward; returns max |dV|.
+@njit(cache=True, parallel=True, error_model="numpy")
+def sweep_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mirror, axis, tiles,
+                  phases, forward, exact):
+    """One line sweep of the stencil form, lines along ``axis`` of the padded 3-D grid, forward or
+    backward, in the order of the schedule ``tiles``, ``phases`` (``schedule``): the tiles of a
+    phase in parallel, the phases in turn; returns max |dV|.
 
     V, f: (N,) float64; policy: (N,) int8; terminal: (N,) bool; W: (N, U, 6); C, INV: (N, U);
     shape: (3,) int64 padded grid shape; periodic: (3,) bool; mirror: (2,) bool, axis 1's ends
     that are mirrors (``_lines_stencil``). ``exact`` False: point sweeps."""
-    return _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mirror, axis, 0,
-                          V.shape[0] // shape[axis], forward, exact)
+    n_phases = phases.shape[0] - 1
+    part = np.zeros(tiles.shape[0])
+    for q in range(n_phases):
+        p = q if forward else n_phases - 1 - q
+        for t in prange(phases[p], phases[p + 1]):
+            part[t] = _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mirror,
+                                     axis, tiles[t, 0], tiles[t, 1], tiles[t, 2], tiles[t, 3], forward,
+                                     exact)
+    return _largest(part)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def sweep_stencil_zebra(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mirror, axis,
-                        forward, exact):
-    """Parallel line sweep: even slabs of the first axis other than ``axis`` with more than one
-    point, then odd ones (same result for any thread count). Arguments as ``sweep_stencil``."""
-    # lines are numbered in C order of the two other axes: a slab of the outer one (ob) is a run
-    # of consecutive line numbers
-    ob = 0 if axis != 0 else 1
-    oc = 2 if axis != 2 else 1
-    if shape[ob] > 1:
-        n_slabs, lines = shape[ob], shape[oc]
-    else:
-        n_slabs, lines = shape[oc], 1
+@njit(cache=True)
+def _largest(part):
+    """max of ``part``, nan as inf (a change that is not finite)."""
     res = 0.0
-    for q in range(2):
-        parity = q if forward else 1 - q
-        n_half = (n_slabs - parity + 1) // 2
-        part = np.zeros(n_half)
-        for t in prange(n_half):
-            j = 2 * t + parity
-            part[t] = _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic,
-                                     mirror, axis, j * lines, (j + 1) * lines, forward, exact)
-        for t in range(n_half):
-            if part[t] > res or part[t] != part[t]:
-                res = part[t]
+    for t in range(part.shape[0]):
+        if part[t] > res or part[t] != part[t]:
+            res = part[t] if part[t] == part[t] else math.inf
     return res
 
 
-@njit(cache=True, parallel=True)
-def take_policy(W, C, INV, policy, last, W1, C1, INV1):
-    """Fill the one-policy stencil arrays (W1: (N, 1, 6), C1, INV1: (N, 1)) with each cell's
-    control in ``policy`` from the full ones, only where it differs from ``last`` (-1: never
-    filled), and set ``last`` to ``policy``."""
-    for i in prange(policy.shape[0]):
-        u = policy[i]
-        if u != last[i]:
-            for k in range(6):
-                W1[i, 0, k] = W[i, u, k]
-            C1[i, 0] = C[i, u]
-            INV1[i, 0] = INV[i, u]
-            last[i] = u
+# ---------------------------------------------------------------- sweep schedules
+# A line sweep visits the lines of the two axes other than its own, an outer one (the slabs) and an
+# inner one, in tiles of slabs x lines. Any tiling run phase by phase, the tiles of a phase at once,
+# gives the lexicographic sweep bit for bit when each phase is an anti-diagonal of the tiling (tile
+# (a, b) in phase a + b): a line's neighbours are the same line in the slabs either side (tiles
+# (a +- 1, b), the phases before and after) and the lines either side in its own slab (tiles
+# (a, b +- 1)), or its mirror image's in its own slab, so every neighbour before it in the
+# lexicographic order is updated before it here, and none after. "zebra" instead updates even
+# slabs, then odd ones: a different order, which needs about twice the sweeps on slow mixing
+# (the paper inspection value: 696 sweeps against 404 lexicographic).
+# the wavefront's tiles: one run of lines per thread, the slabs in this many runs per thread. All
+# but the first and last few phases then hold one tile per thread, of equal work, and a tile keeps
+# the serial order's locality, a slab's lines one after the other (tiles of many slabs and few
+# lines took twice the serial time on one thread, lines along phi)
+WAVE_SLABS = 8
+
+
+def schedule(shape, axis: int, order: str, threads: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """The tiles (T, 4) int64 rows (first slab, last slab + 1, first line, last line + 1) and the
+    phases (P + 1,) int64 (tiles phases[p] .. phases[p+1]-1 run in parallel in phase p) of a line
+    sweep along ``axis`` of the padded 3-D grid ``shape``. ``order``: "serial" (one tile),
+    "wavefront" (the lexicographic sweep in tiles of WAVE_SLABS x ``threads`` runs of slabs x
+    ``threads`` runs of lines, on anti-diagonals; one tile on one thread) or "zebra" (even slabs, then odd
+    ones; single lines where there is one slab)."""
+    other = [a for a in range(3) if a != axis]
+    n_slabs, n_lines = int(shape[other[0]]), int(shape[other[1]])
+    if order == "serial" or (order == "wavefront" and threads <= 1):
+        return np.array([[0, n_slabs, 0, n_lines]], dtype=np.int64), np.array([0, 1], dtype=np.int64)
+    if order == "zebra":
+        one = n_slabs > 1
+        n = n_slabs if one else n_lines
+        rows = [((j, j + 1, 0, n_lines) if one else (0, 1, j, j + 1)) for p in (0, 1) for j in range(p, n, 2)]
+        return np.array(rows, dtype=np.int64), np.array([0, (n + 1) // 2, n], dtype=np.int64)
+    if order != "wavefront":
+        raise ValueError(f"unknown sweep order {order!r}")
+    block = BLOCK if axis == 1 and shape[0] > 1 else 1  # tiles keep _lines_stencil's blocks whole
+    cuts_s = np.unique(np.linspace(0, n_slabs, min(WAVE_SLABS * threads, n_slabs) + 1).round().astype(np.int64))
+    n_blocks = -(-n_lines // block)
+    cuts_l = np.unique(np.minimum(np.linspace(0, n_blocks, min(threads, n_blocks) + 1).round().astype(np.int64)
+                                  * block, n_lines))
+    na, nb = len(cuts_s) - 1, len(cuts_l) - 1
+    rows, phases = [], [0]
+    for d in range(na + nb - 1):
+        for a in range(max(0, d - nb + 1), min(na - 1, d) + 1):
+            rows.append((cuts_s[a], cuts_s[a + 1], cuts_l[d - a], cuts_l[d - a + 1]))
+        phases.append(len(rows))
+    return np.array(rows, dtype=np.int64), np.array(phases, dtype=np.int64)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")

@@ -108,23 +108,21 @@ def _sweeper(chain: Chain, method: str, order: str, correct: bool = False,
         if policy is not None and len(chain.grid.axes) <= 3:
             op = Operator.of(chain, policy)
             zebra = op.zebra_ok(order)
-            own = np.zeros(chain.grid.size, dtype=np.int8)
-            return lambda V, policy, improve, forward: op.relax(V, own, False, f, forward, zebra)  # noqa: E731
+            return lambda V, policy, improve, forward: op.relax(V, None, False, None, forward, zebra)  # noqa: E731
         op = Operator.of(chain)
         zebra = op.zebra_ok(order)
         sweep = lambda V, policy, improve, forward: op.relax(V, policy, improve, f, forward, zebra)  # noqa: E731
         if correct:
             sweep.correct = lambda V, policy: op.correct(V, policy, f)
         if op.form == "stencil":
-            own = np.zeros(chain.grid.size, dtype=np.int8)
-            follower: list = []  # built on first use: only modified policy iteration sweeps it
+            follower: list = []  # built on first use: only evaluations and modified policy iteration sweep it
 
             def evaluate(V, policy, forward):
                 if not follower:
                     follower.extend(op.follower())
                 one, follow = follower
                 follow(policy)
-                return one.relax(V, own, False, f, forward, zebra)
+                return one.relax(V, None, False, None, forward, zebra)
 
             sweep.evaluate = evaluate
         return sweep

@@ -1,0 +1,256 @@
+"""One policy's line sweeps on the stencil form, each line's elimination done once per policy.
+
+An evaluation (the expected-time tables, the evaluations inside policy iteration) sweeps one fixed
+policy tens to hundreds of times. Its line systems
+
+    x_j - a-_j x_{j-1} - a+_j x_{j+1} = rhs_j      (periodic: cyclic, Thomas + Sherman-Morrison)
+
+have the same matrix every sweep; only the right-hand side, the part of each update from off the
+line, changes. So the pivots, the eliminated upper diagonal and the Sherman-Morrison vector are
+computed once (``factor``), and a sweep does the rest without a division: per cell the
+right-hand side, one forward and one backward substitution, the cyclic correction, and the line's
+own update once over the solution (which keeps every value a sum of non-negative terms, as the
+other kernels do, see ``relax._finish_line``).
+
+Storage per cell (``fold``): the six neighbour weights as rows ``Wt`` (6, N), so that a line's
+terms load as vectors, and ``K``, the constant term; a terminal cell has no weights and its value
+as constant, so it needs no test in the loops. Per line axis: ``rinv``, ``cp``, ``z`` per cell and
+``rden``, ``beta``, ``ok`` per line: 13 float64 a cell on two line axes. There is no source term:
+these operators serve evaluations only (the multigrid cycle's coarse equations sweep the full one).
+
+The lines run in the tiles of ``relax.schedule``, one line at a time (no division waits on
+another line's, so lines need not be interleaved), and give the lexicographic sweep bit for bit on
+any number of threads. The slow written-out reference is ``tests/test_engine_methods.py``'s dense
+line solves.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+# float64 per cell: Wt and K, then rinv, cp, z per line axis (two on 3-D grids); the control held
+FIXED_BYTES = 8 * (6 + 1 + 3 * 2) + 1
+
+
+@njit(cache=True, parallel=True)
+def fold(W, C, policy, terminal, terminal_value, last, Wt, K) -> int:
+    """Fill ``Wt`` (6, N) and ``K`` (N,) with each cell's weights and constant under its control in
+    ``policy`` (N,) int8, from the full stencil arrays W (N, U, 6) and C (N, U), only where the
+    control differs from ``last`` (-1: never filled); terminal cells get no weights and their
+    value. Sets ``last`` to ``policy``; returns the number of cells filled."""
+    filled = 0
+    for i in prange(policy.shape[0]):
+        u = policy[i]
+        if u != last[i]:
+            term = terminal[i]
+            for k in range(6):
+                Wt[k, i] = 0.0 if term else W[i, u, k]
+            K[i] = terminal_value[i] if term else C[i, u]
+            last[i] = u
+            filled += 1
+    return filled
+
+
+@njit(cache=True, inline="always")
+def _line_at(line, axis, n1, n2):
+    """(slab index, index on the other axis, first cell, stride) of line number ``line`` along
+    ``axis`` (1 or 2) of the padded grid; lines are numbered slab-major as in ``relax.schedule``."""
+    if axis == 2:
+        j0, j1 = line // n1, line % n1
+        return j0, j1, (j0 * n1 + j1) * n2, 1
+    j0, j2 = line // n2, line % n2
+    return j0, j2, j0 * n1 * n2 + j2, n2
+
+
+@njit(cache=True, inline="always")
+def _offsets(j, n, st, periodic):
+    """Flat offsets to the lower and upper neighbour of index ``j`` on an axis of ``n`` points and
+    stride ``st``: wrapped, or 0 at a closed end (whose weight is 0)."""
+    om = -st if j > 0 else ((n - 1) * st if periodic else 0)
+    op = st if j < n - 1 else (-(n - 1) * st if periodic else 0)
+    return om, op
+
+
+@njit(cache=True, parallel=True)
+def factor(Wt, shape, periodic, axis, rinv, cp, z, rden, beta, ok):
+    """The elimination of every line along ``axis`` (1 or 2) of the padded 3-D grid ``shape`` for
+    the weights ``Wt``: per cell ``rinv`` (1 / pivot), ``cp`` (the eliminated upper diagonal), ``z``
+    (the Sherman-Morrison vector of a cyclic line, else 0); per line ``rden`` (1 / its
+    denominator), ``beta`` (the corner -a-_0) and ``ok`` (False: singular, a closed loop with no way
+    out, swept point by point instead). The arithmetic of ``relax.solve_lines``."""
+    n1, n2 = shape[1], shape[2]
+    n = shape[axis]
+    am, ap = Wt[2 * axis], Wt[2 * axis + 1]
+    cyclic = periodic[axis] and n >= 3
+    for line in prange(rden.shape[0]):
+        ja, jb, base, sa = _line_at(line, axis, n1, n2)
+        good = True
+        i0, il = base, base + (n - 1) * sa
+        gamma = -1.0 if cyclic else 0.0
+        m = 1.0 - gamma
+        rinv[i0] = 1.0 / m
+        cp[i0] = -ap[i0] / m
+        z[i0] = gamma / m
+        for j in range(1, n):
+            i = base + j * sa
+            last = j == n - 1
+            dj = 1.0 + ap[il] * am[i0] if last and cyclic else 1.0  # 1 - alpha beta / gamma
+            m = dj + am[i] * cp[i - sa]
+            if abs(m) < 1e-14:
+                good = False
+                m = 1.0
+            r = 1.0 / m
+            rinv[i] = r
+            cp[i] = 0.0 if last else -ap[i] * r
+            z[i] = ((-ap[il] if last and cyclic else 0.0) + am[i] * z[i - sa]) * r
+        for j in range(n - 2, -1, -1):
+            i = base + j * sa
+            z[i] -= cp[i] * z[i + sa]
+        beta[line] = -am[i0] if cyclic else 0.0
+        rden[line] = 0.0
+        if cyclic:
+            den = 1.0 + z[i0] - beta[line] * z[il]
+            if abs(den) < 1e-14:
+                good = False
+            else:
+                rden[line] = 1.0 / den
+        ok[line] = good
+
+
+@njit(cache=True, error_model="numpy")
+def _lines(V, Wt, K, shape, periodic, mirror, axis, rinv, cp, z, rden, beta, ok, slab_lo, slab_hi,
+           line_lo, line_hi, forward):
+    """The lines of one tile (``relax.schedule``) along ``axis``, solved with their eliminations;
+    max |dV|. ``mirror``: axis 1's ends that are mirrors (``relax._lines_stencil``): beyond one the
+    neighbour is the image cell; on lines along axis 1 its term is off the line."""
+    n0, n1, n2 = shape[0], shape[1], shape[2]
+    st0 = n1 * n2
+    n = shape[axis]
+    per0, per1, per2 = periodic[0], periodic[1], periodic[2]
+    W0, W1, W2, W3, W4, W5 = Wt[0], Wt[1], Wt[2], Wt[3], Wt[4], Wt[5]
+    am, ap = Wt[2 * axis], Wt[2 * axis + 1]
+    lines = n1 if axis == 2 else n2
+    rhs = np.empty(n)
+    x = np.empty(n)
+    old = np.empty(n)
+    cyclic = periodic[axis] and n >= 3
+    last = n - 1
+    res = 0.0
+    for sq in range(slab_hi - slab_lo):
+        slab = slab_lo + sq if forward else slab_hi - 1 - sq
+        for cq in range(line_hi - line_lo):
+            line = slab * lines + (line_lo + cq if forward else line_hi - 1 - cq)
+            ja, jb, base, sa = _line_at(line, axis, n1, n2)
+            o0m, o0p = _offsets(ja, n0, st0, per0)
+            # the right-hand side: each cell's update from off the line
+            if axis == 2:
+                o1m, o1p = _offsets(jb, n1, n2, per1)
+                for k in range(n):
+                    i = base + k
+                    old[k] = V[i]
+                    rhs[k] = K[i] + W0[i] * V[i + o0m] + W1[i] * V[i + o0p]
+                if jb == 0 and mirror[0]:       # beyond the mirror: the next line, reversed
+                    mb = ja * st0 + n2
+                    rhs[0] += W2[base] * V[mb]
+                    for k in range(1, n):
+                        rhs[k] += W2[base + k] * V[mb + n2 - k]
+                else:
+                    for k in range(n):
+                        rhs[k] += W2[base + k] * V[base + k + o1m]
+                if jb == n1 - 1 and mirror[1]:
+                    mb = ja * st0 + (n1 - 2) * n2
+                    rhs[0] += W3[base] * V[mb]
+                    for k in range(1, n):
+                        rhs[k] += W3[base + k] * V[mb + n2 - k]
+                else:
+                    for k in range(n):
+                        rhs[k] += W3[base + k] * V[base + k + o1p]
+            else:
+                o2m, o2p = _offsets(jb, n2, 1, per2)
+                for k in range(n):
+                    i = base + k * sa
+                    old[k] = V[i]
+                    rhs[k] = (K[i] + W0[i] * V[i + o0m] + W1[i] * V[i + o0p] + W4[i] * V[i + o2m]
+                              + W5[i] * V[i + o2p])
+                image = (n2 - jb) % n2
+                if mirror[0]:
+                    rhs[0] += W2[base] * V[ja * st0 + n2 + image]
+                if mirror[1]:
+                    rhs[last] += W3[base + last * sa] * V[ja * st0 + (n1 - 2) * n2 + image]
+            good = ok[line]
+            if good:
+                x[0] = rhs[0] * rinv[base]
+                for k in range(1, n):
+                    i = base + k * sa
+                    x[k] = (rhs[k] + am[i] * x[k - 1]) * rinv[i]
+                for k in range(n - 2, -1, -1):
+                    x[k] -= cp[base + k * sa] * x[k + 1]
+                if cyclic:
+                    fact = (x[0] - beta[line] * x[last]) * rden[line]
+                    for k in range(n):
+                        x[k] -= fact * z[base + k * sa]
+                check = 0.0
+                for k in range(n):
+                    check += x[k] * 0.0         # nan unless every x is finite
+                good = check == 0.0
+            if good:
+                # the line's own update once over its solution
+                V[base] = rhs[0] + ap[base] * x[1] + (am[base] * x[last] if cyclic else 0.0)
+                for k in range(1, last):
+                    i = base + k * sa
+                    V[i] = rhs[k] + am[i] * x[k - 1] + ap[i] * x[k + 1]
+                il = base + last * sa
+                V[il] = rhs[last] + am[il] * x[last - 1] + (ap[il] * x[0] if cyclic else 0.0)
+            else:
+                # singular, or a value that is not finite: point Gauss-Seidel along the line
+                for q in range(n):
+                    k = q if forward else last - q
+                    i = base + k * sa
+                    v = rhs[k]
+                    if k > 0:
+                        v += am[i] * V[i - sa]
+                    elif cyclic:
+                        v += am[i] * V[base + last * sa]
+                    if k < last:
+                        v += ap[i] * V[i + sa]
+                    elif cyclic:
+                        v += ap[i] * V[base]
+                    V[i] = v
+            for k in range(n):
+                d = abs(V[base + k * sa] - old[k])
+                if d > res or d != d:
+                    res = d if d == d else math.inf
+    return res
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def sweep(V, Wt, K, shape, periodic, mirror, axis, rinv, cp, z, rden, beta, ok, tiles, phases,
+          forward):
+    """One fixed-policy line sweep along ``axis`` (1 or 2) of the padded 3-D grid in the schedule
+    ``tiles``, ``phases`` (``relax.schedule``), in place; max |dV|. V: (N,) float64; Wt (6, N),
+    K (N,): ``fold``; the factors: ``factor``."""
+    n_phases = phases.shape[0] - 1
+    part = np.zeros(tiles.shape[0])
+    for q in range(n_phases):
+        p = q if forward else n_phases - 1 - q
+        for t in prange(phases[p], phases[p + 1]):
+            part[t] = _lines(V, Wt, K, shape, periodic, mirror, axis, rinv, cp, z, rden, beta, ok,
+                             tiles[t, 0], tiles[t, 1], tiles[t, 2], tiles[t, 3], forward)
+    res = 0.0
+    for t in range(part.shape[0]):
+        if part[t] > res or part[t] != part[t]:
+            res = part[t] if part[t] == part[t] else math.inf
+    return res
+
+
+def factors(Wt: np.ndarray, shape: np.ndarray, periodic: np.ndarray, axis: int) -> tuple:
+    """The arrays ``factor`` fills for the lines along ``axis``, filled."""
+    n = Wt.shape[1]
+    lines = n // int(shape[axis])
+    out = (np.empty(n), np.empty(n), np.empty(n), np.empty(lines), np.empty(lines),
+           np.empty(lines, dtype=np.bool_))
+    factor(Wt, shape, periodic, axis, *out)
+    return out
