@@ -90,7 +90,7 @@ class Operator:
                     W[:, :, 2 * (3 - d + a) + s] = g * rates4[kb[chain.block_of_axis[a]], uc, pad + a, s] * INV
             shape3 = np.array((1,) * (3 - d) + grid.shape, dtype=np.int64)
             per3 = np.array([False] * (3 - d) + [ax.periodic for ax in grid.axes])
-            if policy is not None:
+            if policy is not None:  # W and C hold the policy's control alone: index 0 everywhere
                 return cls._fixed(chain, W, C, np.zeros(grid.size, dtype=np.int8), shape3, per3, mirror)
             data = (np.ascontiguousarray(W), np.ascontiguousarray(C), np.ascontiguousarray(INV),
                     shape3, per3)
