@@ -74,6 +74,19 @@ def _offsets(j, n, st, periodic):
     return om, op
 
 
+@njit(cache=True, inline="always")
+def _add_line(rhs, w, V, base, other, reverse, n):
+    """rhs[k] += w[base + k] V[other + k] over a contiguous line of ``n`` cells; with ``reverse``
+    V[other + (n - k) % n] instead (the line beyond a mirror, its last axis negated)."""
+    if reverse:
+        rhs[0] += w[base] * V[other]
+        for k in range(1, n):
+            rhs[k] += w[base + k] * V[other + n - k]
+    else:
+        for k in range(n):
+            rhs[k] += w[base + k] * V[other + k]
+
+
 @njit(cache=True, parallel=True)
 def factor(Wt, shape, periodic, axis, rinv, cp, z, rden, beta, ok):
     """The elimination of every line along ``axis`` (1 or 2) of the padded 3-D grid ``shape`` for
@@ -152,22 +165,10 @@ def _lines(V, Wt, K, shape, periodic, mirror, axis, rinv, cp, z, rden, beta, ok,
                     i = base + k
                     old[k] = V[i]
                     rhs[k] = K[i] + W0[i] * V[i + o0m] + W1[i] * V[i + o0p]
-                if jb == 0 and mirror[0]:       # beyond the mirror: the next line, reversed
-                    mb = ja * st0 + n2
-                    rhs[0] += W2[base] * V[mb]
-                    for k in range(1, n):
-                        rhs[k] += W2[base + k] * V[mb + n2 - k]
-                else:
-                    for k in range(n):
-                        rhs[k] += W2[base + k] * V[base + k + o1m]
-                if jb == n1 - 1 and mirror[1]:
-                    mb = ja * st0 + (n1 - 2) * n2
-                    rhs[0] += W3[base] * V[mb]
-                    for k in range(1, n):
-                        rhs[k] += W3[base + k] * V[mb + n2 - k]
-                else:
-                    for k in range(n):
-                        rhs[k] += W3[base + k] * V[base + k + o1p]
+                lo = jb == 0 and mirror[0]      # beyond a mirror: the next line inside, reversed
+                _add_line(rhs, W2, V, base, ja * st0 + n2 if lo else base + o1m, lo, n)
+                hi = jb == n1 - 1 and mirror[1]
+                _add_line(rhs, W3, V, base, ja * st0 + (n1 - 2) * n2 if hi else base + o1p, hi, n)
             else:
                 o2m, o2p = _offsets(jb, n2, 1, per2)
                 for k in range(n):
