@@ -31,6 +31,9 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .kernels import _around
+from .relax import _largest
+
 # float64 per cell: Wt and K, then rinv, cp, z per line axis (two on 3-D grids); the control held
 FIXED_BYTES = 8 * (6 + 1 + 3 * 2) + 1
 
@@ -63,15 +66,6 @@ def _line_at(line, axis, n1, n2):
         return j0, j1, (j0 * n1 + j1) * n2, 1
     j0, j2 = line // n2, line % n2
     return j0, j2, j0 * n1 * n2 + j2, n2
-
-
-@njit(cache=True, inline="always")
-def _offsets(j, n, st, periodic):
-    """Flat offsets to the lower and upper neighbour of index ``j`` on an axis of ``n`` points and
-    stride ``st``: wrapped, or 0 at a closed end (whose weight is 0)."""
-    om = -st if j > 0 else ((n - 1) * st if periodic else 0)
-    op = st if j < n - 1 else (-(n - 1) * st if periodic else 0)
-    return om, op
 
 
 @njit(cache=True, inline="always")
@@ -157,10 +151,10 @@ def _lines(V, Wt, K, shape, periodic, mirror, axis, rinv, cp, z, rden, beta, ok,
         for cq in range(line_hi - line_lo):
             line = slab * lines + (line_lo + cq if forward else line_hi - 1 - cq)
             ja, jb, base, sa = _line_at(line, axis, n1, n2)
-            o0m, o0p = _offsets(ja, n0, st0, per0)
+            o0m, o0p = _around(0, ja, n0, st0, per0)  # offsets: the neighbours of cell 0
             # the right-hand side: each cell's update from off the line
             if axis == 2:
-                o1m, o1p = _offsets(jb, n1, n2, per1)
+                o1m, o1p = _around(0, jb, n1, n2, per1)
                 for k in range(n):
                     i = base + k
                     old[k] = V[i]
@@ -170,7 +164,7 @@ def _lines(V, Wt, K, shape, periodic, mirror, axis, rinv, cp, z, rden, beta, ok,
                 hi = jb == n1 - 1 and mirror[1]
                 _add_line(rhs, W3, V, base, ja * st0 + (n1 - 2) * n2 if hi else base + o1p, hi, n)
             else:
-                o2m, o2p = _offsets(jb, n2, 1, per2)
+                o2m, o2p = _around(0, jb, n2, 1, per2)
                 for k in range(n):
                     i = base + k * sa
                     old[k] = V[i]
@@ -240,11 +234,7 @@ def sweep(V, Wt, K, shape, periodic, mirror, axis, rinv, cp, z, rden, beta, ok, 
         for t in prange(phases[p], phases[p + 1]):
             part[t] = _lines(V, Wt, K, shape, periodic, mirror, axis, rinv, cp, z, rden, beta, ok,
                              tiles[t, 0], tiles[t, 1], tiles[t, 2], tiles[t, 3], forward)
-    res = 0.0
-    for t in range(part.shape[0]):
-        if part[t] > res or part[t] != part[t]:
-            res = part[t] if part[t] == part[t] else math.inf
-    return res
+    return _largest(part)
 
 
 def factors(Wt: np.ndarray, shape: np.ndarray, periodic: np.ndarray, axis: int) -> tuple:

@@ -252,7 +252,7 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
     same fixed point)."""
     n0, n1, n2 = shape[0], shape[1], shape[2]
     st = (n1 * n2, n2, 1)
-    c0_, c1_, c2_ = periodic[0], periodic[1], periodic[2]
+    c0, c1, c2 = periodic[0], periodic[1], periodic[2]
     ob = 0 if axis != 0 else 1          # the other two axes, in order
     oc = 2 if axis != 2 else 1
     n = shape[axis]
@@ -269,7 +269,6 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
     cp = np.zeros((n, block))
     z = np.zeros((n, block))
     ok = np.zeros(block, dtype=np.bool_)
-    jbs = np.zeros(block, dtype=np.int64)
     jcs = np.zeros(block, dtype=np.int64)
     bases = np.zeros(block, dtype=np.int64)
     res = 0.0
@@ -281,13 +280,12 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
             lo, hi = max(line_lo, bi * block), min(line_hi, (bi + 1) * block)
             nb = hi - lo
             for b in range(nb):
-                jbs[b] = slab
                 jcs[b] = lo + b if forward else hi - 1 - b
-                bases[b] = jbs[b] * st[ob] + jcs[b] * st[oc]
+                bases[b] = slab * st[ob] + jcs[b] * st[oc]
             for q in range(n):
                 k = q if forward else n - 1 - q
                 for b in range(nb):
-                    jb = jbs[b]
+                    jb = slab
                     jc = jcs[b]
                     i = bases[b] + k * sa
                     old[k, b] = V[i]
@@ -302,9 +300,9 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
                         j0, j1, j2 = jb, k, jc
                     else:
                         j0, j1, j2 = jb, jc, k
-                    m0, p0 = _around(i, j0, n0, st[0], c0_)
-                    m1, p1 = _around(i, j1, n1, n2, c1_)
-                    m2, p2 = _around(i, j2, n2, 1, c2_)
+                    m0, p0 = _around(i, j0, n0, st[0], c0)
+                    m1, p1 = _around(i, j1, n1, n2, c1)
+                    m2, p2 = _around(i, j2, n2, 1, c2)
                     lo_image = mirror[0] and j1 == 0
                     hi_image = mirror[1] and j1 == n1 - 1
                     if lo_image:

@@ -104,11 +104,11 @@ def _sweeper(chain: Chain, method: str, order: str, correct: bool = False,
     if method == "line":
         from .operator import Operator
 
-        f = np.zeros(chain.grid.size)
         if policy is not None and len(chain.grid.axes) <= 3:
             op = Operator.of(chain, policy)
             zebra = op.zebra_ok(order)
             return lambda V, policy, improve, forward: op.relax(V, None, False, None, forward, zebra)  # noqa: E731
+        f = np.zeros(chain.grid.size)
         op = Operator.of(chain)
         zebra = op.zebra_ok(order)
         sweep = lambda V, policy, improve, forward: op.relax(V, policy, improve, f, forward, zebra)  # noqa: E731
