@@ -533,6 +533,39 @@ def test_fixed_policy_stencil_sweeps_solve_each_line_exactly_in_order(inspection
             assert change == pytest.approx(np.max(np.abs(ref - before)), rel=1e-9)
 
 
+@pytest.mark.parametrize("half", [False, True])
+def test_contiguous_line_kernel_gives_the_generic_kernels_sweep_bit_for_bit(inspection_small, half):
+    # relax._lines_last, the lines along the last axis one at a time in vectors, against the generic
+    # _lines_stencil on the same lines (its reference): both directions, controls chosen and held,
+    # line solves and point passes, the mirror ends in play on the half grid
+    from dubins_nav.mca import relax
+    from dubins_nav.mca.operator import Operator
+
+    cfg, g = inspection_small
+    chain = inspection.chain(cfg, g)
+    if half:
+        mirror = inspection.mirror(cfg, g)
+        g = mirror.half(g)
+        chain = mirror.mark(inspection.chain(cfg, g))
+    op = Operator.of(chain)
+    W, C, INV, shape, periodic = op.data
+    rng = np.random.default_rng(9)
+    V0 = np.where(op.terminal, chain.terminal_value.ravel(), rng.uniform(0, 50, g.size))
+    f = rng.uniform(-1.0, 1.0, g.size)
+    args = (shape, periodic, op.mirror)
+    for improve in (True, False):
+        for exact in (True, False):
+            V1, V2 = V0.copy(), V0.copy()
+            p1 = rng.integers(0, len(chain.controls), g.size).astype(np.int8)
+            p2 = p1.copy()
+            for forward in (True, False, True):
+                d1 = relax._lines_stencil(V1, p1, improve, op.terminal, f, W, C, INV, *args, 2, 0, shape[0],
+                                          0, shape[1], forward, exact)
+                d2 = relax._lines_last(V2, p2, improve, op.terminal, f, W, C, INV, *args, 0, shape[0], 0,
+                                       shape[1], forward, exact)
+                assert np.array_equal(V1, V2) and np.array_equal(p1, p2) and d1 == d2 > 0
+
+
 @pytest.mark.parametrize("form", ["stencil", "fixed"])
 def test_wavefront_tiles_give_the_lexicographic_sweep_bit_for_bit(inspection_small, form):
     # relax.schedule: the tiles on anti-diagonals, each phase's tiles at once, on 1 and 2 threads,

@@ -20,7 +20,11 @@ these operators serve evaluations only (the multigrid cycle's coarse equations s
 
 The lines run in the tiles of ``relax.schedule``, one line at a time (no division waits on
 another line's, so lines need not be interleaved), and give the lexicographic sweep bit for bit on
-any number of threads. The slow written-out reference is ``tests/test_engine_methods.py``'s dense
+any number of threads. Lines along the last axis compile for their stride of 1, so that their
+loops run as vectors (the paper inspection grid's mirror half, one process, best of 30 passes:
+4.5 against 6.7 ms a pass on 1 thread, 3.8 against 4.7 on 2). Lines along phi in blocks of 8
+neighbours along alpha, solved as vectors, were faster only on grids that fit in cache (12
+against 21 ns a cell), no faster on the paper grid, and took 12 % more sweeps. The slow written-out reference is ``tests/test_engine_methods.py``'s dense
 line solves.
 """
 
@@ -127,97 +131,158 @@ def factor(Wt, shape, periodic, axis, rinv, cp, z, rden, beta, ok):
         ok[line] = good
 
 
-@njit(cache=True, error_model="numpy")
-def _lines(V, Wt, K, shape, periodic, mirror, axis, rinv, cp, z, rden, beta, ok, slab_lo, slab_hi,
-           line_lo, line_hi, forward):
-    """The lines of one tile (``relax.schedule``) along ``axis``, solved with their eliminations;
-    max |dV|. ``mirror``: axis 1's ends that are mirrors (``relax._lines_stencil``): beyond one the
-    neighbour is the image cell; on lines along axis 1 its term is off the line."""
-    n0, n1, n2 = shape[0], shape[1], shape[2]
-    st0 = n1 * n2
-    n = shape[axis]
-    per0, per1, per2 = periodic[0], periodic[1], periodic[2]
-    W0, W1, W2, W3, W4, W5 = Wt[0], Wt[1], Wt[2], Wt[3], Wt[4], Wt[5]
-    am, ap = Wt[2 * axis], Wt[2 * axis + 1]
-    lines = n1 if axis == 2 else n2
-    rhs = np.empty(n)
-    x = np.empty(n)
-    old = np.empty(n)
-    cyclic = periodic[axis] and n >= 3
+@njit(cache=True, inline="always")
+def _solve_line(x, rhs, am, rinv, cp, z, rden_l, beta_l, base, sa, n, cyclic) -> bool:
+    """x = the line's solution for ``rhs`` by its elimination (``factor``); whether it is finite.
+    A value that is not finite spreads along the whole solve (the forward substitution carries it
+    to the end, the backward one back to the start, 0 * inf being nan), so the ends tell."""
+    last = n - 1
+    x[0] = rhs[0] * rinv[base]
+    for k in range(1, n):
+        i = base + k * sa
+        x[k] = (rhs[k] + am[i] * x[k - 1]) * rinv[i]
+    for k in range(n - 2, -1, -1):
+        x[k] -= cp[base + k * sa] * x[k + 1]
+    if cyclic:
+        fact = (x[0] - beta_l * x[last]) * rden_l
+        for k in range(n):
+            x[k] -= fact * z[base + k * sa]
+    return x[0] * 0.0 + x[last] * 0.0 == 0.0
+
+
+@njit(cache=True, inline="always")
+def _own_update(V, rhs, x, old, am, ap, base, sa, n, cyclic) -> float:
+    """The line's own update once over its solution ``x``, into V; max |dV| over the line. Every
+    value here is finite, so the plain maximum serves (a value that was nan before came from the
+    point fallback, whose change of inf has already stopped the solve)."""
     last = n - 1
     res = 0.0
+    v = rhs[0] + ap[base] * x[1] + (am[base] * x[last] if cyclic else 0.0)
+    res = max(res, abs(v - old[0]))
+    V[base] = v
+    for k in range(1, last):
+        i = base + k * sa
+        v = rhs[k] + am[i] * x[k - 1] + ap[i] * x[k + 1]
+        d = abs(v - old[k])
+        res = d if d > res else res
+        V[i] = v
+    il = base + last * sa
+    v = rhs[last] + am[il] * x[last - 1] + (ap[il] * x[0] if cyclic else 0.0)
+    d = abs(v - old[last])
+    res = d if d > res else res
+    V[il] = v
+    return res
+
+
+@njit(cache=True, inline="always")
+def _point_line(V, rhs, old, am, ap, base, sa, n, cyclic, forward) -> float:
+    """Point Gauss-Seidel along the line, into V (a singular line, or one whose solution is not
+    finite); max |dV| over the line, inf where a value is nan."""
+    last = n - 1
+    for q in range(n):
+        k = q if forward else last - q
+        i = base + k * sa
+        v = rhs[k]
+        if k > 0:
+            v += am[i] * V[i - sa]
+        elif cyclic:
+            v += am[i] * V[base + last * sa]
+        if k < last:
+            v += ap[i] * V[i + sa]
+        elif cyclic:
+            v += ap[i] * V[base]
+        V[i] = v
+    res = 0.0
+    for k in range(n):
+        d = abs(V[base + k * sa] - old[k])
+        if d > res or d != d:
+            res = d if d == d else math.inf
+    return res
+
+
+@njit(cache=True, inline="always")
+def _line(V, rhs, x, old, am, ap, rinv, cp, z, rden_l, beta_l, good, base, sa, n, cyclic, forward):
+    """One line (cells base + k sa) solved for its right-hand side ``rhs`` into V; max |dV|. Called
+    with a literal stride 1 for lines along the last axis, so that their loops compile for it."""
+    if good and _solve_line(x, rhs, am, rinv, cp, z, rden_l, beta_l, base, sa, n, cyclic):
+        return _own_update(V, rhs, x, old, am, ap, base, sa, n, cyclic)
+    return _point_line(V, rhs, old, am, ap, base, sa, n, cyclic, forward)
+
+
+@njit(cache=True, error_model="numpy")
+def _lines_last(V, Wt, K, shape, periodic, mirror, rinv, cp, z, rden, beta, ok, slab_lo, slab_hi,
+                line_lo, line_hi, forward):
+    """The lines along axis 2 of one tile (``relax.schedule``), solved with their eliminations;
+    max |dV|. ``mirror``: axis 1's ends that are mirrors (``relax._lines_stencil``): beyond one the
+    neighbour is the image cell, on the next line inside, reversed."""
+    n0, n1, n2 = shape[0], shape[1], shape[2]
+    st0 = n1 * n2
+    W0, W1, W2, W3, am, ap = Wt[0], Wt[1], Wt[2], Wt[3], Wt[4], Wt[5]
+    rhs = np.empty(n2)
+    x = np.empty(n2)
+    old = np.empty(n2)
+    cyclic = periodic[2] and n2 >= 3
+    res = 0.0
     for sq in range(slab_hi - slab_lo):
-        slab = slab_lo + sq if forward else slab_hi - 1 - sq
+        ja = slab_lo + sq if forward else slab_hi - 1 - sq
+        o0m, o0p = _around(0, ja, n0, st0, periodic[0])  # the neighbours in the slabs either side
         for cq in range(line_hi - line_lo):
-            line = slab * lines + (line_lo + cq if forward else line_hi - 1 - cq)
-            ja, jb, base, sa = _line_at(line, axis, n1, n2)
-            o0m, o0p = _around(0, ja, n0, st0, per0)  # offsets: the neighbours of cell 0
+            jb = line_lo + cq if forward else line_hi - 1 - cq
+            line = ja * n1 + jb
+            base = line * n2
+            o1m, o1p = _around(0, jb, n1, n2, periodic[1])
             # the right-hand side: each cell's update from off the line
-            if axis == 2:
-                o1m, o1p = _around(0, jb, n1, n2, per1)
-                for k in range(n):
-                    i = base + k
-                    old[k] = V[i]
-                    rhs[k] = K[i] + W0[i] * V[i + o0m] + W1[i] * V[i + o0p]
-                lo = jb == 0 and mirror[0]      # beyond a mirror: the next line inside, reversed
-                _add_line(rhs, W2, V, base, ja * st0 + n2 if lo else base + o1m, lo, n)
-                hi = jb == n1 - 1 and mirror[1]
-                _add_line(rhs, W3, V, base, ja * st0 + (n1 - 2) * n2 if hi else base + o1p, hi, n)
-            else:
-                o2m, o2p = _around(0, jb, n2, 1, per2)
-                for k in range(n):
-                    i = base + k * sa
-                    old[k] = V[i]
-                    rhs[k] = (K[i] + W0[i] * V[i + o0m] + W1[i] * V[i + o0p] + W4[i] * V[i + o2m]
-                              + W5[i] * V[i + o2p])
-                image = (n2 - jb) % n2
-                if mirror[0]:
-                    rhs[0] += W2[base] * V[ja * st0 + n2 + image]
-                if mirror[1]:
-                    rhs[last] += W3[base + last * sa] * V[ja * st0 + (n1 - 2) * n2 + image]
-            good = ok[line]
-            if good:
-                x[0] = rhs[0] * rinv[base]
-                for k in range(1, n):
-                    i = base + k * sa
-                    x[k] = (rhs[k] + am[i] * x[k - 1]) * rinv[i]
-                for k in range(n - 2, -1, -1):
-                    x[k] -= cp[base + k * sa] * x[k + 1]
-                if cyclic:
-                    fact = (x[0] - beta[line] * x[last]) * rden[line]
-                    for k in range(n):
-                        x[k] -= fact * z[base + k * sa]
-                check = 0.0
-                for k in range(n):
-                    check += x[k] * 0.0         # nan unless every x is finite
-                good = check == 0.0
-            if good:
-                # the line's own update once over its solution
-                V[base] = rhs[0] + ap[base] * x[1] + (am[base] * x[last] if cyclic else 0.0)
-                for k in range(1, last):
-                    i = base + k * sa
-                    V[i] = rhs[k] + am[i] * x[k - 1] + ap[i] * x[k + 1]
-                il = base + last * sa
-                V[il] = rhs[last] + am[il] * x[last - 1] + (ap[il] * x[0] if cyclic else 0.0)
-            else:
-                # singular, or a value that is not finite: point Gauss-Seidel along the line
-                for q in range(n):
-                    k = q if forward else last - q
-                    i = base + k * sa
-                    v = rhs[k]
-                    if k > 0:
-                        v += am[i] * V[i - sa]
-                    elif cyclic:
-                        v += am[i] * V[base + last * sa]
-                    if k < last:
-                        v += ap[i] * V[i + sa]
-                    elif cyclic:
-                        v += ap[i] * V[base]
-                    V[i] = v
-            for k in range(n):
-                d = abs(V[base + k * sa] - old[k])
-                if d > res or d != d:
-                    res = d if d == d else math.inf
+            for k in range(n2):
+                i = base + k
+                old[k] = V[i]
+                rhs[k] = K[i] + W0[i] * V[i + o0m] + W1[i] * V[i + o0p]
+            lo = jb == 0 and mirror[0]
+            _add_line(rhs, W2, V, base, ja * st0 + n2 if lo else base + o1m, lo, n2)
+            hi = jb == n1 - 1 and mirror[1]
+            _add_line(rhs, W3, V, base, ja * st0 + (n1 - 2) * n2 if hi else base + o1p, hi, n2)
+            d = _line(V, rhs, x, old, am, ap, rinv, cp, z, rden[line], beta[line], ok[line], base, 1, n2,
+                      cyclic, forward)
+            if d > res or d != d:
+                res = d if d == d else math.inf
+    return res
+
+
+@njit(cache=True, error_model="numpy")
+def _lines_phi(V, Wt, K, shape, periodic, mirror, rinv, cp, z, rden, beta, ok, slab_lo, slab_hi,
+               line_lo, line_hi, forward):
+    """The lines along axis 1 of one tile, as ``_lines_last``; a mirror end's term (its image
+    cell, on another line or for alpha = 0 or pi on this one) is off the line."""
+    n0, n1, n2 = shape[0], shape[1], shape[2]
+    st0 = n1 * n2
+    W0, W1, am, ap, W4, W5 = Wt[0], Wt[1], Wt[2], Wt[3], Wt[4], Wt[5]
+    rhs = np.empty(n1)
+    x = np.empty(n1)
+    old = np.empty(n1)
+    cyclic = periodic[1] and n1 >= 3
+    last = n1 - 1
+    res = 0.0
+    for sq in range(slab_hi - slab_lo):
+        ja = slab_lo + sq if forward else slab_hi - 1 - sq
+        o0m, o0p = _around(0, ja, n0, st0, periodic[0])
+        for cq in range(line_hi - line_lo):
+            jb = line_lo + cq if forward else line_hi - 1 - cq
+            line = ja * n2 + jb
+            base = ja * st0 + jb
+            o2m, o2p = _around(0, jb, n2, 1, periodic[2])
+            for k in range(n1):
+                i = base + k * n2
+                old[k] = V[i]
+                rhs[k] = (K[i] + W0[i] * V[i + o0m] + W1[i] * V[i + o0p] + W4[i] * V[i + o2m]
+                          + W5[i] * V[i + o2p])
+            image = (n2 - jb) % n2
+            if mirror[0]:
+                rhs[0] += am[base] * V[ja * st0 + n2 + image]
+            if mirror[1]:
+                rhs[last] += ap[base + last * n2] * V[ja * st0 + (n1 - 2) * n2 + image]
+            d = _line(V, rhs, x, old, am, ap, rinv, cp, z, rden[line], beta[line], ok[line], base, n2, n1,
+                      cyclic, forward)
+            if d > res or d != d:
+                res = d if d == d else math.inf
     return res
 
 
@@ -232,8 +297,12 @@ def sweep(V, Wt, K, shape, periodic, mirror, axis, rinv, cp, z, rden, beta, ok, 
     for q in range(n_phases):
         p = q if forward else n_phases - 1 - q
         for t in prange(phases[p], phases[p + 1]):
-            part[t] = _lines(V, Wt, K, shape, periodic, mirror, axis, rinv, cp, z, rden, beta, ok,
-                             tiles[t, 0], tiles[t, 1], tiles[t, 2], tiles[t, 3], forward)
+            if axis == 2:
+                part[t] = _lines_last(V, Wt, K, shape, periodic, mirror, rinv, cp, z, rden, beta, ok,
+                                      tiles[t, 0], tiles[t, 1], tiles[t, 2], tiles[t, 3], forward)
+            else:
+                part[t] = _lines_phi(V, Wt, K, shape, periodic, mirror, rinv, cp, z, rden, beta, ok,
+                                     tiles[t, 0], tiles[t, 1], tiles[t, 2], tiles[t, 3], forward)
     return _largest(part)
 
 

@@ -223,6 +223,67 @@ def _stencil_backup(i, u, fi, V, W, C, INV, m0, p0, m1, p1, m2, p2):
             + W[i, u, 2] * V[m1] + W[i, u, 3] * V[p1] + W[i, u, 4] * V[m2] + W[i, u, 5] * V[p2])
 
 
+@njit(cache=True, inline="always")
+def _neighbours(i, axis, k, slab, jc, shape, periodic, mirror):
+    """Flat indices (m0, p0, m1, p1, m2, p2) of cell ``i``'s neighbours, the cell ``k`` of the line
+    along ``axis`` in ``slab`` and line ``jc`` (``_lines_stencil``), and whether the term beyond a
+    mirror end of axis 1 is off the line (lo_off, hi_off): on lines along axis 1 it is."""
+    n0, n1, n2 = shape[0], shape[1], shape[2]
+    if axis == 0:
+        j0, j1, j2 = k, slab, jc
+    elif axis == 1:
+        j0, j1, j2 = slab, k, jc
+    else:
+        j0, j1, j2 = slab, jc, k
+    m0, p0 = _around(i, j0, n0, n1 * n2, periodic[0])
+    m1, p1 = _around(i, j1, n1, n2, periodic[1])
+    m2, p2 = _around(i, j2, n2, 1, periodic[2])
+    lo_image = mirror[0] and j1 == 0
+    hi_image = mirror[1] and j1 == n1 - 1
+    if lo_image:
+        m1 = j0 * n1 * n2 + n2 + (n2 - j2) % n2
+    if hi_image:
+        p1 = j0 * n1 * n2 + (n1 - 2) * n2 + (n2 - j2) % n2
+    return m0, p0, m1, p1, m2, p2, lo_image and axis == 1, hi_image and axis == 1
+
+
+@njit(cache=True, inline="always")
+def _choose(V, policy, improve, f, W, C, INV, axis, i, m0, p0, m1, p1, m2, p2, lo_off, hi_off):
+    """The point pass at free cell ``i`` of a line along ``axis``: (value, control, part off the
+    line) of the best control from the current values when ``improve``, else of its own. The part
+    off the line is the line system's right-hand side, a sum of its own terms so that it keeps their
+    sign (``lo_off``, ``hi_off``: with the term beyond a mirror end of axis 1)."""
+    fi = f[i]
+    u0 = 0 if improve else policy[i]
+    u1 = C.shape[1] if improve else u0 + 1
+    best = math.inf
+    bu = policy[i]
+    b_off = math.inf
+    for u in range(u0, u1):
+        s0 = W[i, u, 0] * V[m0] + W[i, u, 1] * V[p0]
+        s1 = W[i, u, 2] * V[m1] + W[i, u, 3] * V[p1]
+        s2 = W[i, u, 4] * V[m2] + W[i, u, 5] * V[p2]
+        c = C[i, u] - fi * INV[i, u]
+        if axis == 2:
+            off = c + s0 + s1
+            val = off + s2
+        elif axis == 1:
+            off = c + s0 + s2
+            val = off + s1
+            if lo_off:
+                off += W[i, u, 2] * V[m1]
+            if hi_off:
+                off += W[i, u, 3] * V[p1]
+        else:
+            off = c + s1 + s2
+            val = off + s0
+        if val < best:
+            best = val
+            bu = u
+            b_off = off
+    return best, bu, b_off
+
+
 # Lines along a strided axis (phi) are visited BLOCK at a time, neighbours along the contiguous
 # last axis, the point pass stepping along all of a block's lines together and their systems solved
 # together (solve_lines): each step then reads adjacent cells rather than one cell a stride away,
@@ -257,9 +318,6 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
     oc = 2 if axis != 2 else 1
     n = shape[axis]
     sa = st[axis]
-    n_u = C.shape[1]
-    wm = 2 * axis
-    wp = 2 * axis + 1
     block = BLOCK if axis == 1 and n0 > 1 else 1
     am = np.zeros((n, block))
     ap = np.zeros((n, block))
@@ -285,8 +343,6 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
             for q in range(n):
                 k = q if forward else n - 1 - q
                 for b in range(nb):
-                    jb = slab
-                    jc = jcs[b]
                     i = bases[b] + k * sa
                     old[k, b] = V[i]
                     if terminal[i]:
@@ -294,62 +350,131 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
                         ap[k, b] = 0.0
                         rhs[k, b] = V[i]
                         continue
-                    if axis == 0:
-                        j0, j1, j2 = k, jb, jc
-                    elif axis == 1:
-                        j0, j1, j2 = jb, k, jc
-                    else:
-                        j0, j1, j2 = jb, jc, k
-                    m0, p0 = _around(i, j0, n0, st[0], c0)
-                    m1, p1 = _around(i, j1, n1, n2, c1)
-                    m2, p2 = _around(i, j2, n2, 1, c2)
-                    lo_image = mirror[0] and j1 == 0
-                    hi_image = mirror[1] and j1 == n1 - 1
-                    if lo_image:
-                        m1 = j0 * st[0] + n2 + (n2 - j2) % n2
-                    if hi_image:
-                        p1 = j0 * st[0] + (n1 - 2) * n2 + (n2 - j2) % n2
-                    lo_off = lo_image and axis == 1     # the term beyond a mirror end, off this line
-                    hi_off = hi_image and axis == 1
-                    fi = f[i]
-                    # the update split into the part from off the line (the line system's right-hand
-                    # side, a sum of its own terms so that it keeps their sign) and the line's two
-                    u0 = 0 if improve else policy[i]
-                    u1 = n_u if improve else u0 + 1
-                    best = math.inf
-                    bu = policy[i]
-                    b_off = math.inf
-                    for u in range(u0, u1):
-                        s0 = W[i, u, 0] * V[m0] + W[i, u, 1] * V[p0]
-                        s1 = W[i, u, 2] * V[m1] + W[i, u, 3] * V[p1]
-                        s2 = W[i, u, 4] * V[m2] + W[i, u, 5] * V[p2]
-                        c = C[i, u] - fi * INV[i, u]
-                        if axis == 2:
-                            off = c + s0 + s1
-                            val = off + s2
-                        elif axis == 1:
-                            off = c + s0 + s2
-                            val = off + s1
-                            if lo_off:
-                                off += W[i, u, 2] * V[m1]
-                            if hi_off:
-                                off += W[i, u, 3] * V[p1]
-                        else:
-                            off = c + s1 + s2
-                            val = off + s0
-                        if val < best:
-                            best = val
-                            bu = u
-                            b_off = off
+                    m0, p0, m1, p1, m2, p2, lo_off, hi_off = _neighbours(i, axis, k, slab, jcs[b], shape,
+                                                                         periodic, mirror)
+                    best, bu, b_off = _choose(V, policy, improve, f, W, C, INV, axis, i, m0, p0, m1, p1,
+                                              m2, p2, lo_off, hi_off)
                     policy[i] = bu
-                    am[k, b] = 0.0 if lo_off else W[i, bu, wm]
-                    ap[k, b] = 0.0 if hi_off else W[i, bu, wp]
+                    am[k, b] = 0.0 if lo_off else W[i, bu, 2 * axis]
+                    ap[k, b] = 0.0 if hi_off else W[i, bu, 2 * axis + 1]
                     rhs[k, b] = b_off
                     V[i] = best
             d = _finish_lines(V, terminal, bases, sa, n, nb, exact, periodic[axis], am, ap, rhs, old, x,
                               cp, z, ok)
             if d > res or d != d:
                 res = d
+    return res
+
+
+@njit(cache=True, inline="always")
+def _solve_line1(am, ap, rhs, x, cyclic, cp, z, n) -> bool:
+    """``solve_lines`` for one line in 1-D arrays, with its arithmetic (the same bits) but no loop
+    over lines, and no Sherman-Morrison vector where the line is not cyclic; False where singular."""
+    gamma = -1.0 if cyclic else 0.0
+    m = 1.0 - gamma
+    cp[0] = -ap[0] / m
+    x[0] = rhs[0] / m
+    ok = True
+    if not cyclic:
+        for j in range(1, n):
+            m = 1.0 + am[j] * cp[j - 1]
+            if abs(m) < 1e-14:
+                ok = False
+                m = 1.0
+            r = 1.0 / m
+            cp[j] = 0.0 if j == n - 1 else -ap[j] * r
+            x[j] = (rhs[j] + am[j] * x[j - 1]) * r
+        for j in range(n - 2, -1, -1):
+            x[j] -= cp[j] * x[j + 1]
+        return ok
+    z[0] = gamma / m
+    for j in range(1, n):
+        last = j == n - 1
+        dj = 1.0 + ap[n - 1] * am[0] if last else 1.0        # 1 - alpha beta / gamma, gamma = -1
+        m = dj + am[j] * cp[j - 1]
+        if abs(m) < 1e-14:
+            ok = False
+            m = 1.0
+        r = 1.0 / m
+        cp[j] = 0.0 if last else -ap[j] * r
+        x[j] = (rhs[j] + am[j] * x[j - 1]) * r
+        z[j] = ((-ap[n - 1] if last else 0.0) + am[j] * z[j - 1]) * r
+    for j in range(n - 2, -1, -1):
+        x[j] -= cp[j] * x[j + 1]
+        z[j] -= cp[j] * z[j + 1]
+    beta_c = -am[0]
+    den = 1.0 + z[0] - beta_c * z[n - 1]
+    if abs(den) < 1e-14:
+        return False
+    fact = (x[0] - beta_c * x[n - 1]) / den
+    for j in range(n):
+        x[j] -= fact * z[j]
+    return ok
+
+
+@njit(cache=True, error_model="numpy")
+def _lines_last(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mirror, slab_lo, slab_hi,
+                line_lo, line_hi, forward, exact):
+    """``_lines_stencil`` for the lines along axis 2, the contiguous one, with the same result bit
+    for bit: one line at a time in vectors rather than blocks of lines, so no loop over the lines
+    of a block runs inside the loop over cells, and a line's interior cells take their neighbours at
+    fixed offsets (the paper inspection grid's mirror half, one process, best of 30 passes: 14.1
+    against 20.5 ms a pass on 1 thread, 10.4 against 15.1 on 2).
+    The solution's finiteness is read at its ends: a value that is not finite spreads along the
+    whole solve (0 * inf is nan)."""
+    n0, n1, n2 = shape[0], shape[1], shape[2]
+    st0 = n1 * n2
+    am = np.zeros(n2)
+    ap = np.zeros(n2)
+    rhs = np.zeros(n2)
+    old = np.zeros(n2)
+    x = np.zeros(n2)
+    cp = np.zeros(n2)
+    z = np.zeros(n2)
+    cyclic = periodic[2] and n2 >= 3
+    last = n2 - 1
+    res = 0.0
+    for sq in range(slab_hi - slab_lo):
+        slab = slab_lo + sq if forward else slab_hi - 1 - sq
+        o0m, o0p = _around(0, slab, n0, st0, periodic[0])
+        for cq in range(line_hi - line_lo):
+            jc = line_lo + cq if forward else line_hi - 1 - cq
+            base = slab * st0 + jc * n2
+            o1m, o1p = _around(0, jc, n1, n2, periodic[1])
+            even = not ((mirror[0] and jc == 0) or (mirror[1] and jc == n1 - 1))  # no mirror image
+            for q in range(n2):
+                k = q if forward else last - q
+                i = base + k
+                old[k] = V[i]
+                if terminal[i]:
+                    am[k] = 0.0
+                    ap[k] = 0.0
+                    rhs[k] = V[i]
+                    continue
+                if even and 0 < k < last:
+                    m0, p0, m1, p1, m2, p2 = i + o0m, i + o0p, i + o1m, i + o1p, i - 1, i + 1
+                else:
+                    m0, p0, m1, p1, m2, p2, _, _ = _neighbours(i, 2, k, slab, jc, shape, periodic, mirror)
+                best, bu, b_off = _choose(V, policy, improve, f, W, C, INV, 2, i, m0, p0, m1, p1, m2, p2,
+                                          False, False)
+                policy[i] = bu
+                am[k] = W[i, bu, 4]
+                ap[k] = W[i, bu, 5]
+                rhs[k] = b_off
+                V[i] = best
+            if exact and _solve_line1(am, ap, rhs, x, cyclic, cp, z, n2) and x[0] * 0.0 + x[last] * 0.0 == 0.0:
+                # the line's own update once over the exact solution (see _finish_line)
+                for k in range(n2):
+                    if terminal[base + k]:
+                        continue
+                    km = k - 1 if k > 0 else last
+                    kp = k + 1 if k < last else 0
+                    x[k] = rhs[k] + am[k] * x[km] + ap[k] * x[kp]
+                    V[base + k] = x[k]
+            for k in range(n2):
+                d = abs(V[base + k] - old[k])
+                if d > res or d != d:
+                    res = d if d == d else math.inf
     return res
 
 
@@ -368,9 +493,13 @@ def sweep_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, m
     for q in range(n_phases):
         p = q if forward else n_phases - 1 - q
         for t in prange(phases[p], phases[p + 1]):
-            part[t] = _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mirror,
-                                     axis, tiles[t, 0], tiles[t, 1], tiles[t, 2], tiles[t, 3], forward,
-                                     exact)
+            if axis == 2:
+                part[t] = _lines_last(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mirror,
+                                      tiles[t, 0], tiles[t, 1], tiles[t, 2], tiles[t, 3], forward, exact)
+            else:
+                part[t] = _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic,
+                                         mirror, axis, tiles[t, 0], tiles[t, 1], tiles[t, 2], tiles[t, 3],
+                                         forward, exact)
     return _largest(part)
 
 
