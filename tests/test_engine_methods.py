@@ -533,6 +533,31 @@ def test_fixed_policy_stencil_sweeps_solve_each_line_exactly_in_order(inspection
             assert change == pytest.approx(np.max(np.abs(ref - before)), rel=1e-9)
 
 
+def test_time_chain_carries_the_folded_rates_over_exactly():
+    # Chain.time_chain reuses its chain's kernel arguments (the folded rates shared): they must be
+    # what a fresh fold of the time chain gives, here with absorbing ends of nonzero outside value,
+    # reflecting ends, a discount and two blocks
+    from dubins_nav.mca.chain import Chain
+
+    g = Grid((Axis.span("x", 0.0, 1.0, 7), Axis.span("y", -1.0, 1.0, 5), Axis.angle("a", 6)))
+    rng = np.random.default_rng(3)
+    blocks = [BlockModel(0, 2, (rng.normal(size=(2, 7, 5)), rng.normal(size=(2, 7, 5))),
+                         (0.3, 0.2), cost=rng.uniform(0.5, 1.0, (2, 7, 5))),
+              BlockModel(2, 3, (rng.normal(size=(2, 6)),), (0.1,), cost=0.25)]
+    terminal = np.zeros(g.shape, bool)
+    terminal[3, 2, :2] = True
+    chain = build_chain(g, blocks, [-1.0, 1.0], terminal, 2.0,
+                        ends={0: (End("absorb", 5.0), End("reflect")), 1: (End("reflect"), End("absorb", -3.0))},
+                        beta=0.2)
+    chain.kernel_args                                    # folded first, as the pipeline does
+    carried = chain.time_chain().kernel_args
+    fresh = Chain(**{f: getattr(chain.time_chain(), f) for f in Chain.__dataclass_fields__}).kernel_args
+    assert chain.kernel_args[7][:, :, :, 2].any()        # outside values the time chain drops
+    for a, b in zip(carried, fresh):
+        assert np.array_equal(a, b) if isinstance(a, np.ndarray) else a == b
+    assert carried[6] is chain.kernel_args[6]            # the folded rates are shared
+
+
 @pytest.mark.parametrize("half", [False, True])
 def test_contiguous_line_kernel_gives_the_generic_kernels_sweep_bit_for_bit(inspection_small, half):
     # relax._lines_last, the lines along the last axis one at a time in vectors, against the generic

@@ -162,8 +162,18 @@ class Chain:
         cost = np.zeros_like(self.cost)
         cost[:, :, 0] = 1.0
         zeros = np.zeros(len(self.grid.axes))
-        return dataclasses.replace(self, cost=cost, beta=0.0, terminal_value=np.zeros_like(self.terminal_value),
-                                   lo_value=zeros, hi_value=zeros)
+        chain = dataclasses.replace(self, cost=cost, beta=0.0, terminal_value=np.zeros_like(self.terminal_value),
+                                    lo_value=zeros, hi_value=zeros)
+        if "kernel_args" in self.__dict__:
+            # the same moves: the folded rates carry over (shared, 64 bytes a block cell and control),
+            # and of the per-block constants only the outside values (all 0) and the cost change
+            args = self.kernel_args
+            blocks = args[7].copy()
+            blocks[:, :, :, 2] = 0.0
+            blocks[:, :, :, 3] = 0.0
+            blocks[:, :, :cost.shape[2], 3] = cost
+            chain.__dict__["kernel_args"] = args[:7] + (blocks, 0.0, args[9])
+        return chain
 
 
 def rates_from_drift(b: np.ndarray, s: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
