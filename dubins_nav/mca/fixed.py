@@ -21,11 +21,12 @@ these operators serve evaluations only (the multigrid cycle's coarse equations s
 The lines run in the tiles of ``relax.schedule``, one line at a time (no division waits on
 another line's, so lines need not be interleaved), and give the lexicographic sweep bit for bit on
 any number of threads. Lines along the last axis compile for their stride of 1, so that their
-loops run as vectors (the paper inspection grid's mirror half, one process, best of 30 passes:
-4.5 against 6.7 ms a pass on 1 thread, 3.8 against 4.7 on 2). Lines along phi in blocks of 8
-neighbours along alpha, solved as vectors, were faster only on grids that fit in cache (12
-against 21 ns a cell), no faster on the paper grid, and took 12 % more sweeps. The slow written-out reference is ``tests/test_engine_methods.py``'s dense
-line solves.
+loops run as vectors, and the substitutions carry their last value in a scalar (the paper
+inspection grid's mirror half, one process, best of 30 passes, against the previous kernel:
+alpha lines 3.9 against 5.7 ms a pass on 1 thread, phi lines 6.1 against 7.6). Lines along phi in
+blocks of 8 neighbours along alpha, solved as vectors, were faster only on grids that fit in
+cache (12 against 21 ns a cell), no faster on the paper grid, and took 12 % more sweeps. The slow
+written-out reference is ``tests/test_engine_methods.py``'s dense line solves.
 """
 
 from __future__ import annotations
@@ -137,12 +138,17 @@ def _solve_line(x, rhs, am, rinv, cp, z, rden_l, beta_l, base, sa, n, cyclic) ->
     A value that is not finite spreads along the whole solve (the forward substitution carries it
     to the end, the backward one back to the start, 0 * inf being nan), so the ends tell."""
     last = n - 1
-    x[0] = rhs[0] * rinv[base]
+    # the recurrences carry their last value in a scalar, not through x: on strided lines the
+    # compiler cannot, and the load of what was just stored lengthened each step (phi lines 1.2x)
+    xk = rhs[0] * rinv[base]
+    x[0] = xk
     for k in range(1, n):
         i = base + k * sa
-        x[k] = (rhs[k] + am[i] * x[k - 1]) * rinv[i]
+        xk = (rhs[k] + am[i] * xk) * rinv[i]
+        x[k] = xk
     for k in range(n - 2, -1, -1):
-        x[k] -= cp[base + k * sa] * x[k + 1]
+        xk = x[k] - cp[base + k * sa] * xk
+        x[k] = xk
     if cyclic:
         fact = (x[0] - beta_l * x[last]) * rden_l
         for k in range(n):

@@ -155,23 +155,21 @@ def _finish_lines(V, terminal, bases, stride, n, nb, exact, periodic, am, ap, rh
     if exact:
         solve_lines(am[:, :nb], ap[:, :nb], rhs[:, :nb], x, periodic, cp, z, ok)
         for b in range(nb):
-            if not ok[b]:
+            # a value that is not finite spreads along the whole solve (0 * inf is nan): its ends tell
+            if not ok[b] or not x[0, b] * 0.0 + x[n - 1, b] * 0.0 == 0.0:
                 continue
-            for k in range(n):
-                if not (x[k, b] == x[k, b]) or abs(x[k, b]) == math.inf:
-                    ok[b] = False
-                    break
-            if not ok[b]:
-                continue
-            # the line's own update once over the exact solution (see _finish_line)
+            # the line's own update once over the exact solution (see _finish_line), the value
+            # before each cell carried in a scalar
             base = bases[b]
+            xm = x[n - 1, b]
             for k in range(n):
                 if terminal[base + k * stride]:
+                    xm = x[k, b]
                     continue
-                km = k - 1 if k > 0 else n - 1
                 kp = k + 1 if k < n - 1 else 0
-                x[k, b] = rhs[k, b] + am[k, b] * x[km, b] + ap[k, b] * x[kp, b]
-                V[base + k * stride] = x[k, b]
+                xm = rhs[k, b] + am[k, b] * xm + ap[k, b] * x[kp, b]
+                x[k, b] = xm
+                V[base + k * stride] = xm
     res = 0.0
     for b in range(nb):
         base = bases[b]
@@ -369,39 +367,51 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
 @njit(cache=True, inline="always")
 def _solve_line1(am, ap, rhs, x, cyclic, cp, z, n) -> bool:
     """``solve_lines`` for one line in 1-D arrays, with its arithmetic (the same bits) but no loop
-    over lines, and no Sherman-Morrison vector where the line is not cyclic; False where singular."""
+    over lines, and no Sherman-Morrison vector where the line is not cyclic; False where singular.
+    The recurrences carry their last values in scalars rather than through the arrays, so that no
+    step waits on the load of what the step before stored (the alpha pass 1.15x faster)."""
     gamma = -1.0 if cyclic else 0.0
     m = 1.0 - gamma
     cp[0] = -ap[0] / m
     x[0] = rhs[0] / m
     ok = True
     if not cyclic:
+        cj, xj = cp[0], x[0]
         for j in range(1, n):
-            m = 1.0 + am[j] * cp[j - 1]
+            m = 1.0 + am[j] * cj
             if abs(m) < 1e-14:
                 ok = False
                 m = 1.0
             r = 1.0 / m
-            cp[j] = 0.0 if j == n - 1 else -ap[j] * r
-            x[j] = (rhs[j] + am[j] * x[j - 1]) * r
+            cj = 0.0 if j == n - 1 else -ap[j] * r
+            xj = (rhs[j] + am[j] * xj) * r
+            cp[j] = cj
+            x[j] = xj
         for j in range(n - 2, -1, -1):
-            x[j] -= cp[j] * x[j + 1]
+            xj = x[j] - cp[j] * xj
+            x[j] = xj
         return ok
     z[0] = gamma / m
+    cj, xj, zj = cp[0], x[0], z[0]
     for j in range(1, n):
         last = j == n - 1
         dj = 1.0 + ap[n - 1] * am[0] if last else 1.0        # 1 - alpha beta / gamma, gamma = -1
-        m = dj + am[j] * cp[j - 1]
+        m = dj + am[j] * cj
         if abs(m) < 1e-14:
             ok = False
             m = 1.0
         r = 1.0 / m
-        cp[j] = 0.0 if last else -ap[j] * r
-        x[j] = (rhs[j] + am[j] * x[j - 1]) * r
-        z[j] = ((-ap[n - 1] if last else 0.0) + am[j] * z[j - 1]) * r
+        cj = 0.0 if last else -ap[j] * r
+        xj = (rhs[j] + am[j] * xj) * r
+        zj = ((-ap[n - 1] if last else 0.0) + am[j] * zj) * r
+        cp[j] = cj
+        x[j] = xj
+        z[j] = zj
     for j in range(n - 2, -1, -1):
-        x[j] -= cp[j] * x[j + 1]
-        z[j] -= cp[j] * z[j + 1]
+        xj = x[j] - cp[j] * xj
+        zj = z[j] - cp[j] * zj
+        x[j] = xj
+        z[j] = zj
     beta_c = -am[0]
     den = 1.0 + z[0] - beta_c * z[n - 1]
     if abs(den) < 1e-14:
@@ -418,8 +428,8 @@ def _lines_last(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mir
     """``_lines_stencil`` for the lines along axis 2, the contiguous one, with the same result bit
     for bit: one line at a time in vectors rather than blocks of lines, so no loop over the lines
     of a block runs inside the loop over cells, and a line's interior cells take their neighbours at
-    fixed offsets (the paper inspection grid's mirror half, one process, best of 30 passes: 14.1
-    against 20.5 ms a pass on 1 thread, 10.4 against 15.1 on 2).
+    fixed offsets (with the recurrences in scalars, the paper inspection grid's mirror half, one
+    process, best of 30 passes: 15.6 against 26.3 ms a pass on 1 thread, 9.2 against 14.8 on 2).
     The solution's finiteness is read at its ends: a value that is not finite spreads along the
     whole solve (0 * inf is nan)."""
     n0, n1, n2 = shape[0], shape[1], shape[2]
@@ -463,14 +473,17 @@ def _lines_last(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mir
                 rhs[k] = b_off
                 V[i] = best
             if exact and _solve_line1(am, ap, rhs, x, cyclic, cp, z, n2) and x[0] * 0.0 + x[last] * 0.0 == 0.0:
-                # the line's own update once over the exact solution (see _finish_line)
+                # the line's own update once over the exact solution (see _finish_line), the value
+                # before each cell carried in a scalar
+                xm = x[last]
                 for k in range(n2):
                     if terminal[base + k]:
+                        xm = x[k]
                         continue
-                    km = k - 1 if k > 0 else last
                     kp = k + 1 if k < last else 0
-                    x[k] = rhs[k] + am[k] * x[km] + ap[k] * x[kp]
-                    V[base + k] = x[k]
+                    xm = rhs[k] + am[k] * xm + ap[k] * x[kp]
+                    x[k] = xm
+                    V[base + k] = xm
             for k in range(n2):
                 d = abs(V[base + k] - old[k])
                 if d > res or d != d:
