@@ -311,7 +311,6 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
     same fixed point)."""
     n0, n1, n2 = shape[0], shape[1], shape[2]
     st = (n1 * n2, n2, 1)
-    c0, c1, c2 = periodic[0], periodic[1], periodic[2]
     ob = 0 if axis != 0 else 1          # the other two axes, in order
     oc = 2 if axis != 2 else 1
     n = shape[axis]
