@@ -164,7 +164,8 @@ def _own_update(V, rhs, x, old, am, ap, base, sa, n, cyclic) -> float:
     last = n - 1
     res = 0.0
     v = rhs[0] + ap[base] * x[1] + (am[base] * x[last] if cyclic else 0.0)
-    res = max(res, abs(v - old[0]))
+    d = abs(v - old[0])
+    res = d if d > res else res
     V[base] = v
     for k in range(1, last):
         i = base + k * sa

@@ -373,28 +373,12 @@ def _solve_line1(am, ap, rhs, x, cyclic, cp, z, n) -> bool:
     m = 1.0 - gamma
     cp[0] = -ap[0] / m
     x[0] = rhs[0] / m
-    ok = True
-    if not cyclic:
-        cj, xj = cp[0], x[0]
-        for j in range(1, n):
-            m = 1.0 + am[j] * cj
-            if abs(m) < 1e-14:
-                ok = False
-                m = 1.0
-            r = 1.0 / m
-            cj = 0.0 if j == n - 1 else -ap[j] * r
-            xj = (rhs[j] + am[j] * xj) * r
-            cp[j] = cj
-            x[j] = xj
-        for j in range(n - 2, -1, -1):
-            xj = x[j] - cp[j] * xj
-            x[j] = xj
-        return ok
     z[0] = gamma / m
+    ok = True
     cj, xj, zj = cp[0], x[0], z[0]
     for j in range(1, n):
         last = j == n - 1
-        dj = 1.0 + ap[n - 1] * am[0] if last else 1.0        # 1 - alpha beta / gamma, gamma = -1
+        dj = 1.0 + ap[n - 1] * am[0] if last and cyclic else 1.0   # 1 - alpha beta / gamma, gamma = -1
         m = dj + am[j] * cj
         if abs(m) < 1e-14:
             ok = False
@@ -402,15 +386,19 @@ def _solve_line1(am, ap, rhs, x, cyclic, cp, z, n) -> bool:
         r = 1.0 / m
         cj = 0.0 if last else -ap[j] * r
         xj = (rhs[j] + am[j] * xj) * r
-        zj = ((-ap[n - 1] if last else 0.0) + am[j] * zj) * r
         cp[j] = cj
         x[j] = xj
-        z[j] = zj
+        if cyclic:
+            zj = ((-ap[n - 1] if last else 0.0) + am[j] * zj) * r
+            z[j] = zj
     for j in range(n - 2, -1, -1):
         xj = x[j] - cp[j] * xj
-        zj = z[j] - cp[j] * zj
         x[j] = xj
-        z[j] = zj
+        if cyclic:
+            zj = z[j] - cp[j] * zj
+            z[j] = zj
+    if not cyclic:
+        return ok
     beta_c = -am[0]
     den = 1.0 + z[0] - beta_c * z[n - 1]
     if abs(den) < 1e-14:
@@ -421,6 +409,33 @@ def _solve_line1(am, ap, rhs, x, cyclic, cp, z, n) -> bool:
     return ok
 
 
+@njit(cache=True, inline="always")
+def _finish_line1(V, terminal, base, n, exact, cyclic, am, ap, rhs, old, x, cp, z):
+    """``_finish_lines`` for one contiguous line in 1-D arrays (cells base .. base + n - 1), the
+    same bits: solve it exactly (when asked) and return max |dV| over the line. The solution's
+    finiteness is read at its ends: a value that is not finite spreads along the whole solve (0 *
+    inf is nan)."""
+    last = n - 1
+    if exact and _solve_line1(am, ap, rhs, x, cyclic, cp, z, n) and x[0] * 0.0 + x[last] * 0.0 == 0.0:
+        # the line's own update once over the exact solution (see _finish_line), the value before
+        # each cell carried in a scalar
+        xm = x[last]
+        for k in range(n):
+            if terminal[base + k]:
+                xm = x[k]
+                continue
+            kp = k + 1 if k < last else 0
+            xm = rhs[k] + am[k] * xm + ap[k] * x[kp]
+            x[k] = xm
+            V[base + k] = xm
+    res = 0.0
+    for k in range(n):
+        d = abs(V[base + k] - old[k])
+        if d > res or d != d:
+            res = d if d == d else math.inf
+    return res
+
+
 @njit(cache=True, error_model="numpy")
 def _lines_last(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mirror, slab_lo, slab_hi,
                 line_lo, line_hi, forward, exact):
@@ -428,9 +443,7 @@ def _lines_last(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mir
     for bit: one line at a time in vectors rather than blocks of lines, so no loop over the lines
     of a block runs inside the loop over cells, and a line's interior cells take their neighbours at
     fixed offsets (with the recurrences in scalars, the paper inspection grid's mirror half, one
-    process, best of 30 passes: 15.6 against 26.3 ms a pass on 1 thread, 9.2 against 14.8 on 2).
-    The solution's finiteness is read at its ends: a value that is not finite spreads along the
-    whole solve (0 * inf is nan)."""
+    process, best of 30 passes: 15.6 against 26.3 ms a pass on 1 thread, 9.2 against 14.8 on 2)."""
     n0, n1, n2 = shape[0], shape[1], shape[2]
     st0 = n1 * n2
     am = np.zeros(n2)
@@ -471,22 +484,9 @@ def _lines_last(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mir
                 ap[k] = W[i, bu, 5]
                 rhs[k] = b_off
                 V[i] = best
-            if exact and _solve_line1(am, ap, rhs, x, cyclic, cp, z, n2) and x[0] * 0.0 + x[last] * 0.0 == 0.0:
-                # the line's own update once over the exact solution (see _finish_line), the value
-                # before each cell carried in a scalar
-                xm = x[last]
-                for k in range(n2):
-                    if terminal[base + k]:
-                        xm = x[k]
-                        continue
-                    kp = k + 1 if k < last else 0
-                    xm = rhs[k] + am[k] * xm + ap[k] * x[kp]
-                    x[k] = xm
-                    V[base + k] = xm
-            for k in range(n2):
-                d = abs(V[base + k] - old[k])
-                if d > res or d != d:
-                    res = d if d == d else math.inf
+            d = _finish_line1(V, terminal, base, n2, exact, cyclic, am, ap, rhs, old, x, cp, z)
+            if d > res or d != d:
+                res = d
     return res
 
 
