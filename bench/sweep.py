@@ -63,7 +63,6 @@ def kernels_of(chain, rng) -> tuple[dict, int]:
     n = chain.grid.size
     policy = rng.integers(0, len(chain.controls), n).astype(np.int8)
     V = np.where(op.terminal, chain.terminal_value.ravel(), rng.uniform(0.0, 100.0, n))
-    f = np.zeros(n)
     args = chain.kernel_args
     one = Operator.of(chain, policy) if op.form == "stencil" else op
 
@@ -78,14 +77,14 @@ def kernels_of(chain, rng) -> tuple[dict, int]:
             kernels.sweep(V, p, True, *args, True)
 
     def point():
-        op.sweep(V, policy.copy(), True, f, True, False, par())
+        op.sweep(V, policy.copy(), True, None, True, False, par())
 
     def line():
-        op.relax(V, policy.copy(), True, f, True, op.zebra_ok("auto"))
+        op.relax(V, policy.copy(), True, None, True, op.zebra_ok("auto"))
 
     def line_one():
         if one is op:
-            op.relax(V, policy.copy(), False, f, True, par())
+            op.relax(V, policy.copy(), False, None, True, par())
         else:
             one.relax(V, None, False, None, True, one.zebra_ok("auto"))
 

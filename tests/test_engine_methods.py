@@ -591,6 +591,40 @@ def test_contiguous_line_kernel_gives_the_generic_kernels_sweep_bit_for_bit(insp
                 assert np.array_equal(V1, V2) and np.array_equal(p1, p2) and d1 == d2 > 0
 
 
+@pytest.mark.parametrize("case", ["whole", "half", "product"])
+def test_sweeps_without_a_source_give_a_zero_sources_bit_for_bit(inspection_small, case):
+    # f None (every solve but multigrid's coarse equations) compiles the stencil kernels without
+    # the source's terms and hands the product kernels a zero array: the same values, controls and
+    # change as a zero source, in every pass the solver runs (both line axes, both directions,
+    # controls chosen and held, line solves and point passes)
+    from dubins_nav.mca.operator import Operator
+
+    cfg, g = inspection_small
+    if case == "product":
+        chain = _small_product_chain("navigation")
+        g = chain.grid
+    elif case == "half":
+        mirror = inspection.mirror(cfg, g)
+        g = mirror.half(g)
+        chain = mirror.mark(inspection.chain(cfg, g))
+    else:
+        chain = inspection.chain(cfg, g)
+    op = Operator.of(chain)
+    rng = np.random.default_rng(4)
+    V0 = np.where(op.terminal, chain.terminal_value.ravel(), rng.uniform(0, 50, g.size))
+    zero = np.zeros(g.size)
+    for axis in op.line_axes:
+        for improve in (True, False):
+            for exact in (True, False):
+                V1, V2 = V0.copy(), V0.copy()
+                p1 = rng.integers(0, len(chain.controls), g.size).astype(np.int8)
+                p2 = p1.copy()
+                for forward in (True, False, True):
+                    d1 = op.sweep(V1, p1, improve, zero, forward, exact, False, axis)
+                    d2 = op.sweep(V2, p2, improve, None, forward, exact, False, axis)
+                    assert np.array_equal(V1, V2) and np.array_equal(p1, p2) and d1 == d2 > 0
+
+
 @pytest.mark.parametrize("form", ["stencil", "fixed"])
 def test_wavefront_tiles_give_the_lexicographic_sweep_bit_for_bit(inspection_small, form):
     # relax.schedule: the tiles on anti-diagonals, each phase's tiles at once, on 1 and 2 threads,

@@ -251,7 +251,6 @@ def _choose(V, policy, improve, f, W, C, INV, axis, i, m0, p0, m1, p1, m2, p2, l
     line) of the best control from the current values when ``improve``, else of its own. The part
     off the line is the line system's right-hand side, a sum of its own terms so that it keeps their
     sign (``lo_off``, ``hi_off``: with the term beyond a mirror end of axis 1)."""
-    fi = f[i]
     u0 = 0 if improve else policy[i]
     u1 = C.shape[1] if improve else u0 + 1
     best = math.inf
@@ -261,7 +260,9 @@ def _choose(V, policy, improve, f, W, C, INV, axis, i, m0, p0, m1, p1, m2, p2, l
         s0 = W[i, u, 0] * V[m0] + W[i, u, 1] * V[p0]
         s1 = W[i, u, 2] * V[m1] + W[i, u, 3] * V[p1]
         s2 = W[i, u, 4] * V[m2] + W[i, u, 5] * V[p2]
-        c = C[i, u] - fi * INV[i, u]
+        # no source (f None, every solve but the multigrid cycle's coarse equations): the kernel is
+        # compiled without its loads, C - 0 INV being C (INV is finite)
+        c = C[i, u] if f is None else C[i, u] - f[i] * INV[i, u]
         if axis == 2:
             off = c + s0 + s1
             val = off + s2
@@ -497,7 +498,8 @@ def sweep_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, m
     backward, in the order of the schedule ``tiles``, ``phases`` (``schedule``): the tiles of a
     phase in parallel, the phases in turn; returns max |dV|.
 
-    V, f: (N,) float64; policy: (N,) int8; terminal: (N,) bool; W: (N, U, 6); C, INV: (N, U);
+    V: (N,) float64; f: (N,) float64 or None (no source); policy: (N,) int8; terminal: (N,) bool;
+    W: (N, U, 6); C, INV: (N, U);
     shape: (3,) int64 padded grid shape; periodic: (3,) bool; mirror: (2,) bool, axis 1's ends
     that are mirrors (``_lines_stencil``). ``exact`` False: point sweeps."""
     n_phases = phases.shape[0] - 1

@@ -108,12 +108,13 @@ def _sweeper(chain: Chain, method: str, order: str, correct: bool = False,
             op = Operator.of(chain, policy)
             zebra = op.zebra_ok(order)
             return lambda V, policy, improve, forward: op.relax(V, None, False, None, forward, zebra)  # noqa: E731
-        f = np.zeros(chain.grid.size)
         op = Operator.of(chain)
         zebra = op.zebra_ok(order)
-        sweep = lambda V, policy, improve, forward: op.relax(V, policy, improve, f, forward, zebra)  # noqa: E731
+        # no source: the stencil kernels skip its terms (the point pass 1.1x faster)
+        sweep = lambda V, policy, improve, forward: op.relax(V, policy, improve, None, forward, zebra)  # noqa: E731
         if correct:
-            sweep.correct = lambda V, policy: op.correct(V, policy, f)
+            zero = np.zeros(chain.grid.size)
+            sweep.correct = lambda V, policy: op.correct(V, policy, zero)
         if op.form == "stencil":
             follower: list = []  # built on first use: only evaluations and modified policy iteration sweep it
 
