@@ -502,19 +502,22 @@ def _fixed_line_sweep_naive(V, policy, terminal, W, C, shape, periodic, mirror, 
     return V.ravel()
 
 
+def _inspection_chain(cfg, g, half: bool):
+    """The small inspection grid and chain, or with ``half`` its mirror half and marked chain."""
+    if not half:
+        return g, inspection.chain(cfg, g)
+    mirror = inspection.mirror(cfg, g)
+    h = mirror.half(g)
+    return h, mirror.mark(inspection.chain(cfg, h))
+
+
 @pytest.mark.parametrize("half", [False, True])
 def test_fixed_policy_stencil_sweeps_solve_each_line_exactly_in_order(inspection_small, half):
     # the fixed-policy kernel (fixed.py: lines eliminated once, tiles of the wavefront schedule)
     # against the written-out reference, both line axes, forward and back, whole grid and mirror half
     from dubins_nav.mca.operator import Operator
 
-    cfg, g = inspection_small
-    if half:
-        mirror = inspection.mirror(cfg, g)
-        g = mirror.half(g)
-        chain = mirror.mark(inspection.chain(cfg, g))
-    else:
-        chain = inspection.chain(cfg, g)
+    g, chain = _inspection_chain(*inspection_small, half)
     full = Operator.of(chain)
     W, C, _, shape, periodic = full.data
     rng = np.random.default_rng(2)
@@ -566,28 +569,33 @@ def test_contiguous_line_kernel_gives_the_generic_kernels_sweep_bit_for_bit(insp
     from dubins_nav.mca import relax
     from dubins_nav.mca.operator import Operator
 
-    cfg, g = inspection_small
-    chain = inspection.chain(cfg, g)
-    if half:
-        mirror = inspection.mirror(cfg, g)
-        g = mirror.half(g)
-        chain = mirror.mark(inspection.chain(cfg, g))
+    g, chain = _inspection_chain(*inspection_small, half)
     op = Operator.of(chain)
     W, C, INV, shape, periodic = op.data
     rng = np.random.default_rng(9)
     V0 = np.where(op.terminal, chain.terminal_value.ravel(), rng.uniform(0, 50, g.size))
     f = rng.uniform(-1.0, 1.0, g.size)
     args = (shape, periodic, op.mirror)
+    _assert_same_passes(
+        rng, V0, len(chain.controls),
+        lambda V, p, improve, exact, forward: relax._lines_stencil(
+            V, p, improve, op.terminal, f, W, C, INV, *args, 2, 0, shape[0], 0, shape[1], forward, exact),
+        lambda V, p, improve, exact, forward: relax._lines_last(
+            V, p, improve, op.terminal, f, W, C, INV, *args, 0, shape[0], 0, shape[1], forward, exact))
+
+
+def _assert_same_passes(rng, V0, n_controls, one, other):
+    """``one`` and ``other`` (V, policy, improve, exact, forward) -> max |dV|, passes in place, give
+    the same values, controls and nonzero change bit for bit from V0 and a random policy: controls
+    chosen and held, line solves and point passes, forward, backward and forward again."""
     for improve in (True, False):
         for exact in (True, False):
             V1, V2 = V0.copy(), V0.copy()
-            p1 = rng.integers(0, len(chain.controls), g.size).astype(np.int8)
+            p1 = rng.integers(0, n_controls, V0.size).astype(np.int8)
             p2 = p1.copy()
             for forward in (True, False, True):
-                d1 = relax._lines_stencil(V1, p1, improve, op.terminal, f, W, C, INV, *args, 2, 0, shape[0],
-                                          0, shape[1], forward, exact)
-                d2 = relax._lines_last(V2, p2, improve, op.terminal, f, W, C, INV, *args, 0, shape[0], 0,
-                                       shape[1], forward, exact)
+                d1 = one(V1, p1, improve, exact, forward)
+                d2 = other(V2, p2, improve, exact, forward)
                 assert np.array_equal(V1, V2) and np.array_equal(p1, p2) and d1 == d2 > 0
 
 
@@ -599,30 +607,20 @@ def test_sweeps_without_a_source_give_a_zero_sources_bit_for_bit(inspection_smal
     # controls chosen and held, line solves and point passes)
     from dubins_nav.mca.operator import Operator
 
-    cfg, g = inspection_small
     if case == "product":
         chain = _small_product_chain("navigation")
         g = chain.grid
-    elif case == "half":
-        mirror = inspection.mirror(cfg, g)
-        g = mirror.half(g)
-        chain = mirror.mark(inspection.chain(cfg, g))
     else:
-        chain = inspection.chain(cfg, g)
+        g, chain = _inspection_chain(*inspection_small, case == "half")
     op = Operator.of(chain)
     rng = np.random.default_rng(4)
     V0 = np.where(op.terminal, chain.terminal_value.ravel(), rng.uniform(0, 50, g.size))
     zero = np.zeros(g.size)
     for axis in op.line_axes:
-        for improve in (True, False):
-            for exact in (True, False):
-                V1, V2 = V0.copy(), V0.copy()
-                p1 = rng.integers(0, len(chain.controls), g.size).astype(np.int8)
-                p2 = p1.copy()
-                for forward in (True, False, True):
-                    d1 = op.sweep(V1, p1, improve, zero, forward, exact, False, axis)
-                    d2 = op.sweep(V2, p2, improve, None, forward, exact, False, axis)
-                    assert np.array_equal(V1, V2) and np.array_equal(p1, p2) and d1 == d2 > 0
+        _assert_same_passes(
+            rng, V0, len(chain.controls),
+            lambda V, p, improve, exact, forward: op.sweep(V, p, improve, zero, forward, exact, False, axis),
+            lambda V, p, improve, exact, forward: op.sweep(V, p, improve, None, forward, exact, False, axis))
 
 
 @pytest.mark.parametrize("form", ["stencil", "fixed"])
