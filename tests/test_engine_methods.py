@@ -561,6 +561,75 @@ def test_time_chain_carries_the_folded_rates_over_exactly():
     assert carried[6] is chain.kernel_args[6]            # the folded rates are shared
 
 
+def _stencil_naive(chain, policy=None):
+    """The stencil form's (W, C, INV) by numpy fancy indexing, written out from operator.py's
+    formulas: the reference of relax.stencil_fold."""
+    d, n_blocks = len(chain.grid.axes), len(chain.block_div)
+    rates, blocks, beta, pad = chain.kernel_args[6], chain.kernel_args[7], chain.kernel_args[8], chain.kernel_args[9]
+    flat = np.arange(chain.grid.size)
+    kb = [((flat // chain.block_div[b]) % chain.block_mod[b])[:, None] for b in range(n_blocks)]
+    uc = np.arange(rates.shape[1])[None, :] if policy is None else policy.astype(np.intp).reshape(-1, 1)
+    tot = sum(blocks[kb[b], uc, b, :] for b in range(n_blocks))
+    q = tot[:, :, 0]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        g = np.exp(-beta / q) if beta > 0 else np.ones_like(q)
+        den = q - g * tot[:, :, 1]
+        ok = (q > 0) & (den > 1e-15 * q)
+        INV = np.where(ok, 1.0 / np.where(ok, den, 1.0), 0.0)
+        C = np.where(ok, (tot[:, :, 3] + g * tot[:, :, 2]) * INV, np.inf)
+    W = np.zeros(q.shape + (6,))
+    for a in range(d):
+        for side in (0, 1):
+            W[:, :, 2 * (3 - d + a) + side] = g * rates[kb[chain.block_of_axis[a]], uc, pad + a, side] * INV
+    return W, C, INV
+
+
+@pytest.mark.parametrize("case", ["inspection", "discounted two blocks"])
+def test_stencil_fold_gives_numpys_fold_bit_for_bit(inspection_small, case):
+    # relax.stencil_fold, the compiled fold of Operator.of, against numpy fancy indexing (the
+    # reference, _stencil_naive): every control and one policy, with a discount (numpy's exp on
+    # both sides), two blocks, absorbing and reflecting ends and terminal cells
+    from dubins_nav.mca import relax
+    from dubins_nav.mca.operator import Operator
+
+    if case == "inspection":
+        cfg, g = inspection_small
+        chain = inspection.chain(cfg, g)
+    else:
+        g = Grid((Axis.span("x", 0.0, 1.0, 7), Axis.span("y", -1.0, 1.0, 5), Axis.angle("a", 6)))
+        rng = np.random.default_rng(5)
+        blocks = [BlockModel(0, 2, (rng.normal(size=(3, 7, 5)), rng.normal(size=(3, 7, 5))),
+                             (0.3, 0.2), cost=rng.uniform(0.5, 1.0, (3, 7, 5))),
+                  BlockModel(2, 3, (rng.normal(size=(3, 6)),), (0.1,), cost=0.25)]
+        terminal = np.zeros(g.shape, bool)
+        terminal[3, 2, :2] = True
+        chain = build_chain(g, blocks, [-1.0, 0.0, 1.0], terminal, 2.0,
+                            ends={0: (End("absorb", 5.0), End("reflect")), 1: (End("reflect"), End("absorb", -3.0))},
+                            beta=0.2)
+        assert chain.kernel_args[8] > 0
+    W, C, INV = Operator.of(chain).data[:3]
+    ref = _stencil_naive(chain)
+    for a, b in zip((W, C, INV), ref):
+        assert a.shape == b.shape and np.array_equal(a.view(np.uint64), b.view(np.uint64))
+    assert np.isinf(C).any() == np.isinf(ref[1]).any()
+    policy = np.random.default_rng(6).integers(0, len(chain.controls), g.size).astype(np.int8)
+    W1, C1, INV1 = np.zeros((g.size, 1, 6)), np.empty((g.size, 1)), np.empty((g.size, 1))
+    args = chain.kernel_args
+    gp = None if args[8] == 0 else np.exp(-args[8] / _total_rate_naive(chain, policy))
+    relax.stencil_fold(args[6], args[7], chain.block_div.astype(np.int64), chain.block_mod.astype(np.int64),
+                       np.asarray(chain.block_of_axis, dtype=np.int64), args[9], policy, gp, W1, C1, INV1)
+    for a, b in zip((W1, C1, INV1), _stencil_naive(chain, policy)):
+        assert np.array_equal(a.view(np.uint64), b.view(np.uint64))
+
+
+def _total_rate_naive(chain, policy):
+    """Each cell's total rate under its control in ``policy``, by numpy: (N, 1)."""
+    blocks = chain.kernel_args[7]
+    flat = np.arange(chain.grid.size)
+    return sum(blocks[(flat // chain.block_div[b]) % chain.block_mod[b], policy.astype(np.intp), b, 0]
+               for b in range(len(chain.block_div)))[:, None]
+
+
 @pytest.mark.parametrize("half", [False, True])
 def test_contiguous_line_kernel_gives_the_generic_kernels_sweep_bit_for_bit(inspection_small, half):
     # relax._lines_last, the lines along the last axis one at a time in vectors, against the generic

@@ -70,25 +70,24 @@ class Operator:
                                    "on axis 1 and the last axis negated")
         mirror = np.array([chain.lo_mode[1] == MIRROR, chain.hi_mode[1] == MIRROR]) if d > 1 else NO_MIRROR
         if d <= 3:
-            # per cell: each block's data at the cell's block index, summed over the blocks; the
-            # controls as a second index axis (all of them, or the policy's one)
-            flat = np.arange(grid.size)
-            kb = [((flat // chain.block_div[b]) % chain.block_mod[b])[:, None] for b in range(n_blocks)]
-            uc = (np.arange(rates4.shape[1])[None, :] if policy is None
-                  else np.asarray(policy, dtype=np.intp).reshape(-1, 1))
-            tot = sum(blocks4[kb[b], uc, b, :] for b in range(n_blocks))  # (N, U, 4)
-            q = tot[:, :, 0]
-            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-                g = np.exp(-beta / q) if beta > 0 else np.ones_like(q)
-                den = q - g * tot[:, :, 1]
-                ok = (q > 0) & (den > 1e-15 * q)
-                INV = np.where(ok, 1.0 / np.where(ok, den, 1.0), 0.0)
-                C = np.where(ok, (tot[:, :, 3] + g * tot[:, :, 2]) * INV, math.inf)
+            # per cell and control (all of them, or the policy's one), compiled (relax.stencil_fold,
+            # the same bits as numpy's fancy indexing: the whole paper inspection grid's full
+            # operator 0.075 s against 0.31 s, chapter 7's red role 0.14 s against 0.51 s); the
+            # discount by numpy's exp, whose last bits the tables have always had
+            pol = None if policy is None else np.ascontiguousarray(policy, dtype=np.int8).ravel()
+            shape2 = (grid.size, rates4.shape[1] if policy is None else 1)
+            div = np.ascontiguousarray(chain.block_div, dtype=np.int64)
+            mod = np.ascontiguousarray(chain.block_mod, dtype=np.int64)
+            g = None
+            if beta > 0:
+                q = np.empty(shape2)
+                relax.total_rates(blocks4, div, mod, pol, q)
+                with np.errstate(divide="ignore", over="ignore"):
+                    g = np.exp(-beta / q)
             # padded in front to 3 axes (relax.py): a padded axis has one point and no moves
-            W = np.zeros(q.shape + (6,))
-            for a in range(d):
-                for s in (0, 1):
-                    W[:, :, 2 * (3 - d + a) + s] = g * rates4[kb[chain.block_of_axis[a]], uc, pad + a, s] * INV
+            W, C, INV = np.zeros(shape2 + (6,)), np.empty(shape2), np.empty(shape2)
+            relax.stencil_fold(rates4, blocks4, div, mod, np.asarray(chain.block_of_axis, dtype=np.int64),
+                               pad, pol, g, W, C, INV)
             shape3 = np.array((1,) * (3 - d) + grid.shape, dtype=np.int64)
             per3 = np.array([False] * (3 - d) + [ax.periodic for ax in grid.axes])
             if policy is not None:  # W and C hold the policy's control alone: index 0 everywhere

@@ -216,6 +216,54 @@ def _finish_line(V, terminal, base, stride, n, exact, periodic, am, ap, rhs, old
 # along padded axis a; lines run along axis 2.
 
 @njit(cache=True, inline="always")
+def _block_total(blocks, block_div, block_mod, i, u, k):
+    """Entry ``k`` of cell i's per-block data under control u, summed over the blocks in order
+    (from 0.0, as Python's ``sum`` adds them)."""
+    t = 0.0
+    for b in range(block_div.shape[0]):
+        t += blocks[(i // block_div[b]) % block_mod[b], u, b, k]
+    return t
+
+
+@njit(cache=True, parallel=True)
+def total_rates(blocks, block_div, block_mod, policy, q):
+    """q (N, U'): each cell's total rate under every control (``policy`` None, U' = U) or under its
+    own (policy (N,) int8, U' = 1); for the discount, which numpy's exp computes (stencil_fold)."""
+    for i in prange(q.shape[0]):
+        for j in range(q.shape[1]):
+            u = j if policy is None else policy[i]
+            q[i, j] = _block_total(blocks, block_div, block_mod, i, u, 0)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def stencil_fold(rates, blocks, block_div, block_mod, block_of_axis, pad, policy, g, W, C, INV):
+    """The stencil form (operator.py) of a chain of d <= 3 axes from its kernel arguments (rates
+    (K, U, 4, 2), blocks (K, U, 2, 4), padded to 4 axes by ``pad``): per cell and control (every
+    control, ``policy`` None, or the cell's own, policy (N,) int8) W (N, U', 6) = g lam INV, C (N,
+    U') = (c + g s_abs) INV and INV = 1 / (q - g lam_self); a cell and control whose total rate q
+    is not positive, or whose denominator is not above 1e-15 q, gets INV 0, C inf and its W only
+    scaled by that 0. ``g`` (N, U'): the discount exp(-beta / q), or None for none (beta 0). The
+    weights of the padded axes in front stay as W holds them (zero on a fresh array)."""
+    d = 4 - pad
+    for i in prange(W.shape[0]):
+        for j in range(W.shape[1]):
+            u = j if policy is None else policy[i]
+            q = _block_total(blocks, block_div, block_mod, i, u, 0)
+            gi = 1.0 if g is None else g[i, j]
+            den = q - gi * _block_total(blocks, block_div, block_mod, i, u, 1)
+            ok = q > 0.0 and den > 1e-15 * q
+            inv = 1.0 / den if ok else 0.0
+            INV[i, j] = inv
+            C[i, j] = ((_block_total(blocks, block_div, block_mod, i, u, 3)
+                        + gi * _block_total(blocks, block_div, block_mod, i, u, 2)) * inv if ok else math.inf)
+            for a in range(d):
+                b = block_of_axis[a]
+                kb = (i // block_div[b]) % block_mod[b]
+                for side in range(2):
+                    W[i, j, 2 * (3 - d + a) + side] = gi * rates[kb, u, pad + a, side] * inv
+
+
+@njit(cache=True, inline="always")
 def _stencil_backup(i, u, fi, V, W, C, INV, m0, p0, m1, p1, m2, p2):
     return (C[i, u] - fi * INV[i, u] + W[i, u, 0] * V[m0] + W[i, u, 1] * V[p0]
             + W[i, u, 2] * V[m1] + W[i, u, 3] * V[p1] + W[i, u, 4] * V[m2] + W[i, u, 5] * V[p2])
