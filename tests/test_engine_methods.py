@@ -536,22 +536,29 @@ def test_fixed_policy_stencil_sweeps_solve_each_line_exactly_in_order(inspection
             assert change == pytest.approx(np.max(np.abs(ref - before)), rel=1e-9)
 
 
+def _discounted_two_block_chain(controls, seed: int):
+    """A 7 x 5 x 6 chain of two blocks ((x, y) | a) with random drifts and costs, absorbing ends
+    of nonzero outside value, reflecting ends, two terminal cells and a discount of 0.2."""
+    g = Grid((Axis.span("x", 0.0, 1.0, 7), Axis.span("y", -1.0, 1.0, 5), Axis.angle("a", 6)))
+    rng = np.random.default_rng(seed)
+    nu = len(controls)
+    blocks = [BlockModel(0, 2, (rng.normal(size=(nu, 7, 5)), rng.normal(size=(nu, 7, 5))),
+                         (0.3, 0.2), cost=rng.uniform(0.5, 1.0, (nu, 7, 5))),
+              BlockModel(2, 3, (rng.normal(size=(nu, 6)),), (0.1,), cost=0.25)]
+    terminal = np.zeros(g.shape, bool)
+    terminal[3, 2, :2] = True
+    return build_chain(g, blocks, list(controls), terminal, 2.0,
+                       ends={0: (End("absorb", 5.0), End("reflect")), 1: (End("reflect"), End("absorb", -3.0))},
+                       beta=0.2)
+
+
 def test_time_chain_carries_the_folded_rates_over_exactly():
     # Chain.time_chain reuses its chain's kernel arguments (the folded rates shared): they must be
     # what a fresh fold of the time chain gives, here with absorbing ends of nonzero outside value,
     # reflecting ends, a discount and two blocks
     from dubins_nav.mca.chain import Chain
 
-    g = Grid((Axis.span("x", 0.0, 1.0, 7), Axis.span("y", -1.0, 1.0, 5), Axis.angle("a", 6)))
-    rng = np.random.default_rng(3)
-    blocks = [BlockModel(0, 2, (rng.normal(size=(2, 7, 5)), rng.normal(size=(2, 7, 5))),
-                         (0.3, 0.2), cost=rng.uniform(0.5, 1.0, (2, 7, 5))),
-              BlockModel(2, 3, (rng.normal(size=(2, 6)),), (0.1,), cost=0.25)]
-    terminal = np.zeros(g.shape, bool)
-    terminal[3, 2, :2] = True
-    chain = build_chain(g, blocks, [-1.0, 1.0], terminal, 2.0,
-                        ends={0: (End("absorb", 5.0), End("reflect")), 1: (End("reflect"), End("absorb", -3.0))},
-                        beta=0.2)
+    chain = _discounted_two_block_chain([-1.0, 1.0], seed=3)
     chain.kernel_args                                    # folded first, as the pipeline does
     carried = chain.time_chain().kernel_args
     fresh = Chain(**{f: getattr(chain.time_chain(), f) for f in Chain.__dataclass_fields__}).kernel_args
@@ -596,16 +603,8 @@ def test_stencil_fold_gives_numpys_fold_bit_for_bit(inspection_small, case):
         cfg, g = inspection_small
         chain = inspection.chain(cfg, g)
     else:
-        g = Grid((Axis.span("x", 0.0, 1.0, 7), Axis.span("y", -1.0, 1.0, 5), Axis.angle("a", 6)))
-        rng = np.random.default_rng(5)
-        blocks = [BlockModel(0, 2, (rng.normal(size=(3, 7, 5)), rng.normal(size=(3, 7, 5))),
-                             (0.3, 0.2), cost=rng.uniform(0.5, 1.0, (3, 7, 5))),
-                  BlockModel(2, 3, (rng.normal(size=(3, 6)),), (0.1,), cost=0.25)]
-        terminal = np.zeros(g.shape, bool)
-        terminal[3, 2, :2] = True
-        chain = build_chain(g, blocks, [-1.0, 0.0, 1.0], terminal, 2.0,
-                            ends={0: (End("absorb", 5.0), End("reflect")), 1: (End("reflect"), End("absorb", -3.0))},
-                            beta=0.2)
+        chain = _discounted_two_block_chain([-1.0, 0.0, 1.0], seed=5)
+        g = chain.grid
         assert chain.kernel_args[8] > 0
     W, C, INV = Operator.of(chain).data[:3]
     ref = _stencil_naive(chain)
