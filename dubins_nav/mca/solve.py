@@ -110,7 +110,7 @@ def _sweeper(chain: Chain, method: str, order: str, correct: bool = False,
             return lambda V, policy, improve, forward: op.relax(V, None, False, None, forward, zebra)  # noqa: E731
         op = Operator.of(chain)
         zebra = op.zebra_ok(order)
-        # no source: the stencil kernels skip its terms (the point pass 1.1x faster)
+        # no source: the stencil kernels skip its terms (their Bellman passes 1.07-1.15x faster)
         sweep = lambda V, policy, improve, forward: op.relax(V, policy, improve, None, forward, zebra)  # noqa: E731
         if correct:
             zero = np.zeros(chain.grid.size)
