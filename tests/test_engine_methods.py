@@ -552,6 +552,52 @@ def _discounted_two_block_chain(controls, seed: int):
                        beta=0.2)
 
 
+def _fold_ends_naive(chain):
+    """``Chain.kernel_args``' rates and blocks by numpy, axis by axis and end by end: the
+    reference of chain._fold_ends."""
+    from dubins_nav.mca.chain import MIRROR, REFLECT
+
+    k_max, n_u = chain.rates.shape[:2]
+    pad = 4 - len(chain.grid.axes)
+    rates, blocks = np.zeros((k_max, n_u, 4, 2)), np.zeros((k_max, n_u, 2, 4))
+    for b in range(len(chain.block_div)):
+        blocks[:, :, b, 3] = chain.cost[:, :, b]
+    for a, ax in enumerate(chain.grid.axes):
+        b = chain.block_of_axis[a]
+        lam = chain.rates[:, :, a, :].copy()
+        blocks[:, :, b, 0] += lam.sum(axis=2)
+        if not ax.periodic:
+            ja = (np.arange(k_max) // chain.block_stride[a]) % ax.n
+            for side, at_end, mode, value in ((0, ja == 0, chain.lo_mode[a], chain.lo_value[a]),
+                                              (1, ja == ax.n - 1, chain.hi_mode[a], chain.hi_value[a])):
+                if mode == MIRROR:
+                    continue
+                if mode == REFLECT:
+                    blocks[at_end, :, b, 1] += lam[at_end, :, side]
+                else:
+                    blocks[at_end, :, b, 2] += lam[at_end, :, side] * value
+                lam[at_end, :, side] = 0.0
+        rates[:, :, pad + a, :] = lam
+    return rates, blocks
+
+
+@pytest.mark.parametrize("case", ["discounted two blocks", "mirror half", "product"])
+def test_kernel_args_fold_gives_numpys_fold_bit_for_bit(inspection_small, case):
+    # chain._fold_ends, the compiled fold of Chain.kernel_args, against numpy's (the reference):
+    # absorbing ends with outside values, reflecting ends, two blocks; mirror ends kept; 4-D blocks
+    if case == "discounted two blocks":
+        chain = _discounted_two_block_chain([-1.0, 0.0, 1.0], seed=7)
+    elif case == "mirror half":
+        g, chain = _inspection_chain(*inspection_small, True)
+    else:
+        chain = _small_product_chain("navigation")
+    rates, blocks = _fold_ends_naive(chain)
+    args = chain.kernel_args
+    for a, b in ((args[6], rates), (args[7], blocks)):
+        assert a.shape == b.shape and np.array_equal(a.view(np.uint64), b.view(np.uint64))
+    assert blocks[:, :, :, 1:3].any()                    # ends were folded
+
+
 def test_time_chain_carries_the_folded_rates_over_exactly():
     # Chain.time_chain reuses its chain's kernel arguments (the folded rates shared): they must be
     # what a fresh fold of the time chain gives, here with absorbing ends of nonzero outside value,

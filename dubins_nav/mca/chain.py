@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from numba import njit, prange
 
 from ..grid import Grid
 
@@ -129,25 +130,13 @@ class Chain:
         rates = np.zeros((k_max, n_u, 4, 2))
         blocks = np.zeros((k_max, n_u, 2, 4))
         bstride = self.block_stride
-        for b in range(len(self.block_div)):
-            blocks[:, :, b, 3] = self.cost[:, :, b]
-        for a, ax in enumerate(self.grid.axes):
-            b = self.block_of_axis[a]
-            lam = self.rates[:, :, a, :].copy()
-            blocks[:, :, b, 0] += lam.sum(axis=2)
-            if not ax.periodic:
-                ja = (np.arange(k_max) // bstride[a]) % ax.n
-                for side, at_end, mode, value in ((0, ja == 0, self.lo_mode[a], self.lo_value[a]),
-                                                  (1, ja == ax.n - 1, self.hi_mode[a], self.hi_value[a])):
-                    if mode == MIRROR:
-                        continue
-                    off = lam[at_end, :, side]
-                    if mode == REFLECT:
-                        blocks[at_end, :, b, 1] += off
-                    else:
-                        blocks[at_end, :, b, 2] += off * value
-                    lam[at_end, :, side] = 0.0
-            rates[:, :, pad + a, :] = lam
+        _fold_ends(np.ascontiguousarray(self.rates, dtype=np.float64),
+                   np.ascontiguousarray(self.cost, dtype=np.float64),
+                   np.asarray(self.block_of_axis, dtype=np.int64), np.asarray(bstride, dtype=np.int64),
+                   np.array(shape, dtype=np.int64), np.array([ax.periodic for ax in self.grid.axes]),
+                   np.asarray(self.lo_mode, dtype=np.int64), np.asarray(self.hi_mode, dtype=np.int64),
+                   np.asarray(self.lo_value, dtype=np.float64), np.asarray(self.hi_value, dtype=np.float64),
+                   pad, rates, blocks)
         shape4 = np.array((1,) * pad + shape, dtype=np.int64)
         strides4 = np.array([int(np.prod(shape4[a + 1:])) for a in range(4)], dtype=np.int64)
         periodic = np.array([False] * pad + [ax.periodic for ax in self.grid.axes])
@@ -174,6 +163,43 @@ class Chain:
             blocks[:, :, :cost.shape[2], 3] = cost
             chain.__dict__["kernel_args"] = args[:7] + (blocks, 0.0, args[9])
         return chain
+
+
+@njit(cache=True, parallel=True)
+def _fold_ends(lam, cost, block_of_axis, bstride, n, periodic, lo_mode, hi_mode, lo_value, hi_value, pad,
+               rates, blocks):
+    """``Chain.kernel_args``' fold, per block cell k and control u, in place into ``rates`` (K, U,
+    4, 2) and ``blocks`` (K, U, 2, 4), both zero: blocks[k, u, b] = (the total rate, the rates off
+    reflecting ends, the rates off absorbing ends times their outside values, the running cost);
+    the in-grid rates of axis a at rates[k, u, pad + a] with the moves off a reflecting or
+    absorbing end zeroed (a mirror end's kept). The sums run in numpy's order (axes in turn, the
+    lower end before the upper), so the folded arrays are the same bit for bit. lam (K, U, d, 2):
+    the chain's rates; cost (K, U, blocks); n, periodic, modes and values per axis."""
+    d = lam.shape[2]
+    for k in prange(lam.shape[0]):
+        for u in range(lam.shape[1]):
+            for b in range(cost.shape[2]):
+                blocks[k, u, b, 3] = cost[k, u, b]
+            for a in range(d):
+                b = block_of_axis[a]
+                lo, hi = lam[k, u, a, 0], lam[k, u, a, 1]
+                blocks[k, u, b, 0] += lo + hi
+                if not periodic[a]:
+                    ja = (k // bstride[a]) % n[a]
+                    if ja == 0 and lo_mode[a] != MIRROR:
+                        if lo_mode[a] == REFLECT:
+                            blocks[k, u, b, 1] += lo
+                        else:
+                            blocks[k, u, b, 2] += lo * lo_value[a]
+                        lo = 0.0
+                    if ja == n[a] - 1 and hi_mode[a] != MIRROR:
+                        if hi_mode[a] == REFLECT:
+                            blocks[k, u, b, 1] += hi
+                        else:
+                            blocks[k, u, b, 2] += hi * hi_value[a]
+                        hi = 0.0
+                rates[k, u, pad + a, 0] = lo
+                rates[k, u, pad + a, 1] = hi
 
 
 def rates_from_drift(b: np.ndarray, s: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
