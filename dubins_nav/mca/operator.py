@@ -51,7 +51,6 @@ class Operator:
     mirror: np.ndarray = field(default_factory=lambda: NO_MIRROR)  # (2,) bool: axis 1's mirror ends
     lines: dict = field(default_factory=dict, repr=False)
     _schedules: dict = field(default_factory=dict, repr=False)
-    _zeros: list = field(default_factory=list, repr=False)
 
     @classmethod
     def of(cls, chain: Chain, policy: np.ndarray | None = None) -> Operator:
@@ -206,7 +205,7 @@ class Operator:
 
     def relax(self, V, policy, improve: bool, f, forward: bool, zebra: bool = False) -> float:
         """One sweep of the line method: lines along each of ``line_axes`` in turn; max |dV|.
-        ``f``: the per-cell source, or None for none (the stencil kernels then skip its terms). A
+        ``f``: the per-cell source, or None for none (the kernels then read no array for it). A
         "fixed" operator sweeps its own policy, with ``improve`` False and no source."""
         return max(self.sweep(V, policy, improve, f, forward, True, zebra, a) for a in self.line_axes)
 
@@ -226,15 +225,7 @@ class Operator:
             return relax.sweep_stencil(V, policy, improve, term, f, *self.data, self.mirror, axis,
                                        *self._schedule(axis, zebra), forward, exact)
         kernel = relax.sweep_product_zebra if zebra else relax.sweep_product
-        if f is None:   # the product kernels read a source array
-            f = self._no_source()
         return kernel(V, policy, improve, term, f, *self.data, self.mirror, forward, exact)
-
-    def _no_source(self) -> np.ndarray:
-        """A zero source for the product kernels, made once per operator."""
-        if not self._zeros:
-            self._zeros.append(np.zeros(self.chain.grid.size))
-        return self._zeros[0]
 
     def _schedule(self, axis: int, zebra: bool) -> tuple[np.ndarray, np.ndarray]:
         """The tiles and phases (relax.schedule) of a stencil sweep along ``axis``: zebra where asked

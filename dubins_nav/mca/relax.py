@@ -181,33 +181,46 @@ def _finish_lines(V, terminal, bases, stride, n, nb, exact, periodic, am, ap, rh
 
 
 @njit(cache=True, inline="always")
-def _finish_line(V, terminal, base, stride, n, exact, periodic, am, ap, rhs, old, x, cp, z, u):
-    """After the point pass over one line (cells base + k stride): solve it exactly (when asked)
-    and return max |dV| over the line."""
-    if exact:
-        ok = solve_line(am, ap, rhs, x, periodic, cp, z, u)
-        if ok:
-            for k in range(n):
-                if not (x[k] == x[k]) or abs(x[k]) == math.inf:
-                    ok = False
-                    break
-        if ok:
-            # one pass of the line's own update over the exact solution: the same fixed point,
-            # but each value a sum of non-negative terms again, so rounding in the cyclic
-            # elimination cannot push a probability below 0 (measured: -1e-20 without it)
-            for k in range(n):
-                if terminal[base + k * stride]:
-                    continue
-                km = k - 1 if k > 0 else n - 1
-                kp = k + 1 if k < n - 1 else 0
-                x[k] = rhs[k] + am[k] * x[km] + ap[k] * x[kp]
-                V[base + k * stride] = x[k]
+def _line_update(V, terminal, base, stride, n, am, ap, rhs, x):
+    """One pass of a line's own update over its exact solution ``x`` (cells base + k stride),
+    into x and V: the same fixed point, but each value a sum of non-negative terms again, so
+    rounding in the cyclic elimination cannot push a probability below 0 (measured: -1e-20
+    without it). The value before each cell is carried in a scalar."""
+    xm = x[n - 1]
+    for k in range(n):
+        if terminal[base + k * stride]:
+            xm = x[k]
+            continue
+        kp = k + 1 if k < n - 1 else 0
+        xm = rhs[k] + am[k] * xm + ap[k] * x[kp]
+        x[k] = xm
+        V[base + k * stride] = xm
+
+
+@njit(cache=True, inline="always")
+def _line_change(V, base, stride, n, old):
+    """max |V - old| over one line (cells base + k stride); inf where a change is not finite."""
     res = 0.0
     for k in range(n):
         d = abs(V[base + k * stride] - old[k])
         if d > res or d != d:
             res = d if d == d else math.inf
     return res
+
+
+@njit(cache=True, inline="always")
+def _finish_line(V, terminal, base, stride, n, exact, periodic, am, ap, rhs, old, x, cp, z, u):
+    """After the point pass over one line (cells base + k stride): solve it exactly (when asked)
+    and return max |dV| over the line."""
+    if exact and solve_line(am, ap, rhs, x, periodic, cp, z, u):
+        ok = True
+        for k in range(n):
+            if not (x[k] == x[k]) or abs(x[k]) == math.inf:
+                ok = False
+                break
+        if ok:
+            _line_update(V, terminal, base, stride, n, am, ap, rhs, x)
+    return _line_change(V, base, stride, n, old)
 
 
 # ---------------------------------------------------------------- stencil form (single block)
@@ -464,25 +477,9 @@ def _finish_line1(V, terminal, base, n, exact, cyclic, am, ap, rhs, old, x, cp, 
     same bits: solve it exactly (when asked) and return max |dV| over the line. The solution's
     finiteness is read at its ends: a value that is not finite spreads along the whole solve (0 *
     inf is nan)."""
-    last = n - 1
-    if exact and _solve_line1(am, ap, rhs, x, cyclic, cp, z, n) and x[0] * 0.0 + x[last] * 0.0 == 0.0:
-        # the line's own update once over the exact solution (see _finish_line), the value before
-        # each cell carried in a scalar
-        xm = x[last]
-        for k in range(n):
-            if terminal[base + k]:
-                xm = x[k]
-                continue
-            kp = k + 1 if k < last else 0
-            xm = rhs[k] + am[k] * xm + ap[k] * x[kp]
-            x[k] = xm
-            V[base + k] = xm
-    res = 0.0
-    for k in range(n):
-        d = abs(V[base + k] - old[k])
-        if d > res or d != d:
-            res = d if d == d else math.inf
-    return res
+    if exact and _solve_line1(am, ap, rhs, x, cyclic, cp, z, n) and x[0] * 0.0 + x[n - 1] * 0.0 == 0.0:
+        _line_update(V, terminal, base, 1, n, am, ap, rhs, x)
+    return _line_change(V, base, 1, n, old)
 
 
 @njit(cache=True, error_model="numpy")
@@ -710,6 +707,13 @@ def _discount_line(Q, G, beta, n):
 # value, running cost). A cell of the 4-D grid is (k0, k1) = (its block-0 cell, its block-1 cell).
 
 @njit(cache=True, inline="always")
+def _source(f, i):
+    """The source at cell i: 0 where there is none (f None, every solve but multigrid's coarse
+    equations), so that no zero array need be kept."""
+    return 0.0 if f is None else f[i]
+
+
+@njit(cache=True, inline="always")
 def _product_backup(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, m3, p3, R0, A0, R1, A1, beta):
     """(B_u, a-, a+, den) at one cell: the update without the line's own terms split out."""
     q = A0[u, 0, k0] + A1[u, 0, k1]
@@ -772,7 +776,7 @@ def _off_lines(u, k0, kb, base, n3, fa, V, m0, p0, V1m, m1, V1p, p1, m2, p2, R0,
     for j in range(n3):
         off[j], am[j], ap[j] = _off_terms(q0, q1[j], l0, l1[j], a0, a1[j], c0, c1[j], w0, w1, w2, w3,
                                           w4[j], w5[j], w6[j], w7[j], V[m0 + j], V[p0 + j], V1m[m1 + j],
-                                          V1p[p1 + j], V[m2 + j], V[p2 + j], fa[base + j],
+                                          V1p[p1 + j], V[m2 + j], V[p2 + j], _source(fa, base + j),
                                           G[u, j] if beta > 0.0 else 1.0)
 
 
@@ -826,7 +830,7 @@ def _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n, 
             s = (A0[uc, 2, k0] + A1[uc, 2, k1] + R0[uc, 0, k0] * V[m0 + j] + R0[uc, 1, k0] * V[p0 + j]
                  + R0[uc, 2, k0] * V1m[m1 + j] + R0[uc, 3, k0] * V1p[p1 + j] + R1[uc, 0, k1] * V[m2 + j]
                  + R1[uc, 1, k1] * V[p2 + j])
-            rhs[j] = (A0[uc, 3, k0] + A1[uc, 3, k1] - f[i] + g * s) * r
+            rhs[j] = (A0[uc, 3, k0] + A1[uc, 3, k1] - _source(f, i) + g * s) * r
             am[j] = g * R1[uc, 2, k1] * r
             ap[j] = g * R1[uc, 3, k1] * r
             if not (q > 0.0 and den > 1e-15 * q):
@@ -927,7 +931,7 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
                            beta, OFF, AM, AP, G)
         else:
             for j in range(n3):
-                OFF[0, j], AM[0, j], AP[0, j] = _off_line(policy[base + j], k0, kb + j, f[base + j], V,
+                OFF[0, j], AM[0, j], AP[0, j] = _off_line(policy[base + j], k0, kb + j, _source(f, base + j), V,
                                                           m0 + j, p0 + j, V1m, m1 + j, V1p, p1 + j,
                                                           m2 + j, p2 + j, R0, A0, R1, A1, beta)
         for q in range(n3):
@@ -971,8 +975,9 @@ def sweep_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, 
                   forward, exact):
     """One serial line sweep of the product form (4-D, lines along axis 3); max |dV|.
 
-    R_b, A_b: (U, 4, K_b), see above; shape: (4,) int64; periodic: (4,) bool; mirror: (2,) bool,
-    whether axis 1's lower / upper end is a mirror (``_lines_product``)."""
+    f: (N,) float64 or None (no source); R_b, A_b: (U, 4, K_b), see above; shape: (4,) int64;
+    periodic: (4,) bool; mirror: (2,) bool, whether axis 1's lower / upper end is a mirror
+    (``_lines_product``)."""
     return _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic, mirror,
                           0, V.shape[0] // shape[3], forward, exact)
 
