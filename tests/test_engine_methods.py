@@ -882,6 +882,36 @@ def test_krylov_evaluation_cuts_the_sweeps_of_the_slow_mixing_red_role_time_tabl
     assert np.max(np.abs(fast.V - ref.V)) <= fast.stats.error_estimate <= 1e-6
 
 
+def test_plain_sweeps_extrapolate_after_a_krylov_phase_that_stopped_short(monkeypatch):
+    """A BiCGSTAB phase ended by its stall rules short of its target leaves the slow modes to the
+    plain sweeps, which then extrapolate (chapter 7's red time table at 2-degree steps: 1,829
+    sweeps / 89 s with, still 5e-4 a sweep after 7,246 without). Emulated on the red role's time
+    at 30 x 24 x 24 by a phase cut off at 1e3 x its target: the sweeps after it extrapolate, take
+    fewer sweeps than without, and the stored estimate still bounds the actual error."""
+    from dubins_nav.mca import krylov
+
+    cfg, g, chain_for = small_redrole()
+    value = solve(chain_for, g, "line+vi", 1e-6, V0=cfg.model.penalty, stop="error")
+    ref = solve(chain_for, g, "line+sweeps", 1e-9, improve=False, V0=0.0, policy=value.policy, time=True,
+                stop="error")
+    real = krylov.evaluate
+
+    def stopped_short(pair, V, target, max_sweeps, progress=None):
+        sweeps, iterations, moved, _ = real(pair, V, 1e3 * target, max_sweeps, progress)
+        return sweeps, iterations, moved, False
+
+    monkeypatch.setattr(krylov, "evaluate", stopped_short)
+    runs = {}
+    for extrapolate in (True, False):
+        sv = SolverConfig(method="line", stop="error", tol=1e-6, extrapolate=extrapolate)
+        runs[extrapolate] = _solve(chain_for, g, sv, False, 0.0, value.policy, 1e-6, None, time=True)
+    on, off = runs[True], runs[False]
+    assert on.stats.converged and off.stats.converged
+    assert "+krylov+extrapolation(" in on.stats.method and "extrapolation" not in off.stats.method
+    assert on.stats.sweeps < off.stats.sweeps
+    assert np.max(np.abs(on.V - ref.V)) <= on.stats.error_estimate <= 1e-6
+
+
 def test_policy_iteration_cuts_the_sweeps_of_the_slow_mixing_red_role_value():
     """The red role's value at 30 x 24 x 24 from M: policy iteration with BiCGSTAB evaluations
     reaches value iteration's table in a fraction of its sweeps, and its stored estimate (the
@@ -928,16 +958,16 @@ def test_krylov_phase_solves_a_slow_linear_pair_map_and_leaves_one_without_fixed
         x += b
         return 0.0
     V = np.zeros(rates.size)
-    sweeps, iterations, moved = krylov.evaluate(pair, V, 1e-9, 10_000)
-    assert moved and iterations <= 10 and sweeps <= 4 * iterations + 2
+    sweeps, iterations, moved, met = krylov.evaluate(pair, V, 1e-9, 10_000)
+    assert moved and met and iterations <= 10 and sweeps <= 4 * iterations + 2
     assert np.max(np.abs(V - b / (1 - rates))) < 1e-8
 
     def drift(x):
         x += 1.0
         return 1.0
     V = np.zeros(rates.size)
-    _, _, moved = krylov.evaluate(drift, V, 1e-9, 10_000)
-    assert not moved and np.all(V == 0.0)
+    _, _, moved, met = krylov.evaluate(drift, V, 1e-9, 10_000)
+    assert not moved and not met and np.all(V == 0.0)
 
 
 def test_anderson_mixing_solves_a_slow_linear_map_in_few_steps():

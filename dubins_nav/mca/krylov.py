@@ -135,12 +135,12 @@ def _change(out: np.ndarray, G: np.ndarray, V: np.ndarray) -> None:
 
 
 def evaluate(pair: Callable[[np.ndarray], float], V: np.ndarray, target: float, max_sweeps: int,
-             progress: Callable[[int, float], None] | None = None) -> tuple[int, int, bool]:
+             progress: Callable[[int, float], None] | None = None) -> tuple[int, int, bool, bool]:
     """Move ``V`` (in place) towards the fixed point of the sweep pair ``pair`` (forward then
     backward sweep of one policy, in place on its argument; returns its max |dV|) by BiCGSTAB,
     until the change a plain pair would make is below ``target`` everywhere, or ``max_sweeps``
     sweeps. Cells that a pair leaves infinite (they never end) are left out.
-    Returns (sweeps, iterations, whether V was moved)."""
+    Returns (sweeps, iterations, whether V was moved, whether the change met ``target``)."""
     n = V.shape[0]
     G = V.copy()
     pair(G)
@@ -151,7 +151,7 @@ def evaluate(pair: Callable[[np.ndarray], float], V: np.ndarray, target: float, 
     if progress is not None:
         progress(sweeps, res)
     if not (res >= target) or not math.isfinite(res):
-        return sweeps, 0, False
+        return sweeps, 0, False, res < target
     first = res
     y = np.zeros(n)
     r0, p, v, t, work = r.copy(), r.copy(), np.empty(n), np.empty(n), np.empty(n)
@@ -207,5 +207,5 @@ def evaluate(pair: Callable[[np.ndarray], float], V: np.ndarray, target: float, 
     # see a fixed point); else V is left as it was, for the plain sweeps
     if res < first and math.isfinite(step) and step <= JUMP * first:
         combine(V, V, 1.0, y, 1.0)
-        return sweeps, it, True
-    return sweeps, it, False
+        return sweeps, it, True, res < target
+    return sweeps, it, False, False

@@ -374,7 +374,7 @@ def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, m
             return sweeps, outer, "gave up"
         start = sweeps
         shifted = None if progress is None else (lambda k, res: progress(start + k, res))
-        done, iterations, moved = krylov.evaluate(pair, V, max(target, EVAL_FRACTION * r),
+        done, iterations, moved, _ = krylov.evaluate(pair, V, max(target, EVAL_FRACTION * r),
                                                   max_sweeps - sweeps, shifted)
         sweeps += done
         if moved and _below(V, floor):
@@ -446,8 +446,9 @@ def _solve(chain: Chain, V, policy, improve: bool, tol: float, max_sweeps: int, 
     off, at least FINISH_SWEEPS of them, which measure the stored error estimate; the stats count
     both phases. The phase: by the line method when ``krylov``, an evaluation's BiCGSTAB over
     sweep pairs (krylov.py) to a pair change of PHASE_TOL x tol (then no extrapolation: no slow
-    mode is left for it; where it gave up without progress the plain sweeps run from the start as
-    without it), or a value solve's policy iteration when ``policy_iteration`` (_policy_iteration);
+    mode is left for it; where its stall rules ended it short of that, the plain sweeps
+    extrapolate from where it left off, and where it gave up without progress they run from the
+    start as without it), or a value solve's policy iteration when ``policy_iteration`` (_policy_iteration);
     else, when ``anderson`` > 0, policy iteration or an evaluation with Anderson mixing."""
     sweep = _sweeper(chain, method, order, correct, policy=None if improve else policy)
     from .krylov import evaluate as krylov_evaluate, in_use, in_value_solves
@@ -455,10 +456,14 @@ def _solve(chain: Chain, V, policy, improve: bool, tol: float, max_sweeps: int, 
     t0 = time.perf_counter()
     handover = True
     if not improve and in_use(krylov, method, anderson):
-        done, cycles, handover = krylov_evaluate(lambda y: _pair(sweep, y, policy, False), V,
-                                                  PHASE_TOL * tol, max_sweeps, progress)
+        done, cycles, handover, met = krylov_evaluate(lambda y: _pair(sweep, y, policy, False), V,
+                                                       PHASE_TOL * tol, max_sweeps, progress)
         name += "+krylov" if handover else "+krylov(gave up)"
-        extrapolate, correct = extrapolate and not handover, False
+        # a phase that met its target left no slow mode for the extrapolation (nor room for its
+        # copies, docs/engine.md); one that its stall rules ended short of it left them all: chapter
+        # 7's red time table at 2-degree steps, 1,829 sweeps / 89 s with them against a change
+        # still 5e-4 a sweep after 7,246 sweeps / 390 s without
+        extrapolate, correct = extrapolate and not (handover and met), False
     elif (improve and in_value_solves(policy_iteration, krylov, method, anderson)
             and PHASE_TOL * tol >= PI_ROUNDING * EPS64 * _scale(V)):
         done, cycles, status = _policy_iteration(sweep, V, policy, PHASE_TOL * tol, max_sweeps, progress,
