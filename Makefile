@@ -37,8 +37,12 @@ test: setup
 tables/ch9_inspection.h5: configs/ch9_inspection.yaml | setup
 	$(CLI) solve inspection $< -o $@
 
-tables/ch7_tailchase.h5 tables/ch7_tailchase_vr075.h5 tables/ch4_tailchase.h5: tables/%.h5: configs/%.yaml | setup
+tables/ch7_tailchase.h5 tables/ch7_tailchase_vr075.h5 tables/ch4_tailchase.h5 tables/ch7_tailchase_2deg.h5: tables/%.h5: configs/%.yaml | setup
 	$(CLI) solve tailchase $< -o $@
+
+# chapter 7's table at 2-degree steps (100 x 180 x 180): not part of `make tables` (~17 minutes on 2 cores)
+.PHONY: table-ch7-2deg
+table-ch7-2deg: tables/ch7_tailchase_2deg.h5
 
 # Figs. 4.2 and 4.3 show the time-optimal tables before any avoidance (groups blue_plain and red)
 # of chapter 4's own noise, sigma = 10: the alpha diffusion is so stiff (dt ~ 1e-4 s) that point
