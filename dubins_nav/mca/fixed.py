@@ -74,15 +74,20 @@ def _line_at(line, axis, n1, n2):
 
 
 @njit(cache=True, inline="always")
-def _add_line(rhs, w, V, base, other, reverse, n):
-    """rhs[k] += w[base + k] V[other + k] over a contiguous line of ``n`` cells; with ``reverse``
-    V[other + (n - k) % n] instead (the line beyond a mirror, its last axis negated)."""
+def _add_line(rhs, w, V, base, other, reverse, n, forward):
+    """rhs[k] += w[base + k] V[other + k] over a contiguous line of ``n`` cells, k upwards when
+    ``forward``, else downwards (_lines_last); with ``reverse`` V[other + (n - k) % n] instead
+    (the line beyond a mirror, its last axis negated)."""
     if reverse:
         rhs[0] += w[base] * V[other]
         for k in range(1, n):
             rhs[k] += w[base + k] * V[other + n - k]
-    else:
+    elif forward:
         for k in range(n):
+            rhs[k] += w[base + k] * V[other + k]
+    else:  # two loops: one with the direction chosen inside it ran the forward pass 1.15x slower
+        for q in range(n):
+            k = n - 1 - q
             rhs[k] += w[base + k] * V[other + k]
 
 
@@ -238,15 +243,25 @@ def _lines_last(V, Wt, K, shape, periodic, mirror, rinv, cp, z, rden, beta, ok, 
             line = ja * n1 + jb
             base = line * n2
             o1m, o1p = _around(0, jb, n1, n2, periodic[1])
-            # the right-hand side: each cell's update from off the line
-            for k in range(n2):
-                i = base + k
-                old[k] = V[i]
-                rhs[k] = K[i] + W0[i] * V[i + o0m] + W1[i] * V[i + o0p]
+            # the right-hand side: each cell's update from off the line, its loops in the sweep's
+            # direction: a backward sweep visits the lines downwards in memory, and with loops up
+            # each line its pass took 2.2x a forward one's (8.3 against 3.8 ms, the paper
+            # inspection grid's mirror half, 1 thread), downwards 1.5x (5.6); the same bits
+            if forward:
+                for k in range(n2):
+                    i = base + k
+                    old[k] = V[i]
+                    rhs[k] = K[i] + W0[i] * V[i + o0m] + W1[i] * V[i + o0p]
+            else:
+                for q in range(n2):
+                    k = n2 - 1 - q
+                    i = base + k
+                    old[k] = V[i]
+                    rhs[k] = K[i] + W0[i] * V[i + o0m] + W1[i] * V[i + o0p]
             lo = jb == 0 and mirror[0]
-            _add_line(rhs, W2, V, base, ja * st0 + n2 if lo else base + o1m, lo, n2)
+            _add_line(rhs, W2, V, base, ja * st0 + n2 if lo else base + o1m, lo, n2, forward)
             hi = jb == n1 - 1 and mirror[1]
-            _add_line(rhs, W3, V, base, ja * st0 + (n1 - 2) * n2 if hi else base + o1p, hi, n2)
+            _add_line(rhs, W3, V, base, ja * st0 + (n1 - 2) * n2 if hi else base + o1p, hi, n2, forward)
             d = _line(V, rhs, x, old, am, ap, rinv, cp, z, rden[line], beta[line], ok[line], base, 1, n2,
                       cyclic, forward)
             if d > res or d != d:

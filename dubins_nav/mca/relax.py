@@ -39,6 +39,7 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels import _around
+from .prefetch import prefetch
 
 
 # ---------------------------------------------------------------- tridiagonal line solves
@@ -344,6 +345,22 @@ def _choose(V, policy, improve, f, W, C, INV, axis, i, m0, p0, m1, p1, m2, p2, l
     return best, bu, b_off
 
 
+@njit(cache=True, inline="always")
+def _prefetch_cells(W, C, V, first, nb):
+    """Ask for the weights, constants and values of the ``nb`` cells from ``first`` on: the next
+    step of a block of lines along a strided axis, one step ahead. Downwards the hardware
+    prefetcher does not follow that stride: a backward sweep's phi pass took 1.7-2x a forward
+    one's without this (the paper inspection grid's mirror half, 23.5 against 13.3 ms on 1 thread),
+    the same with it (13.9); forward ones gain a little (prefetch.py)."""
+    for j in range(first * W.shape[1] * W.shape[2], (first + nb) * W.shape[1] * W.shape[2], 8):
+        prefetch(W, j)
+    prefetch(W, (first + nb) * W.shape[1] * W.shape[2] - 1)
+    for j in range(first * C.shape[1], (first + nb) * C.shape[1], 8):
+        prefetch(C, j)
+    prefetch(V, first)
+    prefetch(V, first + nb - 1)
+
+
 # Lines along a strided axis (phi) are visited BLOCK at a time, neighbours along the contiguous
 # last axis, the point pass stepping along all of a block's lines together and their systems solved
 # together (solve_lines): each step then reads adjacent cells rather than one cell a stride away,
@@ -399,8 +416,12 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
             for b in range(nb):
                 jcs[b] = lo + b if forward else hi - 1 - b
                 bases[b] = slab * st[ob] + jcs[b] * st[oc]
+            first = slab * st[ob] + lo * st[oc]  # the block's lowest cell: its lines are adjacent
             for q in range(n):
                 k = q if forward else n - 1 - q
+                kn = k + 1 if forward else k - 1
+                if 0 <= kn < n:
+                    _prefetch_cells(W, C, V, first + kn * sa, nb)
                 for b in range(nb):
                     i = bases[b] + k * sa
                     old[k, b] = V[i]
