@@ -783,6 +783,48 @@ def test_wavefront_tiles_give_the_lexicographic_sweep_bit_for_bit(inspection_sma
         numba.set_num_threads(before)
 
 
+@pytest.mark.parametrize("halved", [False, True])
+def test_fused_fixed_sweep_gives_the_two_passes_bit_for_bit(inspection_small, halved):
+    # fixed.sweep_both (a slab's alpha lines, then the phi lines of the slab LAG before) against
+    # the serial sweeps along alpha and then phi, both directions, on 1 and 2 threads; on the
+    # mirror half too (its phi lines end at the mirrors)
+    from dubins_nav.mca import fixed, relax
+    from dubins_nav.mca.operator import Operator
+
+    cfg, g = inspection_small
+    mirror = inspection.mirror(cfg, g)
+    g = mirror.half(g) if halved else g
+    chain = inspection.chain(cfg, g)
+    chain = mirror.mark(chain) if halved else chain
+    rng = np.random.default_rng(6)
+    policy = rng.integers(0, len(chain.controls), g.size).astype(np.int8)
+    op = Operator.of(chain, policy)
+    assert op.line_axes == (2, 1)
+    shape = op.data[-2]
+    V0 = np.where(op.terminal, chain.terminal_value.ravel(), rng.uniform(0, 50, g.size))
+
+    def two_passes():
+        V, changes = V0.copy(), []
+        for k in range(4):
+            for axis in (2, 1):
+                tiles, phases = relax.schedule(shape, axis, "serial")
+                changes.append(fixed.sweep(V, *op.data, op.mirror, axis, *op.lines[axis], tiles, phases,
+                                           k % 2 == 0))
+        return V, [max(changes[i], changes[i + 1]) for i in range(0, 8, 2)]
+
+    ref = two_passes()
+    before = numba.get_num_threads()
+    try:
+        for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
+            numba.set_num_threads(threads)
+            V = V0.copy()
+            changes = [op.relax(V, None, False, None, k % 2 == 0) for k in range(4)]
+            assert np.array_equal(V, ref[0])
+            assert changes == ref[1]
+    finally:
+        numba.set_num_threads(before)
+
+
 def test_follower_holds_the_fixed_operator_of_each_policy_it_follows(inspection_small):
     from dubins_nav.mca.operator import Operator
 

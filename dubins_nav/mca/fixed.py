@@ -328,6 +328,41 @@ def sweep(V, Wt, K, shape, periodic, mirror, axis, rinv, cp, z, rden, beta, ok, 
     return _largest(part)
 
 
+# The slabs of a fused sweep's phi lines trail its alpha lines by this many slabs, so that two
+# threads can run the two at once (sweep_both).
+LAG = 2
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def sweep_both(V, Wt, K, shape, periodic, mirror, rinv2, cp2, z2, rden2, beta2, ok2, rinv1, cp1, z1,
+               rden1, beta1, ok1, forward):
+    """One fixed-policy sweep along both line axes, the lines along axis 2 (alpha), then those along
+    axis 1 (phi), fused by slab of axis 0 (r): in step t the alpha lines of slab t and the phi
+    lines of slab t - LAG, the two at once on two threads (backward: counted from the last slab);
+    max |dV|. The same values bit for bit as ``sweep`` along axis 2 and then along axis 1: a slab's
+    alpha lines read its neighbour slabs' values before their phi lines (the slab before has had
+    only its alpha lines, the one after nothing yet), its phi lines read the slab before after its
+    phi lines and the slab after after its alpha lines, in either order of the steps; and the two
+    slabs of a step neither read nor write what the other writes (t - LAG + 1 lies between them).
+    Axis 0 must not be periodic (its last slab's alpha lines would read the first slab's phi
+    values). What it gains: a slab's weights and eliminations are read from memory once a sweep,
+    the phi lines finding them in cache, not twice (see docs/engine.md)."""
+    n0, n1, n2 = shape[0], shape[1], shape[2]
+    part = np.zeros((n0 + LAG, 2))
+    for step in range(n0 + LAG):
+        for task in prange(2):
+            s = step if task == 0 else step - LAG
+            if 0 <= s < n0:
+                ja = s if forward else n0 - 1 - s
+                if task == 0:
+                    part[step, 0] = _lines_last(V, Wt, K, shape, periodic, mirror, rinv2, cp2, z2, rden2,
+                                                beta2, ok2, ja, ja + 1, 0, n1, forward)
+                else:
+                    part[step, 1] = _lines_phi(V, Wt, K, shape, periodic, mirror, rinv1, cp1, z1, rden1,
+                                               beta1, ok1, ja, ja + 1, 0, n2, forward)
+    return _largest(part.ravel())
+
+
 def factors(Wt: np.ndarray, shape: np.ndarray, periodic: np.ndarray, axis: int) -> tuple:
     """The arrays ``factor`` fills for the lines along ``axis``, filled."""
     n = Wt.shape[1]

@@ -206,7 +206,12 @@ class Operator:
     def relax(self, V, policy, improve: bool, f, forward: bool, zebra: bool = False) -> float:
         """One sweep of the line method: lines along each of ``line_axes`` in turn; max |dV|.
         ``f``: the per-cell source, or None for none (the kernels then read no array for it). A
-        "fixed" operator sweeps its own policy, with ``improve`` False and no source."""
+        "fixed" operator sweeps its own policy, with ``improve`` False and no source. A fixed
+        operator's alpha and phi lines run fused by slab where the order allows it (``fixed.sweep_both``:
+        the same values, each slab's coefficients read from memory once a sweep, not twice)."""
+        periodic = self.data[-1]
+        if self.form == "fixed" and self.line_axes == (2, 1) and not zebra and not periodic[0]:
+            return fixed.sweep_both(V, *self.data, self.mirror, *self.lines[2], *self.lines[1], forward)
         return max(self.sweep(V, policy, improve, f, forward, True, zebra, a) for a in self.line_axes)
 
     def sweep(self, V, policy, improve: bool, f, forward: bool, exact: bool = True,
