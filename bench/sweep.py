@@ -3,7 +3,9 @@
 
 One sweep of each kernel on the same chain and values, on 1 thread and on every thread numba has
 (NUMBA_NUM_THREADS), in rounds that visit every kernel in turn (the median over rounds, so a
-noisy neighbour slows all kernels alike):
+noisy neighbour slows all kernels alike), forward sweeps in even rounds and backward ones in odd
+rounds, as a solve alternates them (a backward sweep can cost more: docs/engine.md); a kernel's
+time is the mean of its forward and its backward median:
 
 - ``reference``: the point Gauss-Seidel kernel the project started from (``mca/kernels.py``,
   ``solver.method: gauss-seidel``), the baseline of the ratios;
@@ -21,7 +23,7 @@ Cases: the paper inspection grid (100 x 72 x 72, stencil form) and a 4-D navigat
 (product form; 51 x 36 x 51 x 36 by default). Writes results/bench_sweep.csv. A bench, not a
 test: sweeps do not converge anything here, the values are a fixed random start.
 
-    NUMBA_NUM_THREADS=2 .venv/bin/python bench/sweep.py [--rounds 7] [--quick]
+    NUMBA_NUM_THREADS=2 .venv/bin/python bench/sweep.py [--rounds 8] [--quick]
 """
 
 from __future__ import annotations
@@ -69,24 +71,24 @@ def kernels_of(chain, rng) -> tuple[dict, int]:
     def par() -> bool:
         return numba.get_num_threads() > 1
 
-    def reference():
+    def reference(forward):
         p = policy.copy()
         if par():
-            kernels.sweep_zebra(V, p, True, *args, True)   # args end with the slab axis
+            kernels.sweep_zebra(V, p, True, *args, forward)   # args end with the slab axis
         else:
-            kernels.sweep(V, p, True, *args, True)
+            kernels.sweep(V, p, True, *args, forward)
 
-    def point():
-        op.sweep(V, policy.copy(), True, None, True, False, par())
+    def point(forward):
+        op.sweep(V, policy.copy(), True, None, forward, False, par())
 
-    def line():
-        op.relax(V, policy.copy(), True, None, True, op.zebra_ok("auto"))
+    def line(forward):
+        op.relax(V, policy.copy(), True, None, forward, op.zebra_ok("auto"))
 
-    def line_one():
+    def line_one(forward):
         if one is op:
-            op.relax(V, policy.copy(), False, None, True, par())
+            op.relax(V, policy.copy(), False, None, forward, par())
         else:
-            one.relax(V, None, False, None, True, one.zebra_ok("auto"))
+            one.relax(V, None, False, None, forward, one.zebra_ok("auto"))
 
     return {"reference": reference, "point": point, "line": line, "line, one policy": line_one}, n
 
@@ -96,7 +98,8 @@ def main() -> None:
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", default=",".join(CASES), help=f"comma list of: {', '.join(CASES)}")
-    ap.add_argument("--rounds", type=int, default=7, help="rounds over every kernel (median taken)")
+    ap.add_argument("--rounds", type=int, default=8,
+                    help="rounds over every kernel (the medians of the forward and backward ones averaged)")
     ap.add_argument("--quick", action="store_true", help="small grids: check that everything runs")
     ap.add_argument("--out", default=str(ROOT / "results/bench_sweep.csv"))
     args = ap.parse_args()
@@ -107,7 +110,7 @@ def main() -> None:
     most = numba.get_num_threads()
     print(f"bench/sweep.py  {time.strftime('%Y-%m-%d %H:%M:%S UTC', time.gmtime())}  threads 1 and {most} "
           f"(NUMBA_NUM_THREADS={os.environ.get('NUMBA_NUM_THREADS', 'unset')}), cpus {os.cpu_count()}, "
-          f"load {os.getloadavg()[0]:.2f}; median of {args.rounds} rounds")
+          f"load {os.getloadavg()[0]:.2f}; {args.rounds} rounds, the forward and backward medians averaged")
     rows = []
     rng = np.random.default_rng(0)
     for name in cases:
@@ -121,16 +124,20 @@ def main() -> None:
         for threads in sorted({1, most}):
             numba.set_num_threads(threads)
             for fn in sweeps.values():      # compile or load, and warm the caches
-                fn()
+                fn(True)
+                fn(False)
             times: dict[str, list[float]] = {k: [] for k in sweeps}
-            for _ in range(args.rounds):
+            for r in range(args.rounds):
                 for k, fn in sweeps.items():
                     t0 = time.perf_counter()
-                    fn()
+                    fn(r % 2 == 0)              # forward and backward sweeps in turn, as a solve runs them
                     times[k].append(time.perf_counter() - t0)
-            ref = float(np.median(times["reference"]))
+            def per_sweep(ts: list[float]) -> float:  # half a forward and backward pair
+                return float(np.median(ts[0::2]) + np.median(ts[1::2])) / 2
+
+            ref = per_sweep(times["reference"])
             for k, ts in times.items():
-                t = float(np.median(ts))
+                t = per_sweep(ts)
                 rows.append(dict(case=name, grid=shape, cells=n, threads=threads, kernel=k,
                                  ms_per_sweep=round(t * 1e3, 3), ns_per_cell=round(t / n * 1e9, 2),
                                  speedup_vs_reference=round(ref / t, 3)))
