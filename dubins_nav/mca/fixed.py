@@ -25,8 +25,10 @@ loops run as vectors, and the substitutions carry their last value in a scalar (
 inspection grid's mirror half, one process, best of 30 passes, against the previous kernel:
 alpha lines 3.9 against 5.7 ms a pass on 1 thread, phi lines 6.1 against 7.6). Lines along phi in
 blocks of 8 neighbours along alpha, solved as vectors, were faster only on grids that fit in
-cache (12 against 21 ns a cell), no faster on the paper grid, and took 12 % more sweeps. The slow
-written-out reference is ``tests/test_engine_methods.py``'s dense line solves.
+cache (12 against 21 ns a cell), no faster on the paper grid, and took 12 % more sweeps. Where a
+sweep runs both line axes (``Operator.relax``), they run fused by slab of r (``sweep_both``), the
+same values with each slab's coefficients read from memory once. The slow written-out reference
+is ``tests/test_engine_methods.py``'s dense line solves.
 """
 
 from __future__ import annotations
