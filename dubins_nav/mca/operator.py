@@ -30,6 +30,10 @@ ONE_SIGNED = 0.5
 # stencil sweeps of grids this large run in the tiles of the wavefront schedule (relax.schedule),
 # in parallel where there are threads; smaller ones in one tile (the same result)
 WAVEFRONT_CELLS = 20_000
+# a fixed operator's two line passes run fused by slab (fixed.sweep_both) on up to this many
+# threads: the fusion keeps two threads busy, the wavefront tiles as many as there are (measured
+# on 2 only: fused 8.3 / 9.8 ms against 8.7 / 11.8 forward / backward, docs/engine.md)
+FUSED_THREADS = 2
 
 
 NO_MIRROR = np.zeros(2, dtype=np.bool_)
@@ -210,7 +214,8 @@ class Operator:
         operator's alpha and phi lines run fused by slab where the order allows it (``fixed.sweep_both``:
         the same values, each slab's coefficients read from memory once a sweep, not twice)."""
         periodic = self.data[-1]
-        if self.form == "fixed" and self.line_axes == (2, 1) and not zebra and not periodic[0]:
+        if (self.form == "fixed" and self.line_axes == (2, 1) and not zebra and not periodic[0]
+                and numba.get_num_threads() <= FUSED_THREADS):
             return fixed.sweep_both(V, *self.data, self.mirror, *self.lines[2], *self.lines[1], forward)
         return max(self.sweep(V, policy, improve, f, forward, True, zebra, a) for a in self.line_axes)
 
