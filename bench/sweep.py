@@ -93,6 +93,12 @@ def kernels_of(chain, rng) -> tuple[dict, int]:
     return {"reference": reference, "point": point, "line": line, "line, one policy": line_one}, n
 
 
+def _per_sweep(times: list[float]) -> float:
+    """Seconds a sweep from rounds that alternate forward (even) and backward (odd) sweeps: the
+    mean of the two directions' medians, half a forward and backward pair."""
+    return float(np.median(times[0::2]) + np.median(times[1::2])) / 2
+
+
 def main() -> None:
     import numba
 
@@ -132,12 +138,9 @@ def main() -> None:
                     t0 = time.perf_counter()
                     fn(r % 2 == 0)              # forward and backward sweeps in turn, as a solve runs them
                     times[k].append(time.perf_counter() - t0)
-            def per_sweep(ts: list[float]) -> float:  # half a forward and backward pair
-                return float(np.median(ts[0::2]) + np.median(ts[1::2])) / 2
-
-            ref = per_sweep(times["reference"])
+            ref = _per_sweep(times["reference"])
             for k, ts in times.items():
-                t = per_sweep(ts)
+                t = _per_sweep(ts)
                 rows.append(dict(case=name, grid=shape, cells=n, threads=threads, kernel=k,
                                  ms_per_sweep=round(t * 1e3, 3), ns_per_cell=round(t / n * 1e9, 2),
                                  speedup_vs_reference=round(ref / t, 3)))

@@ -352,9 +352,10 @@ def _prefetch_cells(W, C, V, first, nb):
     prefetcher does not follow that stride: a backward sweep's phi pass took 1.7-2x a forward
     one's without this (the paper inspection grid's mirror half, 23.5 against 13.3 ms on 1 thread),
     the same with it (13.9); forward ones gain a little (prefetch.py)."""
-    for j in range(first * W.shape[1] * W.shape[2], (first + nb) * W.shape[1] * W.shape[2], 8):
+    wc = W.shape[1] * W.shape[2]  # float64 a cell in W
+    for j in range(first * wc, (first + nb) * wc, 8):  # 8 float64 a cache line
         prefetch(W, j)
-    prefetch(W, (first + nb) * W.shape[1] * W.shape[2] - 1)
+    prefetch(W, (first + nb) * wc - 1)
     for j in range(first * C.shape[1], (first + nb) * C.shape[1], 8):
         prefetch(C, j)
     prefetch(V, first)
