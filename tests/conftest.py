@@ -46,25 +46,73 @@ def small_inspection_solution(small_inspection):
     return cfg, grid, inspection.chain(cfg, grid), sol
 
 
-def dense_expected_time(chain, policy):
-    """Expected time to the terminal set under ``policy`` by a sparse direct solve of the chain's
-    one-step law (``chain_law``, independent of the sweep kernels), flat (N,); cells that never
-    end (a singular system) are not meant to be asked about."""
+def _one_step(chain, policy):
+    """The chain's law under ``policy`` (N,) as (P, b): P (N x N CSR) the moves between free
+    cells, b (N,) the rest of one step's expected cost (running cost dt c, terminal values and
+    absorbing ends' outside values reached), from ``chain_law`` alone (no kernel in it)."""
     import scipy.sparse as sp
-    from scipy.sparse.linalg import spsolve
 
     from dubins_nav.mca import chain_law
 
-    targets, probs, dt = chain_law(chain, np.asarray(policy).ravel())
-    n = targets.shape[0]
+    if chain.beta != 0.0:
+        raise ValueError("the direct solve takes undiscounted chains only")
+    pol = np.asarray(policy).ravel().astype(np.int64)
+    targets, probs, dt = chain_law(chain, pol)
+    n, free = targets.shape[0], ~chain.terminal.ravel()
+    flat = np.arange(n)
+    cost = sum(chain.cost[(flat // chain.block_div[b]) % chain.block_mod[b], pol, b]
+               for b in range(chain.cost.shape[2]))
+    code = np.where(targets < 0, -1 - targets, 0)
+    outside = np.where(code % 2 == 0, chain.lo_value[code // 2], chain.hi_value[code // 2])
+    inside = targets >= 0
+    at = np.where(inside, targets, 0)
+    ends = chain.terminal.ravel()[at] & inside
+    tv = chain.terminal_value.ravel()
+    b = np.where(free, dt * cost + (probs * np.where(inside, np.where(ends, tv[at], 0.0), outside)).sum(axis=1),
+                 0.0)
+    move = (inside & ~ends & free[:, None]).ravel()
+    rows = np.repeat(flat, targets.shape[1])
+    P = sp.csr_matrix((probs.ravel()[move], (rows[move], targets.ravel()[move])), shape=(n, n))
+    return P, b
+
+
+def exact_policy_value(chain, policy):
+    """The value of ``policy`` on an undiscounted chain by a sparse direct solve of its one-step
+    law (``_one_step``), flat (N,), terminal cells at their values; cells that never end (a
+    singular system) are not meant to be asked about."""
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import spsolve
+
+    P, b = _one_step(chain, policy)
     free = ~chain.terminal.ravel()
-    rows = np.repeat(np.arange(n), targets.shape[1])
-    inside = targets.ravel() >= 0
-    P = sp.csr_matrix((probs.ravel()[inside], (rows[inside], targets.ravel()[inside])), shape=(n, n))
-    A = sp.identity(n, format="csr")[free][:, free] - P[free][:, free]
-    T = np.zeros(n)
-    T[free] = spsolve(A.tocsc(), dt[free])
-    return T
+    V = np.where(free, 0.0, chain.terminal_value.ravel())
+    A = (sp.identity(P.shape[0], format="csr") - P)[free][:, free]
+    V[free] = spsolve(A.tocsc(), b[free])
+    return V
+
+
+def exact_policy_iteration(chain, policy, max_policies: int = 50):
+    """Howard's policy iteration with exact evaluations (``exact_policy_value``) from ``policy``
+    until no control improves a cell's value by more than 1e-12 relative: (V (N,), policy (N,),
+    policies evaluated). Independent of the engine's sweeps and stopping rules."""
+    pol = np.asarray(policy).ravel().astype(np.int64).copy()
+    laws = [_one_step(chain, np.full(pol.size, u)) for u in range(len(chain.controls))]
+    free = ~chain.terminal.ravel()
+    for k in range(1, max_policies + 1):
+        V = exact_policy_value(chain, pol)
+        Q = np.stack([P @ V + b for P, b in laws])
+        own = Q[pol, np.arange(pol.size)]
+        better = free & (Q.min(axis=0) < own - 1e-12 * np.maximum(1.0, np.abs(own)))
+        if not better.any():
+            return V, pol, k
+        pol = np.where(better, Q.argmin(axis=0), pol)
+    raise AssertionError(f"policy iteration did not settle in {max_policies} policies")
+
+
+def dense_expected_time(chain, policy):
+    """Expected time to the terminal set under ``policy`` by a sparse direct solve of the chain's
+    one-step law (``chain_law``, independent of the sweep kernels), flat (N,)."""
+    return exact_policy_value(chain.time_chain(), policy)
 
 
 # tiny grids of the demo configs (every table under a second): the hostile-input tests' inputs

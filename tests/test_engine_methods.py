@@ -292,6 +292,46 @@ def test_error_estimate_waits_for_a_steady_contraction():
     assert error_estimate([3.0, 2.0, 1.0, 0.0]) == 0.0
 
 
+def test_error_estimate_counts_the_stronger_sweep_of_a_pair():
+    """Forward sweeps that cut the change by 0.6 and backward ones by 1/12 (a pair by 0.05): after
+    a backward sweep the changes to come sum to delta (0.6 + 0.05) / (1 - 0.05), more than
+    delta rho / (1 - rho) with rho = sqrt(0.05) says; after a forward sweep the next one is the
+    weaker and the plain rate stands."""
+    h = [1.0]
+    for _ in range(10):
+        h.append(h[-1] * (0.6 if len(h) % 2 else 0.05 / 0.6))
+    rho = 0.05 ** 0.5
+    assert error_estimate(h, lag=2, window=4) == pytest.approx(2 * h[-1] * 0.65 / 0.95)
+    assert error_estimate(h[:-1], lag=2, window=4) == pytest.approx(2 * h[-2] * rho / (1 - rho))
+    # steps that contract alike: the same as one step's rate
+    even = [0.5 ** k for k in range(12)]
+    assert error_estimate(even, lag=2, window=4) == pytest.approx(error_estimate(even, lag=1, window=4))
+
+
+@pytest.mark.parametrize("settings", [[], ["solver.policy_iteration=false"], ["solver.krylov=false"]])
+def test_obstacle_tables_estimate_is_not_below_exact_policy_iterations_error(settings):
+    """Chapter 5's hazard table (no running cost, absorbing beyond R_max) on 41 x 36 cells, solved
+    as ``dubins-nav solve obstacle`` solves it, against Howard's policy iteration with sparse
+    direct evaluations from the table's policy (tests/conftest.py, no sweep in it): the value
+    and the time within their stored estimates, these within tol. Its forward sweeps cut the
+    error tenfold and its backward ones 2.3-fold: with the rate of a sweep alone the value's
+    estimate was 6.6e-7 against an error of 7.9e-7 (value iteration, tol 1e-6)."""
+    from conftest import exact_policy_iteration, exact_policy_value
+    from dubins_nav.problems import obstacle
+
+    cfg, _ = config.load(ROOT / "configs/ch5_obstacle.yaml",
+                         ["grid.r.points=41", "grid.phi.step=10*deg", *settings])
+    g = obstacle.grid(cfg)
+    sol = solve_min_time(lambda gg: obstacle.chain(cfg, gg), g, cfg.solver, cfg.model.penalty,
+                         SweepProgress(quiet=True))
+    chain = obstacle.chain(cfg, g)
+    V, _, _ = exact_policy_iteration(chain, sol.value.policy)
+    T = exact_policy_value(chain.time_chain(), sol.value.policy)
+    tol = cfg.solver.tol
+    assert np.max(np.abs(sol.value.V.ravel() - V)) <= sol.value.stats.error_estimate < tol
+    assert np.max(np.abs(sol.time.V.ravel() - T)) <= sol.time.stats.error_estimate < tol
+
+
 def test_cells_that_cannot_reach_the_target_are_reported_unconverged():
     """An undiscounted problem with a closed region (a periodic axis the chain can never leave
     on the rows it cannot exit from) has no finite expected time there: every method must say
