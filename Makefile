@@ -15,6 +15,7 @@ help:
 	@echo "make figures  every paper figure available so far"
 	@echo "make bench    solver benchmark: gauss-seidel baseline vs the line default, and pymdptoolbox (bench/solver.py)"
 	@echo "make bench-sweep   per-sweep cost of each kernel against the reference kernel (bench/sweep.py, ~2 minutes)"
+	@echo "make bench-honesty   stored error estimates against exact policy iteration (bench/honesty.py, ~3 minutes)"
 	@echo "make bench-sim bench-obstacles   controller and Monte Carlo throughput against Python loops"
 	@echo "make bench-latency   decision latency of the library controllers (docs/control.md)"
 	@echo "make duel-mc duel-mc-vr075 intercept-mc fig-8.5 fig-9.9 fig-9.11   1000-run studies (results/)"
@@ -99,6 +100,10 @@ bench: setup
 .PHONY: bench-sweep
 bench-sweep: setup
 	$(BIN)/python bench/sweep.py
+
+.PHONY: bench-honesty
+bench-honesty: setup
+	$(BIN)/python bench/honesty.py
 
 clean:
 	rm -rf tables figures results

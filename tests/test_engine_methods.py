@@ -292,6 +292,15 @@ def test_error_estimate_waits_for_a_steady_contraction():
     assert error_estimate([3.0, 2.0, 1.0, 0.0]) == 0.0
 
 
+def test_error_estimate_assumes_a_rising_rate_rises_on():
+    """Ratios 0.6, 0.667, 0.75 over the window (fast modes dying, a slower one showing): the rate
+    is taken as 0.75 + (0.75 - 0.6) = 0.9, not 0.75 (the estimate 2.7, not 0.9)."""
+    h = [1.0, 0.5, 0.3, 0.2, 0.15]
+    assert error_estimate(h) == pytest.approx(2 * 0.15 * 0.9 / 0.1)
+    # rising past 1 over the next window: no estimate yet
+    assert error_estimate([1.0, 0.4, 0.2, 0.16, 0.152]) == np.inf
+
+
 def test_error_estimate_counts_the_stronger_sweep_of_a_pair():
     """Forward sweeps that cut the change by 0.6 and backward ones by 1/12 (a pair by 0.05): after
     a backward sweep the changes to come sum to delta (0.6 + 0.05) / (1 - 0.05), more than
@@ -330,6 +339,29 @@ def test_obstacle_tables_estimate_is_not_below_exact_policy_iterations_error(set
     tol = cfg.solver.tol
     assert np.max(np.abs(sol.value.V.ravel() - V)) <= sol.value.stats.error_estimate < tol
     assert np.max(np.abs(sol.time.V.ravel() - T)) <= sol.time.stats.error_estimate < tol
+
+
+def test_plain_sweeps_that_reach_rounding_before_a_rate_stop_at_once():
+    """A 16 x 12 waypoint table (chapter 5, BiCGSTAB and policy iteration off) changes by 35.6,
+    26.4 and 0.43, then by rounding noise (7.1e-15) alone: no rate is ever read above the floor.
+    It must stop once the stop's window has only seen noise, assuming the slowest plain rate (it
+    ran to max_sweeps before), within its estimate of the exact values."""
+    from conftest import exact_policy_iteration, exact_policy_value
+    from dubins_nav.mca.solve import RATE_SWEEPS
+    from dubins_nav.problems import waypoint
+
+    cfg, _ = config.load(ROOT / "configs/ch5_waypoint.yaml",
+                         ["grid.r.points=16", "grid.phi.step=30*deg", "solver.krylov=false",
+                          "solver.policy_iteration=false", "solver.coarse_levels=0", "solver.max_sweeps=2000"])
+    g = waypoint.grid(cfg)
+    sol = solve_min_time(lambda gg: waypoint.chain(cfg, gg), g, cfg.solver, waypoint.upper_time(cfg),
+                         SweepProgress(quiet=True))
+    chain = waypoint.chain(cfg, g)
+    V, _, _ = exact_policy_iteration(chain, sol.value.policy)
+    T = exact_policy_value(chain.time_chain(), sol.value.policy)
+    for res, exact in ((sol.value, V), (sol.time, T)):
+        assert res.stats.converged and res.stats.sweeps <= RATE_SWEEPS + 1
+        assert np.max(np.abs(res.V.ravel() - exact)) <= res.stats.error_estimate < cfg.solver.tol
 
 
 def test_cells_that_cannot_reach_the_target_are_reported_unconverged():

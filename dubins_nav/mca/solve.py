@@ -183,17 +183,21 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
             if residual < 1e3 * EPS64 * vbound:  # near rounding: refresh the scale of the values
                 vmax = vbound = float(np.abs(V).max())
             floor = 64 * EPS64 * vmax
-            rho = contraction(since, 2, 4, rho_min)
+            rho = contraction(since, 2, RATE_SWEEPS // 2, rho_min)
             if rho < 1.0 and residual > floor:
                 rho_before = rho
-            err = error_estimate(since, lag=2, window=4, rho_min=rho_min, floor=floor, rho_before=rho_before)
-            if ((handover or policy_sweeps) and math.isnan(rho_before) and residual <= floor
-                    and sweeps >= min_sweeps):
+            err = error_estimate(since, lag=2, window=RATE_SWEEPS // 2, rho_min=rho_min, floor=floor,
+                                 rho_before=rho_before)
+            if ((handover or policy_sweeps or len(since) > RATE_SWEEPS) and math.isnan(rho_before)
+                    and residual <= floor and sweeps >= min_sweeps):
                 # every change is rounding noise and no rate could be read: after the accelerated
                 # phase; or when the fixed-policy sweeps between Bellman sweeps leave those at
                 # rounding noise from the start (the obstacle hazard table: max|dV| 9e-13 from the
-                # fifth Bellman sweep on), whose own changes give the rate when they show one;
-                # otherwise the slowest plain rate this project has measured
+                # fifth Bellman sweep on), whose own changes give the rate when they show one; or
+                # plain sweeps that reached the floor before the rate could be read (the 16 x 12
+                # coarse level of a 31 x 24 waypoint table: 35.6, 26.4, 0.43, then 7.1e-15 for
+                # ever, which ran to max_sweeps); otherwise the slowest plain rate this project
+                # has measured
                 rho = contraction(evaluated[-8:], 2, 4, 0.0) if policy_sweeps else math.nan
                 rho = rho if 0.0 < rho < 1.0 else ROUNDING_RHO
                 err = 2.0 * residual * rho / (1.0 - rho)
@@ -250,6 +254,8 @@ MPI_MIN_SWEEPS = 8
 # a plain rate to assume when the accelerated phase has left the changes at rounding level (the
 # slowest measured: chapter 7's red role, 50 x 36 x 36, ~0.9999 a sweep)
 ROUNDING_RHO = 0.9999
+# the changes the stop's rate is read from: four forward-and-backward pairs and the change before
+RATE_SWEEPS = 8
 
 
 def _pair(sweep, V, policy, improve: bool) -> float:
