@@ -140,16 +140,17 @@ def error_estimate(history: list[float], lag: int = 1, window: int = 3, safety: 
     change, where rho / (1 - rho) read 0.27.)
 
     The observed ratio creeps up as fast error modes die, so the latest one underestimates the
-    rate of what is left: the safety factor covers that (measured: the plain estimate was 3x
+    rate of what is left. The safety factor covers that (measured: the plain estimate was 3x
     below the actual error on a small inspection solve; tests/test_engine_methods.py), and while
     the ratio still rises over the window, p is raised by that rise (``_rise``): after BiCGSTAB
     on chapter 7's red time table at 30 x 24 x 24 the pairs' ratios rose 0.78, 0.79, 0.81, 0.84
     over the 16 plain sweeps, the slow mode's being ~0.986, and the estimate was 2.2e-7 against
-    an error of 2.5e-7. After an
-    extrapolation jump the fast modes left decay quickly and hide what remains of the slow one:
-    ``rho_min``, the slow mode's rate measured before the jump, bounds rho from below. Once the
-    change is at the rounding ``floor`` the ratios are noise: ``rho_before``, the last rate
-    measured above it, stands in, for every step alike."""
+    an error of 2.5e-7.
+
+    After an extrapolation jump the fast modes left decay quickly and hide what remains of the
+    slow one: ``rho_min``, the slow mode's rate measured before the jump, bounds rho from below.
+    Once the change is at the rounding ``floor`` the ratios are noise: ``rho_before``, the last
+    rate measured above it, stands in, for every step alike."""
     if not history:
         return math.inf
     delta = history[-1]
