@@ -18,9 +18,7 @@ Writes results/bench_honesty.csv; exits 1 if a row above the rounding level is n
 from __future__ import annotations
 
 import argparse
-import csv
 import importlib
-import os
 import sys
 import time
 from pathlib import Path
@@ -35,6 +33,7 @@ from conftest import exact_policy_iteration, exact_policy_value  # noqa: E402
 from dubins_nav import config  # noqa: E402
 from dubins_nav.pipeline import solve_min_time  # noqa: E402
 from dubins_nav.progress import SweepProgress  # noqa: E402
+from results import write_csv  # noqa: E402  (bench/results.py)
 
 # the planar tables also at the configs' own (paper) grids, 101 x 72: direct solves of 7,272 cells
 PLANAR = [["grid.r.points=31", "grid.phi.step=15*deg"], ["grid.r.points=41", "grid.phi.step=10*deg"],
@@ -85,7 +84,8 @@ def check(problem: str, path: str, sets: list[str], role: str | None) -> list[di
         actual = float(np.abs(res.V.ravel() - exact)[ok].max())
         est = float(res.stats.error_estimate)
         noise = actual <= ROUNDING * float(np.abs(exact[ok]).max())
-        rows.append(dict(config=Path(path).name + (f" {role}" if role else ""), grid="x".join(map(str, grid.shape)), dataset=name,
+        rows.append(dict(config=Path(path).name + (f" {role}" if role else ""),
+                         grid="x".join(map(str, grid.shape)), dataset=name,
                          method=res.stats.method, sweeps=res.stats.sweeps, tol=res.stats.tolerance,
                          estimate=est, actual=actual, ratio=est / actual if actual > 0 else np.inf,
                          exact_policies=policies, solve_s=round(solve_s, 2),
@@ -111,13 +111,7 @@ def main() -> None:
                           f"{row['sweeps']:5d} sweeps  estimate {row['estimate']:.1e}  actual {row['actual']:.1e}  "
                           f"{row['verdict']}", flush=True)
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".csv.tmp")
-    with open(tmp, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(tmp, out)
+    write_csv(rows, out)
     bad = [r for r in rows if r["verdict"] == "NOT HONEST"]
     noise = sum(r["verdict"] == "rounding" for r in rows)
     print(f"{len(rows)} estimates: {len(bad)} below the actual error, {noise} more at rounding level; wrote {out}")

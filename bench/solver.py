@@ -50,7 +50,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import csv
 import io
 import dataclasses
 import math
@@ -70,6 +69,7 @@ from dubins_nav import config  # noqa: E402
 from dubins_nav.mca import chain_law, value_iteration  # noqa: E402
 from dubins_nav.pipeline import solve_min_time  # noqa: E402
 from dubins_nav.problems import inspection, navigation, obstacle, tailchase  # noqa: E402
+from results import write_csv  # noqa: E402  (bench/results.py)
 
 NAV_REDUCED = ["grid.r_w.points=21", "grid.r_o.points=21", "grid.phi_w.step=20*deg",
                "grid.phi_o.step=20*deg", "solver.coarse_levels=0"]
@@ -327,16 +327,6 @@ COLUMNS = ["case", "grid", "cells", "method", "engine", "tol", "time_tol",
            "policy_cells_vs_line", "speedup_vs_baseline", "notes"]
 
 
-def write_csv(rows: list[dict], out: Path) -> None:
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".tmp")
-    with open(tmp, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=COLUMNS, extrasaction="ignore")
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(tmp, out)
-
-
 def fmt_solve(row: dict, part: str) -> str:
     sw, s, conv = row.get(f"{part}_sweeps"), row.get(f"{part}_s"), row.get(f"{part}_converged")
     err = row.get(f"{part}_err_est", math.nan)
@@ -479,7 +469,7 @@ def main() -> None:
             row["notes"] = "; ".join(notes)
             rows.append(row)
             print_row(row)
-            write_csv(rows, out)
+            write_csv(rows, out, COLUMNS)
         if name == "inspection" and not args.no_peer:
             ref = "line" if sols.get("line") is not None else next((m for m in methods if sols.get(m)), None)
             if ref is None:
@@ -521,7 +511,7 @@ def main() -> None:
                              **{f"dV_vs_{ref}": pr["diff"]},
                              notes=f"time / {ref} value solve = {'>= ' if not done else ''}{ratio:.1f}x; "
                                    f"P row sums off by {pr['rowsum_err']:.1e}; diff over free cells only"))
-            write_csv(rows, out)
+            write_csv(rows, out, COLUMNS)
         sols.clear()
         built.clear()
         print(flush=True)

@@ -29,7 +29,6 @@ test: sweeps do not converge anything here, the values are a fixed random start.
 from __future__ import annotations
 
 import argparse
-import csv
 import os
 import sys
 import time
@@ -44,6 +43,7 @@ from dubins_nav import config  # noqa: E402
 from dubins_nav.mca import kernels  # noqa: E402
 from dubins_nav.mca.operator import Operator  # noqa: E402
 from dubins_nav.problems import inspection, navigation  # noqa: E402
+from results import write_csv  # noqa: E402  (bench/results.py)
 
 CASES = {
     # name: (config, --set overrides, quick overrides, problem module)
@@ -148,13 +148,7 @@ def main() -> None:
                       f"{t / n * 1e9:7.1f} ns a cell   x{ref / t:5.2f} the reference", flush=True)
         numba.set_num_threads(most)
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".csv.tmp")
-    with open(tmp, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(tmp, out)
+    write_csv(rows, out)
     print(f"wrote {out}")
 
 
