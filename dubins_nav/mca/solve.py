@@ -151,7 +151,6 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
     free = ~chain.terminal.ravel()
     extra = Extrapolator(free) if extrapolate else None
     history: list[float] = []
-    evaluated: list[float] = []  # the fixed-policy sweeps' max |dV|
     evaluate = _evaluator(sweep)
     t0 = time.perf_counter()
     sweeps, residual, forward, jumped, rho_min = 0, math.inf, True, 0, 0.0
@@ -191,27 +190,23 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
             if ((handover or policy_sweeps or len(since) > RATE_SWEEPS) and math.isnan(rho_before)
                     and residual <= floor and sweeps >= min_sweeps):
                 # every change is rounding noise and no rate could be read: after the accelerated
-                # phase; or when the fixed-policy sweeps between Bellman sweeps leave those at
+                # phase; when the fixed-policy sweeps between Bellman sweeps leave those at
                 # rounding noise from the start (the obstacle hazard table: max|dV| 9e-13 from the
-                # fifth Bellman sweep on), whose own changes give the rate when they show one; or
-                # plain sweeps that reached the floor before the rate could be read (the 16 x 12
-                # coarse level of a 31 x 24 waypoint table: 35.6, 26.4, 0.43, then 7.1e-15 for
-                # ever, which ran to max_sweeps); otherwise the slowest plain rate this project
-                # has measured
-                # (as written, 8 changes where that window needs 9: always nan, so the fallback
-                # rate holds, as every modified policy iteration table has stopped; reading the
-                # rate would lower their estimates, which no exact check of a discounted chain
-                # here can vouch for)
-                rho = contraction(evaluated[-8:], 2, 4, 0.0) if policy_sweeps else math.nan
-                rho = rho if 0.0 < rho < 1.0 else ROUNDING_RHO
-                err = 2.0 * residual * rho / (1.0 - rho)
+                # fifth Bellman sweep on); or plain sweeps that reached the floor before the rate
+                # could be read (the 16 x 12 coarse level of a 31 x 24 waypoint table: 35.6, 26.4,
+                # 0.43, then 7.1e-15 for ever, which ran to max_sweeps). Then assume the slowest
+                # plain rate this project has measured. (The fixed-policy sweeps' own rate is not
+                # read: the code that meant to passed 8 changes to a window of 9 and never read
+                # one, so every modified policy iteration table has stopped on this rate; reading
+                # it would lower their estimates, which no exact check of a discounted chain here
+                # can vouch for.)
+                err = 2.0 * residual * ROUNDING_RHO / (1.0 - ROUNDING_RHO)
             if err < tol and sweeps >= min_sweeps:
                 break
         elif residual < tol:
             break
         for _ in range(policy_sweeps):
-            evaluated.append(evaluate(V, policy, forward))
-            vbound += evaluated[-1]
+            vbound += evaluate(V, policy, forward)
             forward = not forward
         # (a forward+backward pair has just ended; at the rounding floor there is no slow mode
         # left to remove, and a jump on noise would only restart the stopping history)
