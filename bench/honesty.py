@@ -4,8 +4,8 @@
 Each table is solved as ``dubins-nav solve`` solves it (``pipeline.solve_min_time``, the config's
 solver settings and the variants below) and compared with Howard's policy iteration on the same
 chain, every policy evaluated by a sparse direct solve of the chain's one-step law
-(``tests/conftest.py``: ``exact_policy_iteration`` from the table's policy, then the expected time
-of that policy by ``exact_policy_value``; no sweep or stopping rule in it). A row is honest when
+(``tests/conftest.py``: ``exact_tables``, policy iteration from the table's policy, then the
+expected time of that policy; no sweep or stopping rule in it). A row is honest when
 the actual error is not above the stored estimate; below 64 rounding units of the largest value
 the estimate reads noise (docs/engine.md, Stopping), and the direct solve's own rounding is of
 that size, so such rows are marked ``rounding``.
@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
-from conftest import exact_policy_iteration, exact_policy_value  # noqa: E402
+from conftest import exact_tables  # noqa: E402
 from dubins_nav import config  # noqa: E402
 from dubins_nav.pipeline import solve_min_time  # noqa: E402
 from dubins_nav.progress import SweepProgress  # noqa: E402
@@ -76,8 +76,7 @@ def check(problem: str, path: str, sets: list[str], role: str | None) -> list[di
     sol = solve_min_time(chain_for, grid, cfg.solver, above, SweepProgress(quiet=True), mirror=mirror)
     solve_s = time.perf_counter() - t0
     chain = chain_for(grid)
-    V, _, policies = exact_policy_iteration(chain, sol.value.policy)
-    T = exact_policy_value(chain.time_chain(), sol.value.policy)
+    V, T, policies = exact_tables(chain, sol.value.policy)
     rows = []
     for name, res, exact in (("value", sol.value, V), ("time", sol.time, T)):
         ok = np.isfinite(exact)

@@ -109,6 +109,14 @@ def exact_policy_iteration(chain, policy, max_policies: int = 50):
     raise AssertionError(f"policy iteration did not settle in {max_policies} policies")
 
 
+def exact_tables(chain, policy):
+    """What a value and time table solved with ``policy`` (N,) should hold, by direct solves alone:
+    (V, T, policies), V the optimal value by ``exact_policy_iteration`` from ``policy``, T the
+    expected time of ``policy`` itself (the time table is that policy's), both flat (N,)."""
+    V, _, policies = exact_policy_iteration(chain, policy)
+    return V, exact_policy_value(chain.time_chain(), policy), policies
+
+
 def dense_expected_time(chain, policy):
     """Expected time to the terminal set under ``policy`` by a sparse direct solve of the chain's
     one-step law (``chain_law``, independent of the sweep kernels), flat (N,)."""

@@ -325,7 +325,7 @@ def test_obstacle_tables_estimate_is_not_below_exact_policy_iterations_error(set
     and the time within their stored estimates, these within tol. Its forward sweeps cut the
     error tenfold and its backward ones 2.3-fold: with the rate of a sweep alone the value's
     estimate was 6.6e-7 against an error of 7.9e-7 (value iteration, tol 1e-6)."""
-    from conftest import exact_policy_iteration, exact_policy_value
+    from conftest import exact_tables
     from dubins_nav.problems import obstacle
 
     cfg, _ = config.load(ROOT / "configs/ch5_obstacle.yaml",
@@ -334,8 +334,7 @@ def test_obstacle_tables_estimate_is_not_below_exact_policy_iterations_error(set
     sol = solve_min_time(lambda gg: obstacle.chain(cfg, gg), g, cfg.solver, cfg.model.penalty,
                          SweepProgress(quiet=True))
     chain = obstacle.chain(cfg, g)
-    V, _, _ = exact_policy_iteration(chain, sol.value.policy)
-    T = exact_policy_value(chain.time_chain(), sol.value.policy)
+    V, T, _ = exact_tables(chain, sol.value.policy)
     tol = cfg.solver.tol
     assert np.max(np.abs(sol.value.V.ravel() - V)) <= sol.value.stats.error_estimate < tol
     assert np.max(np.abs(sol.time.V.ravel() - T)) <= sol.time.stats.error_estimate < tol
@@ -346,7 +345,7 @@ def test_plain_sweeps_that_reach_rounding_before_a_rate_stop_at_once():
     26.4 and 0.43, then by rounding noise (7.1e-15) alone: no rate is ever read above the floor.
     It must stop once the stop's window has only seen noise, assuming the slowest plain rate (it
     ran to max_sweeps before), within its estimate of the exact values."""
-    from conftest import exact_policy_iteration, exact_policy_value
+    from conftest import exact_tables
     from dubins_nav.mca.solve import RATE_SWEEPS
     from dubins_nav.problems import waypoint
 
@@ -357,8 +356,7 @@ def test_plain_sweeps_that_reach_rounding_before_a_rate_stop_at_once():
     sol = solve_min_time(lambda gg: waypoint.chain(cfg, gg), g, cfg.solver, waypoint.upper_time(cfg),
                          SweepProgress(quiet=True))
     chain = waypoint.chain(cfg, g)
-    V, _, _ = exact_policy_iteration(chain, sol.value.policy)
-    T = exact_policy_value(chain.time_chain(), sol.value.policy)
+    V, T, _ = exact_tables(chain, sol.value.policy)
     for res, exact in ((sol.value, V), (sol.time, T)):
         assert res.stats.converged and res.stats.sweeps <= RATE_SWEEPS + 1
         assert np.max(np.abs(res.V.ravel() - exact)) <= res.stats.error_estimate < cfg.solver.tol
