@@ -9,7 +9,9 @@ What it measures, one process, paper resolution (``--quick``: small grids, to ch
   ``navigation`` (configs/ch11_navigation.yaml on a reduced 4-D grid, see NAV_REDUCED);
 * each case is solved by ``pipeline.solve_min_time`` (the value, then the expected time of its
   policy) once per method: ``baseline`` = ``method=gauss-seidel, stop=residual, anderson=0`` (the
-  engine the project started from), ``line`` = line relaxation and the error stop, plain value
+  engine the project started from), ``point`` = the same settings with ``method=point`` (the
+  same point sweeps by the specialised kernel of mca/point.py, lexicographic on any number of
+  threads and on the mirror half), ``line`` = line relaxation and the error stop, plain value
   iteration (``anderson=0``), the time table by BiCGSTAB over sweep pairs where the config
   keeps ``krylov`` on (the default), ``sweeps`` = the same with ``krylov=false`` (plain line sweeps),
   ``mpi`` = ``line`` with modified policy iteration (``policy_sweeps=2``), ``anderson`` = the
@@ -102,6 +104,7 @@ CASES = {
                    lambda cfg, g: navigation.chain(cfg, g), navigation.grid, navigation.mirror),
 }
 METHODS = {"baseline": dict(method="gauss-seidel", stop="residual", anderson=0, policy_sweeps=0, krylov=False),
+           "point": dict(method="point", stop="residual", anderson=0, policy_sweeps=0, krylov=False),
            "line": dict(method="line", stop="error", anderson=0, policy_sweeps=0),
            "vi": dict(method="line", stop="error", anderson=0, policy_sweeps=0, policy_iteration=False),
            "sweeps": dict(method="line", stop="error", anderson=0, policy_sweeps=0, krylov=False),

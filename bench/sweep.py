@@ -9,15 +9,17 @@ time is the mean of its forward and its backward median:
 
 - ``reference``: the point Gauss-Seidel kernel the project started from (``mca/kernels.py``,
   ``solver.method: gauss-seidel``), the baseline of the ratios;
-- ``point``: the fast kernel's point pass (lines along the noise axis, not solved);
+- ``point``: one sweep of ``solver.method: point``, the same point Gauss-Seidel sweep by the
+  kernel specialised for the stencil form (``mca/point.py``; on the product form, its line
+  kernel's point pass);
 - ``line``: one sweep of ``solver.method: line`` as value iteration runs it (every line axis,
   controls chosen);
 - ``line, one policy``: one sweep of a policy's evaluation (the time table) as the solver runs it,
   on the stencil form's fixed operator of that policy (``mca/fixed.py``; the product form has no
   other).
 
-The line sweeps run in the solver's default order: lexicographic in wavefront tiles on the 3-D
-grid, zebra slabs on the 4-D one.
+The point and line sweeps run in the solver's default order: lexicographic in wavefront tiles on
+the 3-D grid, zebra slabs on the 4-D one.
 
 Cases: the paper inspection grid (100 x 72 x 72, stencil form) and a 4-D navigation grid
 (product form; 51 x 36 x 51 x 36 by default). Writes results/bench_sweep.csv. A bench, not a
@@ -79,7 +81,7 @@ def kernels_of(chain, rng) -> tuple[dict, int]:
             kernels.sweep(V, p, True, *args, forward)
 
     def point(forward):
-        op.sweep(V, policy.copy(), True, None, forward, False, par())
+        op.point(V, policy.copy(), True, forward, op.zebra_ok("auto"))
 
     def line(forward):
         op.relax(V, policy.copy(), True, None, forward, op.zebra_ok("auto"))

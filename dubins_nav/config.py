@@ -323,10 +323,12 @@ def apply_overrides(data: dict, sets: list[str]) -> dict:
 class SolverConfig:
     """How to solve: tolerance on max |dV| per sweep, limits and accelerations (see README)."""
 
-    method: Literal["line", "gauss-seidel", "multigrid"] = spec(
+    method: Literal["line", "gauss-seidel", "point", "multigrid"] = spec(
         "line", help="line: each line of the last (noise) axis solved exactly per sweep; "
-        "gauss-seidel: point sweeps (the reference engine); multigrid: FAS cycles over coarser grids "
-        "with line sweeps (fast on smooth slow modes, see docs/engine.md)")
+        "gauss-seidel: point sweeps (the reference engine); point: the same point sweeps by a kernel "
+        "specialised for grids of up to 3 axes (2.3-3.6x less time a sweep, lexicographic on any "
+        "number of threads, mirror halves); multigrid: FAS cycles over coarser grids with line sweeps (fast on smooth "
+        "slow modes, see docs/engine.md)")
     correction: Literal["none", "global"] = spec(
         "none", help="global: after each line sweep of value iteration, shift every free cell by the "
         "one-aggregate Galerkin correction (method line only; experimental, see docs/engine.md)")
@@ -354,13 +356,13 @@ class SolverConfig:
                                   "method line, anderson 0, a tol above rounding; otherwise value iteration; value + time "
                                   "solves 1.75-2.2x faster at paper resolution; docs/engine.md)")
     order: Literal["auto", "lexicographic", "zebra"] = spec(
-        "auto", help="sweep order; auto: lexicographic on grids of up to 3 axes (method line: in parallel "
-        "wavefront tiles, the same result), zebra on 4-D grids and for gauss-seidel; zebra = parallel even/odd "
+        "auto", help="sweep order; auto: lexicographic on grids of up to 3 axes (methods line and point: in "
+        "parallel wavefront tiles, the same result), zebra on 4-D grids and for gauss-seidel; zebra = parallel even/odd "
         "slabs of the first axis")
     mirror: bool = spec(True, help="where the problem is symmetric under reflection of the plane (every "
                         "relative and 4-D table with symmetric controls and an even number of bearings) solve "
-                        "the half with phi in [-pi, 0] and unfold it (method line; gauss-seidel solves the "
-                        "whole grid): about half the memory and seconds; docs/engine.md")
+                        "the half with phi in [-pi, 0] and unfold it (methods line and point; gauss-seidel solves "
+                        "the whole grid): about half the memory and seconds; docs/engine.md")
 
     def validate(self) -> None:
         if self.correction != "none" and self.method != "line":

@@ -135,10 +135,10 @@ def solve_min_time(chain_for: Callable[[Grid], Chain], grid: Grid, solver: Solve
 
 
 def uses_mirror(solver: SolverConfig) -> bool:
-    """Whether a solve by these settings runs on half of a mirror-symmetric problem: the line
-    method's kernels have mirror ends, point Gauss-Seidel's and the one-aggregate correction's
-    have none."""
-    return solver.mirror and solver.method == "line" and solver.correction == "none"
+    """Whether a solve by these settings runs on half of a mirror-symmetric problem: the kernels
+    of methods line and point have mirror ends, the reference point Gauss-Seidel's and the
+    one-aggregate correction's have none."""
+    return solver.mirror and solver.method in ("line", "point") and solver.correction == "none"
 
 
 def solved_grid(grid: Grid, mirror: Mirror | None, solver: SolverConfig) -> Grid:

@@ -33,7 +33,7 @@ from test_engine_analytic import MU, S, L, exact_exit
 
 # "+anderson": policy iteration with Anderson-accelerated evaluations first (solver.anderson = 5,
 # the default), then the method's plain sweeps; without it, plain value iteration (anderson = 0)
-METHODS = ["gauss-seidel", "line", "multigrid", "line+correction", "line+anderson", "gauss-seidel+anderson"]
+METHODS = ["gauss-seidel", "point", "line", "multigrid", "line+correction", "line+anderson", "gauss-seidel+anderson"]
 
 
 def solve(chain_for, grid, method, tol, improve=True, V0=None, policy=None, max_sweeps=10**6,
@@ -79,7 +79,7 @@ def test_exit_time_and_probability_match_closed_form(method):
 
 # a fixed policy's evaluation (the expected-time tables): the Krylov phase of the line method and
 # the plain sweeps of every method
-EVAL_METHODS = ["gauss-seidel", "line", "line+sweeps", "multigrid", "line+anderson"]
+EVAL_METHODS = ["gauss-seidel", "point", "line", "line+sweeps", "multigrid", "line+anderson"]
 
 
 @pytest.mark.parametrize("method", EVAL_METHODS)

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from . import fixed, relax
+from . import fixed, point, relax
 from .chain import MIRROR, PERIODIC, Chain
 
 
@@ -236,6 +236,17 @@ class Operator:
                                        *self._schedule(axis, zebra), forward, exact)
         kernel = relax.sweep_product_zebra if zebra else relax.sweep_product
         return kernel(V, policy, improve, term, f, *self.data, self.mirror, forward, exact)
+
+    def point(self, V, policy, improve: bool, forward: bool, zebra: bool = False) -> float:
+        """One point Gauss-Seidel sweep in place (``solver.method: point``), controls chosen when
+        ``improve``; max |dV|. The stencil form by its own kernel (point.py), the product form by
+        its line kernel's point pass."""
+        if self.form == "stencil":
+            return point.sweep(V, policy, improve, self.terminal, self.data[0], self.data[1], self.data[3],
+                               self.data[4], self.mirror, *self._schedule(2, zebra), forward)
+        if self.form == "product":
+            return self.sweep(V, policy, improve, None, forward, False, zebra)
+        raise ValueError("a fixed-policy operator sweeps its lines exactly (relax)")
 
     def _schedule(self, axis: int, zebra: bool) -> tuple[np.ndarray, np.ndarray]:
         """The tiles and phases (relax.schedule) of a stencil sweep along ``axis``: zebra where asked

@@ -101,6 +101,12 @@ def _sweeper(chain: Chain, method: str, order: str, correct: bool = False,
         kernel = kernels.sweep_zebra if _use_zebra(chain, order) else kernels.sweep
         args = chain.kernel_args
         return lambda V, policy, improve, forward: kernel(V, policy, improve, *args, forward)
+    if method == "point":
+        from .operator import Operator
+
+        op = Operator.of(chain)
+        zebra = op.zebra_ok(order)
+        return lambda V, policy, improve, forward: op.point(V, policy, improve, forward, zebra)  # noqa: E731
     if method == "line":
         from .operator import Operator
 
@@ -127,7 +133,7 @@ def _sweeper(chain: Chain, method: str, order: str, correct: bool = False,
 
             sweep.evaluate = evaluate
         return sweep
-    raise ValueError(f"unknown method {method!r} (gauss-seidel, line)")
+    raise ValueError(f"unknown method {method!r} (gauss-seidel, point, line)")
 
 
 def _evaluator(sweep):
@@ -425,8 +431,9 @@ def value_iteration(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0:
                     krylov: bool = False, policy_iteration: bool = False) -> Result:
     """Minimise over the chain's controls by Gauss-Seidel value iteration.
 
-    ``method``: "gauss-seidel" (point sweeps, the reference) or "line" (each line of the last
-    axis solved exactly for the controls the sweep picks, relax.py). Stops when the error
+    ``method``: "gauss-seidel" (point sweeps, the reference), "point" (the same sweeps by the
+    specialised kernels of point.py) or "line" (each line of the last axis solved exactly for the
+    controls the sweep picks, relax.py). Stops when the error
     estimate (``stop="error"``) or a sweep's max |dV| (``stop="residual"``) is below ``tol``, or
     after ``max_sweeps``. ``policy_sweeps`` > 0 gives modified policy iteration: that many cheaper
     fixed-policy sweeps after each Bellman sweep; ``extrapolate`` removes the slowest error mode
