@@ -12,11 +12,16 @@ right-hand side, one forward and one backward substitution, the cyclic correctio
 own update once over the solution (which keeps every value a sum of non-negative terms, as the
 other kernels do, see ``relax._finish_line``).
 
-Storage per cell (``fold``): the six neighbour weights as rows ``Wt`` (6, N), so that a line's
-terms load as vectors, and ``K``, the constant term; a terminal cell has no weights and its value
-as constant, so it needs no test in the loops. Per line axis: ``rinv``, ``cp``, ``z`` per cell and
-``rden``, ``beta``, ``ok`` per line: 13 float64 a cell on two line axes. There is no source term:
-these operators serve evaluations only (the multigrid cycle's coarse equations sweep the full one).
+Storage (``fold``, ``factor``): one row of 13 float64 a cell, ``coef`` (N, 13): the six neighbour
+weights (columns 0-5, axis a's lower and upper at 2a and 2a + 1), the constant term ``K`` (6),
+and per line axis the line's elimination at the cell: ``rinv`` (1 / pivot), ``cp`` (the
+eliminated upper diagonal), ``z`` (the Sherman-Morrison vector), at columns ``_elim(axis)``..+2
+(7-9 for the lines along axis 2, 10-12 along axis 1); per line ``rden``, ``beta``, ``ok``. A cell's
+104 bytes lie together, so a pass reads one stream, not thirteen: a policy's sweep took 0.66-0.72x
+the time of the same sweep over six weight rows and seven arrays (the same values bit for bit,
+docs/engine.md). A terminal cell has no weights and its value as constant, so it needs no test in
+the loops. There is no source term: these operators serve evaluations only (the multigrid cycle's
+coarse equations sweep the full one).
 
 The lines run in the tiles of ``relax.schedule``, one line at a time (no division waits on
 another line's, so lines need not be interleaved), and give the lexicographic sweep bit for bit on
@@ -41,14 +46,21 @@ from numba import njit, prange
 from .kernels import _around
 from .relax import _largest
 
-# float64 per cell: Wt and K, then rinv, cp, z per line axis (two on 3-D grids); the control held
-FIXED_BYTES = 8 * (6 + 1 + 3 * 2) + 1
+# float64 per cell: the row of coef (weights, K, then rinv, cp, z per line axis); the control held
+COLUMNS = 6 + 1 + 3 * 2
+FIXED_BYTES = 8 * COLUMNS + 1
+
+
+@njit(cache=True, inline="always")
+def _elim(axis):
+    """The first of the columns of ``coef`` holding the lines along ``axis`` (1 or 2): rinv, cp, z."""
+    return 7 if axis == 2 else 10
 
 
 @njit(cache=True, parallel=True)
-def fold(W, C, policy, terminal, terminal_value, last, Wt, K) -> int:
-    """Fill ``Wt`` (6, N) and ``K`` (N,) with each cell's weights and constant under its control in
-    ``policy`` (N,) int8, from the full stencil arrays W (N, U, 6) and C (N, U), only where the
+def fold(W, C, policy, terminal, terminal_value, last, coef) -> int:
+    """Fill columns 0-6 of ``coef`` (N, 13) with each cell's weights and constant under its control
+    in ``policy`` (N,) int8, from the full stencil arrays W (N, U, 6) and C (N, U), only where the
     control differs from ``last`` (-1: never filled); terminal cells get no weights and their
     value. Sets ``last`` to ``policy``; returns the number of cells filled."""
     filled = 0
@@ -57,8 +69,8 @@ def fold(W, C, policy, terminal, terminal_value, last, Wt, K) -> int:
         if u != last[i]:
             term = terminal[i]
             for k in range(6):
-                Wt[k, i] = 0.0 if term else W[i, u, k]
-            K[i] = terminal_value[i] if term else C[i, u]
+                coef[i, k] = 0.0 if term else W[i, u, k]
+            coef[i, 6] = terminal_value[i] if term else C[i, u]
             last[i] = u
             filled += 1
     return filled
@@ -75,34 +87,18 @@ def _line_at(line, axis, n1, n2):
     return j0, j2, j0 * n1 * n2 + j2, n2
 
 
-@njit(cache=True, inline="always")
-def _add_line(rhs, w, V, base, other, reverse, n, forward):
-    """rhs[k] += w[base + k] V[other + k] over a contiguous line of ``n`` cells, k upwards when
-    ``forward``, else downwards (_lines_last); with ``reverse`` V[other + (n - k) % n] instead
-    (the line beyond a mirror, its last axis negated)."""
-    if reverse:
-        rhs[0] += w[base] * V[other]
-        for k in range(1, n):
-            rhs[k] += w[base + k] * V[other + n - k]
-    elif forward:
-        for k in range(n):
-            rhs[k] += w[base + k] * V[other + k]
-    else:  # two loops: one with the direction chosen inside it ran the forward pass 1.15x slower
-        for q in range(n):
-            k = n - 1 - q
-            rhs[k] += w[base + k] * V[other + k]
-
-
 @njit(cache=True, parallel=True)
-def factor(Wt, shape, periodic, axis, rinv, cp, z, rden, beta, ok):
+def factor(coef, shape, periodic, axis, rden, beta, ok):
     """The elimination of every line along ``axis`` (1 or 2) of the padded 3-D grid ``shape`` for
-    the weights ``Wt``: per cell ``rinv`` (1 / pivot), ``cp`` (the eliminated upper diagonal), ``z``
-    (the Sherman-Morrison vector of a cyclic line, else 0); per line ``rden`` (1 / its
-    denominator), ``beta`` (the corner -a-_0) and ``ok`` (False: singular, a closed loop with no way
-    out, swept point by point instead). The arithmetic of ``relax.solve_lines``."""
+    the weights in ``coef``, into its columns ``_elim(axis)``..+2: per cell ``rinv`` (1 / pivot),
+    ``cp`` (the eliminated upper diagonal), ``z`` (the Sherman-Morrison vector of a cyclic line,
+    else 0); per line ``rden`` (1 / its denominator), ``beta`` (the corner -a-_0) and ``ok``
+    (False: singular, a closed loop with no way out, swept point by point instead). The
+    arithmetic of ``relax.solve_lines``."""
     n1, n2 = shape[1], shape[2]
     n = shape[axis]
-    am, ap = Wt[2 * axis], Wt[2 * axis + 1]
+    am, ap = 2 * axis, 2 * axis + 1
+    e = _elim(axis)
     cyclic = periodic[axis] and n >= 3
     for line in prange(rden.shape[0]):
         ja, jb, base, sa = _line_at(line, axis, n1, n2)
@@ -110,28 +106,28 @@ def factor(Wt, shape, periodic, axis, rinv, cp, z, rden, beta, ok):
         i0, il = base, base + (n - 1) * sa
         gamma = -1.0 if cyclic else 0.0
         m = 1.0 - gamma
-        rinv[i0] = 1.0 / m
-        cp[i0] = -ap[i0] / m
-        z[i0] = gamma / m
+        coef[i0, e] = 1.0 / m
+        coef[i0, e + 1] = -coef[i0, ap] / m
+        coef[i0, e + 2] = gamma / m
         for j in range(1, n):
             i = base + j * sa
             last = j == n - 1
-            dj = 1.0 + ap[il] * am[i0] if last and cyclic else 1.0  # 1 - alpha beta / gamma
-            m = dj + am[i] * cp[i - sa]
+            dj = 1.0 + coef[il, ap] * coef[i0, am] if last and cyclic else 1.0  # 1 - alpha beta / gamma
+            m = dj + coef[i, am] * coef[i - sa, e + 1]
             if abs(m) < 1e-14:
                 good = False
                 m = 1.0
             r = 1.0 / m
-            rinv[i] = r
-            cp[i] = 0.0 if last else -ap[i] * r
-            z[i] = ((-ap[il] if last and cyclic else 0.0) + am[i] * z[i - sa]) * r
+            coef[i, e] = r
+            coef[i, e + 1] = 0.0 if last else -coef[i, ap] * r
+            coef[i, e + 2] = ((-coef[il, ap] if last and cyclic else 0.0) + coef[i, am] * coef[i - sa, e + 2]) * r
         for j in range(n - 2, -1, -1):
             i = base + j * sa
-            z[i] -= cp[i] * z[i + sa]
-        beta[line] = -am[i0] if cyclic else 0.0
+            coef[i, e + 2] -= coef[i, e + 1] * coef[i + sa, e + 2]
+        beta[line] = -coef[i0, am] if cyclic else 0.0
         rden[line] = 0.0
         if cyclic:
-            den = 1.0 + z[i0] - beta[line] * z[il]
+            den = 1.0 + coef[i0, e + 2] - beta[line] * coef[il, e + 2]
             if abs(den) < 1e-14:
                 good = False
             else:
@@ -140,48 +136,51 @@ def factor(Wt, shape, periodic, axis, rinv, cp, z, rden, beta, ok):
 
 
 @njit(cache=True, inline="always")
-def _solve_line(x, rhs, am, rinv, cp, z, rden_l, beta_l, base, sa, n, cyclic) -> bool:
-    """x = the line's solution for ``rhs`` by its elimination (``factor``); whether it is finite.
-    A value that is not finite spreads along the whole solve (the forward substitution carries it
-    to the end, the backward one back to the start, 0 * inf being nan), so the ends tell."""
+def _solve_line(x, rhs, coef, am, e, rden_l, beta_l, base, sa, n, cyclic) -> bool:
+    """x = the line's solution for ``rhs`` by its elimination (``factor``: columns ``e``..+2 of
+    ``coef``; ``am`` the column of its lower weight); whether it is finite. A value that is not
+    finite spreads along the whole solve (the forward substitution carries it to the end, the
+    backward one back to the start, 0 * inf being nan), so the ends tell."""
     last = n - 1
     # the recurrences carry their last value in a scalar, not through x: on strided lines the
     # compiler cannot, and the load of what was just stored lengthened each step (phi lines 1.2x)
-    xk = rhs[0] * rinv[base]
+    xk = rhs[0] * coef[base, e]
     x[0] = xk
     for k in range(1, n):
         i = base + k * sa
-        xk = (rhs[k] + am[i] * xk) * rinv[i]
+        xk = (rhs[k] + coef[i, am] * xk) * coef[i, e]
         x[k] = xk
     for k in range(n - 2, -1, -1):
-        xk = x[k] - cp[base + k * sa] * xk
+        xk = x[k] - coef[base + k * sa, e + 1] * xk
         x[k] = xk
     if cyclic:
         fact = (x[0] - beta_l * x[last]) * rden_l
         for k in range(n):
-            x[k] -= fact * z[base + k * sa]
+            x[k] -= fact * coef[base + k * sa, e + 2]
     return x[0] * 0.0 + x[last] * 0.0 == 0.0
 
 
 @njit(cache=True, inline="always")
-def _own_update(V, rhs, x, old, am, ap, base, sa, n, cyclic) -> float:
-    """The line's own update once over its solution ``x``, into V; max |dV| over the line. Every
-    value here is finite, so the plain maximum serves (a value that was nan before came from the
-    point fallback, whose change of inf has already stopped the solve)."""
+def _own_update(V, rhs, x, old, coef, am, base, sa, n, cyclic) -> float:
+    """The line's own update once over its solution ``x``, into V (``am``, ``am`` + 1: the columns
+    of its lower and upper weights); max |dV| over the line. Every value here is finite, so the
+    plain maximum serves (a value that was nan before came from the point fallback, whose change
+    of inf has already stopped the solve)."""
     last = n - 1
+    ap = am + 1
     res = 0.0
-    v = rhs[0] + ap[base] * x[1] + (am[base] * x[last] if cyclic else 0.0)
+    v = rhs[0] + coef[base, ap] * x[1] + (coef[base, am] * x[last] if cyclic else 0.0)
     d = abs(v - old[0])
     res = d if d > res else res
     V[base] = v
     for k in range(1, last):
         i = base + k * sa
-        v = rhs[k] + am[i] * x[k - 1] + ap[i] * x[k + 1]
+        v = rhs[k] + coef[i, am] * x[k - 1] + coef[i, ap] * x[k + 1]
         d = abs(v - old[k])
         res = d if d > res else res
         V[i] = v
     il = base + last * sa
-    v = rhs[last] + am[il] * x[last - 1] + (ap[il] * x[0] if cyclic else 0.0)
+    v = rhs[last] + coef[il, am] * x[last - 1] + (coef[il, ap] * x[0] if cyclic else 0.0)
     d = abs(v - old[last])
     res = d if d > res else res
     V[il] = v
@@ -189,22 +188,23 @@ def _own_update(V, rhs, x, old, am, ap, base, sa, n, cyclic) -> float:
 
 
 @njit(cache=True, inline="always")
-def _point_line(V, rhs, old, am, ap, base, sa, n, cyclic, forward) -> float:
+def _point_line(V, rhs, old, coef, am, base, sa, n, cyclic, forward) -> float:
     """Point Gauss-Seidel along the line, into V (a singular line, or one whose solution is not
     finite); max |dV| over the line, inf where a value is nan."""
     last = n - 1
+    ap = am + 1
     for q in range(n):
         k = q if forward else last - q
         i = base + k * sa
         v = rhs[k]
         if k > 0:
-            v += am[i] * V[i - sa]
+            v += coef[i, am] * V[i - sa]
         elif cyclic:
-            v += am[i] * V[base + last * sa]
+            v += coef[i, am] * V[base + last * sa]
         if k < last:
-            v += ap[i] * V[i + sa]
+            v += coef[i, ap] * V[i + sa]
         elif cyclic:
-            v += ap[i] * V[base]
+            v += coef[i, ap] * V[base]
         V[i] = v
     res = 0.0
     for k in range(n):
@@ -215,23 +215,22 @@ def _point_line(V, rhs, old, am, ap, base, sa, n, cyclic, forward) -> float:
 
 
 @njit(cache=True, inline="always")
-def _line(V, rhs, x, old, am, ap, rinv, cp, z, rden_l, beta_l, good, base, sa, n, cyclic, forward):
+def _line(V, rhs, x, old, coef, am, e, rden_l, beta_l, good, base, sa, n, cyclic, forward):
     """One line (cells base + k sa) solved for its right-hand side ``rhs`` into V; max |dV|. Called
     with a literal stride 1 for lines along the last axis, so that their loops compile for it."""
-    if good and _solve_line(x, rhs, am, rinv, cp, z, rden_l, beta_l, base, sa, n, cyclic):
-        return _own_update(V, rhs, x, old, am, ap, base, sa, n, cyclic)
-    return _point_line(V, rhs, old, am, ap, base, sa, n, cyclic, forward)
+    if good and _solve_line(x, rhs, coef, am, e, rden_l, beta_l, base, sa, n, cyclic):
+        return _own_update(V, rhs, x, old, coef, am, base, sa, n, cyclic)
+    return _point_line(V, rhs, old, coef, am, base, sa, n, cyclic, forward)
 
 
 @njit(cache=True, error_model="numpy")
-def _lines_last(V, Wt, K, shape, periodic, mirror, rinv, cp, z, rden, beta, ok, slab_lo, slab_hi,
-                line_lo, line_hi, forward):
+def _lines_last(V, coef, shape, periodic, mirror, rden, beta, ok, slab_lo, slab_hi, line_lo, line_hi,
+                forward):
     """The lines along axis 2 of one tile (``relax.schedule``), solved with their eliminations;
     max |dV|. ``mirror``: axis 1's ends that are mirrors (``relax._lines_stencil``): beyond one the
     neighbour is the image cell, on the next line inside, reversed."""
     n0, n1, n2 = shape[0], shape[1], shape[2]
     st0 = n1 * n2
-    W0, W1, W2, W3, am, ap = Wt[0], Wt[1], Wt[2], Wt[3], Wt[4], Wt[5]
     rhs = np.empty(n2)
     x = np.empty(n2)
     old = np.empty(n2)
@@ -245,40 +244,37 @@ def _lines_last(V, Wt, K, shape, periodic, mirror, rinv, cp, z, rden, beta, ok, 
             line = ja * n1 + jb
             base = line * n2
             o1m, o1p = _around(0, jb, n1, n2, periodic[1])
-            # the right-hand side: each cell's update from off the line, its loops in the sweep's
-            # direction: a backward sweep visits the lines downwards in memory, and with loops up
-            # each line its pass took 2.2x a forward one's (8.3 against 3.8 ms, the paper
-            # inspection grid's mirror half, 1 thread), downwards 1.5x (5.6); the same bits
-            if forward:
-                for k in range(n2):
-                    i = base + k
-                    old[k] = V[i]
-                    rhs[k] = K[i] + W0[i] * V[i + o0m] + W1[i] * V[i + o0p]
-            else:
-                for q in range(n2):
-                    k = n2 - 1 - q
-                    i = base + k
-                    old[k] = V[i]
-                    rhs[k] = K[i] + W0[i] * V[i + o0m] + W1[i] * V[i + o0p]
+            # the lines either side along phi, or beyond a mirror end the next line inside, reversed
             lo = jb == 0 and mirror[0]
-            _add_line(rhs, W2, V, base, ja * st0 + n2 if lo else base + o1m, lo, n2, forward)
             hi = jb == n1 - 1 and mirror[1]
-            _add_line(rhs, W3, V, base, ja * st0 + (n1 - 2) * n2 if hi else base + o1p, hi, n2, forward)
-            d = _line(V, rhs, x, old, am, ap, rinv, cp, z, rden[line], beta[line], ok[line], base, 1, n2,
-                      cyclic, forward)
+            om = ja * st0 + n2 if lo else base + o1m
+            op = ja * st0 + (n1 - 2) * n2 if hi else base + o1p
+            # the right-hand side: each cell's update from off the line, in the sweep's direction:
+            # a backward sweep visits the lines downwards in memory, and with loops up each line
+            # its pass took 2.2x a forward one's (8.3 against 3.8 ms, the paper inspection grid's
+            # mirror half, 1 thread), downwards 1.5x (5.6); the same bits
+            for q in range(n2):
+                k = q if forward else n2 - 1 - q
+                i = base + k
+                old[k] = V[i]
+                vm = V[om + n2 - k] if lo and k > 0 else V[om + k]
+                vp = V[op + n2 - k] if hi and k > 0 else V[op + k]
+                rhs[k] = (((coef[i, 6] + coef[i, 0] * V[i + o0m] + coef[i, 1] * V[i + o0p]) + coef[i, 2] * vm)
+                          + coef[i, 3] * vp)
+            d = _line(V, rhs, x, old, coef, 4, 7, rden[line], beta[line], ok[line], base, 1, n2, cyclic,
+                      forward)
             if d > res or d != d:
                 res = d if d == d else math.inf
     return res
 
 
 @njit(cache=True, error_model="numpy")
-def _lines_phi(V, Wt, K, shape, periodic, mirror, rinv, cp, z, rden, beta, ok, slab_lo, slab_hi,
-               line_lo, line_hi, forward):
+def _lines_phi(V, coef, shape, periodic, mirror, rden, beta, ok, slab_lo, slab_hi, line_lo, line_hi,
+               forward):
     """The lines along axis 1 of one tile, as ``_lines_last``; a mirror end's term (its image
     cell, on another line or for alpha = 0 or pi on this one) is off the line."""
     n0, n1, n2 = shape[0], shape[1], shape[2]
     st0 = n1 * n2
-    W0, W1, am, ap, W4, W5 = Wt[0], Wt[1], Wt[2], Wt[3], Wt[4], Wt[5]
     rhs = np.empty(n1)
     x = np.empty(n1)
     old = np.empty(n1)
@@ -296,37 +292,36 @@ def _lines_phi(V, Wt, K, shape, periodic, mirror, rinv, cp, z, rden, beta, ok, s
             for k in range(n1):
                 i = base + k * n2
                 old[k] = V[i]
-                rhs[k] = (K[i] + W0[i] * V[i + o0m] + W1[i] * V[i + o0p] + W4[i] * V[i + o2m]
-                          + W5[i] * V[i + o2p])
+                rhs[k] = (coef[i, 6] + coef[i, 0] * V[i + o0m] + coef[i, 1] * V[i + o0p]
+                          + coef[i, 4] * V[i + o2m] + coef[i, 5] * V[i + o2p])
             image = (n2 - jb) % n2
             if mirror[0]:
-                rhs[0] += am[base] * V[ja * st0 + n2 + image]
+                rhs[0] += coef[base, 2] * V[ja * st0 + n2 + image]
             if mirror[1]:
-                rhs[last] += ap[base + last * n2] * V[ja * st0 + (n1 - 2) * n2 + image]
-            d = _line(V, rhs, x, old, am, ap, rinv, cp, z, rden[line], beta[line], ok[line], base, n2, n1,
-                      cyclic, forward)
+                rhs[last] += coef[base + last * n2, 3] * V[ja * st0 + (n1 - 2) * n2 + image]
+            d = _line(V, rhs, x, old, coef, 2, 10, rden[line], beta[line], ok[line], base, n2, n1, cyclic,
+                      forward)
             if d > res or d != d:
                 res = d if d == d else math.inf
     return res
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def sweep(V, Wt, K, shape, periodic, mirror, axis, rinv, cp, z, rden, beta, ok, tiles, phases,
-          forward):
+def sweep(V, coef, shape, periodic, mirror, axis, rden, beta, ok, tiles, phases, forward):
     """One fixed-policy line sweep along ``axis`` (1 or 2) of the padded 3-D grid in the schedule
-    ``tiles``, ``phases`` (``relax.schedule``), in place; max |dV|. V: (N,) float64; Wt (6, N),
-    K (N,): ``fold``; the factors: ``factor``."""
+    ``tiles``, ``phases`` (``relax.schedule``), in place; max |dV|. V: (N,) float64; coef (N, 13):
+    ``fold`` and ``factor``; rden, beta, ok: the lines' ``factor``."""
     n_phases = phases.shape[0] - 1
     part = np.zeros(tiles.shape[0])
     for q in range(n_phases):
         p = q if forward else n_phases - 1 - q
         for t in prange(phases[p], phases[p + 1]):
             if axis == 2:
-                part[t] = _lines_last(V, Wt, K, shape, periodic, mirror, rinv, cp, z, rden, beta, ok,
-                                      tiles[t, 0], tiles[t, 1], tiles[t, 2], tiles[t, 3], forward)
+                part[t] = _lines_last(V, coef, shape, periodic, mirror, rden, beta, ok, tiles[t, 0],
+                                      tiles[t, 1], tiles[t, 2], tiles[t, 3], forward)
             else:
-                part[t] = _lines_phi(V, Wt, K, shape, periodic, mirror, rinv, cp, z, rden, beta, ok,
-                                     tiles[t, 0], tiles[t, 1], tiles[t, 2], tiles[t, 3], forward)
+                part[t] = _lines_phi(V, coef, shape, periodic, mirror, rden, beta, ok, tiles[t, 0],
+                                     tiles[t, 1], tiles[t, 2], tiles[t, 3], forward)
     return _largest(part)
 
 
@@ -336,8 +331,7 @@ LAG = 2
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def sweep_both(V, Wt, K, shape, periodic, mirror, rinv2, cp2, z2, rden2, beta2, ok2, rinv1, cp1, z1,
-               rden1, beta1, ok1, forward):
+def sweep_both(V, coef, shape, periodic, mirror, rden2, beta2, ok2, rden1, beta1, ok1, forward):
     """One fixed-policy sweep along both line axes, the lines along axis 2 (alpha), then those along
     axis 1 (phi), fused by slab of axis 0 (r): in step t the alpha lines of slab t and the phi
     lines of slab t - LAG, the two at once on two threads (backward: counted from the last slab);
@@ -357,19 +351,17 @@ def sweep_both(V, Wt, K, shape, periodic, mirror, rinv2, cp2, z2, rden2, beta2, 
             if 0 <= s < n0:
                 ja = s if forward else n0 - 1 - s
                 if task == 0:
-                    part[step, 0] = _lines_last(V, Wt, K, shape, periodic, mirror, rinv2, cp2, z2, rden2,
-                                                beta2, ok2, ja, ja + 1, 0, n1, forward)
+                    part[step, 0] = _lines_last(V, coef, shape, periodic, mirror, rden2, beta2, ok2, ja, ja + 1,
+                                                0, n1, forward)
                 else:
-                    part[step, 1] = _lines_phi(V, Wt, K, shape, periodic, mirror, rinv1, cp1, z1, rden1,
-                                               beta1, ok1, ja, ja + 1, 0, n2, forward)
+                    part[step, 1] = _lines_phi(V, coef, shape, periodic, mirror, rden1, beta1, ok1, ja, ja + 1,
+                                               0, n2, forward)
     return _largest(part.ravel())
 
 
-def factors(Wt: np.ndarray, shape: np.ndarray, periodic: np.ndarray, axis: int) -> tuple:
-    """The arrays ``factor`` fills for the lines along ``axis``, filled."""
-    n = Wt.shape[1]
-    lines = n // int(shape[axis])
-    out = (np.empty(n), np.empty(n), np.empty(n), np.empty(lines), np.empty(lines),
-           np.empty(lines, dtype=np.bool_))
-    factor(Wt, shape, periodic, axis, *out)
+def factors(coef: np.ndarray, shape: np.ndarray, periodic: np.ndarray, axis: int) -> tuple:
+    """``factor`` the lines along ``axis`` into ``coef``; their per-line arrays (rden, beta, ok)."""
+    lines = coef.shape[0] // int(shape[axis])
+    out = (np.empty(lines), np.empty(lines), np.empty(lines, dtype=np.bool_))
+    factor(coef, shape, periodic, axis, *out)
     return out

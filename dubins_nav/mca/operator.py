@@ -46,8 +46,9 @@ class UnsupportedChain(ValueError):
 @dataclass(frozen=True, eq=False)
 class Operator:
     """A chain ready for line sweeps; ``form`` is "stencil", "product" or "fixed"; ``data`` the
-    arrays the kernels take after (V, policy, improve, terminal, f), for "fixed" (Wt, K, shape,
-    periodic) of ``fixed.fold`` and ``lines`` the eliminations per line axis (``fixed.factors``)."""
+    arrays the kernels take after (V, policy, improve, terminal, f), for "fixed" (coef, shape,
+    periodic) of ``fixed.fold`` and ``fixed.factor``, and ``lines`` each line axis's per-line
+    arrays (``fixed.factors``)."""
 
     chain: Chain
     form: str
@@ -119,19 +120,19 @@ class Operator:
     def _fixed(cls, chain: Chain, W, C, policy, shape3, per3, mirror) -> Operator:
         """The "fixed" operator of ``policy`` over the stencil arrays W (N, U, 6), C (N, U)."""
         n = chain.grid.size
-        Wt, K = np.zeros((6, n)), np.zeros(n)
+        coef = np.zeros((n, fixed.COLUMNS))
         fixed.fold(W, C, np.ascontiguousarray(policy, dtype=np.int8).ravel(), chain.terminal.ravel(),
-                   chain.terminal_value.ravel().astype(float), np.full(n, -1, dtype=np.int8), Wt, K)
-        op = cls(chain, "fixed", (Wt, K, shape3, per3), mirror)
+                   chain.terminal_value.ravel().astype(float), np.full(n, -1, dtype=np.int8), coef)
+        op = cls(chain, "fixed", (coef, shape3, per3), mirror)
         if 0 in op.line_axes:
             raise UnsupportedChain("the fixed-policy kernel sweeps lines along the last two axes only")
         op._factor()
         return op
 
     def _factor(self) -> None:
-        Wt, _, shape, periodic = self.data
+        coef, shape, periodic = self.data
         for a in self.line_axes:
-            self.lines[a] = fixed.factors(Wt, shape, periodic, a)
+            self.lines[a] = fixed.factors(coef, shape, periodic, a)
 
     def follower(self):
         """For a stencil operator over all controls: the "fixed" operator of a policy and the
@@ -142,11 +143,11 @@ class Operator:
         n = W.shape[0]
         one = Operator._fixed(self.chain, W, C, np.zeros(n, dtype=np.int8), shape, periodic, self.mirror)
         last = np.zeros(n, dtype=np.int8)
-        Wt, K = one.data[:2]
+        coef = one.data[0]
         terminal, value = self.chain.terminal.ravel(), self.chain.terminal_value.ravel().astype(float)
 
         def follow(policy: np.ndarray) -> None:
-            if fixed.fold(W, C, policy, terminal, value, last, Wt, K):
+            if fixed.fold(W, C, policy, terminal, value, last, coef):
                 one._factor()
 
         return one, follow
