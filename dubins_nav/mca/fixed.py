@@ -261,7 +261,7 @@ def _lines_last(V, coef, shape, periodic, mirror, rden, beta, ok, slab_lo, slab_
                 vp = V[op + n2 - k] if hi and k > 0 else V[op + k]
                 rhs[k] = (((coef[i, 6] + coef[i, 0] * V[i + o0m] + coef[i, 1] * V[i + o0p]) + coef[i, 2] * vm)
                           + coef[i, 3] * vp)
-            d = _line(V, rhs, x, old, coef, 4, 7, rden[line], beta[line], ok[line], base, 1, n2, cyclic,
+            d = _line(V, rhs, x, old, coef, 4, _elim(2), rden[line], beta[line], ok[line], base, 1, n2, cyclic,
                       forward)
             if d > res or d != d:
                 res = d if d == d else math.inf
@@ -299,8 +299,8 @@ def _lines_phi(V, coef, shape, periodic, mirror, rden, beta, ok, slab_lo, slab_h
                 rhs[0] += coef[base, 2] * V[ja * st0 + n2 + image]
             if mirror[1]:
                 rhs[last] += coef[base + last * n2, 3] * V[ja * st0 + (n1 - 2) * n2 + image]
-            d = _line(V, rhs, x, old, coef, 2, 10, rden[line], beta[line], ok[line], base, n2, n1, cyclic,
-                      forward)
+            d = _line(V, rhs, x, old, coef, 2, _elim(1), rden[line], beta[line], ok[line], base, n2, n1,
+                      cyclic, forward)
             if d > res or d != d:
                 res = d if d == d else math.inf
     return res

@@ -243,8 +243,9 @@ class Operator:
         ``improve``; max |dV|. The stencil form by its own kernel (point.py), the product form by
         its line kernel's point pass."""
         if self.form == "stencil":
-            return point.sweep(V, policy, improve, self.terminal, self.data[0], self.data[1], self.data[3],
-                               self.data[4], self.mirror, *self._schedule(2, zebra), forward)
+            W, C, _, shape, periodic = self.data
+            return point.sweep(V, policy, improve, self.terminal, W, C, shape, periodic, self.mirror,
+                               *self._schedule(2, zebra), forward)
         if self.form == "product":
             return self.sweep(V, policy, improve, None, forward, False, zebra)
         raise ValueError("a fixed-policy operator sweeps its lines exactly (relax)")
