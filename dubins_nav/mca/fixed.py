@@ -12,15 +12,17 @@ right-hand side, one forward and one backward substitution, the cyclic correctio
 own update once over the solution (which keeps every value a sum of non-negative terms, as the
 other kernels do, see ``relax._finish_line``).
 
-Storage (``fold``, ``factor``): one row of 13 float64 a cell, ``coef`` (N, 13): the six neighbour
-weights (columns 0-5, axis a's lower and upper at 2a and 2a + 1), the constant term ``K`` (6),
-and per line axis the line's elimination at the cell: ``rinv`` (1 / pivot), ``cp`` (the
-eliminated upper diagonal), ``z`` (the Sherman-Morrison vector), at columns ``_elim(axis)``..+2
-(7-9 for the lines along axis 2, 10-12 along axis 1); per line ``rden``, ``beta``, ``ok``. A cell's
-104 bytes lie together, so a pass reads one stream, not thirteen: a policy's sweep took 0.66-0.72x
-the time of the same sweep over six weight rows and seven arrays (the same values bit for bit,
-docs/engine.md). A terminal cell has no weights and its value as constant, so it needs no test in
-the loops. There is no source term: these operators serve evaluations only (the multigrid cycle's
+Storage (``fold``, ``factor``): one row of float64 a cell, ``coef`` (N, ``columns(...)``): the six
+neighbour weights (columns 0-5, axis a's lower and upper at 2a and 2a + 1), the constant term
+``K`` (6), per line axis the line's ``rinv`` (1 / pivot) at the cell (``_rinv(axis)``: 7 for the
+lines along axis 2, 8 along axis 1), and for a cyclic line axis only its Sherman-Morrison vector
+``z`` (``_zcol``: from column 9); per line ``rden``, ``beta``, ``ok``. The eliminated upper
+diagonal is not stored: it is ``-a+ rinv``, one product of two numbers of the row, the same bits
+as the stored one. A cell's row lies together, so a pass reads one stream, not thirteen: a
+policy's sweep took 0.66-0.72x the time of the same sweep over six weight rows and seven arrays;
+dropping the upper diagonals and the z of the lines that are not cyclic (the mirror half's phi
+lines) took the row from 13 columns to 10 there (docs/engine.md). A terminal cell has no weights
+and its value as constant, so it needs no test in the loops. There is no source term: these operators serve evaluations only (the multigrid cycle's
 coarse equations sweep the full one).
 
 The lines run in the tiles of ``relax.schedule``, one line at a time (no division waits on
@@ -46,20 +48,46 @@ from numba import njit, prange
 from .kernels import _around
 from .relax import _largest
 
-# float64 per cell: the row of coef (weights, K, then rinv, cp, z per line axis); the control held
-COLUMNS = 6 + 1 + 3 * 2
-FIXED_BYTES = 8 * COLUMNS + 1
+# The sweeps' kernels let LLVM fuse a multiply and the add of its product into one instruction (one
+# rounding instead of two; no other fast-math rule): each step of the substitutions' recurrences,
+# which bind a sweep more than what it reads, is one instruction shorter (a policy's fused sweep
+# 1.18-1.25x faster, docs/engine.md). The values change at rounding level, and stay independent of
+# the thread count: every schedule calls the same compiled line kernels.
+CONTRACT = {"contract"}
+
+# float64 per cell, at most: the row of coef (weights, K, rinv per line axis, z per cyclic one);
+# the control held
+MAX_COLUMNS = 6 + 1 + 2 + 2
+FIXED_BYTES = 8 * MAX_COLUMNS + 1
+
+
+def columns(shape: np.ndarray, periodic: np.ndarray) -> int:
+    """The columns of ``coef`` on the padded 3-D grid ``shape``: 9, and one for each cyclic line axis."""
+    return 9 + sum(bool(_cyclic(shape, periodic, a)) for a in (1, 2))
 
 
 @njit(cache=True, inline="always")
-def _elim(axis):
-    """The first of the columns of ``coef`` holding the lines along ``axis`` (1 or 2): rinv, cp, z."""
-    return 7 if axis == 2 else 10
+def _cyclic(shape, periodic, axis):
+    """Whether the lines along ``axis`` are cyclic systems (periodic, 3 cells or more)."""
+    return periodic[axis] and shape[axis] >= 3
+
+
+@njit(cache=True, inline="always")
+def _rinv(axis):
+    """The column of ``coef`` holding 1 / pivot of the lines along ``axis`` (1 or 2)."""
+    return 7 if axis == 2 else 8
+
+
+@njit(cache=True, inline="always")
+def _zcol(shape, periodic, axis):
+    """The column of ``coef`` holding the Sherman-Morrison vector of the lines along ``axis`` (1 or
+    2), where they are cyclic (``_cyclic``; else a column that is never read)."""
+    return 9 if axis == 2 else 9 + (1 if _cyclic(shape, periodic, 2) else 0)
 
 
 @njit(cache=True, parallel=True)
 def fold(W, C, policy, terminal, terminal_value, last, coef) -> int:
-    """Fill columns 0-6 of ``coef`` (N, 13) with each cell's weights and constant under its control
+    """Fill columns 0-6 of ``coef`` (N, ``columns``) with each cell's weights and constant under its control
     in ``policy`` (N,) int8, from the full stencil arrays W (N, U, 6) and C (N, U), only where the
     control differs from ``last`` (-1: never filled); terminal cells get no weights and their
     value. Sets ``last`` to ``policy``; returns the number of cells filled."""
@@ -90,44 +118,50 @@ def _line_at(line, axis, n1, n2):
 @njit(cache=True, parallel=True)
 def factor(coef, shape, periodic, axis, rden, beta, ok):
     """The elimination of every line along ``axis`` (1 or 2) of the padded 3-D grid ``shape`` for
-    the weights in ``coef``, into its columns ``_elim(axis)``..+2: per cell ``rinv`` (1 / pivot),
-    ``cp`` (the eliminated upper diagonal), ``z`` (the Sherman-Morrison vector of a cyclic line,
-    else 0); per line ``rden`` (1 / its denominator), ``beta`` (the corner -a-_0) and ``ok``
-    (False: singular, a closed loop with no way out, swept point by point instead). The
-    arithmetic of ``relax.solve_lines``."""
+    the weights in ``coef``, into its columns: per cell ``rinv`` (1 / pivot, ``_rinv(axis)``) and
+    on a cyclic line ``z`` (the Sherman-Morrison vector, ``_zcol``); per line ``rden`` (1 / its
+    denominator), ``beta`` (the corner -a-_0) and ``ok`` (False: singular, a closed loop with no
+    way out, swept point by point instead). The arithmetic of ``relax.solve_lines``, with the
+    eliminated upper diagonal ``cp = -a+ rinv`` (0 at a line's last cell, where no one reads it)
+    formed where it is used, as the sweeps form it."""
     n1, n2 = shape[1], shape[2]
     n = shape[axis]
     am, ap = 2 * axis, 2 * axis + 1
-    e = _elim(axis)
-    cyclic = periodic[axis] and n >= 3
+    e = _rinv(axis)
+    cyclic = _cyclic(shape, periodic, axis)
+    zc = _zcol(shape, periodic, axis)
     for line in prange(rden.shape[0]):
         ja, jb, base, sa = _line_at(line, axis, n1, n2)
         good = True
         i0, il = base, base + (n - 1) * sa
         gamma = -1.0 if cyclic else 0.0
-        m = 1.0 - gamma
+        m = 1.0 - gamma  # 1 or 2: -a+ / m and -a+ (1 / m) are the same number
         coef[i0, e] = 1.0 / m
-        coef[i0, e + 1] = -coef[i0, ap] / m
-        coef[i0, e + 2] = gamma / m
+        z = gamma / m  # z along the line, kept in the row only where the line is cyclic
+        if cyclic:
+            coef[i0, zc] = z
         for j in range(1, n):
             i = base + j * sa
             last = j == n - 1
             dj = 1.0 + coef[il, ap] * coef[i0, am] if last and cyclic else 1.0  # 1 - alpha beta / gamma
-            m = dj + coef[i, am] * coef[i - sa, e + 1]
+            cp = -(coef[i - sa, ap] * coef[i - sa, e])  # the cell before is never a line's last
+            m = dj + coef[i, am] * cp
             if abs(m) < 1e-14:
                 good = False
                 m = 1.0
             r = 1.0 / m
             coef[i, e] = r
-            coef[i, e + 1] = 0.0 if last else -coef[i, ap] * r
-            coef[i, e + 2] = ((-coef[il, ap] if last and cyclic else 0.0) + coef[i, am] * coef[i - sa, e + 2]) * r
-        for j in range(n - 2, -1, -1):
-            i = base + j * sa
-            coef[i, e + 2] -= coef[i, e + 1] * coef[i + sa, e + 2]
+            if cyclic:
+                z = ((-coef[il, ap] if last else 0.0) + coef[i, am] * z) * r
+                coef[i, zc] = z
+        if cyclic:
+            for j in range(n - 2, -1, -1):
+                i = base + j * sa
+                coef[i, zc] -= -(coef[i, ap] * coef[i, e]) * coef[i + sa, zc]
         beta[line] = -coef[i0, am] if cyclic else 0.0
         rden[line] = 0.0
         if cyclic:
-            den = 1.0 + coef[i0, e + 2] - beta[line] * coef[il, e + 2]
+            den = 1.0 + coef[i0, zc] - beta[line] * coef[il, zc]
             if abs(den) < 1e-14:
                 good = False
             else:
@@ -136,12 +170,14 @@ def factor(coef, shape, periodic, axis, rden, beta, ok):
 
 
 @njit(cache=True, inline="always")
-def _solve_line(x, rhs, coef, am, e, rden_l, beta_l, base, sa, n, cyclic) -> bool:
-    """x = the line's solution for ``rhs`` by its elimination (``factor``: columns ``e``..+2 of
-    ``coef``; ``am`` the column of its lower weight); whether it is finite. A value that is not
-    finite spreads along the whole solve (the forward substitution carries it to the end, the
-    backward one back to the start, 0 * inf being nan), so the ends tell."""
+def _solve_line(x, rhs, coef, am, e, zc, rden_l, beta_l, base, sa, n, cyclic) -> bool:
+    """x = the line's solution for ``rhs`` by its elimination (``factor``: its ``rinv`` in column
+    ``e``, a cyclic line's ``z`` in ``zc``; ``am`` the column of its lower weight, ``am`` + 1 of its
+    upper); whether it is finite. A value that is not finite spreads along the whole solve (the
+    forward substitution carries it to the end, the backward one back to the start, 0 * inf
+    being nan), so the ends tell."""
     last = n - 1
+    ap = am + 1
     # the recurrences carry their last value in a scalar, not through x: on strided lines the
     # compiler cannot, and the load of what was just stored lengthened each step (phi lines 1.2x)
     xk = rhs[0] * coef[base, e]
@@ -151,12 +187,13 @@ def _solve_line(x, rhs, coef, am, e, rden_l, beta_l, base, sa, n, cyclic) -> boo
         xk = (rhs[k] + coef[i, am] * xk) * coef[i, e]
         x[k] = xk
     for k in range(n - 2, -1, -1):
-        xk = x[k] - coef[base + k * sa, e + 1] * xk
+        i = base + k * sa
+        xk = x[k] + (coef[i, ap] * coef[i, e]) * xk  # x - cp xk, cp = -a+ rinv
         x[k] = xk
     if cyclic:
         fact = (x[0] - beta_l * x[last]) * rden_l
         for k in range(n):
-            x[k] -= fact * coef[base + k * sa, e + 2]
+            x[k] -= fact * coef[base + k * sa, zc]
     return x[0] * 0.0 + x[last] * 0.0 == 0.0
 
 
@@ -215,15 +252,15 @@ def _point_line(V, rhs, old, coef, am, base, sa, n, cyclic, forward) -> float:
 
 
 @njit(cache=True, inline="always")
-def _line(V, rhs, x, old, coef, am, e, rden_l, beta_l, good, base, sa, n, cyclic, forward):
+def _line(V, rhs, x, old, coef, am, e, zc, rden_l, beta_l, good, base, sa, n, cyclic, forward):
     """One line (cells base + k sa) solved for its right-hand side ``rhs`` into V; max |dV|. Called
     with a literal stride 1 for lines along the last axis, so that their loops compile for it."""
-    if good and _solve_line(x, rhs, coef, am, e, rden_l, beta_l, base, sa, n, cyclic):
+    if good and _solve_line(x, rhs, coef, am, e, zc, rden_l, beta_l, base, sa, n, cyclic):
         return _own_update(V, rhs, x, old, coef, am, base, sa, n, cyclic)
     return _point_line(V, rhs, old, coef, am, base, sa, n, cyclic, forward)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=CONTRACT)
 def _lines_last(V, coef, shape, periodic, mirror, rden, beta, ok, slab_lo, slab_hi, line_lo, line_hi,
                 forward):
     """The lines along axis 2 of one tile (``relax.schedule``), solved with their eliminations;
@@ -234,7 +271,8 @@ def _lines_last(V, coef, shape, periodic, mirror, rden, beta, ok, slab_lo, slab_
     rhs = np.empty(n2)
     x = np.empty(n2)
     old = np.empty(n2)
-    cyclic = periodic[2] and n2 >= 3
+    cyclic = _cyclic(shape, periodic, 2)
+    zc = _zcol(shape, periodic, 2)
     res = 0.0
     for sq in range(slab_hi - slab_lo):
         ja = slab_lo + sq if forward else slab_hi - 1 - sq
@@ -261,14 +299,14 @@ def _lines_last(V, coef, shape, periodic, mirror, rden, beta, ok, slab_lo, slab_
                 vp = V[op + n2 - k] if hi and k > 0 else V[op + k]
                 rhs[k] = (((coef[i, 6] + coef[i, 0] * V[i + o0m] + coef[i, 1] * V[i + o0p]) + coef[i, 2] * vm)
                           + coef[i, 3] * vp)
-            d = _line(V, rhs, x, old, coef, 4, _elim(2), rden[line], beta[line], ok[line], base, 1, n2, cyclic,
-                      forward)
+            d = _line(V, rhs, x, old, coef, 4, _rinv(2), zc, rden[line], beta[line], ok[line], base, 1, n2,
+                      cyclic, forward)
             if d > res or d != d:
                 res = d if d == d else math.inf
     return res
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=CONTRACT)
 def _lines_phi(V, coef, shape, periodic, mirror, rden, beta, ok, slab_lo, slab_hi, line_lo, line_hi,
                forward):
     """The lines along axis 1 of one tile, as ``_lines_last``; a mirror end's term (its image
@@ -278,7 +316,8 @@ def _lines_phi(V, coef, shape, periodic, mirror, rden, beta, ok, slab_lo, slab_h
     rhs = np.empty(n1)
     x = np.empty(n1)
     old = np.empty(n1)
-    cyclic = periodic[1] and n1 >= 3
+    cyclic = _cyclic(shape, periodic, 1)
+    zc = _zcol(shape, periodic, 1)
     last = n1 - 1
     res = 0.0
     for sq in range(slab_hi - slab_lo):
@@ -299,17 +338,17 @@ def _lines_phi(V, coef, shape, periodic, mirror, rden, beta, ok, slab_lo, slab_h
                 rhs[0] += coef[base, 2] * V[ja * st0 + n2 + image]
             if mirror[1]:
                 rhs[last] += coef[base + last * n2, 3] * V[ja * st0 + (n1 - 2) * n2 + image]
-            d = _line(V, rhs, x, old, coef, 2, _elim(1), rden[line], beta[line], ok[line], base, n2, n1,
+            d = _line(V, rhs, x, old, coef, 2, _rinv(1), zc, rden[line], beta[line], ok[line], base, n2, n1,
                       cyclic, forward)
             if d > res or d != d:
                 res = d if d == d else math.inf
     return res
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, error_model="numpy", fastmath=CONTRACT)
 def sweep(V, coef, shape, periodic, mirror, axis, rden, beta, ok, tiles, phases, forward):
     """One fixed-policy line sweep along ``axis`` (1 or 2) of the padded 3-D grid in the schedule
-    ``tiles``, ``phases`` (``relax.schedule``), in place; max |dV|. V: (N,) float64; coef (N, 13):
+    ``tiles``, ``phases`` (``relax.schedule``), in place; max |dV|. V: (N,) float64; coef (N, ``columns``):
     ``fold`` and ``factor``; rden, beta, ok: the lines' ``factor``."""
     n_phases = phases.shape[0] - 1
     part = np.zeros(tiles.shape[0])
@@ -330,7 +369,7 @@ def sweep(V, coef, shape, periodic, mirror, axis, rden, beta, ok, tiles, phases,
 LAG = 2
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, error_model="numpy", fastmath=CONTRACT)
 def sweep_both(V, coef, shape, periodic, mirror, rden2, beta2, ok2, rden1, beta1, ok1, forward):
     """One fixed-policy sweep along both line axes, the lines along axis 2 (alpha), then those along
     axis 1 (phi), fused by slab of axis 0 (r): in step t the alpha lines of slab t and the phi

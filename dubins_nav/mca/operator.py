@@ -120,7 +120,7 @@ class Operator:
     def _fixed(cls, chain: Chain, W, C, policy, shape3, per3, mirror) -> Operator:
         """The "fixed" operator of ``policy`` over the stencil arrays W (N, U, 6), C (N, U)."""
         n = chain.grid.size
-        coef = np.zeros((n, fixed.COLUMNS))
+        coef = np.zeros((n, fixed.columns(shape3, per3)))
         fixed.fold(W, C, np.ascontiguousarray(policy, dtype=np.int8).ravel(), chain.terminal.ravel(),
                    chain.terminal_value.ravel().astype(float), np.full(n, -1, dtype=np.int8), coef)
         op = cls(chain, "fixed", (coef, shape3, per3), mirror)
