@@ -13,6 +13,7 @@ that the multigrid cycle restricts.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -191,7 +192,7 @@ class Operator:
         # table, 144 cells a slab: 2 threads took 30 ms a sweep against 1.8 ms on one)
         return ok and grid.size >= 20_000 and grid.size // n0 >= 2_000 and numba.get_num_threads() > 1
 
-    @property
+    @functools.cached_property  # every sweep asks
     def line_axes(self) -> tuple[int, ...]:
         """The axes (of the padded kernel grid) whose lines one sweep visits, the last (noise)
         axis first: the periodic axes of the stencil form, where turning and circling couple the

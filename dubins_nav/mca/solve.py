@@ -124,23 +124,24 @@ def _sweeper(chain: Chain, method: str, order: str, correct: bool = False,
         if op.form == "stencil":
             follower: list = []  # built on first use: only evaluations and modified policy iteration sweep it
 
-            def evaluate(V, policy, forward):
+            def hold(policy):
                 if not follower:
                     follower.extend(op.follower())
                 one, follow = follower
-                follow(policy)
-                return one.relax(V, None, False, None, forward, zebra)
+                follow(policy)  # once per policy: its scan of every cell cost 0.1 ms a sweep
+                return lambda V, forward: one.relax(V, None, False, None, forward, zebra)
 
-            sweep.evaluate = evaluate
+            sweep.hold = hold
         return sweep
     raise ValueError(f"unknown method {method!r} (gauss-seidel, point, line)")
 
 
 def _evaluator(sweep):
-    """The fixed-policy sweep ``(V, policy, forward) -> max |dV|`` of a method's sweep: its cheaper
-    one-policy sweep where it has one (the stencil form's follower), else its own with the policy
-    held."""
-    return getattr(sweep, "evaluate", None) or (lambda V, policy, forward: sweep(V, policy, False, forward))
+    """``hold(policy)``: the fixed-policy sweep ``(V, forward) -> max |dV|`` of the controls
+    ``policy`` holds at the call, by a method's sweep: its cheaper one-policy sweep where it has one
+    (the stencil form's follower), else its own with the controls held (which reads ``policy``
+    as it is then: hold it again after a Bellman sweep changes it)."""
+    return getattr(sweep, "hold", None) or (lambda policy: lambda V, forward: sweep(V, policy, False, forward))
 
 
 def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: float, max_sweeps: int,
@@ -157,7 +158,7 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
     free = ~chain.terminal.ravel()
     extra = Extrapolator(free) if extrapolate else None
     history: list[float] = []
-    evaluate = _evaluator(sweep)
+    hold = _evaluator(sweep)
     t0 = time.perf_counter()
     sweeps, residual, forward, jumped, rho_min = 0, math.inf, True, 0, 0.0
     rho_before, err, floor = math.nan, math.inf, 0.0
@@ -211,8 +212,9 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
                 break
         elif residual < tol:
             break
+        held = hold(policy) if policy_sweeps else None
         for _ in range(policy_sweeps):
-            vbound += evaluate(V, policy, forward)
+            vbound += held(V, forward)
             forward = not forward
         # (a forward+backward pair has just ended; at the rounding floor there is no slow mode
         # left to remove, and a jump on noise would only restart the stopping history)
@@ -358,15 +360,12 @@ def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, m
     Returns (sweeps, policies, "" or "gave up" or "handed over")."""
     from . import krylov
 
-    evaluate = _evaluator(sweep)
+    hold = _evaluator(sweep)
     start_V, start_policy = V.copy(), policy.copy()  # to give up to
 
     def give_up() -> None:
         V[:] = start_V
         policy[:] = start_policy
-
-    def pair(y: np.ndarray) -> float:  # a fixed-policy pair of the controls ``policy`` holds now
-        return max(evaluate(y, policy, True), evaluate(y, policy, False))
 
     sweeps = outer = 0
     best, best_outer = math.inf, 0
@@ -385,6 +384,11 @@ def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, m
             return sweeps, outer, "gave up"
         start = sweeps
         shifted = None if progress is None else (lambda k, res: progress(start + k, res))
+        held = hold(policy)  # the controls this Bellman pair chose
+
+        def pair(y: np.ndarray) -> float:
+            return max(held(y, True), held(y, False))
+
         done, iterations, moved, _ = krylov.evaluate(pair, V, max(target, EVAL_FRACTION * r),
                                                   max_sweeps - sweeps, shifted)
         sweeps += done
