@@ -23,9 +23,14 @@ the 3-D grid, zebra slabs on the 4-D one.
 
 Cases: the paper inspection grid (100 x 72 x 72, stencil form) and a 4-D navigation grid
 (product form; 51 x 36 x 51 x 36 by default). Writes results/bench_sweep.csv. A bench, not a
-test: sweeps do not converge anything here, the values are a fixed random start.
+test: the sweeps do not converge anything here. They start from one of two states
+(``--values``): ``random`` (values uniform in [0, 100), a random policy: every control choice a
+coin toss, which slows the kernels that branch on it, the reference most: 21.7 against 14.8 ms
+a sweep on the inspection grid, 1 thread) or ``solved`` (the problem's values and policy by the
+line method to 1,000 x the config's tolerance: the smooth values and coherent policy a solve
+sweeps, the state the ratios are meant for); the default runs both.
 
-    NUMBA_NUM_THREADS=2 .venv/bin/python bench/sweep.py [--rounds 8] [--quick]
+    NUMBA_NUM_THREADS=2 .venv/bin/python bench/sweep.py [--rounds 8] [--quick] [--values solved]
 """
 
 from __future__ import annotations
@@ -42,7 +47,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from dubins_nav import config  # noqa: E402
-from dubins_nav.mca import kernels  # noqa: E402
+from dubins_nav.mca import kernels, value_iteration  # noqa: E402
 from dubins_nav.mca.operator import Operator  # noqa: E402
 from dubins_nav.problems import inspection, navigation  # noqa: E402
 from results import write_csv  # noqa: E402  (bench/results.py)
@@ -59,14 +64,30 @@ CASES = {
 }
 
 
-def kernels_of(chain, rng) -> tuple[dict, int]:
-    """The sweeps to time, as closures over one shared value array; and the cell count."""
+def start_state(chain, cfg, values: str, rng) -> tuple[np.ndarray, np.ndarray, str]:
+    """The values (N,) and policy (N,) int8 the sweeps start from (``--values``), and how they came."""
+    n = chain.grid.size
+    if values == "random":
+        policy = rng.integers(0, len(chain.controls), n).astype(np.int8)
+        V = np.where(chain.terminal.ravel(), chain.terminal_value.ravel(), rng.uniform(0.0, 100.0, n))
+        return V, policy, "uniform in [0, 100), a random policy"
+    s = cfg.solver
+    tol = s.tol * 1e3
+    t0 = time.perf_counter()
+    res = value_iteration(chain, tol, s.max_sweeps, order=s.order, extrapolate=s.extrapolate, method="line",
+                          stop="error", krylov=s.krylov, policy_iteration=s.policy_iteration)
+    how = f"solved by the line method to tol {tol:g}: {res.stats.sweeps} sweeps, {time.perf_counter() - t0:.1f} s"
+    return res.V.ravel().copy(), res.policy.ravel().astype(np.int8), how
+
+
+def kernels_of(chain, V: np.ndarray, policy: np.ndarray) -> tuple[dict, int]:
+    """The sweeps to time from values ``V`` and ``policy`` (each kernel sweeps its own copy of the
+    policy, all of them one shared value array); and the cell count."""
     import numba
 
     op = Operator.of(chain)
     n = chain.grid.size
-    policy = rng.integers(0, len(chain.controls), n).astype(np.int8)
-    V = np.where(op.terminal, chain.terminal_value.ravel(), rng.uniform(0.0, 100.0, n))
+    V = V.copy()
     args = chain.kernel_args
     one = Operator.of(chain, policy) if op.form == "stencil" else op
 
@@ -109,6 +130,9 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=8,
                     help="rounds over every kernel (the medians of the forward and backward ones averaged)")
     ap.add_argument("--quick", action="store_true", help="small grids: check that everything runs")
+    ap.add_argument("--values", choices=["solved", "random", "both"], default="both",
+                    help="the state the sweeps start from: the problem's solution (to 1,000 x its tol), "
+                         "random values and policy, or both in turn")
     ap.add_argument("--out", default=str(ROOT / "results/bench_sweep.csv"))
     args = ap.parse_args()
     cases = [c.strip() for c in args.cases.split(",") if c.strip()]
@@ -126,32 +150,43 @@ def main() -> None:
         cfg, _ = config.load(ROOT / path, sets + (quick if args.quick else []))
         grid = module.grid(cfg)
         chain = module.chain(cfg, grid)
-        sweeps, n = kernels_of(chain, rng)
         shape = "x".join(map(str, grid.shape))
-        print(f"== {name}: {shape} ({n:,} cells, {len(chain.controls)} controls)")
-        for threads in sorted({1, most}):
-            numba.set_num_threads(threads)
-            for fn in sweeps.values():      # compile or load, and warm the caches
-                fn(True)
-                fn(False)
-            times: dict[str, list[float]] = {k: [] for k in sweeps}
-            for r in range(args.rounds):
-                for k, fn in sweeps.items():
-                    t0 = time.perf_counter()
-                    fn(r % 2 == 0)              # forward and backward sweeps in turn, as a solve runs them
-                    times[k].append(time.perf_counter() - t0)
-            ref = _per_sweep(times["reference"])
-            for k, ts in times.items():
-                t = _per_sweep(ts)
-                rows.append(dict(case=name, grid=shape, cells=n, threads=threads, kernel=k,
-                                 ms_per_sweep=round(t * 1e3, 3), ns_per_cell=round(t / n * 1e9, 2),
-                                 speedup_vs_reference=round(ref / t, 3)))
-                print(f"  {threads} thread{'s' if threads > 1 else ' '}  {k:<17} {t * 1e3:9.2f} ms a sweep "
-                      f"{t / n * 1e9:7.1f} ns a cell   x{ref / t:5.2f} the reference", flush=True)
+        print(f"== {name}: {shape} ({grid.size:,} cells, {len(chain.controls)} controls)")
+        for values in (["solved", "random"] if args.values == "both" else [args.values]):
+            V, policy, how = start_state(chain, cfg, values, rng)
+            print(f"  from {values} values ({how})", flush=True)
+            rows += _time_kernels(name, shape, values, *kernels_of(chain, V, policy), args.rounds, most)
         numba.set_num_threads(most)
     out = Path(args.out)
     write_csv(rows, out)
     print(f"wrote {out}")
+
+
+def _time_kernels(name: str, shape: str, values: str, sweeps: dict, n: int, rounds: int, most: int) -> list[dict]:
+    """Each kernel's seconds a sweep on 1 and ``most`` threads, in rounds over all of them; rows."""
+    import numba
+
+    rows = []
+    for threads in sorted({1, most}):
+        numba.set_num_threads(threads)
+        for fn in sweeps.values():      # compile or load, and warm the caches
+            fn(True)
+            fn(False)
+        times: dict[str, list[float]] = {k: [] for k in sweeps}
+        for r in range(rounds):
+            for k, fn in sweeps.items():
+                t0 = time.perf_counter()
+                fn(r % 2 == 0)              # forward and backward sweeps in turn, as a solve runs them
+                times[k].append(time.perf_counter() - t0)
+        ref = _per_sweep(times["reference"])
+        for k, ts in times.items():
+            t = _per_sweep(ts)
+            rows.append(dict(case=name, grid=shape, cells=n, values=values, threads=threads, kernel=k,
+                             ms_per_sweep=round(t * 1e3, 3), ns_per_cell=round(t / n * 1e9, 2),
+                             speedup_vs_reference=round(ref / t, 3)))
+            print(f"  {threads} thread{'s' if threads > 1 else ' '}  {k:<17} {t * 1e3:9.2f} ms a sweep "
+                  f"{t / n * 1e9:7.1f} ns a cell   x{ref / t:5.2f} the reference", flush=True)
+    return rows
 
 
 if __name__ == "__main__":

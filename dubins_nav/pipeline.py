@@ -46,8 +46,11 @@ class MinTime:
 
     @property
     def hazard(self) -> np.ndarray:
-        """H = V - T (docs/model.md#time-hazard-probability): M times the probability of ending in the penalty set."""
-        return self.value.V - self.time.V
+        """H = V - T (docs/model.md#time-hazard-probability): M times the probability of ending in
+        the penalty set, so never below 0 (M > 0). V and T are solved and rounded each on its own,
+        so where H is 0 their difference can fall below it (one unit of rounding apart, -5.6e-17 on
+        the demo obstacle table's safe model): such differences are 0, the nearer to the exact H."""
+        return np.maximum(self.value.V - self.time.V, 0.0)
 
 
 def hierarchy(chain_for: Callable[[Grid], Chain], grid: Grid, time: bool = False,
