@@ -177,6 +177,20 @@ def test_cli_solves_the_demo_obstacle_tables(tmp_path):
         assert np.all(P[:2] == 1) and 0 <= P.min() and P.max() <= 1 + 1e-6  # r <= d = 0.1: rows 0, 1
 
 
+def test_hazard_is_value_minus_time_and_never_below_zero():
+    # the demo table's safe model left V and T one unit of rounding apart (H = -5.6e-17) in a cell
+    # that never collides: H = M P >= 0, so the difference is taken at 0 there, and kept elsewhere
+    from types import SimpleNamespace
+
+    from dubins_nav.pipeline import MinTime
+
+    V = np.array([0.3181984701418501, 5.0, 1.0e4, 0.0])
+    T = np.array([0.31819847014185015, 2.0, 3.0, 0.0])
+    H = MinTime(SimpleNamespace(V=V), SimpleNamespace(V=T), None).hazard
+    assert V[0] - T[0] < 0
+    assert H.tolist() == [0.0, 3.0, 1.0e4 - 3.0, 0.0]
+
+
 def test_config_refuses_an_obstacle_smaller_than_the_first_row():
     res = cli("solve", "obstacle", str(ROOT / "configs/demo/obstacle.yaml"), "--set", "model.d=0.01")
     assert res.returncode == 2 and "model.d" in res.stderr
