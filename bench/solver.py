@@ -22,9 +22,13 @@ What it measures, one process, paper resolution (``--quick``: small grids, to ch
   (tolerance, coarse levels, extrapolation);
 * per case x method: fine-grid sweeps (and the coarse-level sweeps before them), seconds, converged,
   the solver's error estimate, the last sweep's max|dV|, the peak memory (tracemalloc peak over the
-  whole solve_min_time call: numpy and Python allocations; numba-internal allocations are not
-  traced), and the max |difference| of the value and time tables against the baseline's and the
-  line method's;
+  whole solve_min_time call: numpy and Python allocations, and numba's, whose runtime reports its
+  arrays to tracemalloc too), and the max |difference| of the value and time tables against the
+  baseline's and the line method's. The seconds come from a run without tracemalloc, the peak
+  from a second run of the same solve under it (``--no-memory``: none): tracing costs ~1 us an
+  allocation (18 ns without), and the line kernels' scratch arrays, a few per tile and slab, made
+  the inspection solve 1.5x slower under it (3.37 against 2.20 s, alternated in one process),
+  the baseline's kernel, which allocates once a slab, far less;
 * a per-solve wall-clock limit (``--baseline-limit`` for the baseline, ``--limit`` for the others):
   a short probe measures the seconds per fine sweep and the solve gets ``max_sweeps = limit / rate``;
   a solve that stops there is reported as "not converged after N sweeps / S s" with its per-sweep
@@ -35,7 +39,8 @@ What it measures, one process, paper resolution (``--quick``: small grids, to ch
   max - min of V_k - V_{k-1} below epsilon; terminal states are absorbing with dV = 0, so the span
   bounds max|dV| from above: at least as strict as the baseline's residual stop), run in chunks so
   a wall-clock limit (``--baseline-limit``) applies; its ``mdptoolbox.util.check`` (which builds
-  dense S x S matrices) is bypassed inside this script.
+  dense S x S matrices) is bypassed inside this script. It runs once, under tracemalloc: its few
+  allocations an iteration (a vector per control) cost microseconds of a 15 ms iteration.
 
 Numba is compiled (or its cache loaded) outside every timing by solving each case on a tiny grid
 with every method first. Results go to results/bench_solver.csv, one row per case x method (and one
@@ -180,27 +185,36 @@ def probe_rate(chain, solver, n: int = 10) -> float:
     return r.stats.seconds / max(r.stats.sweeps, 1)
 
 
-def run_case(name: str, cfg, chain_for, grid, method: str, limit: float, mirror=None) -> tuple[dict, object]:
+def run_case(name: str, cfg, chain_for, grid, method: str, limit: float, mirror=None,
+             memory: bool = True) -> tuple[dict, object]:
     """One solve_min_time of ``cfg`` by ``method`` under a wall-clock ``limit`` per solve (on the
-    mirror half where ``mirror`` is given and the method uses it)."""
+    mirror half where ``mirror`` is given and the method uses it), timed without tracemalloc; with
+    ``memory`` a second, untimed run of the same solve gives the tracemalloc peak."""
     solver = dataclasses.replace(cfg.solver, **METHODS[method])
     rate = probe_rate(chain_for(grid), solver)
     cap = max(50, int(limit / rate)) if rate > 0 else solver.max_sweeps
     capped = cap < solver.max_sweeps
     solver = dataclasses.replace(solver, max_sweeps=min(cap, solver.max_sweeps))
-    watch = Watch(2 * limit + 60, f"{name}/{method}")
     M = cfg.model.penalty
-    tracemalloc.start()
-    tracemalloc.reset_peak()
+
+    def once(watch):
+        try:
+            return solve_min_time(chain_for, grid, solver, M, watch, mirror=mirror), ""
+        except _Timeout as exc:
+            return None, str(exc)
+
+    watch = Watch(2 * limit + 60, f"{name}/{method}")
     t0 = time.perf_counter()
-    sol, aborted = None, ""
-    try:
-        sol = solve_min_time(chain_for, grid, solver, M, watch, mirror=mirror)
-    except _Timeout as exc:
-        aborted = str(exc)
+    sol, aborted = once(watch)
     wall = time.perf_counter() - t0
-    peak = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
+    peak = math.nan
+    if memory:
+        tracemalloc.start()
+        tracemalloc.reset_peak()
+        again, _ = once(Watch(2 * limit + 60, f"{name}/{method} (memory)"))
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        del again
     value_stages = [s for s in watch.stages if "value" in s["name"].split()]
     time_stages = [s for s in watch.stages if s not in value_stages]
     row = dict(case=name, grid="x".join(map(str, grid.shape)), cells=grid.size, method=method,
@@ -397,6 +411,8 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=None, help="numba threads (default: NUMBA_NUM_THREADS)")
     ap.add_argument("--quick", action="store_true", help="small grids: check that everything runs")
     ap.add_argument("--no-peer", action="store_true", help="skip pymdptoolbox")
+    ap.add_argument("--no-memory", action="store_true",
+                    help="skip the second, traced run of each solve that measures its peak memory")
     ap.add_argument("--out", default=str(ROOT / "results/bench_solver.csv"))
     args = ap.parse_args()
     import numba
@@ -419,7 +435,7 @@ def main() -> None:
           f"{args.baseline_limit:g} s, others {args.limit:g} s{'; QUICK grids' if args.quick else ''}")
     print("columns: sweeps on the fine grid (+ sweeps on the coarse levels before it), seconds of the fine "
           "solve, converged, the solver's error estimate (err~) and its last max|dV|; total = the whole "
-          "solve_min_time call; peak = tracemalloc peak (numpy/Python allocations, not numba's)\n", flush=True)
+          "solve_min_time call, untraced; peak = tracemalloc peak of a second run of the same solve\n", flush=True)
     rows: list[dict] = []
     for name in cases:
         path, sets, quick, tiny, chain_fn, grid_fn, *rest = CASES[name]
@@ -451,7 +467,7 @@ def main() -> None:
         case_rows: dict = {}
         for m in methods:
             limit = args.baseline_limit if m == "baseline" else args.limit
-            row, sol = run_case(name, cfg, chain_for, grid, m, limit, mirror_fn(cfg, grid))
+            row, sol = run_case(name, cfg, chain_for, grid, m, limit, mirror_fn(cfg, grid), not args.no_memory)
             row["maxrss_mib"] = round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)
             sols[m] = sol
             case_rows[m] = row
