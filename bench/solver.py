@@ -367,7 +367,8 @@ def fmt_solve(row: dict, part: str) -> str:
 def print_row(row: dict) -> None:
     print(f"  {row['method']:<10} value {fmt_solve(row, 'value')}", flush=True)
     print(f"  {'':<10} time  {fmt_solve(row, 'time')}", flush=True)
-    extra = f"  {'':<10} total {row['total_s']:.1f} s, peak {row['peak_mib']} MiB (tracemalloc)"
+    peak = "not measured" if math.isnan(row["peak_mib"]) else f"{row['peak_mib']} MiB (tracemalloc)"
+    extra = f"  {'':<10} total {row['total_s']:.1f} s, peak {peak}"
     if row["method"] != "baseline" and isinstance(row.get("dV_vs_baseline"), float):
         extra += (f", max|dV - baseline| {row['dV_vs_baseline']:.2e}, max|dT - baseline| "
                   f"{row['dT_vs_baseline']:.2e}, policy differs in {row.get('policy_cells_vs_baseline', '?')} cells")
