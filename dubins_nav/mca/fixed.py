@@ -22,8 +22,8 @@ as the stored one. A cell's row lies together, so a pass reads one stream, not t
 policy's sweep took 0.66-0.72x the time of the same sweep over six weight rows and seven arrays;
 dropping the upper diagonals and the z of the lines that are not cyclic (the mirror half's phi
 lines) took the row from 13 columns to 10 there (docs/engine.md). A terminal cell has no weights
-and its value as constant, so it needs no test in the loops. There is no source term: these operators serve evaluations only (the multigrid cycle's
-coarse equations sweep the full one).
+and its value as constant, so it needs no test in the loops. There is no source term: these
+operators serve evaluations only (the multigrid cycle's coarse equations sweep the full one).
 
 The lines run in the tiles of ``relax.schedule``, one line at a time (no division waits on
 another line's, so lines need not be interleaved), and give the lexicographic sweep bit for bit on
@@ -87,8 +87,8 @@ def _zcol(shape, periodic, axis):
 
 @njit(cache=True, parallel=True)
 def fold(W, C, policy, terminal, terminal_value, last, coef) -> int:
-    """Fill columns 0-6 of ``coef`` (N, ``columns``) with each cell's weights and constant under its control
-    in ``policy`` (N,) int8, from the full stencil arrays W (N, U, 6) and C (N, U), only where the
+    """Fill columns 0-6 of ``coef`` (N, ``columns``) with each cell's weights and constant under its
+    control in ``policy`` (N,) int8, from the full stencil arrays W (N, U, 6) and C (N, U), only where the
     control differs from ``last`` (-1: never filled); terminal cells get no weights and their
     value. Sets ``last`` to ``policy``; returns the number of cells filled."""
     filled = 0
@@ -348,8 +348,8 @@ def _lines_phi(V, coef, shape, periodic, mirror, rden, beta, ok, slab_lo, slab_h
 @njit(cache=True, parallel=True, error_model="numpy", fastmath=CONTRACT)
 def sweep(V, coef, shape, periodic, mirror, axis, rden, beta, ok, tiles, phases, forward):
     """One fixed-policy line sweep along ``axis`` (1 or 2) of the padded 3-D grid in the schedule
-    ``tiles``, ``phases`` (``relax.schedule``), in place; max |dV|. V: (N,) float64; coef (N, ``columns``):
-    ``fold`` and ``factor``; rden, beta, ok: the lines' ``factor``."""
+    ``tiles``, ``phases`` (``relax.schedule``), in place; max |dV|. V: (N,) float64; coef (N,
+    ``columns``): ``fold`` and ``factor``; rden, beta, ok: the lines' ``factor``."""
     n_phases = phases.shape[0] - 1
     part = np.zeros(tiles.shape[0])
     for q in range(n_phases):
