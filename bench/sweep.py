@@ -16,7 +16,11 @@ time is the mean of its forward and its backward median:
   controls chosen);
 - ``line, one policy``: one sweep of a policy's evaluation (the time table) as the solver runs it,
   on the stencil form's fixed operator of that policy (``mca/fixed.py``; the product form has no
-  other).
+  other);
+- ``point, mirror half`` and ``line, one policy, mirror half``: the same two on the problem's
+  mirror half (``mca/mirror.py``), the sweep of the whole table that a solve runs where the
+  problem is mirror-symmetric (the reference has no mirror ends and sweeps the whole grid); the
+  ns a cell of these rows count the whole grid's cells.
 
 The point and line sweeps run in the solver's default order: lexicographic in wavefront tiles on
 the 3-D grid, zebra slabs on the 4-D one.
@@ -116,6 +120,32 @@ def kernels_of(chain, V: np.ndarray, policy: np.ndarray) -> tuple[dict, int]:
     return {"reference": reference, "point": point, "line": line, "line, one policy": line_one}, n
 
 
+def half_kernels(cfg, module, grid, V: np.ndarray, policy: np.ndarray) -> dict:
+    """The point and one-policy sweeps as a solve runs them on a mirror-symmetric problem: on the
+    mirror half (mca/mirror.py), from the half of ``V`` and ``policy``; {} where there is none."""
+    mirror = module.mirror(cfg, grid) if hasattr(module, "mirror") else None
+    if mirror is None:
+        return {}
+    half = mirror.half(grid)
+    chain = mirror.mark(module.chain(cfg, half))
+    keep = np.arange(half.axes[mirror.axis].n)
+    Vh = np.take(V.reshape(grid.shape), keep, axis=mirror.axis).ravel().copy()
+    ph = np.take(policy.reshape(grid.shape), keep, axis=mirror.axis).ravel().copy()
+    op = Operator.of(chain)
+    one = Operator.of(chain, ph) if op.form == "stencil" else None
+
+    def point(forward):
+        op.point(Vh, ph.copy(), True, forward, op.zebra_ok("auto"))
+
+    def line_one(forward):
+        if one is None:
+            op.relax(Vh, ph.copy(), False, None, forward, op.zebra_ok("auto"))
+        else:
+            one.relax(Vh, None, False, None, forward, one.zebra_ok("auto"))
+
+    return {"point, mirror half": point, "line, one policy, mirror half": line_one}
+
+
 def _per_sweep(times: list[float]) -> float:
     """Seconds a sweep from rounds that alternate forward (even) and backward (odd) sweeps: the
     mean of the two directions' medians, half a forward and backward pair."""
@@ -155,7 +185,9 @@ def main() -> None:
         for values in (["solved", "random"] if args.values == "both" else [args.values]):
             V, policy, how = start_state(chain, cfg, values, rng)
             print(f"  from {values} values ({how})", flush=True)
-            rows += _time_kernels(name, shape, values, *kernels_of(chain, V, policy), args.rounds, most)
+            sweeps, n = kernels_of(chain, V, policy)
+            sweeps.update(half_kernels(cfg, module, grid, V, policy))
+            rows += _time_kernels(name, shape, values, sweeps, n, args.rounds, most)
         numba.set_num_threads(most)
     out = Path(args.out)
     write_csv(rows, out)
@@ -184,7 +216,7 @@ def _time_kernels(name: str, shape: str, values: str, sweeps: dict, n: int, roun
             rows.append(dict(case=name, grid=shape, cells=n, values=values, threads=threads, kernel=k,
                              ms_per_sweep=round(t * 1e3, 3), ns_per_cell=round(t / n * 1e9, 2),
                              speedup_vs_reference=round(ref / t, 3)))
-            print(f"  {threads} thread{'s' if threads > 1 else ' '}  {k:<17} {t * 1e3:9.2f} ms a sweep "
+            print(f"  {threads} thread{'s' if threads > 1 else ' '}  {k:<31} {t * 1e3:9.2f} ms a sweep "
                   f"{t / n * 1e9:7.1f} ns a cell   x{ref / t:5.2f} the reference", flush=True)
     return rows
 
