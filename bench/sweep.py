@@ -12,6 +12,8 @@ time is the mean of its forward and its backward median:
 - ``point``: one sweep of ``solver.method: point``, the same point Gauss-Seidel sweep by the
   kernel specialised for the stencil form (``mca/point.py``; on the product form, its line
   kernel's point pass);
+- ``point, zebra``: the same with ``solver.order: zebra`` (even slabs of the first axis, then odd
+  ones, each half in parallel: another sweep order, the reference's own on several threads);
 - ``line``: one sweep of ``solver.method: line`` as value iteration runs it (every line axis,
   controls chosen);
 - ``line, one policy``: one sweep of a policy's evaluation (the time table) as the solver runs it,
@@ -108,6 +110,9 @@ def kernels_of(chain, V: np.ndarray, policy: np.ndarray) -> tuple[dict, int]:
     def point(forward):
         op.point(V, policy.copy(), True, forward, op.zebra_ok("auto"))
 
+    def point_zebra(forward):
+        op.point(V, policy.copy(), True, forward, op.zebra_ok("zebra"))
+
     def line(forward):
         op.relax(V, policy.copy(), True, None, forward, op.zebra_ok("auto"))
 
@@ -117,7 +122,8 @@ def kernels_of(chain, V: np.ndarray, policy: np.ndarray) -> tuple[dict, int]:
         else:
             one.relax(V, None, False, None, forward, one.zebra_ok("auto"))
 
-    return {"reference": reference, "point": point, "line": line, "line, one policy": line_one}, n
+    return {"reference": reference, "point": point, "point, zebra": point_zebra, "line": line,
+            "line, one policy": line_one}, n
 
 
 def half_kernels(cfg, module, grid, V: np.ndarray, policy: np.ndarray) -> dict:
