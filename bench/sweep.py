@@ -127,29 +127,17 @@ def kernels_of(chain, V: np.ndarray, policy: np.ndarray) -> tuple[dict, int]:
 
 
 def half_kernels(cfg, module, grid, V: np.ndarray, policy: np.ndarray) -> dict:
-    """The point and one-policy sweeps as a solve runs them on a mirror-symmetric problem: on the
-    mirror half (mca/mirror.py), from the half of ``V`` and ``policy``; {} where there is none."""
+    """The point and one-policy sweeps of ``kernels_of`` as a solve runs them on a mirror-symmetric
+    problem: on the mirror half (mca/mirror.py), from the half of ``V`` and ``policy``; {} where
+    there is none."""
     mirror = module.mirror(cfg, grid) if hasattr(module, "mirror") else None
     if mirror is None:
         return {}
     half = mirror.half(grid)
-    chain = mirror.mark(module.chain(cfg, half))
     keep = np.arange(half.axes[mirror.axis].n)
-    Vh = np.take(V.reshape(grid.shape), keep, axis=mirror.axis).ravel().copy()
-    ph = np.take(policy.reshape(grid.shape), keep, axis=mirror.axis).ravel().copy()
-    op = Operator.of(chain)
-    one = Operator.of(chain, ph) if op.form == "stencil" else None
-
-    def point(forward):
-        op.point(Vh, ph.copy(), True, forward, op.zebra_ok("auto"))
-
-    def line_one(forward):
-        if one is None:
-            op.relax(Vh, ph.copy(), False, None, forward, op.zebra_ok("auto"))
-        else:
-            one.relax(Vh, None, False, None, forward, one.zebra_ok("auto"))
-
-    return {"point, mirror half": point, "line, one policy, mirror half": line_one}
+    Vh, ph = (np.take(a.reshape(grid.shape), keep, axis=mirror.axis).ravel() for a in (V, policy))
+    sweeps, _ = kernels_of(mirror.mark(module.chain(cfg, half)), Vh, ph)
+    return {f"{k}, mirror half": sweeps[k] for k in ("point", "line, one policy")}
 
 
 def _per_sweep(times: list[float]) -> float:

@@ -768,12 +768,12 @@ def test_contiguous_line_kernel_gives_the_generic_kernels_sweep_bit_for_bit(insp
             V, p, improve, op.terminal, f, W, C, INV, *args, 0, shape[0], 0, shape[1], forward, exact))
 
 
-def _assert_same_passes(rng, V0, n_controls, one, other):
+def _assert_same_passes(rng, V0, n_controls, one, other, exacts=(True, False)):
     """``one`` and ``other`` (V, policy, improve, exact, forward) -> max |dV|, passes in place, give
     the same values, controls and nonzero change bit for bit from V0 and a random policy: controls
-    chosen and held, line solves and point passes, forward, backward and forward again."""
+    chosen and held, line solves and point passes (``exacts``), forward, backward and forward again."""
     for improve in (True, False):
-        for exact in (True, False):
+        for exact in exacts:
             V1, V2 = V0.copy(), V0.copy()
             p1 = rng.integers(0, n_controls, V0.size).astype(np.int8)
             p2 = p1.copy()

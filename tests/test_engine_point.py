@@ -13,7 +13,8 @@ from dubins_nav.mca.operator import Operator
 from dubins_nav.mca.solve import value_iteration
 from dubins_nav.problems import inspection
 
-from test_engine_methods import _inspection_chain, _small_product_chain, inspection_small  # noqa: F401 (a fixture)
+from test_engine_methods import (_assert_same_passes, _inspection_chain, _small_product_chain,  # noqa: F401
+                                 inspection_small)  # (a fixture)
 
 
 @pytest.mark.parametrize("half", [False, True])
@@ -32,16 +33,14 @@ def test_point_kernel_gives_the_line_kernels_point_pass_bit_for_bit(inspection_s
         for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
             numba.set_num_threads(threads)
             tiles = relax.schedule(shape, 2, "wavefront", threads)
-            for improve in (True, False):
-                V1, V2 = V0.copy(), V0.copy()
-                p1 = rng.integers(0, len(chain.controls), g.size).astype(np.int8)
-                p2 = p1.copy()
-                for forward in (True, False, True):
-                    d1 = relax.sweep_stencil(V1, p1, improve, op.terminal, None, W, C, INV, shape, periodic,
-                                             op.mirror, 2, *serial, forward, False)
-                    d2 = point.sweep(V2, p2, improve, op.terminal, W, C, shape, periodic, op.mirror, *tiles,
-                                     forward)
-                    assert np.array_equal(V1, V2) and np.array_equal(p1, p2) and d1 == d2 > 0
+            _assert_same_passes(
+                rng, V0, len(chain.controls),
+                lambda V, p, improve, exact, forward: relax.sweep_stencil(
+                    V, p, improve, op.terminal, None, W, C, INV, shape, periodic, op.mirror, 2, *serial, forward,
+                    exact),
+                lambda V, p, improve, exact, forward: point.sweep(
+                    V, p, improve, op.terminal, W, C, shape, periodic, op.mirror, *tiles, forward),
+                exacts=(False,))
     finally:
         numba.set_num_threads(before)
 

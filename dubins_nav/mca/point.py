@@ -49,6 +49,8 @@ def _cells(V, policy, improve, terminal, W, C, shape, periodic, mirror, slab_lo,
                 i = base + k
                 if terminal[i]:
                     continue
+                # written out as in relax._lines_last: the same choice through a shared inline
+                # helper returning the six indices made this sweep 0.84-0.88x as fast
                 if even and 0 < k < last:
                     m0, p0, m1, p1, m2, p2 = i + o0m, i + o0p, i + o1m, i + o1p, i - 1, i + 1
                 else:
