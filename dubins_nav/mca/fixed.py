@@ -25,7 +25,8 @@ lines) took the row from 13 columns to 10 there (docs/engine.md). A terminal cel
 and its value as constant, so it needs no test in the loops. There is no source term: these
 operators serve evaluations only (the multigrid cycle's coarse equations sweep the full one).
 
-The lines run in the tiles of ``relax.schedule``, one line at a time (no division waits on
+Cells are indexed unsigned in the loops, as in relax.py (a policy's fused sweep 1.09-1.14x
+faster). The lines run in the tiles of ``relax.schedule``, one line at a time (no division waits on
 another line's, so lines need not be interleaved), and give the lexicographic sweep bit for bit on
 any number of threads. Lines along the last axis compile for their stride of 1, so that their
 loops run as vectors, and the substitutions carry their last value in a scalar (the paper
@@ -180,20 +181,20 @@ def _solve_line(x, rhs, coef, am, e, zc, rden_l, beta_l, base, sa, n, cyclic) ->
     ap = am + 1
     # the recurrences carry their last value in a scalar, not through x: on strided lines the
     # compiler cannot, and the load of what was just stored lengthened each step (phi lines 1.2x)
-    xk = rhs[0] * coef[base, e]
+    xk = rhs[0] * coef[np.uint64(base), e]
     x[0] = xk
     for k in range(1, n):
-        i = base + k * sa
+        i = np.uint64(base + k * sa)
         xk = (rhs[k] + coef[i, am] * xk) * coef[i, e]
         x[k] = xk
     for k in range(n - 2, -1, -1):
-        i = base + k * sa
+        i = np.uint64(base + k * sa)
         xk = x[k] + (coef[i, ap] * coef[i, e]) * xk  # x - cp xk, cp = -a+ rinv
         x[k] = xk
     if cyclic:
         fact = (x[0] - beta_l * x[last]) * rden_l
         for k in range(n):
-            x[k] -= fact * coef[base + k * sa, zc]
+            x[k] -= fact * coef[np.uint64(base + k * sa), zc]
     return x[0] * 0.0 + x[last] * 0.0 == 0.0
 
 
@@ -211,7 +212,7 @@ def _own_update(V, rhs, x, old, coef, am, base, sa, n, cyclic) -> float:
     res = d if d > res else res
     V[base] = v
     for k in range(1, last):
-        i = base + k * sa
+        i = np.uint64(base + k * sa)
         v = rhs[k] + coef[i, am] * x[k - 1] + coef[i, ap] * x[k + 1]
         d = abs(v - old[k])
         res = d if d > res else res
@@ -294,11 +295,12 @@ def _lines_last(V, coef, shape, periodic, mirror, rden, beta, ok, slab_lo, slab_
             for q in range(n2):
                 k = q if forward else n2 - 1 - q
                 i = base + k
-                old[k] = V[i]
-                vm = V[om + n2 - k] if lo and k > 0 else V[om + k]
-                vp = V[op + n2 - k] if hi and k > 0 else V[op + k]
-                rhs[k] = (((coef[i, 6] + coef[i, 0] * V[i + o0m] + coef[i, 1] * V[i + o0p]) + coef[i, 2] * vm)
-                          + coef[i, 3] * vp)
+                iu = np.uint64(i)
+                old[k] = V[iu]
+                vm = V[np.uint64(om + n2 - k if lo and k > 0 else om + k)]
+                vp = V[np.uint64(op + n2 - k if hi and k > 0 else op + k)]
+                rhs[k] = (((coef[iu, 6] + coef[iu, 0] * V[np.uint64(i + o0m)] + coef[iu, 1] * V[np.uint64(i + o0p)])
+                           + coef[iu, 2] * vm) + coef[iu, 3] * vp)
             d = _line(V, rhs, x, old, coef, 4, _rinv(2), zc, rden[line], beta[line], ok[line], base, 1, n2,
                       cyclic, forward)
             if d > res or d != d:
@@ -330,9 +332,10 @@ def _lines_phi(V, coef, shape, periodic, mirror, rden, beta, ok, slab_lo, slab_h
             o2m, o2p = _around(0, jb, n2, 1, periodic[2])
             for k in range(n1):
                 i = base + k * n2
-                old[k] = V[i]
-                rhs[k] = (coef[i, 6] + coef[i, 0] * V[i + o0m] + coef[i, 1] * V[i + o0p]
-                          + coef[i, 4] * V[i + o2m] + coef[i, 5] * V[i + o2p])
+                iu = np.uint64(i)
+                old[k] = V[iu]
+                rhs[k] = (coef[iu, 6] + coef[iu, 0] * V[np.uint64(i + o0m)] + coef[iu, 1] * V[np.uint64(i + o0p)]
+                          + coef[iu, 4] * V[np.uint64(i + o2m)] + coef[iu, 5] * V[np.uint64(i + o2p)])
             image = (n2 - jb) % n2
             if mirror[0]:
                 rhs[0] += coef[base, 2] * V[ja * st0 + n2 + image]

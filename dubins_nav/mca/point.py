@@ -25,6 +25,27 @@ from .kernels import _around
 from .relax import _largest, _neighbours
 
 
+@njit(cache=True, inline="always")
+def _best(V, policy, improve, W, C, i, m0, p0, m1, p1, m2, p2):
+    """(value, control) of free cell ``i`` from its neighbours' current values: the best of its
+    controls when ``improve``, else its own. The indices are unsigned: numba wraps a negative
+    signed index, two more instructions at every load, and with them this sweep took 1.1-1.2x
+    as long (docs/engine.md)."""
+    a, b, c, d, e, g = V[m0], V[p0], V[m1], V[p1], V[m2], V[p2]
+    u0 = np.uint64(0) if improve else np.uint64(policy[i])
+    u1 = np.uint64(C.shape[1]) if improve else u0 + np.uint64(1)
+    best = math.inf
+    bu = np.int64(policy[i])
+    for u in range(u0, u1):
+        # (C + the axis-0 terms + the axis-1 terms) + the axis-2 terms, as relax._choose
+        val = (C[i, u] + (W[i, u, 0] * a + W[i, u, 1] * b) + (W[i, u, 2] * c + W[i, u, 3] * d)
+               + (W[i, u, 4] * e + W[i, u, 5] * g))
+        if val < best:
+            best = val
+            bu = np.int64(u)
+    return best, bu
+
+
 @njit(cache=True, error_model="numpy")
 def _cells(V, policy, improve, terminal, W, C, shape, periodic, mirror, slab_lo, slab_hi, line_lo,
            line_hi, forward):
@@ -47,7 +68,8 @@ def _cells(V, policy, improve, terminal, W, C, shape, periodic, mirror, slab_lo,
             for q in range(n2):
                 k = q if forward else last - q
                 i = base + k
-                if terminal[i]:
+                iu = np.uint64(i)
+                if terminal[iu]:
                     continue
                 # written out as in relax._lines_last: the same choice through a shared inline
                 # helper returning the six indices made this sweep 0.84-0.88x as fast
@@ -55,23 +77,13 @@ def _cells(V, policy, improve, terminal, W, C, shape, periodic, mirror, slab_lo,
                     m0, p0, m1, p1, m2, p2 = i + o0m, i + o0p, i + o1m, i + o1p, i - 1, i + 1
                 else:
                     m0, p0, m1, p1, m2, p2, _, _ = _neighbours(i, 2, k, slab, jc, shape, periodic, mirror)
-                a, b, c, d, e, g = V[m0], V[p0], V[m1], V[p1], V[m2], V[p2]
-                u0 = 0 if improve else policy[i]
-                u1 = C.shape[1] if improve else u0 + 1
-                best = math.inf
-                bu = policy[i]
-                for u in range(u0, u1):
-                    # (C + the axis-0 terms + the axis-1 terms) + the axis-2 terms, as relax._choose
-                    val = (C[i, u] + (W[i, u, 0] * a + W[i, u, 1] * b) + (W[i, u, 2] * c + W[i, u, 3] * d)
-                           + (W[i, u, 4] * e + W[i, u, 5] * g))
-                    if val < best:
-                        best = val
-                        bu = u
-                dv = abs(best - V[i])
+                best, bu = _best(V, policy, improve, W, C, iu, np.uint64(m0), np.uint64(p0), np.uint64(m1),
+                                 np.uint64(p1), np.uint64(m2), np.uint64(p2))
+                dv = abs(best - V[iu])
                 if dv > res or dv != dv:
                     res = dv if dv == dv else math.inf
-                V[i] = best
-                policy[i] = bu
+                V[iu] = best
+                policy[iu] = bu
     return res
 
 

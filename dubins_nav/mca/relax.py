@@ -25,6 +25,10 @@ Two storage forms, one kernel family each:
 - *product* (4-D, two blocks of two axes): rates per block cell and control, summed in the kernel,
   because per-cell storage of a 50 M-cell grid would not fit in memory.
 
+The hot loops index with unsigned integers (``np.uint64``): numba wraps a negative signed index
+into the array, two instructions more at every load, and those made the sweeps 1.1-1.6x slower
+(docs/engine.md); an index cast where it is used costs nothing.
+
 Sweeps run in the tiles of a schedule (``schedule``): the stencil form's lexicographic order in
 wavefront tiles, in parallel with the same result as one thread; or even slabs of the first axis
 at once, then odd ones ("zebra", the product form's parallel order): a slab reads only itself and
@@ -164,18 +168,19 @@ def _finish_lines(V, terminal, bases, stride, n, nb, exact, periodic, am, ap, rh
             base = bases[b]
             xm = x[n - 1, b]
             for k in range(n):
-                if terminal[base + k * stride]:
+                i = np.uint64(base + k * stride)
+                if terminal[i]:
                     xm = x[k, b]
                     continue
                 kp = k + 1 if k < n - 1 else 0
                 xm = rhs[k, b] + am[k, b] * xm + ap[k, b] * x[kp, b]
                 x[k, b] = xm
-                V[base + k * stride] = xm
+                V[i] = xm
     res = 0.0
     for b in range(nb):
         base = bases[b]
         for k in range(n):
-            d = abs(V[base + k * stride] - old[k, b])
+            d = abs(V[np.uint64(base + k * stride)] - old[k, b])
             if d > res or d != d:
                 res = d if d == d else math.inf
     return res
@@ -189,13 +194,14 @@ def _line_update(V, terminal, base, stride, n, am, ap, rhs, x):
     without it). The value before each cell is carried in a scalar."""
     xm = x[n - 1]
     for k in range(n):
-        if terminal[base + k * stride]:
+        i = np.uint64(base + k * stride)
+        if terminal[i]:
             xm = x[k]
             continue
         kp = k + 1 if k < n - 1 else 0
         xm = rhs[k] + am[k] * xm + ap[k] * x[kp]
         x[k] = xm
-        V[base + k * stride] = xm
+        V[i] = xm
 
 
 @njit(cache=True, inline="always")
@@ -203,7 +209,7 @@ def _line_change(V, base, stride, n, old):
     """max |V - old| over one line (cells base + k stride); inf where a change is not finite."""
     res = 0.0
     for k in range(n):
-        d = abs(V[base + k * stride] - old[k])
+        d = abs(V[np.uint64(base + k * stride)] - old[k])
         if d > res or d != d:
             res = d if d == d else math.inf
     return res
@@ -312,11 +318,14 @@ def _choose(V, policy, improve, f, W, C, INV, axis, i, m0, p0, m1, p1, m2, p2, l
     """The point pass at free cell ``i`` of a line along ``axis``: (value, control, part off the
     line) of the best control from the current values when ``improve``, else of its own. The part
     off the line is the line system's right-hand side, a sum of its own terms so that it keeps their
-    sign (``lo_off``, ``hi_off``: with the term beyond a mirror end of axis 1)."""
-    u0 = 0 if improve else policy[i]
-    u1 = C.shape[1] if improve else u0 + 1
+    sign (``lo_off``, ``hi_off``: with the term beyond a mirror end of axis 1). Indexed unsigned
+    (point.py's ``_best``: numba wraps negative signed indices, two instructions a load)."""
+    i, m0, p0, m1, p1, m2, p2 = (np.uint64(i), np.uint64(m0), np.uint64(p0), np.uint64(m1), np.uint64(p1),
+                                 np.uint64(m2), np.uint64(p2))
+    u0 = np.uint64(0) if improve else np.uint64(policy[i])
+    u1 = np.uint64(C.shape[1]) if improve else u0 + np.uint64(1)
     best = math.inf
-    bu = policy[i]
+    bu = np.int64(policy[i])
     b_off = math.inf
     for u in range(u0, u1):
         s0 = W[i, u, 0] * V[m0] + W[i, u, 1] * V[p0]
@@ -340,7 +349,7 @@ def _choose(V, policy, improve, f, W, C, INV, axis, i, m0, p0, m1, p1, m2, p2, l
             val = off + s0
         if val < best:
             best = val
-            bu = u
+            bu = np.int64(u)
             b_off = off
     return best, bu, b_off
 
@@ -425,21 +434,22 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
                     _prefetch_cells(W, C, V, first + kn * sa, nb)
                 for b in range(nb):
                     i = bases[b] + k * sa
-                    old[k, b] = V[i]
-                    if terminal[i]:
+                    iu = np.uint64(i)
+                    old[k, b] = V[iu]
+                    if terminal[iu]:
                         am[k, b] = 0.0
                         ap[k, b] = 0.0
-                        rhs[k, b] = V[i]
+                        rhs[k, b] = V[iu]
                         continue
                     m0, p0, m1, p1, m2, p2, lo_off, hi_off = _neighbours(i, axis, k, slab, jcs[b], shape,
                                                                          periodic, mirror)
                     best, bu, b_off = _choose(V, policy, improve, f, W, C, INV, axis, i, m0, p0, m1, p1,
                                               m2, p2, lo_off, hi_off)
-                    policy[i] = bu
-                    am[k, b] = 0.0 if lo_off else W[i, bu, 2 * axis]
-                    ap[k, b] = 0.0 if hi_off else W[i, bu, 2 * axis + 1]
+                    policy[iu] = bu
+                    am[k, b] = 0.0 if lo_off else W[iu, bu, 2 * axis]
+                    ap[k, b] = 0.0 if hi_off else W[iu, bu, 2 * axis + 1]
                     rhs[k, b] = b_off
-                    V[i] = best
+                    V[iu] = best
             d = _finish_lines(V, terminal, bases, sa, n, nb, exact, periodic[axis], am, ap, rhs, old, x,
                               cp, z, ok)
             if d > res or d != d:
@@ -535,11 +545,12 @@ def _lines_last(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mir
             for q in range(n2):
                 k = q if forward else last - q
                 i = base + k
-                old[k] = V[i]
-                if terminal[i]:
+                iu = np.uint64(i)
+                old[k] = V[iu]
+                if terminal[iu]:
                     am[k] = 0.0
                     ap[k] = 0.0
-                    rhs[k] = V[i]
+                    rhs[k] = V[iu]
                     continue
                 if even and 0 < k < last:
                     m0, p0, m1, p1, m2, p2 = i + o0m, i + o0p, i + o1m, i + o1p, i - 1, i + 1
@@ -547,11 +558,11 @@ def _lines_last(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mir
                     m0, p0, m1, p1, m2, p2, _, _ = _neighbours(i, 2, k, slab, jc, shape, periodic, mirror)
                 best, bu, b_off = _choose(V, policy, improve, f, W, C, INV, 2, i, m0, p0, m1, p1, m2, p2,
                                           False, False)
-                policy[i] = bu
-                am[k] = W[i, bu, 4]
-                ap[k] = W[i, bu, 5]
+                policy[iu] = bu
+                am[k] = W[iu, bu, 4]
+                ap[k] = W[iu, bu, 5]
                 rhs[k] = b_off
-                V[i] = best
+                V[iu] = best
             d = _finish_line1(V, terminal, base, n2, exact, cyclic, am, ap, rhs, old, x, cp, z)
             if d > res or d != d:
                 res = d
@@ -797,8 +808,9 @@ def _off_lines(u, k0, kb, base, n3, fa, V, m0, p0, V1m, m1, V1p, p1, m2, p2, R0,
     off, am, ap = OFF[u], AM[u], AP[u]
     for j in range(n3):
         off[j], am[j], ap[j] = _off_terms(q0, q1[j], l0, l1[j], a0, a1[j], c0, c1[j], w0, w1, w2, w3,
-                                          w4[j], w5[j], w6[j], w7[j], V[m0 + j], V[p0 + j], V1m[m1 + j],
-                                          V1p[p1 + j], V[m2 + j], V[p2 + j], _source(fa, base + j),
+                                          w4[j], w5[j], w6[j], w7[j], V[np.uint64(m0 + j)], V[np.uint64(p0 + j)],
+                                          V1m[np.uint64(m1 + j)], V1p[np.uint64(p1 + j)], V[np.uint64(m2 + j)],
+                                          V[np.uint64(p2 + j)], _source(fa, base + j),
                                           G[u, j] if beta > 0.0 else 1.0)
 
 
@@ -836,22 +848,24 @@ def _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n, 
             Q[j] = A0[uc, 0, k0] + A1[uc, 0, kb + j]
         _discount_line(Q, G, beta, n)
     for j in range(n):
-        i = base + j
+        i = np.uint64(base + j)
         old[j] = V[i]
         if terminal[i]:
             am[j] = 0.0
             ap[j] = 0.0
             rhs[j] = V[i]
         else:
-            uc = policy[i]
-            k1 = kb + j
+            # unsigned indices, as in _choose
+            uc = np.uint64(policy[i])
+            k1 = np.uint64(kb + j)
             q = A0[uc, 0, k0] + A1[uc, 0, k1]
             g = G[j] if beta > 0.0 else 1.0
             den = q - g * (A0[uc, 1, k0] + A1[uc, 1, k1])
             r = 1.0 / den
-            s = (A0[uc, 2, k0] + A1[uc, 2, k1] + R0[uc, 0, k0] * V[m0 + j] + R0[uc, 1, k0] * V[p0 + j]
-                 + R0[uc, 2, k0] * V1m[m1 + j] + R0[uc, 3, k0] * V1p[p1 + j] + R1[uc, 0, k1] * V[m2 + j]
-                 + R1[uc, 1, k1] * V[p2 + j])
+            s = (A0[uc, 2, k0] + A1[uc, 2, k1] + R0[uc, 0, k0] * V[np.uint64(m0 + j)]
+                 + R0[uc, 1, k0] * V[np.uint64(p0 + j)] + R0[uc, 2, k0] * V1m[np.uint64(m1 + j)]
+                 + R0[uc, 3, k0] * V1p[np.uint64(p1 + j)] + R1[uc, 0, k1] * V[np.uint64(m2 + j)]
+                 + R1[uc, 1, k1] * V[np.uint64(p2 + j)])
             rhs[j] = (A0[uc, 3, k0] + A1[uc, 3, k1] - _source(f, i) + g * s) * r
             am[j] = g * R1[uc, 2, k1] * r
             ap[j] = g * R1[uc, 3, k1] * r
@@ -867,7 +881,7 @@ def _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n, 
         jm = j - 1 if j > 0 else n - 1
         jp = j + 1 if j < n - 1 else 0
         y = rhs[j] + am[j] * x[jm] + ap[j] * x[jp]    # terminal cells: rhs = V, am = ap = 0
-        V[base + j] = y
+        V[np.uint64(base + j)] = y
         res = max(res, abs(y - old[j]))
     return res
 
@@ -958,16 +972,16 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
                                                           m2 + j, p2 + j, R0, A0, R1, A1, beta)
         for q in range(n3):
             j3 = q if forward else n3 - 1 - q
-            i = base + j3
+            i = np.uint64(base + j3)
             old[j3] = V[i]
             if terminal[i]:
                 am[j3] = 0.0
                 ap[j3] = 0.0
                 rhs[j3] = V[i]
                 continue
-            m3, p3 = _around(i, j3, n3, 1, c3)
-            vm = V[m3]
-            vp = V[p3]
+            m3, p3 = _around(base + j3, j3, n3, 1, c3)
+            vm = V[np.uint64(m3)]
+            vp = V[np.uint64(p3)]
             best = math.inf
             bu = 0
             for u in range(rows):   # a select, not a branch: controls change unpredictably
