@@ -326,8 +326,8 @@ class SolverConfig:
     method: Literal["line", "gauss-seidel", "point", "multigrid"] = spec(
         "line", help="line: each line of the last (noise) axis solved exactly per sweep; "
         "gauss-seidel: point sweeps (the reference engine); point: the same point sweeps by a kernel "
-        "specialised for grids of up to 3 axes (2.3-3.6x less time a sweep, lexicographic on any "
-        "number of threads, mirror halves); multigrid: FAS cycles over coarser grids with line sweeps (fast on smooth "
+        "specialised for grids of up to 3 axes (3.1-3.2x less time a sweep than the reference on one "
+        "thread, in the same run; lexicographic on any number of threads, mirror halves); multigrid: FAS cycles over coarser grids with line sweeps (fast on smooth "
         "slow modes, see docs/engine.md)")
     correction: Literal["none", "global"] = spec(
         "none", help="global: after each line sweep of value iteration, shift every free cell by the "
