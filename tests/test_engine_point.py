@@ -39,7 +39,7 @@ def test_point_kernel_gives_the_line_kernels_point_pass_bit_for_bit(inspection_s
                     V, p, improve, op.terminal, None, W, C, INV, shape, periodic, op.mirror, 2, *serial, forward,
                     exact),
                 lambda V, p, improve, exact, forward: point.sweep(
-                    V, p, improve, op.terminal, W, C, shape, periodic, op.mirror, *tiles, forward),
+                    V, p, improve, op.terminal, W, C, INV, shape, periodic, op.mirror, *tiles, forward),
                 exacts=(False,))
     finally:
         numba.set_num_threads(before)

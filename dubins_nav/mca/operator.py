@@ -244,8 +244,7 @@ class Operator:
         ``improve``; max |dV|. The stencil form by its own kernel (point.py), the product form by
         its line kernel's point pass."""
         if self.form == "stencil":
-            W, C, _, shape, periodic = self.data
-            return point.sweep(V, policy, improve, self.terminal, W, C, shape, periodic, self.mirror,
+            return point.sweep(V, policy, improve, self.terminal, *self.data, self.mirror,
                                *self._schedule(2, zebra), forward)
         if self.form == "product":
             return self.sweep(V, policy, improve, None, forward, False, zebra)

@@ -5,10 +5,11 @@ current values, the update of docs/engine.md#the-update-in-the-kernels-form over
 and constants ``C`` of ``mca/operator.py``. It is the reference engine's sweep (``mca/kernels.py``,
 which folds the per-block rates at every cell and control) on the folded arrays, in a loop
 specialised for the padded 3-D grid: the cells of a line along the last axis take their six
-neighbours at offsets fixed for the line, and the weights stream in memory order. The same
-values as the reference to rounding (the weights' products are grouped differently), and bit
-for bit those of the line kernel's point pass (``relax.sweep_stencil`` with ``exact`` False, the
-same sums in the same order), which stays as this kernel's slow reference in the tests.
+neighbours at offsets fixed for the line, and the weights stream in memory order. Each cell's
+update is the line kernels' own (``relax._choose``, unsigned indices and all), without their
+staging of the line's system: so the values are bit for bit those of the line kernel's point pass
+(``relax.sweep_stencil`` with ``exact`` False), which stays as this kernel's slow reference in the
+tests, and the reference's to rounding (the weights' products are grouped differently).
 
 The order is lexicographic, run in the wavefront tiles of ``relax.schedule`` on large grids (the
 same result on any number of threads), or zebra where asked.
@@ -22,37 +23,17 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels import _around
-from .relax import _largest, _neighbours
-
-
-@njit(cache=True, inline="always")
-def _best(V, policy, improve, W, C, i, m0, p0, m1, p1, m2, p2):
-    """(value, control) of free cell ``i`` from its neighbours' current values: the best of its
-    controls when ``improve``, else its own. The indices are unsigned: numba wraps a negative
-    signed index, two more instructions at every load, and with them this sweep took 1.1-1.2x
-    as long (docs/engine.md)."""
-    a, b, c, d, e, g = V[m0], V[p0], V[m1], V[p1], V[m2], V[p2]
-    u0 = np.uint64(0) if improve else np.uint64(policy[i])
-    u1 = np.uint64(C.shape[1]) if improve else u0 + np.uint64(1)
-    best = math.inf
-    bu = np.int64(policy[i])
-    for u in range(u0, u1):
-        # (C + the axis-0 terms + the axis-1 terms) + the axis-2 terms, as relax._choose
-        val = (C[i, u] + (W[i, u, 0] * a + W[i, u, 1] * b) + (W[i, u, 2] * c + W[i, u, 3] * d)
-               + (W[i, u, 4] * e + W[i, u, 5] * g))
-        if val < best:
-            best = val
-            bu = np.int64(u)
-    return best, bu
+from .relax import _choose, _largest, _neighbours
 
 
 @njit(cache=True, error_model="numpy")
-def _cells(V, policy, improve, terminal, W, C, shape, periodic, mirror, slab_lo, slab_hi, line_lo,
+def _cells(V, policy, improve, terminal, W, C, INV, shape, periodic, mirror, slab_lo, slab_hi, line_lo,
            line_hi, forward):
     """The cells of the lines along axis 2 in one tile (slabs ``slab_lo:slab_hi`` x lines
     ``line_lo:line_hi`` of axis 1), each updated in place in the sweep's order; max |dV| (inf
     where a value is nan). ``mirror``: axis 1's ends that are mirrors (their neighbour beyond is
-    the image cell, ``relax._neighbours``)."""
+    the image cell, ``relax._neighbours``); ``INV`` goes to ``relax._choose``, which reads it only
+    with a source (none here)."""
     n0, n1, n2 = shape[0], shape[1], shape[2]
     st0 = n1 * n2
     last = n2 - 1
@@ -77,8 +58,9 @@ def _cells(V, policy, improve, terminal, W, C, shape, periodic, mirror, slab_lo,
                     m0, p0, m1, p1, m2, p2 = i + o0m, i + o0p, i + o1m, i + o1p, i - 1, i + 1
                 else:
                     m0, p0, m1, p1, m2, p2, _, _ = _neighbours(i, 2, k, slab, jc, shape, periodic, mirror)
-                best, bu = _best(V, policy, improve, W, C, iu, np.uint64(m0), np.uint64(p0), np.uint64(m1),
-                                 np.uint64(p1), np.uint64(m2), np.uint64(p2))
+                # the line kernels' point pass itself (no source: INV is not read), indexed unsigned
+                best, bu, _ = _choose(V, policy, improve, None, W, C, INV, 2, i, m0, p0, m1, p1, m2, p2, False,
+                                      False)
                 dv = abs(best - V[iu])
                 if dv > res or dv != dv:
                     res = dv if dv == dv else math.inf
@@ -88,19 +70,19 @@ def _cells(V, policy, improve, terminal, W, C, shape, periodic, mirror, slab_lo,
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def sweep(V, policy, improve, terminal, W, C, shape, periodic, mirror, tiles, phases, forward):
+def sweep(V, policy, improve, terminal, W, C, INV, shape, periodic, mirror, tiles, phases, forward):
     """One point Gauss-Seidel sweep of the stencil form in place, forward or backward, in the order
     of the schedule ``tiles``, ``phases`` for lines along axis 2 (``relax.schedule``: the tiles of a
     phase in parallel, the phases in turn); max |dV|. Controls chosen when ``improve``, else each
     cell's own in ``policy``.
 
-    V: (N,) float64; policy: (N,) int8; terminal: (N,) bool; W: (N, U, 6); C: (N, U); shape: (3,)
-    int64, the padded grid; periodic: (3,) bool; mirror: (2,) bool."""
+    V: (N,) float64; policy: (N,) int8; terminal: (N,) bool; W: (N, U, 6); C, INV: (N, U); shape:
+    (3,) int64, the padded grid; periodic: (3,) bool; mirror: (2,) bool."""
     n_phases = phases.shape[0] - 1
     part = np.zeros(tiles.shape[0])
     for q in range(n_phases):
         p = q if forward else n_phases - 1 - q
         for t in prange(phases[p], phases[p + 1]):
-            part[t] = _cells(V, policy, improve, terminal, W, C, shape, periodic, mirror, tiles[t, 0],
+            part[t] = _cells(V, policy, improve, terminal, W, C, INV, shape, periodic, mirror, tiles[t, 0],
                              tiles[t, 1], tiles[t, 2], tiles[t, 3], forward)
     return _largest(part)

@@ -319,7 +319,7 @@ def _choose(V, policy, improve, f, W, C, INV, axis, i, m0, p0, m1, p1, m2, p2, l
     line) of the best control from the current values when ``improve``, else of its own. The part
     off the line is the line system's right-hand side, a sum of its own terms so that it keeps their
     sign (``lo_off``, ``hi_off``: with the term beyond a mirror end of axis 1). Indexed unsigned
-    (point.py's ``_best``: numba wraps negative signed indices, two instructions a load)."""
+    (numba wraps negative signed indices, two instructions a load). point.py's kernel calls it too."""
     i, m0, p0, m1, p1, m2, p2 = (np.uint64(i), np.uint64(m0), np.uint64(p0), np.uint64(m1), np.uint64(p1),
                                  np.uint64(m2), np.uint64(p2))
     u0 = np.uint64(0) if improve else np.uint64(policy[i])
@@ -972,14 +972,15 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
                                                           m2 + j, p2 + j, R0, A0, R1, A1, beta)
         for q in range(n3):
             j3 = q if forward else n3 - 1 - q
-            i = np.uint64(base + j3)
-            old[j3] = V[i]
-            if terminal[i]:
+            i = base + j3
+            iu = np.uint64(i)
+            old[j3] = V[iu]
+            if terminal[iu]:
                 am[j3] = 0.0
                 ap[j3] = 0.0
-                rhs[j3] = V[i]
+                rhs[j3] = V[iu]
                 continue
-            m3, p3 = _around(base + j3, j3, n3, 1, c3)
+            m3, p3 = _around(i, j3, n3, 1, c3)
             vm = V[np.uint64(m3)]
             vp = V[np.uint64(p3)]
             best = math.inf
@@ -991,7 +992,7 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
                 bu = u if lower else bu
             if best < math.inf:
                 if improve:
-                    policy[i] = bu
+                    policy[iu] = bu
                 am[j3] = AM[bu, j3]
                 ap[j3] = AP[bu, j3]
                 rhs[j3] = OFF[bu, j3]
@@ -999,7 +1000,7 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
                 am[j3] = 0.0
                 ap[j3] = 0.0
                 rhs[j3] = math.inf
-            V[i] = best
+            V[iu] = best
         d = _finish_line(V, terminal, base, 1, n3, exact, c3, am, ap, rhs, old, x, cp, z, uu)
         if d > res or d != d:
             res = d
