@@ -11,6 +11,7 @@ CLI    := $(BIN)/dubins-nav
 help:
 	@echo "make demo     set up .venv, solve the demo inspection table, print it, plot its expected time"
 	@echo "make test     set up .venv and run the test suite"
+	@echo "make check-readme   run every command the README prints, as printed (after make demo and make tables)"
 	@echo "make tables   solve the paper-resolution tables (the chapter 7 tail chase and the chapter 10 4-D table are the long ones)"
 	@echo "make figures  every paper figure available so far"
 	@echo "make bench    solver benchmark: gauss-seidel baseline vs the line default, and pymdptoolbox (bench/solver.py)"
@@ -34,6 +35,11 @@ demo: setup
 
 test: setup
 	$(BIN)/python -m pytest -q
+
+# every command the README prints, run as printed after `make demo` and `make tables` (tests/readme_commands.py)
+.PHONY: check-readme
+check-readme: setup
+	$(BIN)/python tests/readme_commands.py
 
 tables/ch9_inspection.h5: configs/ch9_inspection.yaml | setup
 	$(CLI) solve inspection $< -o $@

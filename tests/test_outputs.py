@@ -71,6 +71,37 @@ def test_force_into_a_foreign_folder_adds_files_and_removes_nothing(tmp_path, ti
     assert {"thesis.tex", "run.json", "summary.csv"} <= names
 
 
+def test_a_forced_folder_stays_the_users_for_every_later_run(tmp_path, tiny_tables, capsys):
+    """--force promises nothing removed: the run.json it leaves lists only the new files, so a
+    later run without --force is refused and one with --force again adds files, never removes."""
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "thesis.tex").write_text("x")
+    sim = ["simulate", "duel", ROOT / "configs/ch4_duel_mc.yaml", "-o", out, "-q",
+           "--set", f"table={tiny_tables['tailchase']}", "--set", "timing.max_time=5"]
+    assert run_cli(*sim, "--force") == 0
+    capsys.readouterr()
+    assert run_cli(*sim, "--runs", "2", "--workers", "1") == 2
+    assert "--force" in capsys.readouterr().err
+    assert run_cli(*sim, "--runs", "2", "--workers", "1", "--force") == 0
+    names = {p.name for p in out.iterdir()}
+    assert {"thesis.tex", "series.csv", "aggregate.csv"} <= names  # the single run's files kept too
+    assert (out / "thesis.tex").read_text() == "x"
+
+
+def test_a_run_folder_the_user_added_a_file_to_is_no_longer_replaced_whole(tmp_path, tiny_tables, capsys):
+    out = tmp_path / "run"
+    sim = ["simulate", "duel", ROOT / "configs/ch4_duel_mc.yaml", "-o", out, "-q",
+           "--set", f"table={tiny_tables['tailchase']}", "--set", "timing.max_time=5"]
+    assert run_cli(*sim) == 0
+    assert set(json.loads((out / "run.json").read_text())["files"]) == {p.name for p in out.iterdir()}
+    assert run_cli(*sim) == 0  # only its own files: replaced whole without a word
+    (out / "notes.md").write_text("mine")
+    capsys.readouterr()
+    assert run_cli(*sim) == 2 and "--force" in capsys.readouterr().err
+    assert (out / "notes.md").read_text() == "mine"
+
+
 def test_replay_of_a_late_run_is_run_k_of_the_study_without_making_the_earlier_seeds():
     from dubins_nav.sim.montecarlo import run_seed, run_seeds
 

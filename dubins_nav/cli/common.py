@@ -6,10 +6,11 @@ The output rule (every command that writes goes through ``guard_file`` or ``guar
   output, not even with ``--force``;
 - a path that does not exist is written; an existing one is replaced only when dubins-nav made it
   as the same kind of output (a table: its ``format`` attribute; a figure: the PNG's ``Software``
-  text, and a figure's CSV only beside its PNG; a simulate folder: its ``run.json``), else the
-  command refuses before any work unless ``--force`` is given;
+  text, and a figure's CSV only beside its PNG; a simulate folder: its ``run.json`` lists every
+  file in it), else the command refuses before any work unless ``--force`` is given;
 - a simulate folder that is replaced is replaced whole (no stale files of an older run), a forced
-  foreign folder only gets the new files added.
+  foreign folder only gets the new files added, and stays foreign (its run.json lists the new files
+  only, not the user's).
 """
 
 from __future__ import annotations

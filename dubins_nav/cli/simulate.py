@@ -127,8 +127,7 @@ def _simulate(scenario, name, config, cfg, effective, outdir, whole, seed, sets,
             result = scenario.run(cfg, montecarlo.run_seed(seed, k), record=True)
             out_mod.write_rows(tmp / "series.csv", result.series.rows)
             out_mod.write_rows(tmp / "summary.csv", [{"run": k, **result.summary}])
-            meta["replay"] = k
-            out_mod.write_json(tmp / "run.json", {**meta, **result.meta})
+            meta.update({"replay": k, **result.meta})
             scenario.plot_run(result, tmp)
             if animation is not None:
                 _animate(name, result, tmp, animation, quiet)
@@ -139,10 +138,10 @@ def _simulate(scenario, name, config, cfg, effective, outdir, whole, seed, sets,
             out_mod.write_rows(tmp / "summary.csv", rows)
             agg = stats.aggregate(rows, scenario.OUTCOMES) + list(scenario.extra_stats(rows))
             out_mod.write_rows(tmp / "aggregate.csv", agg)
-            out_mod.write_json(tmp / "run.json", meta)
             scenario.plot_many(rows, tmp)
             if not quiet:
                 _print_aggregate(agg, f"{name}: {runs} runs, seed {seed}")
+        out_mod.write_meta(tmp, meta)  # last: it lists the files written, what makes the folder ours
         names = sorted(p.name for p in tmp.iterdir())
     if not quiet:
         typer.echo(f"wrote {outdir}/: {', '.join(names)}")

@@ -38,18 +38,31 @@ def write_json(path: Path, data: dict) -> Path:
 
 
 def is_run_folder(path: Path) -> bool:
-    """True when ``path`` is a folder a simulate command wrote (its run.json names a scenario) or an
-    empty folder: the folders ``simulate -o`` replaces whole without --force."""
+    """True when ``path`` is an empty folder, or a folder a simulate command wrote that holds
+    nothing but the files its run.json lists as written: the folders ``simulate -o`` replaces
+    whole without --force. A folder forced open by ``--force`` also gets a run.json, but it lists
+    only the new files, so the user's files keep it foreign: later runs add files, never remove."""
     path = Path(path)
     if not path.is_dir():
         return False
     try:
-        if not any(path.iterdir()):
+        names = {p.name for p in path.iterdir()}
+        if not names:
             return True
         meta = json.loads((path / "run.json").read_text())
     except (OSError, ValueError, UnicodeDecodeError):
         return False
-    return isinstance(meta, dict) and isinstance(meta.get("scenario"), str)
+    if not isinstance(meta, dict) or not isinstance(meta.get("scenario"), str):
+        return False
+    written = meta.get("files")
+    return isinstance(written, list) and names <= {f for f in written if isinstance(f, str)}
+
+
+def write_meta(folder: Path, meta: dict) -> Path:
+    """``folder/run.json``: ``meta`` with ``files``, every name in ``folder`` and run.json itself
+    (what ``is_run_folder`` reads back). Written last, once the folder holds every other output."""
+    names = sorted({p.name for p in Path(folder).iterdir()} | {"run.json"})
+    return write_json(Path(folder) / "run.json", {**meta, "files": names})
 
 
 @contextmanager
