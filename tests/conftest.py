@@ -155,6 +155,28 @@ def tiny_tables(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def nav_cfg():
+    """(config, effective yaml) of the demo navigation problem (16 x 18 x 16 x 18), tol 1e-8."""
+    from dubins_nav import config
+
+    return config.load(ROOT / "configs/demo/navigation.yaml", ["solver.tol=1e-8"])
+
+
+@pytest.fixture(scope="session")
+def nav_table(nav_cfg, tmp_path_factory):
+    """(config, TableData, path) of the demo navigation table."""
+    from dubins_nav import tables
+    from dubins_nav.problems import navigation
+    from dubins_nav.progress import SweepProgress
+
+    cfg, effective = nav_cfg
+    data = navigation.solve(cfg, SweepProgress(quiet=True))
+    path = tmp_path_factory.mktemp("nav") / "demo_navigation.h5"
+    tables.write(path, data, effective)
+    return cfg, data, path
+
+
+@pytest.fixture(scope="session")
 def tracking_tables(tmp_path_factory):
     """(shadow table path, orbit table path) solved from configs/demo/tracking.yaml (chapter 10)."""
     from dubins_nav import config, tables

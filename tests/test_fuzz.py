@@ -22,8 +22,14 @@ from conftest import ROOT, run_cli
 from dubins_nav import config
 from dubins_nav.tables import Table, TableError
 
-PROBLEMS = ("inspection", "tailchase", "waypoint", "obstacle")
+PROBLEMS = ("inspection", "tailchase", "waypoint", "obstacle", "navigation", "tracking")
 BASE = {p: config.read_yaml(ROOT / f"configs/demo/{p}.yaml") for p in PROBLEMS}
+# one shipped config per scenario, the richest (fixed and random obstacles, buildings, a path)
+SCENES = {"duel": "ch4_duel_mc", "intercept": "ch7_intercept_mc", "inspection": "ch9_team_3v3",
+          "obstacles": "ch8_study", "navigation": "ch11_study", "navigation-fixed": "ch11_fig11.3",
+          "urban": "ch10_fig10.7", "urban-path": "ch10_fig10.5"}
+TABLE_KINDS = (*PROBLEMS, "orbit")
+SCENE_BASE = {k: config.read_yaml(ROOT / f"configs/{v}.yaml") for k, v in SCENES.items()}
 NASTY = ["1e300", "-1e300", "9**9**9", "pi/0", "sqrt(-1)", "10*deg", "__import__('os')", "(" * 60,
          "1+" * 120 + "1", "nan", "-inf", ".inf", "0x10", "1_000", "", " ", "[", "{a: 1}", "null", "~"]
 SCALARS = st.one_of(st.none(), st.booleans(), st.integers(min_value=-2 ** 70, max_value=2 ** 70),
@@ -78,6 +84,33 @@ def test_any_config_value_loads_or_is_one_config_error_naming_file_and_key(scrat
 
 
 @FAST
+@given(scene=st.sampled_from(sorted(SCENES)), data=st.data(), value=VALUES)
+def test_any_scenario_config_value_loads_or_is_one_config_error_naming_file_and_key(scratch, scene, data, value):
+    """The scenario schemas (lists of obstacles, buildings, paths, counts included) under the same
+    promise as the problems': built, or one ConfigError naming the file."""
+    from dubins_nav import sim
+
+    tree = yaml.safe_load(yaml.safe_dump(SCENE_BASE[scene]))
+    keys = sorted(_paths(tree)) + [("timing", "extra"), ("nope",)]
+    path = data.draw(st.sampled_from(keys))
+    if isinstance(value, list) and data.draw(st.booleans()):  # an item of a list, not the list
+        node = tree
+        for k in path[:-1]:
+            node = node.get(k) if isinstance(node.get(k), dict) else {}
+        old = node.get(path[-1])
+        if isinstance(old, list) and old:
+            value = [value[0] if value else None, *old[1:]]
+    _put(tree, path, value)
+    f = scratch / "scene.yaml"
+    f.write_text(yaml.safe_dump(tree))
+    try:
+        config.load_as(f, [], "scenario", sim.registry(), tree.get("scenario") if isinstance(
+            tree.get("scenario"), str) and tree["scenario"] in sim.registry() else None)
+    except config.ConfigError as exc:
+        _one_line_error(exc, str(f))
+
+
+@FAST
 @given(problem=st.sampled_from(PROBLEMS), data=st.data(), text=st.one_of(st.text(max_size=40), st.sampled_from(NASTY)))
 def test_any_set_override_loads_or_is_one_config_error(problem, data, text):
     keys = [".".join(p) for p in _paths(BASE[problem])] + ["model", "x.y.z", "grid.r.points.deep"]
@@ -123,7 +156,7 @@ EDITS = st.lists(st.tuples(st.floats(0, 1, exclude_max=True), st.binary(min_size
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(problem=st.sampled_from(PROBLEMS), edits=EDITS, cut=st.one_of(st.none(), st.floats(0, 1)))
+@given(problem=st.sampled_from(TABLE_KINDS), edits=EDITS, cut=st.one_of(st.none(), st.floats(0, 1)))
 def test_any_damaged_table_bytes_load_or_are_one_table_error(tiny_tables_module, scratch, problem, edits, cut):
     b = bytearray(Path(tiny_tables_module[problem]).read_bytes())
     for at, new in edits:
@@ -142,7 +175,7 @@ ATTR_VALUES = st.one_of(st.integers(-2 ** 40, 2 ** 40), st.floats(allow_nan=True
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(problem=st.sampled_from(PROBLEMS), data=st.data(), value=ATTR_VALUES)
+@given(problem=st.sampled_from(TABLE_KINDS), data=st.data(), value=ATTR_VALUES)
 def test_any_changed_or_missing_attribute_loads_or_is_one_table_error(tiny_tables_module, scratch, problem, data, value):
     f = scratch / "attrs.h5"
     shutil.copy(tiny_tables_module[problem], f)
@@ -163,5 +196,7 @@ def test_any_changed_or_missing_attribute_loads_or_is_one_table_error(tiny_table
 
 
 @pytest.fixture(scope="module")
-def tiny_tables_module(tiny_tables):
-    return tiny_tables
+def tiny_tables_module(tiny_tables, nav_table, tracking_tables):
+    """{kind: path}: the tiny 3-D tables, the demo navigation table and the two tracking tables."""
+    return {**tiny_tables, "navigation": nav_table[2], "tracking": tracking_tables[0],
+            "orbit": tracking_tables[1]}

@@ -17,28 +17,6 @@ from conftest import ROOT, cli
 DEMO = ROOT / "configs/demo/navigation.yaml"
 
 
-@pytest.fixture(scope="session")
-def nav_cfg():
-    from dubins_nav import config
-
-    cfg, effective = config.load(DEMO, ["solver.tol=1e-8"])
-    return cfg, effective
-
-
-@pytest.fixture(scope="session")
-def nav_table(nav_cfg, tmp_path_factory):
-    """(config, TableData, path) of the demo navigation table."""
-    from dubins_nav import tables
-    from dubins_nav.problems import navigation
-    from dubins_nav.progress import SweepProgress
-
-    cfg, effective = nav_cfg
-    data = navigation.solve(cfg, SweepProgress(quiet=True))
-    path = tmp_path_factory.mktemp("nav") / "demo_navigation.h5"
-    tables.write(path, data, effective)
-    return cfg, data, path
-
-
 def test_obstacle_free_table_is_the_planar_waypoint_table():
     """With no collision cells the obstacle block only adds self-consistent moves: the 4-D value
     equals the 2-D waypoint problem's (8.18) with sigma_w = 0 in every obstacle cell (to the solver
