@@ -20,13 +20,16 @@ own vehicle model and its own loop (``examples/own_loop.py``). docs/control.md d
 This module is the only place that calls into the controller and kernel modules: the decisions are
 theirs (the functions the scenario runners use), this layer adds loading, checks and the records.
 Bad input raises ``TableError`` (a table of the wrong problem or kind, naming the file and what was
-expected) or ``ValueError`` (a state of the wrong shape, naming the argument).
+expected) or ``ValueError`` (any other bad argument: NaN, inf, a wrong shape or type, too many
+items, an option out of range, naming the argument), by the checks of ``control.arguments``.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +37,7 @@ from numba import njit
 
 from ..sim import kernels as _kernels
 from ..tables import Table, TableError
+from . import arguments as _arg
 from . import assignment as _assignment
 from . import composition as _composition
 from . import lookahead as _lookahead
@@ -52,61 +56,23 @@ SECTION_7_5_CANDIDATES = tuple(round(-0.5 + 0.1 * k, 10) for k in range(11))
 LOOKUPS = ("nearest", "linear")
 
 
-# ---------------------------------------------------------------- input checks
+# ---------------------------------------------------------------- input checks (control/arguments.py)
 
-def _problem(path, expected: tuple[str, ...], who: str, how: str) -> Table:
-    """Open ``path`` and require one of the ``expected`` problems (TableError naming the file)."""
-    t = Table(path)
+def _problem(name: str, path, expected: tuple[str, ...], who: str, how: str) -> Table:
+    """Open the table file ``path`` (argument ``name``) and require one of the ``expected``
+    problems (TableError naming the file; ValueError for a path that is not one)."""
+    t = Table(_arg.path(name, path))
     if t.problem not in expected:
         raise TableError(f"{path}: a {t.problem!r} table; {who} needs a {' or '.join(map(repr, expected))} "
                          f"table ({how})")
     return t
 
 
-def _choice(name: str, value: str, allowed: tuple[str, ...]) -> str:
-    if value not in allowed:
-        raise ValueError(f"{name}: expected one of {', '.join(allowed)}, got {value!r}")
-    return value
-
-
-def _rows(name: str, x, cols: int, what: str, empty: bool = True) -> np.ndarray:
-    """``x`` as a finite (N, cols) float array; one row (cols,) is taken as N = 1."""
-    a = np.ascontiguousarray(x, dtype=float)
-    shape = a.shape
-    if a.ndim == 1 and a.shape[0] == cols:
-        a = a[None]
-    if a.ndim == 1 and a.size == 0:
-        a = a.reshape(0, cols)
-    if a.ndim != 2 or a.shape[1] != cols:
-        raise ValueError(f"{name}: expected shape (N, {cols}) of {what} rows, got shape {shape}")
-    if not empty and len(a) == 0:
-        raise ValueError(f"{name}: expected at least one {what} row")
-    if not math.isfinite(a.sum()) and not np.all(np.isfinite(a)):  # the sum: one cheap pass
-        raise ValueError(f"{name}: expected finite numbers")
-    return a
-
-
-def _one(name: str, x, cols: int, what: str) -> np.ndarray:
-    a = np.ascontiguousarray(x, dtype=float)
-    if a.shape != (cols,):
-        raise ValueError(f"{name}: expected shape ({cols},) [{what}], got shape {a.shape}")
-    if not math.isfinite(a.sum()) and not np.all(np.isfinite(a)):
-        raise ValueError(f"{name}: expected finite numbers")
-    return a
-
-
-def _pose(name: str, x) -> np.ndarray:
-    return _one(name, x, 3, "x, y, heading")
-
-
-def _rates(name: str, u, u_max: float, source: str) -> np.ndarray:
-    """Candidate turn rates: a non-empty 1-D list within +-u_max (the table's vehicle)."""
-    a = np.asarray(u, dtype=float)
-    if a.ndim != 1 or a.size == 0 or not np.all(np.isfinite(a)):
-        raise ValueError(f"{name}: expected a non-empty list of turn rates (rad/s)")
-    if np.abs(a).max() > u_max * (1 + 1e-12):
-        raise ValueError(f"{name}: expected turn rates within +-u_max = {u_max:g} of {source}")
-    return np.ascontiguousarray(a)
+def _place(own_pose, waypoint, obstacles, most: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The checked state of a vehicle among obstacles: own pose (3,), waypoint (2,) and obstacle
+    centres (K, 2), 0 <= K <= most."""
+    return (_arg.pose("own_pose", own_pose), _arg.point("waypoint", waypoint),
+            _arg.rows("obstacles", obstacles, 2, "x, y", most))
 
 
 # ---------------------------------------------------------------- chapter 7: intercept look-ahead
@@ -162,7 +128,11 @@ class InterceptController:
     _pack: tuple = field(default=(), repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "candidates", np.ascontiguousarray(self.candidates, dtype=float))
+        # the options are checked here, so a controller built without from_table is checked too
+        u_max = max(abs(c) for c in self.table.role.model.controls)
+        object.__setattr__(self, "candidates", _arg.rates("candidates", self.candidates, u_max, self.table.source))
+        _arg.choice("policy", self.policy, ("lookahead", "nearest"))
+        _arg.choice("lookup", self.lookup, LOOKUPS)
         if not self._pack:  # the compiled loops' form of the table, made once
             object.__setattr__(self, "_pack", _kernels.pack(self.table))
 
@@ -171,29 +141,31 @@ class InterceptController:
                    policy: str = "lookahead", lookup: str = "nearest") -> InterceptController:
         """The controller on group ``group`` of the tail-chase table ``path`` (``blue``: with the
         avoidance set of Fig. 7.3; ``blue_plain``; ``red``); ``candidates`` in rad/s."""
-        _problem(path, ("tailchase",), "InterceptController", "dubins-nav solve tailchase")
-        tbl = load_role_table(path, group)
-        u_max = max(abs(c) for c in tbl.role.model.controls)
-        cand = _rates("candidates", candidates, u_max, f"{path}:{group}")
-        return cls(tbl, cand, _choice("policy", policy, ("lookahead", "nearest")),
-                   _choice("lookup", lookup, LOOKUPS))
+        _problem("path", path, ("tailchase",), "InterceptController", "dubins-nav solve tailchase")
+        tbl = load_role_table(path, _arg.text("group", group, "a group name: blue, blue_plain or red"))
+        return cls(tbl, candidates, policy, lookup)
 
     @property
     def speed(self) -> float:
         """Blue's speed v (the table's, length unit per s)."""
         return self.table.role.model.v_self
 
+    @staticmethod
+    def _state(own_pose, red_poses) -> tuple[np.ndarray, np.ndarray]:
+        """The checked own pose (3,) and reds (N, 3), 1 <= N <= MAX_REDS."""
+        return (_arg.pose("own_pose", own_pose),
+                _arg.rows("red_poses", red_poses, 3, "x, y, heading", _arg.MAX_REDS, least=1))
+
     def relative(self, own_pose, red_poses) -> np.ndarray:
         """(r, phi, alpha) (N, 3) of every red seen from blue (own_pose (3,), red_poses (N, 3))."""
         from ..sim.kinematics import relative_state
 
-        return relative_state(_pose("own_pose", own_pose)[None],
-                              _rows("red_poses", red_poses, 3, "x, y, heading", empty=False))
+        X, R = self._state(own_pose, red_poses)
+        return relative_state(X[None], R)
 
     def __call__(self, own_pose, red_poses) -> InterceptDecision:
         """The decision for blue at ``own_pose`` (x, y, heading) among reds ``red_poses`` (N, 3)."""
-        X = _pose("own_pose", own_pose)
-        R = _rows("red_poses", red_poses, 3, "x, y, heading", empty=False)
+        X, R = self._state(own_pose, red_poses)
         linear = self.lookup == "linear"
         if self.policy == "nearest":
             rel = self.relative(X, R)
@@ -255,6 +227,14 @@ class ObstacleNavigator:
     form: str = "consistent"
     buffer: float | None = None
 
+    def __post_init__(self) -> None:
+        # the options are checked here, so a navigator built without from_tables is checked too
+        object.__setattr__(self, "candidates", _arg.rates("candidates", self.candidates, self.waypoint.u_max,
+                                                          self.waypoint.source))
+        _arg.choice("form", self.form, _composition.FORMS)
+        object.__setattr__(self, "buffer", _arg.optional_number("buffer", self.buffer, 0.0, open_lo=True,
+                                                                what="a value bound m (8.39)"))
+
     @classmethod
     def from_tables(cls, waypoint_table: str | Path, obstacle_table: str | Path | None = None, candidates=None,
                     form: str = "consistent", obstacle_value: str = "value",
@@ -263,20 +243,18 @@ class ObstacleNavigator:
         hazard or (8.31) safe; ``obstacle_value="hazard"`` uses V_o - T_o of a safe table, the time
         to safety counted once); ``candidates`` the turn rates searched (default the waypoint
         table's controls); ``form`` ``consistent`` or ``text`` (control/composition.py)."""
-        _problem(waypoint_table, ("waypoint",), "ObstacleNavigator's waypoint_table", "dubins-nav solve waypoint")
+        _problem("waypoint_table", waypoint_table, ("waypoint",), "ObstacleNavigator's waypoint_table",
+                 "dubins-nav solve waypoint")
         wp = load_planar_table(waypoint_table)
         obs = None
         if obstacle_table is not None:
-            _problem(obstacle_table, ("obstacle",), "ObstacleNavigator's obstacle_table",
+            _problem("obstacle_table", obstacle_table, ("obstacle",), "ObstacleNavigator's obstacle_table",
                      "dubins-nav solve obstacle")
-            obs = load_planar_table(obstacle_table, _choice("obstacle_value", obstacle_value, ("value", "hazard")))
+            obs = load_planar_table(obstacle_table, _arg.choice("obstacle_value", obstacle_value, ("value", "hazard")))
             if not math.isclose(wp.v, obs.v):
                 raise TableError(f"{obstacle_table}: speed v = {obs.v:g}; expected the waypoint table's "
                                  f"v = {wp.v:g} ({waypoint_table})")
-        if buffer is not None and not buffer > 0:
-            raise ValueError(f"buffer: expected m > 0 or None, got {buffer!r}")
-        u = _rates("candidates", wp.controls if candidates is None else candidates, wp.u_max, str(waypoint_table))
-        return cls(wp, obs, u, _choice("form", form, _composition.FORMS), buffer)
+        return cls(wp, obs, wp.controls if candidates is None else candidates, form, buffer)
 
     @property
     def speed(self) -> float:
@@ -294,9 +272,7 @@ class ObstacleNavigator:
     def __call__(self, own_pose, waypoint, obstacles=()) -> ObstacleDecision:
         """The decision at ``own_pose`` (x, y, heading) for the waypoint ``waypoint`` (x, y) and
         obstacle centres ``obstacles`` (K, 2) (K may be 0)."""
-        X = _pose("own_pose", own_pose)
-        W = _one("waypoint", waypoint, 2, "x, y")
-        O = _rows("obstacles", obstacles, 2, "x, y")
+        X, W, O = _place(own_pose, waypoint, obstacles, _arg.MAX_OBSTACLES)
         r_w, phi_w = _tracking.relative(X, W)
         near = np.zeros(0, dtype=np.int64)
         rel_o = np.zeros((0, 2))
@@ -313,11 +289,9 @@ class ObstacleNavigator:
     def event(self, own_pose, waypoint, obstacles=()) -> str:
         """``collided`` within the obstacle table's radius d of an obstacle centre (8.11),
         ``reached`` within R_min of the waypoint (8.10), else "" (at this instant)."""
-        X = _pose("own_pose", own_pose)
-        O = _rows("obstacles", obstacles, 2, "x, y")
+        X, W, O = _place(own_pose, waypoint, obstacles, _arg.MAX_OBSTACLES)
         if self.obstacle is not None and len(O) and np.hypot(*(O - X[:2]).T).min() <= self.obstacle.radius:
             return "collided"
-        W = _one("waypoint", waypoint, 2, "x, y")
         return "reached" if math.hypot(*(W - X[:2])) <= self.waypoint.radius else ""
 
 
@@ -353,20 +327,24 @@ class TeamController:
     threshold_on: str = "tau_s"
     lookup: str = "nearest"
 
+    def __post_init__(self) -> None:
+        # the options are checked here, so a controller built without from_table is checked too
+        _arg.choice("mode", self.mode, ("sequential", "dynamic"))
+        object.__setattr__(self, "p", _arg.number("p", self.p, 0.0, 1.0, open_lo=True, open_hi=True,
+                                                  what="a fraction (9.27)"))
+        object.__setattr__(self, "threshold", _arg.number("threshold", self.threshold, 0.0, what="seconds C_"))
+        _arg.choice("threshold_on", self.threshold_on, ("tau_s", "reference"))
+        _arg.choice("lookup", self.lookup, LOOKUPS)
+
     @classmethod
     def from_table(cls, path: str | Path, mode: str = "dynamic", p: float = 0.05, threshold: float | None = None,
                    threshold_on: str = "tau_s", lookup: str = "nearest") -> TeamController:
         """The controller on the inspection table ``path``; ``threshold`` C_ (s), default the
         table's smallest non-zero expected time (section 9.5)."""
-        _problem(path, ("inspection",), "TeamController", "dubins-nav solve inspection")
+        _problem("path", path, ("inspection",), "TeamController", "dubins-nav solve inspection")
         tbl = load_role_table(path, "/")
-        if not 0 < p < 1:
-            raise ValueError(f"p: expected a fraction in (0, 1) as (9.27) requires, got {p!r}")
-        thr = _assignment.switching_threshold(tbl.time) if threshold is None else float(threshold)
-        if not (math.isfinite(thr) and thr >= 0):
-            raise ValueError(f"threshold: expected seconds >= 0, got {threshold!r}")
-        return cls(tbl, _choice("mode", mode, ("sequential", "dynamic")), float(p), thr,
-                   _choice("threshold_on", threshold_on, ("tau_s", "reference")), _choice("lookup", lookup, LOOKUPS))
+        thr = _assignment.switching_threshold(tbl.time) if threshold is None else threshold
+        return cls(tbl, mode, p, thr, threshold_on, lookup)
 
     @property
     def speed(self) -> float:
@@ -377,8 +355,8 @@ class TeamController:
         """(r, phi, alpha) (N, M, 3) of every red seen from every blue."""
         from ..sim.kinematics import relative_state
 
-        B = _rows("blues", blues, 3, "x, y, heading", empty=False)
-        R = _rows("reds", reds, 3, "x, y, heading", empty=False)
+        B = _arg.rows("blues", blues, 3, "x, y, heading", _arg.MAX_TEAM, least=1)
+        R = _arg.rows("reds", reds, 3, "x, y, heading", _arg.MAX_TEAM, least=1)
         return relative_state(B[:, None, :], R[None, :, :])
 
     def __call__(self, blues, reds, current: _assignment.Assignment | None = None,
@@ -388,9 +366,8 @@ class TeamController:
         since (the sets changed: a fresh (9.20))."""
         rel = self.relative(blues, reds)
         n, m = rel.shape[:2]
-        if current is not None and not inspected and not _assignment.is_feasible(current.pairs, n, m):
-            raise ValueError(f"current: the assignment {current.pairs} does not fit {n} blues and {m} reds; "
-                             "pass inspected=True when the reds (or blues) changed")
+        inspected = _arg.flag("inspected", inspected)
+        _check_current(current, inspected, n, m)
         T = _lookahead.table_values(self.table, rel.reshape(-1, 3), self.lookup)[0].reshape(n, m)
         a, switched = _assignment.reassign(T, current, self.mode, self.p, self.threshold, inspected or current is None,
                                            threshold_on=self.threshold_on)
@@ -402,6 +379,26 @@ class TeamController:
         """(N, M) True where blue j is in red i's tail sector (9.7): red i is inspected."""
         rel = self.relative(blues, reds)
         return np.asarray(self.table.role.sector.contains(rel[..., 0], rel[..., 1], rel[..., 2]), dtype=bool)
+
+
+def _check_current(current, inspected: bool, n: int, m: int) -> None:
+    """``current`` None or an Assignment; unless ``inspected`` (a fresh (9.20) ignores it) one
+    that fits n blues and m reds under (9.22) with a cost >= 0 (s, inf allowed)."""
+    if current is None:
+        return
+    if not isinstance(current, _assignment.Assignment):
+        raise _arg.invalid("current", current, "None or the previous decision's assignment")
+    if inspected:
+        return
+    try:
+        fits = _assignment.is_feasible(current.pairs, n, m)
+    except (TypeError, ValueError):  # pairs that are not (blue, red) index pairs
+        fits = False
+    if not fits:
+        raise _arg.invalid("current", current.pairs, f"an assignment that fits {n} blues and {m} reds under "
+                           "(9.22) (pass inspected=True when the reds or blues changed)")
+    if not (isinstance(current.cost, numbers.Real) and current.cost >= 0):
+        raise _arg.invalid("current", current, "an assignment whose cost is a time >= 0 (s)")
 
 
 # ---------------------------------------------------------------- chapter 11: navigation search
@@ -417,17 +414,41 @@ class SearchNavigator:
     ``controller``: ``bfs``, ``dfs``, ``bfsc`` (the multi-step search (11.58)-(11.63) up to
     ``n_max`` steps of ``step`` s), ``lookahead`` (one step) or ``max_hazard`` (11.56).
     ``on_failure``: what a failed search does, ``max_hazard`` (11.56) or ``planner`` (ask the
-    planner of ``control.planner`` for help, keeping ``clearance`` m from every obstacle). Build with
-    ``from_table``."""
+    planner of ``control.planner`` for help, keeping ``clearance`` m from every obstacle). ``actions``
+    None: the table's controls; ``clearance`` None: the table's d plus one turn radius v / u_max.
+    Build with ``from_table``."""
 
     table: _navigation.NavigationTable
     controller: str = "bfsc"
     n_max: int = 3
-    actions: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    actions: np.ndarray | None = None
     step: float = 0.1
     lookup: str = "linear"
     on_failure: str = "max_hazard"
-    clearance: float = 0.2
+    clearance: float | None = None
+    _most_obstacles: int = field(default=0, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        # the options are checked here, so a navigator built without from_table is checked too
+        tbl, put = self.table, partial(object.__setattr__, self)
+        controller = _arg.choice("controller", self.controller, _navigation.CONTROLLERS)
+        put("actions", _arg.rates("actions", tbl.controls if self.actions is None else self.actions, tbl.u_max,
+                                  tbl.source))
+        n_max = _arg.integer("n_max", self.n_max, 1, 8, "a search depth")
+        put("n_max", n_max)
+        nodes = _navigation.search_nodes(controller, len(self.actions), n_max)
+        if nodes > _arg.MAX_SEARCH_WORK:  # the tree grows as p^n_max: refuse before searching it
+            raise _arg.invalid("n_max", self.n_max, f"a depth whose {controller} search of {len(self.actions)} "
+                               f"actions has at most {_arg.MAX_SEARCH_WORK:.0e} nodes (this one has {nodes})")
+        put("step", _arg.number("step", self.step, 0.0, open_lo=True, what="seconds"))
+        _arg.choice("lookup", self.lookup, LOOKUPS)
+        planner = _arg.choice("on_failure", self.on_failure, ("max_hazard", "planner")) == "planner"
+        clearance = tbl.d + tbl.v / tbl.u_max if self.clearance is None else self.clearance
+        put("clearance", _arg.number("clearance", clearance, tbl.d, open_lo=True,
+                                     what=f"metres above the collision distance d = {tbl.d:g} of {tbl.source}"))
+        # every node reads every obstacle (and a failed search may ask the planner): bound their product
+        most = min(_arg.MAX_OBSTACLES, _arg.MAX_SEARCH_WORK // nodes)
+        put("_most_obstacles", min(most, _arg.MAX_PLANNER_OBSTACLES) if planner else most)
 
     @classmethod
     def from_table(cls, path: str | Path, controller: str = "bfsc", n_max: int = 3, actions=None,
@@ -436,20 +457,9 @@ class SearchNavigator:
         """The navigator on the navigation table ``path``; ``actions`` the turn rates searched
         (default the table's controls), ``step`` the decision step (s; section 11.5: 0.1);
         ``clearance`` the planner's (m, default the table's d plus one turn radius v / u_max)."""
-        _problem(path, ("navigation",), "SearchNavigator", "dubins-nav solve navigation")
+        _problem("path", path, ("navigation",), "SearchNavigator", "dubins-nav solve navigation")
         tbl = _navigation.load_navigation_table(path, hazard=True)
-        if not (isinstance(n_max, int) and 1 <= n_max <= 8):
-            raise ValueError(f"n_max: expected a depth 1 .. 8, got {n_max!r}")
-        if not step > 0:
-            raise ValueError(f"step: expected seconds > 0, got {step!r}")
-        acts = _rates("actions", tbl.controls if actions is None else actions, tbl.u_max, str(path))
-        clearance = tbl.d + tbl.v / tbl.u_max if clearance is None else clearance
-        if not clearance > tbl.d:
-            raise ValueError(f"clearance: expected metres above the collision distance d = {tbl.d:g} of {path}, "
-                             f"got {clearance!r}")
-        return cls(tbl, _choice("controller", controller, _navigation.CONTROLLERS), n_max, acts, float(step),
-                   _choice("lookup", lookup, LOOKUPS), _choice("on_failure", on_failure, ("max_hazard", "planner")),
-                   float(clearance))
+        return cls(tbl, controller, n_max, actions, step, lookup, on_failure, clearance)
 
     @property
     def speed(self) -> float:
@@ -460,9 +470,8 @@ class SearchNavigator:
         """The decision at ``own_pose`` (x, y, heading) for the waypoint (x, y) and the obstacle
         centres (N, 2) (N may be 0); every obstacle is read from the table (no range cut). With
         ``on_failure="planner"`` pass the previous decision's ``help`` (None at the start)."""
-        X = _pose("own_pose", own_pose)
-        W = _one("waypoint", waypoint, 2, "x, y")
-        O = _rows("obstacles", obstacles, 2, "x, y")
+        X, W, O = _place(own_pose, waypoint, obstacles, self._most_obstacles)
+        _check_help(help)
         r_o, phi_o = _tracking.relative(X, O)
         if self.on_failure == "planner":
             return _navigation.guide(self.table, self.controller, X, W, O, r_o, phi_o, self.actions, self.step,
@@ -474,34 +483,53 @@ class SearchNavigator:
     def event(self, own_pose, waypoint, obstacles=()) -> str:
         """``collided`` within d of an obstacle centre, ``reached`` within R_min of the waypoint,
         else "" (at this instant)."""
-        X = _pose("own_pose", own_pose)
-        O = _rows("obstacles", obstacles, 2, "x, y")
+        X, W, O = _place(own_pose, waypoint, obstacles, _arg.MAX_OBSTACLES)
         if len(O) and np.hypot(*(O - X[:2]).T).min() <= self.table.d:
             return "collided"
-        W = _one("waypoint", waypoint, 2, "x, y")
         return "reached" if math.hypot(*(W - X[:2])) <= self.table.r_min else ""
+
+
+def _check_help(help) -> None:
+    """``help`` None or the previous decision's ``Help`` at a finite corner (x, y)."""
+    if help is None:
+        return
+    if not isinstance(help, _navigation.Help):
+        raise _arg.invalid("help", help, "None or the previous decision's help")
+    _arg.number("help.x", help.x)
+    _arg.number("help.y", help.y)
 
 
 # ---------------------------------------------------------------- chapter 10: shadow-avoiding tracking
 
+BUILDING = "x, y, width, length, height[, yaw]"
+
+
 def _buildings(buildings, h_min: float) -> list:
-    """BuildingConfig records from rows (x, y, width, length, height[, yaw]) or BuildingConfigs."""
+    """BuildingConfig records (m, rad) from ``buildings``, a non-empty list of rows (x, y, width,
+    length, height[, yaw]) or BuildingConfigs, each finite, of positive size, its roof above h_min."""
     from ..geometry.buildings import BuildingConfig
 
+    if not isinstance(buildings, (list, tuple, np.ndarray)):
+        raise _arg.invalid("buildings", buildings, f"a list of ({BUILDING}) rows")
+    _arg.count("buildings", buildings, _arg.MAX_BUILDINGS, "buildings")
+    if len(buildings) == 0:
+        raise _arg.invalid("buildings", buildings, "at least one building")
     out = []
     for k, b in enumerate(buildings):
-        if not isinstance(b, BuildingConfig):
-            row = np.asarray(b, dtype=float)
-            if row.shape not in ((5,), (6,)) or not np.all(np.isfinite(row)):
-                raise ValueError(f"buildings[{k}]: expected (x, y, width, length, height[, yaw]), got {b!r}")
-            b = BuildingConfig(*(float(v) for v in row))
-        if min(b.width, b.length, b.height) <= 0:
-            raise ValueError(f"buildings[{k}]: expected width, length and height > 0")
-        if b.height <= h_min:
-            raise ValueError(f"buildings[{k}].height: got {b.height:g}; expected a roof above h_min = {h_min:g}")
-        out.append(b)
-    if not out:
-        raise ValueError("buildings: expected at least one building")
+        name = f"buildings[{k}]"
+        if isinstance(b, BuildingConfig):
+            row = (b.x, b.y, b.width, b.length, b.height, b.yaw)
+        elif isinstance(b, (list, tuple, np.ndarray)) and len(b) in (5, 6):
+            row = _arg.vector(name, b, len(b), BUILDING).tolist()
+        else:
+            raise _arg.invalid(name, b, f"({BUILDING})")
+        x, y, width, length, height, yaw = (*row, 0.0) if len(row) == 5 else row
+        out.append(BuildingConfig(_arg.number(f"{name}.x", x), _arg.number(f"{name}.y", y),
+                                  _arg.number(f"{name}.width", width, 0.0, open_lo=True, what="metres"),
+                                  _arg.number(f"{name}.length", length, 0.0, open_lo=True, what="metres"),
+                                  _arg.number(f"{name}.height", height, h_min, open_lo=True,
+                                              what=f"metres (a roof above h_min = {h_min:g})"),
+                                  _arg.number(f"{name}.yaw", yaw, what="radians")))
     return out
 
 
@@ -533,10 +561,21 @@ class ShadowTracker:
     orbit: _tracking.TrackingTable
     points: np.ndarray
     altitude: float
-    spacing: float
+    spacing: float | None = None
     reach: float = 200.0
     policy: str = "avoid"
     lookup: str = "nearest"
+
+    def __post_init__(self) -> None:
+        # the options are checked here, so a tracker built without from_tables is checked too;
+        # spacing below D / 10 would only multiply the shadow obstacles (and the time of a call)
+        put, D = partial(object.__setattr__, self), self.avoid.D
+        put("altitude", _arg.number("altitude", self.altitude, 0.0, open_lo=True, what="metres"))
+        put("spacing", _arg.number("spacing", 2.0 * D if self.spacing is None else self.spacing, 0.1 * D,
+                                   what=f"metres, at least D / 10 of {self.avoid.source}"))
+        put("reach", _arg.number("reach", self.reach, 0.0, open_lo=True, what="metres"))
+        _arg.choice("policy", self.policy, ("avoid", "orbit"))
+        _arg.choice("lookup", self.lookup, LOOKUPS)
 
     @classmethod
     def from_tables(cls, avoid_table: str | Path, orbit_table: str | Path, buildings, altitude: float = 80.0,
@@ -550,7 +589,8 @@ class ShadowTracker:
 
         tabs = []
         for name, path, kind in (("avoid_table", avoid_table, "shadow"), ("orbit_table", orbit_table, "orbit")):
-            _problem(path, ("tracking",), f"ShadowTracker's {name}", f"dubins-nav solve tracking, table: {kind}")
+            _problem(name, path, ("tracking",), f"ShadowTracker's {name}",
+                     f"dubins-nav solve tracking, table: {kind}")
             t = _tracking.load_tracking_table(path)
             if t.kind != kind:
                 raise TableError(f"{path}: a tracking table of kind {t.kind!r}; ShadowTracker's {name} needs "
@@ -561,12 +601,12 @@ class ShadowTracker:
             if not math.isclose(getattr(avoid, name), getattr(orbit, name)):
                 raise TableError(f"{orbit_table}: {name} = {getattr(orbit, name):g}; expected the avoid table's "
                                  f"{getattr(avoid, name):g} ({avoid_table})")
-        if not 0 < h_min < altitude:
-            raise ValueError(f"h_min: expected 0 < h_min < altitude (got h_min = {h_min:g}, altitude = {altitude:g})")
+        altitude = _arg.number("altitude", altitude, 0.0, open_lo=True, what="metres")
+        h_min = _arg.number("h_min", h_min, 0.0, altitude, open_lo=True, open_hi=True,
+                            what="metres below the altitude")
         blds = [Building.from_config(b) for b in _buildings(buildings, h_min)]
         pts = np.stack([b.points(altitude, h_min) for b in blds])
-        return cls(avoid, orbit, pts, float(altitude), float(spacing if spacing is not None else 2.0 * avoid.D),
-                   float(reach), _choice("policy", policy, ("avoid", "orbit")), _choice("lookup", lookup, LOOKUPS))
+        return cls(avoid, orbit, pts, altitude, spacing, reach, policy, lookup)
 
     @property
     def speed(self) -> float:
@@ -577,14 +617,13 @@ class ShadowTracker:
         """The buildings' shadows on the UAV's plane for the target at ``target`` (x, y)."""
         from ..geometry.shadows import compute_shadows
 
-        return compute_shadows(self.points, _one("target", target, 2, "x, y"), self.altitude)
+        return compute_shadows(self.points, _arg.point("target", target), self.altitude)
 
     def __call__(self, own_pose, target) -> ShadowTrackerDecision:
         """The decision at ``own_pose`` (x, y, heading) for the ground target at ``target`` (x, y)."""
         from ..geometry.shadows import shadow_obstacles
 
-        X = _pose("own_pose", own_pose)
-        T = _one("target", target, 2, "x, y")
+        X, T = _arg.pose("own_pose", own_pose), _arg.point("target", target)
         sh = self.shadows(T)
         inside = bool(sh.contains(X[None, :2])[0])
         if self.policy == "orbit":

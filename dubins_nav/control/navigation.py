@@ -214,6 +214,15 @@ def tree_nodes(p: int, n_max: int) -> int:
     return sum(p ** j for j in range(1, n_max + 1))
 
 
+def search_nodes(controller: str, p: int, n_max: int) -> int:
+    """The most nodes one decision of ``controller`` evaluates with ``p`` actions to depth ``n_max``:
+    the full tree for ``bfs`` and ``dfs``, p n_max constant sequences for ``bfsc``, p for
+    ``lookahead``, 1 (the current state) for ``max_hazard``. Each node reads every obstacle."""
+    if controller in ("bfs", "dfs"):
+        return tree_nodes(p, n_max)
+    return {"bfsc": p * n_max, "lookahead": p}.get(controller, 1)
+
+
 # ---------------------------------------------------------------- plain-Python reference
 
 @dataclass(frozen=True)
