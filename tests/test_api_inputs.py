@@ -11,8 +11,6 @@ import math
 import numpy as np
 import pytest
 
-from test_control_api import SMALL_NAVIGATION, _solve
-
 NAN, INF = math.nan, math.inf
 POSE, REDS, WAYPOINT = (0.0, 0.0, 0.0), [(0.8, 0.4, 0.5), (-0.5, 0.9, -1.0)], (1.0, 0.5)
 OBSTACLES = [(0.6, 0.2), (-0.4, 0.7)]
@@ -20,10 +18,9 @@ BUILDING = (30.0, 0.0, 20.0, 20.0, 60.0)
 
 
 @pytest.fixture(scope="module")
-def navigation_table(tmp_path_factory):
-    """The small navigation table of test_control_api.py (10 x 12 x 10 x 12)."""
-    return _solve("navigation", "configs/demo/navigation.yaml", tmp_path_factory.mktemp("nav") / "nav.h5",
-                  SMALL_NAVIGATION)
+def navigation_table(nav_table):
+    """The demo navigation table the session shares (conftest)."""
+    return nav_table[2]
 
 
 @pytest.fixture(scope="module")
