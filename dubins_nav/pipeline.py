@@ -7,7 +7,8 @@ steps shared by the minimum-time problems and returns TableData for ``tables.wri
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
+import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,7 +18,140 @@ from .grid import Axis, Grid
 from .mca import Chain, Result, policy_evaluation, value_iteration
 from .mca.krylov import in_use
 from .mca.mirror import Mirror
+from .mca.solve import SolverStats
+from .problems import NoSolution
 from .progress import SweepProgress
+
+EPS64 = float(np.finfo(np.float64).eps)
+
+
+class Refused(NoSolution):
+    """A solve refused before its first sweep, or a solved table refused before it is written: one
+    error line naming the config key, exit 2, nothing written."""
+
+
+# ---------------------------------------------------------------- refusals before a solve
+
+def require_nodes(what: str, conditions: Sequence[tuple[str, str, np.ndarray, np.ndarray]]) -> None:
+    """Refuse (Refused) a target set that holds no grid node, before any sweep: the chain could
+    not end there, and a minimum-time table would hold the penalty M everywhere (or grow without
+    bound) with exit 0. The project's target sets are products of one condition per axis (a
+    disc's first row, a tail sector's distance and angle intervals), each given as (config key,
+    the condition in words, the axis' nodes (n,) in the units the condition uses, which of them
+    meet it (n,) bool)."""
+    for key, condition, nodes, inside in conditions:
+        if not np.any(inside):
+            step = nodes[1] - nodes[0] if nodes.size > 1 else 0.0
+            raise Refused(f"{key}: no grid node within {what}: none of the nodes {nodes[0]:.6g} to "
+                          f"{nodes[-1]:.6g} (step {step:.6g}) has {condition}, so no path could end there "
+                          f"and every value would be the penalty; expected more {key} points or a wider set")
+
+
+# the stop's rounding floor, in float64 units of the largest value (mca/solve.py's ``floor``)
+ROUNDING_UNITS = 64
+
+
+def require_resolution(key: str, scale: float, tol: float, why: str) -> None:
+    """Refuse (Refused) a solve whose values, up to about ``scale``, float64 resolves only to
+    ROUNDING_UNITS x eps x scale, above ``tol`` (solver.tol): every change then stays rounding
+    noise above the tolerance, so the stop is never met and the solve runs all of
+    solver.max_sweeps (the tracking orbit table at model.unit 1e-15: values 1.6e34 and changes
+    2e18 a sweep after 145,000 sweeps). ``why``: where the scale comes from (a running-cost unit
+    or a penalty off by orders of magnitude)."""
+    floor = ROUNDING_UNITS * EPS64 * scale
+    if not floor <= tol:
+        raise Refused(f"{key}: the values reach about {scale:.3g} ({why}), which float64 resolves to "
+                      f"about {floor:.3g}, above solver.tol = {tol:.3g}: the solve could never stop; expected "
+                      f"values below {tol / (ROUNDING_UNITS * EPS64):.3g} (check the units) or a solver.tol "
+                      f"above {floor:.3g}")
+
+
+# ---------------------------------------------------------------- refusals after a solve
+
+# A solved table may lie beyond its model's bounds by its solves' tolerances (BOUND_TOLS of them:
+# the error estimate that stops a solve may read low) and by rounding (ROUNDING_UNITS of the
+# values' scale); beyond that it is not the model's solution and is not written.
+BOUND_TOLS = 10.0
+
+
+def bound_slack(scale: float, *stats: SolverStats) -> float:
+    """How far beyond its bounds a table solved with ``stats`` (their tolerances) and values of
+    size ``scale`` may lie and still be right (value units)."""
+    return (BOUND_TOLS * sum(s.tolerance for s in stats)
+            + ROUNDING_UNITS * EPS64 * max(scale, 1.0))
+
+
+def check_bounds(label: str, values: np.ndarray, lo: float, hi: float, slack: float,
+                 stats: SolverStats, bound: str) -> None:
+    """Refuse (Refused) a solved ``values`` array that is not finite or leaves [lo - slack, hi +
+    slack]; ``label`` names the table ("value", "time", "hazard = value - time"), ``bound`` says
+    where the bounds come from, ``stats`` the solve that made it (for the message)."""
+    v_min, v_max = _range(values)
+    finite = math.isfinite(v_min) and math.isfinite(v_max)
+    if finite and lo - slack <= v_min and v_max <= hi + slack:
+        return
+    state = (f"converged, error estimate {stats.error_estimate:.3g}" if stats.converged
+             else f"not converged after {stats.sweeps:,} sweeps, last change {stats.residual:.3g}")
+    got = "values that are not finite" if not finite else f"values from {v_min:.6g} to {v_max:.6g}"
+    raise Refused(f"solver: the {label} table has {got}, outside [{lo:.6g}, {hi:.6g}] ({bound}) beyond "
+                  f"its tolerance and rounding ({slack:.3g}); method {stats.method}, {state}; "
+                  "expected a method that converges on this grid (solver.method: line, the default) "
+                  "or more solver.max_sweeps")
+
+
+def check_solution(chain: Chain, value: Result, time: Result | None) -> None:
+    """Refuse (Refused) a solve on ``chain`` whose value (and expected time of its policy) leave
+    the bounds the chain implies: V within [Chain.value_floor, Chain.value_ceiling]; T >= 0;
+    where the running cost is 1 s/s (the minimum-time chains, ``time_chain``'s cost) V - T is
+    the expected end value, within the end values (the hazard: 0 to M); all finite."""
+    v_min, v_max = _range(value.V)
+    scale = max(abs(v_min), abs(v_max)) if math.isfinite(v_min) and math.isfinite(v_max) else 1.0
+    stats = (value.stats,) if time is None else (value.stats, time.stats)
+    slack = bound_slack(scale, *stats)
+    check_bounds("value", value.V, chain.value_floor, chain.value_ceiling, slack, value.stats,
+                 "the chain's end values, running cost and discount")
+    if time is None:
+        return
+    check_bounds("time", time.V, 0.0, math.inf, slack, time.stats, "an expected time")
+    if _costs_time(chain):
+        lo, hi = chain.end_values()
+        either = time.stats if not time.stats.converged else value.stats  # the one that did not converge
+        check_bounds("hazard = value - time", _Difference(value.V, time.V), min(lo, 0.0), max(hi, 0.0),
+                     slack, either, "the expected end value: 0 to the penalty M")
+
+
+@dataclass(frozen=True)
+class _Difference:
+    """a - b (same shapes), never made whole: ``_range`` reads it in chunks (a 4-D table's
+    difference would be 8 bytes a cell beyond the memory estimate)."""
+
+    a: np.ndarray
+    b: np.ndarray
+
+
+RANGE_CHUNK = 1 << 20
+
+
+def _range(values) -> tuple[float, float]:
+    """(min, max) of an array or a ``_Difference``, nan where a value is nan (inf shows as
+    itself), without a grid-sized temporary."""
+    if not isinstance(values, _Difference):
+        return float(np.min(values)), float(np.max(values))
+    a, b = values.a.ravel(), values.b.ravel()
+    lo, hi = math.inf, -math.inf
+    for start in range(0, a.size, RANGE_CHUNK):
+        d = a[start:start + RANGE_CHUNK] - b[start:start + RANGE_CHUNK]
+        d_min, d_max = float(d.min()), float(d.max())
+        if math.isnan(d_min) or math.isnan(d_max):
+            return math.nan, math.nan
+        lo, hi = min(lo, d_min), max(hi, d_max)
+    return lo, hi
+
+
+def _costs_time(chain: Chain) -> bool:
+    """Whether the chain's running cost is 1 s/s everywhere (that of its ``time_chain``)."""
+    first = chain.cost[:int(chain.block_mod[0]), :, 0]
+    return bool(np.all(first == 1.0) and np.all(chain.cost[:, :, 1:] == 0.0))
 
 
 def coarsen(grid: Grid) -> Grid | None:
@@ -202,6 +336,9 @@ def _coarse_to_fine(chain_for, grid: Grid, solver: SolverConfig, above: float, p
                 time = _solve(chain_for, g, solver, False, T0, value.policy, time_tol, cb, time=True, chain=ch)
             del T0
         prev = g
+    # the finest grid's results, before any table is made of them (on the mirror half: the
+    # unfolded tables hold the same values)
+    check_solution(chain, value, time)
     return value, time
 
 

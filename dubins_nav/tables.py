@@ -42,6 +42,46 @@ class TableData:
     group_attrs: dict[str, dict[str, object]] = field(default_factory=dict)
 
 
+@dataclass(frozen=True)
+class Values:
+    """What a dataset's cells may hold: numbers in [lo, hi] (float32 rounding allowed, see
+    ``ROUNDING``; inf where ``hi`` is), or with ``among`` only those values (a control set, a
+    mask's 0 and 1). ``source`` names where the bounds come from in messages (``model.penalty``)."""
+
+    lo: float = 0.0
+    hi: float = np.inf
+    among: tuple[float, ...] | None = None
+    source: str = ""
+
+
+# a cost-to-go or an expected time (s): never negative, inf where the target is never reached
+NONNEGATIVE = Values(0.0)
+MASK = Values(0.0, 1.0, (0.0, 1.0), "the mask values")
+
+
+def up_to(hi: float, source: str) -> Values:
+    """Values in [0, ``hi``]: a hazard (hi = M) or a probability (hi = 1)."""
+    return Values(0.0, float(hi), None, source)
+
+
+def among(controls, source: str) -> Values:
+    """Only the values ``controls`` (a control set, rad/s)."""
+    c = tuple(float(x) for x in controls)
+    return Values(min(c), max(c), c, source)
+
+
+@dataclass(frozen=True)
+class Contents:
+    """What a table solved from one config holds (each problem's ``table_contents(config)``):
+    ``attrs[group][name] = (config key, value)`` the attributes the config fixes ("/": the root
+    attributes), ``datasets[group][name]`` the values each dataset may hold, every group a table
+    must have except the ``optional`` ones (checked when present)."""
+
+    attrs: dict[str, dict[str, tuple[str, object]]]
+    datasets: dict[str, dict[str, Values]]
+    optional: tuple[str, ...] = ()
+
+
 def _attr(v):
     if isinstance(v, bool):
         return np.int8(v)
@@ -213,7 +253,9 @@ class Table:
 
     def _check_consistent(self) -> None:
         """The stored config must be a valid config of the table's problem whose grid is the
-        table's grid (axes, points, spacing): a table is checked on every load."""
+        table's grid (axes, points, spacing), and the attributes it fixes (the problem's
+        ``table_contents``) must equal it: a table is checked on every load. The values of a
+        dataset are checked when it is read (``array``)."""
         import yaml
 
         from . import config
@@ -235,10 +277,10 @@ class Table:
             raise TableError(f"{self.path}: damaged table: its stored config gives the grid "
                              f"{_grid_text(expected)}, but its arrays have {_grid_text(self.grid)}; "
                              "solve it again")
-        M = getattr(getattr(cfg, "model", None), "penalty", None)
-        if isinstance(M, float) and "penalty" in self.attrs and not np.isclose(self.attrs["penalty"], M, rtol=1e-9):
-            raise TableError(f"{self.path}: damaged table: attribute penalty = {self.attrs['penalty']:g}, but "
-                             f"its stored config has model.penalty = {M:g}; solve it again")
+        contents = problem(self.problem).table_contents(cfg)
+        for where, attrs in [("/", self.attrs), *self.group_attrs.items()]:
+            _check_attrs(self.path, where, attrs, contents.attrs.get(where, {}))
+        self.contents = contents
         self.config = cfg
 
     def array(self, name: str, group: str = "/") -> np.ndarray:
@@ -251,31 +293,38 @@ class Table:
                 raise TableError(f"{self.path}: no dataset {name!r} in group {group!r} "
                                  f"(has {', '.join(self.datasets.get(group, [])) or 'nothing'})")
             try:
+                # HDF5 verifies each chunk's fletcher32 checksum as it reads it
                 with h5py.File(self.path, "r") as f:
                     arr = (f if group == "/" else f[group])[name][...]
             except Exception as exc:
-                raise TableError(f"{self.path}: damaged table ({group}/{name}: {_reason(exc)}); "
+                raise TableError(f"{self.path}: damaged table ({_where(group, name)}: {_reason(exc)}); "
                                  "solve it again") from None
-            if arr.dtype.kind not in "fiub":
-                raise TableError(f"{self.path}: damaged table ({group}/{name} has dtype {arr.dtype}, "
-                                 "expected numbers)")
-            if arr.dtype.kind == "f" and np.isnan(arr).any():
-                # no solver writes NaN (an unreached cell is inf): the file was damaged
-                raise TableError(f"{self.path}: damaged table ({group}/{name} has "
-                                 f"{int(np.isnan(arr).sum())} NaN cells); solve it again")
+            allowed = self.contents.datasets.get(group, {}).get(name)
+            _check_values(self.path, _where(group, name), arr, allowed)
             self._cache[key] = arr
         return self._cache[key]
 
     def check_all(self) -> None:
-        """Read every dataset (``array``'s checks): TableError for the first damaged one."""
+        """Every dataset the problem's tables hold present (``table_contents``), then every dataset
+        read (``array``'s checks): TableError for the first missing or damaged one."""
+        c = self.contents
+        for g, names in c.datasets.items():
+            if g in c.optional and g not in self.datasets:
+                continue
+            for n in names:
+                if n not in self.datasets.get(g, []):
+                    raise TableError(f"{self.path}: damaged table (no dataset {_where(g, n)} over the grid; a "
+                                     f"{self.problem!r} table holds {', '.join(names)} in group {g!r}); "
+                                     "solve it again")
         for g, names in self.datasets.items():
             for n in names:
                 self.array(n, g)
 
 
-# attributes code reads as numbers (controllers, plots, reports): a string there is damage
-NUMERIC_ATTRS = {"penalty", "rho_min", "sigma", "min_nonzero_time", "min_nonzero_time_to_tail", "avoid_fraction",
-                 "avoid_fraction_free", "avoidance_passes", "avoidance_final"}
+# results code reads as numbers (plots, reports): a string there is damage; the attributes a config
+# fixes are checked against it (``_check_attrs``)
+NUMERIC_ATTRS = {"min_nonzero_time", "min_nonzero_time_to_tail", "avoid_fraction", "avoid_fraction_free",
+                 "avoidance_passes", "avoidance_final"}
 NUMERIC_STATS = {"sweeps", "residual", "seconds", "tolerance", "converged", "error_estimate"}
 
 
@@ -285,6 +334,111 @@ def _check_numbers(path: Path, where: str, attrs: dict, names: set[str]) -> None
         if isinstance(v, bool) or not isinstance(v, (int, float)) or v != v:
             raise TableError(f"{path}: damaged table (attribute {where.rstrip('/') + ' ' if where != '/' else ''}"
                              f"{k} = {str(v)[:40]!r}, expected a number); solve it again")
+
+
+def _check_attrs(path: Path, where: str, attrs: dict, fixed: dict[str, tuple[str, object]]) -> None:
+    """The attributes of group ``where`` that its config fixes (``fixed``: name -> (config key,
+    value)) must be of the value's kind and equal it (float tolerance). A missing one is set to the
+    config's value: readers index them, and the config is what they copy."""
+    for name, (key, want) in fixed.items():
+        if name not in attrs:
+            attrs[name] = want
+            continue
+        got, kind = attrs[name], _kind(want)
+        owner = f"{where} " if where != "/" else ""
+        if _kind(got) != kind:
+            raise TableError(f"{path}: damaged table (attribute {owner}{name} = {_show(got)}, expected {kind}: "
+                             f"its stored config has {key} = {_show(want)}); solve it again")
+        same = got == want if kind == "a string" else (np.shape(got) == np.shape(want) and bool(
+            np.allclose(got, want, rtol=1e-9, atol=1e-12)))
+        if not same:
+            raise TableError(f"{path}: damaged table: attribute {owner}{name} = {_show(got)}, but its stored "
+                             f"config has {key} = {_show(want)}; solve it again")
+
+
+def _kind(v) -> str:
+    """What an attribute value is, in the words of the messages: a string, a number (finite, not a
+    boolean) or an array of numbers; anything else is damage."""
+    if isinstance(v, str):
+        return "a string"
+    if isinstance(v, (int, float)) and not isinstance(v, bool):
+        return "a number" if np.isfinite(v) else "not finite"
+    if isinstance(v, np.ndarray) and v.ndim == 1 and v.dtype.kind in "fiu" and np.all(np.isfinite(v)):
+        return "an array of numbers"
+    return type(v).__name__
+
+
+def _show(v) -> str:
+    """An attribute value in a message: numbers by %g, arrays as [a, b, ...], at most 40 characters."""
+    if isinstance(v, np.ndarray) and v.ndim == 1 and v.dtype.kind in "fiu":
+        text = "[" + ", ".join(f"{x:g}" for x in v[:12]) + (", ...]" if v.size > 12 else "]")
+    elif isinstance(v, float):
+        text = f"{v:g}"
+    else:
+        text = repr(v)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+# the slack of a bound, relative to the largest finite bound (at least 1): about 16 float32 units
+# of rounding, so a float32 copy of an exact bound, or V - T rounded separately, is within it
+ROUNDING = 1e-6
+BLOCK = 1 << 20  # cells per block of the control-set look-up (its temporaries stay small)
+
+
+def _check_values(path: Path, where: str, arr: np.ndarray, allowed: Values | None) -> None:
+    """The cells of dataset ``where``: numbers, no NaN (no solver writes NaN: an unreached cell is
+    inf) and within ``allowed`` when the problem declares it. One min/max pass (NaN carries through
+    both), then for a control set or mask one blockwise look-up of the nearest allowed value."""
+    if arr.dtype.kind not in "fiub":
+        raise TableError(f"{path}: damaged table ({where} has dtype {arr.dtype}, expected numbers)")
+    lo, hi = arr.min(), arr.max()
+    if np.isnan(lo) or np.isnan(hi):
+        raise TableError(f"{path}: damaged table ({where} has {int(np.isnan(arr).sum())} NaN cells); "
+                         "solve it again")
+    if allowed is None:
+        return
+    slack = ROUNDING * max([1.0] + [abs(b) for b in (allowed.lo, allowed.hi) if np.isfinite(b)])
+    if allowed.among is not None:
+        n, example = _not_among(arr, allowed.among, slack)
+        if n:
+            raise TableError(f"{path}: damaged table ({where} has {n} cells not among {allowed.source} "
+                             f"{_show(np.array(allowed.among))}, e.g. {example:g}); solve it again")
+    elif lo < allowed.lo - slack or hi > allowed.hi + slack:
+        outside = (arr < allowed.lo - slack) | (arr > allowed.hi + slack)
+        example = lo if lo < allowed.lo - slack else hi
+        source = f" ({allowed.source})" if allowed.source else ""
+        raise TableError(f"{path}: damaged table ({where} has {int(outside.sum())} cells outside "
+                         f"[{allowed.lo:g}, {allowed.hi:g}]{source}, e.g. {float(example):g}); solve it again")
+
+
+def _not_among(arr: np.ndarray, values: tuple[float, ...], slack: float) -> tuple[int, float]:
+    """(count, the first) of the cells of ``arr`` farther than ``slack`` from each of ``values``,
+    ``BLOCK`` cells at a time: first compared with the values in ``arr``'s dtype (``write``'s float32
+    copies: the cells of a table as solved), then only the cells equal to none of them measured
+    against the nearest value (one pass per value: a control set has a handful)."""
+    a = np.sort(np.asarray(values, dtype=float))
+    stored = a.astype(arr.dtype) if arr.dtype.kind == "f" else a
+    flat = arr.reshape(-1)
+    count, first = 0, 0.0
+    for start in range(0, flat.size, BLOCK):
+        x = flat[start:start + BLOCK]
+        other = x != stored[0]
+        for v in stored[1:]:
+            other &= x != v
+        if not other.any():
+            continue
+        y = x[other].astype(float)
+        i = np.searchsorted(a, y).clip(0, a.size - 1)
+        far = y[np.minimum(np.abs(y - a[i]), np.abs(y - a[(i - 1).clip(0)])) > slack]
+        if far.size and not count:
+            first = float(far[0])
+        count += far.size
+    return count, first
+
+
+def _where(group: str, name: str) -> str:
+    """A dataset in messages: /value at the root, blue/value in a group."""
+    return f"/{name}" if group == "/" else f"{group}/{name}"
 
 
 def _reason(exc: BaseException) -> str:

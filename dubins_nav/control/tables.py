@@ -10,10 +10,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from ..grid import Grid
-from ..problems import config_class, inspection, tailchase
+from ..problems import inspection, tailchase
 from ..mca.model import LocalModel
 from ..problems.relative import Role
 
@@ -42,7 +41,6 @@ class RoleTable:
 
 def load_role_table(path: str | Path, group: str) -> RoleTable:
     """Group ``group`` of the table file ``path`` (TableError if missing or not a relative table)."""
-    from .. import config
     from ..problems import get
     from ..tables import Table, TableError
 
@@ -53,14 +51,13 @@ def load_role_table(path: str | Path, group: str) -> RoleTable:
     if group not in t.datasets:
         raise TableError(f"{path}: no group {group!r} (has {', '.join(t.datasets)}); solve it again "
                          "with this version if the group is new")
-    cfg = config.build(config_class(t.problem), yaml.safe_load(t.attrs["config_yaml"]),
-                       f"{path} (stored config)")
+    cfg = t.config  # checked against the table on open
     role = get(t.problem).role(cfg, group)
     arr = {n: t.array(n, group).astype(float) for n in ("value", "time", "hazard", "control")}
     target = _mask(t, group, "target", lambda: get(t.problem).sets(cfg, t.grid).target)
     avoid = _mask(t, group, "avoid", lambda: get(t.problem).sets(cfg, t.grid).avoid)
     return RoleTable(t.grid, role, arr["value"], arr["time"], arr["hazard"], arr["control"], target,
-                     avoid, float(t.attrs.get("penalty", getattr(cfg.model, "penalty", 0.0))),
+                     avoid, float(cfg.model.penalty),
                      f"{path}:{group}", get(t.problem).local_model(cfg, group))
 
 

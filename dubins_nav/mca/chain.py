@@ -13,6 +13,7 @@ Blocks are contiguous runs of axes, so a block's cell index is ``(flat // div) %
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 from dataclasses import dataclass
 from functools import cached_property
@@ -99,6 +100,19 @@ class Chain:
                 out[a] = out[a + 1] * shape[a + 1]
         return out
 
+    def end_values(self) -> tuple[float, float]:
+        """(least, largest) value the chain can end in: its terminal cells' values and its
+        absorbing ends' outside values; (0, 0) when it has neither."""
+        ends = []
+        if self.terminal.any():
+            tv = self.terminal_value[self.terminal]
+            ends += [float(tv.min()), float(tv.max())]
+        for a in range(len(self.grid.axes)):
+            for mode, value in ((self.lo_mode[a], self.lo_value[a]), (self.hi_mode[a], self.hi_value[a])):
+                if mode == ABSORB:
+                    ends.append(float(value))
+        return (min(ends), max(ends)) if ends else (0.0, 0.0)
+
     @cached_property
     def value_floor(self) -> float:
         """A lower bound of every policy's values: with no negative running cost, no value is below
@@ -106,14 +120,28 @@ class Chain:
         -inf where some running cost is negative."""
         if self.cost.size and float(self.cost.min()) < 0.0:
             return -np.inf
-        ends = [0.0]
-        if self.terminal.any():
-            ends.append(float(self.terminal_value[self.terminal].min()))
-        for a in range(len(self.grid.axes)):
-            for mode, value in ((self.lo_mode[a], self.lo_value[a]), (self.hi_mode[a], self.hi_value[a])):
-                if mode == ABSORB:
-                    ends.append(float(value))
-        return min(ends)
+        return min(0.0, self.end_values()[0])
+
+    @cached_property
+    def value_ceiling(self) -> float:
+        """An upper bound of the optimal values (of every policy's): with no running cost the
+        largest end value; discounted (beta > 0) the larger of that and c_max dt / (1 - exp(-beta
+        dt)), the fixed point of V_max = c_max dt + exp(-beta dt) V_max, at the longest step dt =
+        1 / (the sum over blocks of each block's least total rate), the bound growing with dt;
+        inf for an undiscounted chain with running cost (time has no bound from the chain alone)."""
+        top = self.end_values()[1]
+        blocks = range(len(self.block_mod))
+        c_max = sum(max(float(self.cost[:int(self.block_mod[b]), :, b].max()), 0.0) for b in blocks)
+        if c_max == 0.0:
+            return top
+        if self.beta <= 0.0:
+            return math.inf
+        q_min = sum(float(self.rates[:int(self.block_mod[b])][:, :, self.block_of_axis == b, :].sum(axis=(2, 3)).min())
+                    for b in blocks)
+        if q_min <= 0.0:  # a cell that never moves: its value c / (1 - exp(-beta dt)) has no bound
+            return math.inf
+        dt = 1.0 / q_min
+        return max(top, c_max * dt / -math.expm1(-self.beta * dt))
 
     @cached_property
     def kernel_args(self) -> tuple:
@@ -234,16 +262,90 @@ def chain_bytes(grid: Grid, block_cells: list[int], n_controls: int, solver=None
     return k * per_block_cell + n * per_cell + workspace_bytes(n, anderson) + follower + bicgstab + fallback
 
 
-def available_bytes() -> int:
-    """Memory available to this process now (MemAvailable), or a conservative guess."""
+# a cgroup "limit" at or above this is no limit (v1 writes 2^63 rounded down to a page)
+NO_LIMIT = 2**60
+
+
+def _read_int(path: str) -> int | None:
+    """The integer in a one-line kernel file, or None (absent, unreadable, ``max``)."""
+    try:
+        with open(path) as fh:
+            text = fh.read().strip()
+    except OSError:
+        return None
+    return int(text) if text.isdigit() else None
+
+
+def meminfo_available() -> int | None:
+    """MemAvailable of /proc/meminfo (bytes): what the system can give without swapping; None
+    off Linux."""
     try:
         with open("/proc/meminfo") as fh:
             for line in fh:
                 if line.startswith("MemAvailable:"):
                     return int(line.split()[1]) * 1024
-    except OSError:  # not Linux: half the physical memory
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2
+    except OSError:
+        pass
+    return None
+
+
+def address_space_left() -> int | None:
+    """Bytes this process may still map under its address-space limit (``ulimit -v``,
+    RLIMIT_AS soft limit) beyond what it maps now (VmSize of /proc/self/status); None when
+    unlimited. Every allocation counts against it, touched or not."""
+    import resource
+
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    if soft == resource.RLIM_INFINITY or soft < 0:
+        return None
+    mapped = 0
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("VmSize:"):
+                    mapped = int(line.split()[1]) * 1024
+                    break
+    except OSError:
+        pass
+    return max(soft - mapped, 0)
+
+
+def cgroup_left() -> int | None:
+    """Bytes the process's memory cgroup may still charge: cgroup v2 ``memory.max`` minus
+    ``memory.current``, else v1 ``memory.limit_in_bytes`` minus ``memory.usage_in_bytes`` (the
+    namespace's root under /sys/fs/cgroup, as a container sees its own group); None when
+    neither sets a limit."""
+    for limit_file, usage_file in (("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"),
+                                   ("/sys/fs/cgroup/memory/memory.limit_in_bytes",
+                                    "/sys/fs/cgroup/memory/memory.usage_in_bytes")):
+        limit = _read_int(limit_file)
+        if limit is not None and limit < NO_LIMIT:
+            return max(limit - (_read_int(usage_file) or 0), 0)
+    return None
+
+
+def memory_limits() -> dict[str, int]:
+    """The limits on what this process may still allocate (bytes), by the name a message gives
+    them: ``MemAvailable``, ``the address-space limit (ulimit -v)``, ``the cgroup limit``; only
+    those that apply. Reading them takes well under a millisecond."""
+    found = {"MemAvailable": meminfo_available(), "the address-space limit (ulimit -v)": address_space_left(),
+             "the cgroup limit": cgroup_left()}
+    return {name: value for name, value in found.items() if value is not None}
+
+
+def available_bytes() -> int:
+    """Memory this process may still allocate now: the smallest of ``memory_limits`` (bytes), or
+    half the physical memory where none can be read."""
+    limits = memory_limits()
+    if limits:
+        return min(limits.values())
     return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2
+
+
+def _binding_limit() -> str:
+    """The name of the smallest of ``memory_limits`` (for messages), or "memory"."""
+    limits = memory_limits()
+    return min(limits, key=limits.get) if limits else "memory"
 
 
 def check_memory(grid: Grid, block_cells: list[int], n_controls: int, fraction: float = 0.8) -> int:
@@ -259,7 +361,8 @@ def check_bytes(need: int, grid: Grid, what: str = "", fraction: float = 0.8) ->
         extra = f", {what}" if what else ""
         raise GridTooLarge(
             f"grid {'x'.join(map(str, grid.shape))} ({grid.size:,} cells{extra}) needs "
-            f"about {need / 2**30:.3g} GiB, but only {have / 2**30:.2f} GiB is available; "
+            f"about {need / 2**30:.3g} GiB, but only {have / 2**30:.2f} GiB is available "
+            f"({_binding_limit()}, of which {fraction:g} may be used); "
             "use fewer points (--set grid.<axis>.points=...)")
     return need
 

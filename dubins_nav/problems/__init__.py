@@ -8,6 +8,8 @@ provides what ``Problem`` lists (checked when the registry first imports it):
 - ``memory_bytes(config) -> int``: the peak memory of its solve, estimated before any grid-sized
   allocation;
 - ``solve(config, progress) -> TableData``;
+- ``table_contents(config) -> tables.Contents``: what its table holds, the attributes the config
+  fixes and the values of each dataset (``tables.Table`` checks a table against it);
 - optionally ``estimate(config, grid) -> str``: a line printed before the solve (cells, memory, time).
 
 By convention (for controllers and tests, not needed by ``solve``) a problem with terminal sets
@@ -41,6 +43,7 @@ class Problem:
     grid: Callable
     memory_bytes: Callable
     solve: Callable
+    table_contents: Callable
     estimate: Callable | None = None
 
 

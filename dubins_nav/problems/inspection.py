@@ -146,6 +146,23 @@ def chain(cfg: InspectionConfig, grid: Grid) -> Chain:
                        tail | penalty, np.where(penalty, cfg.model.penalty, 0.0))
 
 
+def refuse_unsolvable(cfg: InspectionConfig, g: Grid) -> None:
+    """Refuse (pipeline.Refused), before any sweep, a grid whose tail sector (9.7) holds no node
+    (r <= r_max, |phi| <= phi_max, |alpha| <= alpha_max: one condition per axis) and a penalty M
+    that float64 cannot resolve to solver.tol."""
+    from ..pipeline import require_nodes, require_resolution
+
+    t = cfg.model.tail
+    (r, phi, alpha) = (ax.coords() for ax in g.axes)
+    require_nodes("the tail sector (model.tail)", [
+        ("grid.r", f"r <= model.tail.r_max = {t.r_max:g}", r, r <= t.r_max + EPS),
+        ("grid.phi", f"|phi| <= model.tail.phi_max = {np.degrees(t.phi_max):g} deg", np.degrees(phi),
+         np.abs(phi) <= t.phi_max + EPS),
+        ("grid.alpha", f"|alpha| <= model.tail.alpha_max = {np.degrees(t.alpha_max):g} deg", np.degrees(alpha),
+         np.abs(alpha) <= t.alpha_max + EPS)])
+    require_resolution("model.penalty", cfg.model.penalty, cfg.solver.tol, "the penalty M")
+
+
 def _cells_text(cells) -> str:
     return "; ".join(f"r={r:.4f} phi={np.degrees(p):.1f}deg alpha={np.degrees(a):.1f}deg" for r, p, a in cells)
 
@@ -156,6 +173,7 @@ def solve(cfg: InspectionConfig, progress):
     from ..tables import TableData
 
     g = grid(cfg)
+    refuse_unsolvable(cfg, g)
     sol = solve_min_time(lambda gg: chain(cfg, gg), g, cfg.solver, cfg.model.penalty, progress,
                          mirror=mirror(cfg, g))
     s = sets(cfg, g)
@@ -173,6 +191,18 @@ def solve(cfg: InspectionConfig, progress):
     return TableData(NAME, g, {"/": arrays},
                      solver={"/": {"value": sol.value.stats.as_attrs(), "time": sol.time.stats.as_attrs()}},
                      attrs=attrs)
+
+
+def table_contents(cfg: InspectionConfig):
+    """What ``solve`` writes (``tables.Contents``): the controls and M, V >= 0, T >= 0 (s),
+    H in [0, M], the control among the turn rates and the two masks."""
+    from ..tables import MASK, NONNEGATIVE, Contents, among, up_to
+
+    m = cfg.model
+    attrs = {"controls": ("model.controls", np.array(m.controls)), "penalty": ("model.penalty", m.penalty)}
+    return Contents({"/": attrs}, {"/": {"value": NONNEGATIVE, "control": among(m.controls, "model.controls"),
+                                         "time": NONNEGATIVE, "hazard": up_to(m.penalty, "model.penalty"),
+                                         "target": MASK, "penalty": MASK}})
 
 
 def local_model(cfg: InspectionConfig, group: str = "/"):

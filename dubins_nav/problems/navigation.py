@@ -201,19 +201,27 @@ def memory_bytes(cfg: NavigationConfig, g: Grid | None = None) -> int:
 
 
 def check_memory(cfg: NavigationConfig, grid: Grid) -> tuple[int, int]:
-    """(needed, available) bytes; GridTooLarge when needed exceeds ``cfg.memory_fraction`` of available."""
-    from ..mca.chain import GridTooLarge, available_bytes
+    """(needed, available) bytes; GridTooLarge (``mca.chain.check_bytes``) when needed exceeds
+    ``cfg.memory_fraction`` of available."""
+    from ..mca.chain import available_bytes, check_bytes
 
-    need, have = memory_bytes(cfg, grid), available_bytes()
-    if need > cfg.memory_fraction * have:
-        raise GridTooLarge(
-            f"grid {'x'.join(map(str, grid.shape))} ({grid.size:,} cells, {len(cfg.model.turn_rates)} controls) "
-            f"needs about {need / 2**30:.2f} GiB, but only {have / 2**30:.2f} GiB is available "
-            f"(memory_fraction {cfg.memory_fraction:g}); use fewer points (--set grid.r_o.points=...)")
-    return need, have
+    need = check_bytes(memory_bytes(cfg, grid), grid, f"{len(cfg.model.turn_rates)} controls", cfg.memory_fraction)
+    return need, available_bytes()
 
 
 # ---------------------------------------------------------------- the solve
+
+def refuse_unsolvable(cfg: NavigationConfig, g: Grid) -> None:
+    """Refuse (pipeline.Refused), before any sweep: a grid whose target set r_w <= R_min holds no
+    node (R_min is grid.r_w.lo, so the first row: a guard should the radius become its own key),
+    and a penalty M that float64 cannot resolve to solver.tol."""
+    from ..pipeline import require_nodes, require_resolution
+
+    r_w = g.axes[0].coords()
+    require_nodes("the target set", [("grid.r_w", f"r_w <= R_min = grid.r_w.lo = {cfg.grid.r_w.lo:g}", r_w,
+                                      r_w <= cfg.grid.r_w.lo + EPS)])
+    require_resolution("model.penalty", cfg.model.penalty, cfg.solver.tol, "the penalty M")
+
 
 def solve(cfg: NavigationConfig, progress):
     """Solve (11.32) and (11.36); TableData with value, control, time, hazard and probability (float32)."""
@@ -222,6 +230,7 @@ def solve(cfg: NavigationConfig, progress):
 
     g = grid(cfg)
     need, have = check_memory(cfg, g)
+    refuse_unsolvable(cfg, g)
     solved = solved_grid(cfg, g)
     half = "" if solved is g else f", solved on its mirror half {'x'.join(map(str, solved.shape))}"
     progress.log(f"navigation {'x'.join(map(str, g.shape))} = {g.size:,} cells{half}, "
@@ -250,6 +259,21 @@ def solve(cfg: NavigationConfig, progress):
     attrs = {"controls": np.array(m.turn_rates), "penalty": M, "sigma_o": m.sigma_o, "d": m.d,
              "r_min": cfg.grid.r_w.lo, "v": m.v, "u_max": m.u_max}
     return TableData(NAME, g, {"/": arrays}, solver={"/": stats}, attrs=attrs)
+
+
+def table_contents(cfg: NavigationConfig):
+    """What ``solve`` writes (``tables.Contents``): the model's constants (the controllers read d,
+    u_max, r_min and M from them); V >= 0, T >= 0 (s), H in [0, M], P in [0, 1] and the control
+    among the turn rates."""
+    from ..tables import NONNEGATIVE, Contents, among, up_to
+
+    m = cfg.model
+    attrs = {"controls": ("model.controls", np.array(m.turn_rates)), "penalty": ("model.penalty", m.penalty),
+             "sigma_o": ("model.sigma_o", m.sigma_o), "d": ("model.d", m.d), "v": ("model.v", m.v),
+             "u_max": ("model.u_max", m.u_max), "r_min": ("grid.r_w.lo", cfg.grid.r_w.lo)}
+    return Contents({"/": attrs}, {"/": {"value": NONNEGATIVE, "control": among(m.turn_rates, "model.controls"),
+                                         "time": NONNEGATIVE, "hazard": up_to(m.penalty, "model.penalty"),
+                                         "probability": up_to(1.0, "a probability")}})
 
 
 def local_model(cfg: NavigationConfig):

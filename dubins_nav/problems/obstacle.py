@@ -126,6 +126,22 @@ def chain(cfg: ObstacleConfig, grid: Grid) -> Chain:
     return build_chain(grid, [block], controls, collision | safe, np.where(collision, m.penalty, 0.0))
 
 
+def refuse_unsolvable(cfg: ObstacleConfig, g: Grid) -> None:
+    """Refuse (pipeline.Refused), before any sweep, a safe model whose safe set (8.32) holds no
+    node outside the collision disc (|phi_o| >= safe_half_angle and r_o > d: one condition per
+    axis), and a penalty M that float64 cannot resolve to solver.tol."""
+    from ..pipeline import require_nodes, require_resolution
+
+    m = cfg.model
+    if m.objective == "safe":
+        r, phi = (ax.coords() for ax in g.axes)
+        require_nodes("the safe set (8.32)", [
+            ("grid.r", f"r_o > model.d = {m.d:g}", r, r > m.d + EPS),
+            ("grid.phi", f"|phi_o| >= model.safe_half_angle = {np.degrees(m.safe_half_angle):g} deg", np.degrees(phi),
+             np.abs(phi) >= m.safe_half_angle - EPS)])
+    require_resolution("model.penalty", m.penalty, cfg.solver.tol, "the penalty M")
+
+
 def solve(cfg: ObstacleConfig, progress):
     """TableData with value, control, time, hazard, probability (= hazard / M) and the masks."""
     from ..pipeline import solve_min_time
@@ -134,6 +150,7 @@ def solve(cfg: ObstacleConfig, progress):
     g = grid(cfg)
     m = cfg.model
     M = m.penalty
+    refuse_unsolvable(cfg, g)
     sol = solve_min_time(lambda gg: chain(cfg, gg), g, cfg.solver, M, progress)
     s = sets(cfg, g)
     collision, safe = s.collision, s.safe
@@ -146,6 +163,25 @@ def solve(cfg: ObstacleConfig, progress):
     return TableData(NAME, g, {"/": arrays},
                      solver={"/": {"value": sol.value.stats.as_attrs(), "time": sol.time.stats.as_attrs()}},
                      attrs=attrs)
+
+
+def table_contents(cfg: ObstacleConfig):
+    """What ``solve`` writes (``tables.Contents``): the model, turn rates, M and sigma; V >= 0
+    (the hazard model's V = H in [0, M]), T >= 0 (s), H in [0, M], P in [0, 1], the control among
+    the turn rates and the masks (``target`` for the safe model)."""
+    from ..tables import MASK, NONNEGATIVE, Contents, among, up_to
+
+    m = cfg.model
+    hazard = up_to(m.penalty, "model.penalty")
+    datasets = {"value": hazard if m.objective == "hazard" else NONNEGATIVE,
+                "control": among(m.turn_rates, "model.controls"), "time": NONNEGATIVE, "hazard": hazard,
+                "probability": up_to(1.0, "a probability"), "collision": MASK}
+    if m.objective == "safe":
+        datasets["target"] = MASK
+    attrs = {"model": ("model.model", m.objective), "controls": ("model.controls", np.array(m.turn_rates)),
+             "penalty": ("model.penalty", m.penalty),
+             "sigma": ("sqrt(model.sigma_o^2 + model.sigma_w^2)", m.sigma)}
+    return Contents({"/": attrs}, {"/": datasets})
 
 
 def local_model(cfg: ObstacleConfig):

@@ -217,12 +217,31 @@ def unsafe_cells(T_blue: np.ndarray, T_red_swapped: np.ndarray, candidates: np.n
     return candidates & (Tr < Tb)
 
 
+def refuse_unsolvable(cfg: TailchaseConfig, g: Grid) -> None:
+    """Refuse (pipeline.Refused), before any sweep, a grid whose tail sector (7.14) holds no node
+    (r_min < r <= r_max, |phi| <= phi_max, |alpha| <= alpha_max: one condition per axis) and a
+    penalty M that float64 cannot resolve to solver.tol."""
+    from ..pipeline import require_nodes, require_resolution
+
+    t = cfg.model.tail
+    (r, phi, alpha) = (ax.coords() for ax in g.axes)
+    require_nodes("the tail sector (model.tail)", [
+        ("grid.r", f"model.tail.r_min = {t.r_min:g} < r <= model.tail.r_max = {t.r_max:g}", r,
+         (r > t.r_min + EPS) & (r <= t.r_max + EPS)),
+        ("grid.phi", f"|phi| <= model.tail.phi_max = {np.degrees(t.phi_max):g} deg", np.degrees(phi),
+         np.abs(phi) <= t.phi_max + EPS),
+        ("grid.alpha", f"|alpha| <= model.tail.alpha_max = {np.degrees(t.alpha_max):g} deg", np.degrees(alpha),
+         np.abs(alpha) <= t.alpha_max + EPS)])
+    require_resolution("model.penalty", cfg.model.penalty, cfg.solver.tol, "the penalty M")
+
+
 def solve(cfg: TailchaseConfig, progress):
     """Red's table, then blue's with the avoidance iteration; TableData with groups blue and red."""
     from ..pipeline import solve_min_time
     from ..tables import TableData
 
     g = grid(cfg)
+    refuse_unsolvable(cfg, g)
     M = cfg.model.penalty
     s = sets(cfg, g)
     tail, collision = s.target, s.collision
@@ -293,6 +312,28 @@ def solve(cfg: TailchaseConfig, progress):
     red_attrs = {"controls": np.array(cfg.model.controls_red)}
     return TableData(NAME, g, groups, solver=solver, attrs={"penalty": M},
                      group_attrs={"blue": blue_attrs, "red": red_attrs, **group_attrs})
+
+
+def table_contents(cfg: TailchaseConfig):
+    """What ``solve`` writes (``tables.Contents``): M at the root; per role group its controls,
+    V >= 0, T >= 0 (s), H in [0, M], the control among the role's turn rates and the two masks;
+    ``blue_plain`` only when an avoidance pass added cells."""
+    from ..tables import MASK, NONNEGATIVE, Contents, among, up_to
+
+    m = cfg.model
+    blue = ("model.controls_blue", m.controls_blue)
+    red = ("model.controls_red", m.controls_red)
+
+    def role(key, controls):
+        return {"value": NONNEGATIVE, "control": among(controls, key), "time": NONNEGATIVE,
+                "hazard": up_to(m.penalty, "model.penalty"), "avoid": MASK, "target": MASK}
+
+    attrs = {"/": {"penalty": ("model.penalty", m.penalty)},
+             "blue": {"avoidance": ("model.avoidance", m.avoidance), "controls": (blue[0], np.array(blue[1]))},
+             "blue_plain": {"controls": (blue[0], np.array(blue[1]))},
+             "red": {"controls": (red[0], np.array(red[1]))}}
+    return Contents(attrs, {"blue": role(*blue), "blue_plain": role(*blue), "red": role(*red)},
+                    optional=("blue_plain",))
 
 
 def local_model(cfg: TailchaseConfig, group: str = "blue"):

@@ -165,6 +165,16 @@ def solve_bytes(g: Grid, n_controls: int, solver) -> int:
     return g.size * per_cell + max(blocks) * per_block_cell + workspace_bytes(g.size, solver.anderson)
 
 
+SAMPLE = 257
+
+
+def _sample(ax: Axis) -> np.ndarray:
+    """At most SAMPLE evenly spaced nodes of ``ax``, both ends kept (never all of a long axis)."""
+    if ax.n <= SAMPLE:
+        return ax.coords()
+    return ax.lo + ax.step * np.linspace(0, ax.n - 1, SAMPLE).round()
+
+
 def discount_sweeps(cfg: TrackingConfig, g: Grid) -> int:
     """An upper estimate of the sweeps value iteration needs: the discount alone contracts by
     exp(-beta dt) per step, so ln(M / tol) / (beta dt) with dt = 1/Q at a typical cell (Q summed
@@ -172,7 +182,9 @@ def discount_sweeps(cfg: TrackingConfig, g: Grid) -> int:
     m = cfg.model
     q = 0.0
     for k in range(0, len(g.axes), 2):
-        r, phi = np.meshgrid(g.axes[k].coords(), g.axes[k + 1].coords(), indexing="ij")
+        # the median over at most SAMPLE x SAMPLE points of the block: the orbit table's block is
+        # the whole grid, and this runs before the memory check (a mesh of 1.5e9 cells would not)
+        r, phi = np.meshgrid(_sample(g.axes[k]), _sample(g.axes[k + 1]), indexing="ij")
         sigma = m.sigma_T if k == 0 else m.sigma_o
         hr, hp = g.axes[k].step, g.axes[k + 1].step
         rate = (np.abs(-m.v * np.cos(phi) + sigma ** 2 / (2 * r)) / hr + sigma ** 2 / hr ** 2
@@ -215,17 +227,14 @@ def memory_bytes(cfg: TrackingConfig) -> int:
 
 
 def check(cfg: TrackingConfig, g: Grid) -> int:
-    """Refuse (GridTooLarge) a grid whose solve would not fit in memory; returns the bytes."""
-    from ..mca.chain import GridTooLarge, available_bytes
+    """Refuse (GridTooLarge) a grid whose solve would not fit in memory (``mca.chain.check_bytes``
+    of ``need_bytes``, either table); returns the bytes."""
+    from ..mca.chain import GridTooLarge, check_bytes
 
-    need = need_bytes(cfg, g)
-    have = available_bytes()
-    if need > 0.8 * have:
-        raise GridTooLarge(
-            f"grid: {'x'.join(map(str, g.shape))} ({g.size:,} cells) needs about {need / 2**30:.1f} GiB, "
-            f"but only {have / 2**30:.1f} GiB is available; expected fewer points "
-            "(--set grid.<axis>.points=...)")
-    return need
+    try:
+        return check_bytes(need_bytes(cfg, g), g, f"{len(cfg.model.turn_rates)} controls, table {cfg.table}")
+    except GridTooLarge as exc:  # named like the command's own check: "FILE: grid: ..."
+        raise GridTooLarge(f"grid: {exc}") from None
 
 
 def estimate(cfg: TrackingConfig, g: Grid) -> str:
@@ -244,6 +253,31 @@ def estimate(cfg: TrackingConfig, g: Grid) -> str:
             f"sweeps by about {bound:,}; {sweeps:,} sweeps would take about {per_sweep * sweeps / 3600:.2f} h")
 
 
+def value_scale(cfg: TrackingConfig, g: Grid) -> tuple[float, str, str]:
+    """(about the largest value, the config key that sets it, its source in words): the discounted
+    running cost's c_max / beta, c_max = ((r_T - d) / L)^2 at the r_T end farther from d, or the
+    penalty M of the shadow table where that is larger."""
+    m = cfg.model
+    r = g.axes[0]
+    c_max = (max(abs(r.lo - m.d), abs(r.hi - m.d)) / m.unit) ** 2
+    running = c_max / m.beta
+    if cfg.table == "shadow" and m.penalty > running:
+        return m.penalty, "model.penalty", "the penalty M"
+    return running, "model.unit", (f"the running cost ((r_T - d) / L)^2 up to {c_max:.3g} over model.beta = "
+                                   f"{m.beta:g} /s, with L = model.unit = {m.unit:g} m")
+
+
+def refuse_unsolvable(cfg: TrackingConfig, g: Grid) -> None:
+    """Refuse (pipeline.Refused), before any sweep, a cost unit, discount or penalty whose values
+    float64 cannot resolve to solver.tol (``pipeline.require_resolution``). The tables have no
+    target set to check: the orbit is a running cost, and the shadow table's penalty set holds
+    the first r_o row by its config check."""
+    from ..pipeline import require_resolution
+
+    scale, key, why = value_scale(cfg, g)
+    require_resolution(key, scale, cfg.solver.tol, why)
+
+
 def solve(cfg: TrackingConfig, progress):
     """TableData with value and control (and the penalty mask of the 4-D table)."""
     from ..pipeline import solve_value
@@ -251,6 +285,7 @@ def solve(cfg: TrackingConfig, progress):
 
     g = grid(cfg)
     check(cfg, g)
+    refuse_unsolvable(cfg, g)
     m = cfg.model
     res = solve_value(lambda gg: chain(cfg, gg), g, cfg.solver, m.penalty, progress, f"{cfg.table} value",
                       mirror=mirror(cfg, g))
@@ -258,6 +293,18 @@ def solve(cfg: TrackingConfig, progress):
     attrs = {"table": cfg.table, "controls": np.array(m.turn_rates), "penalty": m.penalty, "beta": m.beta,
              "d": m.d, "D": m.D, "v": m.v, "u_max": m.u_max}
     return TableData(NAME, g, {"/": arrays}, solver={"/": {"value": res.stats.as_attrs()}}, attrs=attrs)
+
+
+def table_contents(cfg: TrackingConfig):
+    """What ``solve`` writes (``tables.Contents``): the table kind and the model's constants;
+    V >= 0 (a discounted sum of costs >= 0) and the control among the turn rates."""
+    from ..tables import NONNEGATIVE, Contents, among
+
+    m = cfg.model
+    attrs = {"table": ("table", cfg.table), "controls": ("model.controls", np.array(m.turn_rates)),
+             "penalty": ("model.penalty", m.penalty), "beta": ("model.beta", m.beta), "d": ("model.d", m.d),
+             "D": ("model.D", m.D), "v": ("model.v", m.v), "u_max": ("model.u_max", m.u_max)}
+    return Contents({"/": attrs}, {"/": {"value": NONNEGATIVE, "control": among(m.turn_rates, "model.controls")}})
 
 
 def local_model(cfg: TrackingConfig):

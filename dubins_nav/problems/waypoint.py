@@ -113,6 +113,17 @@ def upper_time(cfg: WaypointConfig) -> float:
     return (2 * np.pi * rho + 2 * rho + cfg.grid.r.hi) / m.v
 
 
+def refuse_unsolvable(cfg: WaypointConfig, g: Grid) -> None:
+    """Refuse (pipeline.Refused), before any sweep of the wind chain, a grid whose target disc
+    r_w <= R_min (= grid.r.lo, so the first row: a guard should the target radius become its own
+    key) holds no node."""
+    from ..pipeline import require_nodes
+
+    r = g.axes[0].coords()
+    require_nodes("the target disc", [("grid.r", f"r_w <= R_min = grid.r.lo = {cfg.grid.r.lo:g}", r,
+                                       r <= cfg.grid.r.lo + EPS)])
+
+
 def _solve_deterministic(cfg: WaypointConfig, g: Grid):
     m = cfg.model
     r, phi = g.mesh()
@@ -142,12 +153,30 @@ def solve(cfg: WaypointConfig, progress):
         progress.log(f"deterministic feedback simulated from {g.size} cells in "
                      f"{solver['value']['seconds']:.2f} s")
     else:
+        refuse_unsolvable(cfg, g)
         sol = solve_min_time(lambda gg: chain(cfg, gg), g, cfg.solver, upper_time(cfg), progress)
         arrays = {"value": sol.value.V, "control": sol.value.control, "time": sol.time.V,
                   "target": sets(cfg, g).target}
         solver = {"value": sol.value.stats.as_attrs(), "time": sol.time.stats.as_attrs()}
     attrs = {"model": m.dynamics, "controls": np.array(m.turn_rates), "rho_min": m.v / m.u_max}
     return TableData(NAME, g, {"/": arrays}, solver={"/": solver}, attrs=attrs)
+
+
+def table_contents(cfg: WaypointConfig):
+    """What ``solve`` writes (``tables.Contents``): the model, turn rates and rho_min = v / u_max;
+    V = T >= 0 (s, inf where the feedback never arrives), the control among the turn rates (the
+    deterministic feedback's: -u_max, 0, u_max) and the target mask."""
+    from ..tables import MASK, NONNEGATIVE, Contents, among
+
+    m = cfg.model
+    if m.dynamics == "deterministic":
+        control = among((-m.u_max, 0.0, m.u_max), "the feedback (5.15) with model.u_max")
+    else:
+        control = among(m.turn_rates, "model.controls")
+    attrs = {"model": ("model.model", m.dynamics), "controls": ("model.controls", np.array(m.turn_rates)),
+             "rho_min": ("model.v / model.u_max", m.v / m.u_max)}
+    return Contents({"/": attrs}, {"/": {"value": NONNEGATIVE, "control": control, "time": NONNEGATIVE,
+                                         "target": MASK}})
 
 
 def local_model(cfg: WaypointConfig):
