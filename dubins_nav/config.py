@@ -96,7 +96,8 @@ def spec(default: Any = dataclasses.MISSING, *, gt: float | None = None, ge: flo
          le: float | None = None, lt: float | None = None, help: str = "", key: str | None = None) -> Any:
     """A dataclass field with bounds and a help text (shown in the schema docs and errors);
     ``key``: its YAML key when that differs from the field's name (a YAML key kept for old
-    configs and tables whose name would say less in the code, e.g. ``model.model``)."""
+    configs and tables whose name would say less in the code, e.g. ``model.model``). The bounds
+    of a list field (``tuple[float, ...]``, also nested) hold for every number in it."""
     meta = {"gt": gt, "ge": ge, "le": le, "lt": lt, "help": help, "key": key}
     if isinstance(default, (list, dict)):
         return field(default_factory=lambda: default, metadata=meta)
@@ -114,6 +115,28 @@ def _bounds_text(meta) -> str:
         if meta.get(k) is not None:
             parts.append(f"{sym} {meta[k]:g}")
     return " and ".join(parts)
+
+
+def _numbers(value, raw, key: str):
+    """(key, number, its YAML text) of a number, or of every number in a (nested) list, keyed
+    ``key[i]`` (``key[i][j]``, ...): what a field's bounds apply to. Items that are sections
+    (dataclasses) or strings carry no bounds of the field's own."""
+    if isinstance(value, tuple):
+        for i, (v, r) in enumerate(zip(value, raw)):
+            yield from _numbers(v, r, f"{key}[{i}]")
+    elif isinstance(value, (int, float)) and not isinstance(value, bool):
+        yield key, value, raw
+
+
+def _check_field(value, raw, meta, key: str, source: str) -> None:
+    """ConfigError naming the key (``key[i]`` for a list item) of the first number of ``value``
+    outside the field's bounds ``meta``; ``raw``: the YAML value, shown as written."""
+    for k, v, r in _numbers(value, raw, key):
+        if not _check_bounds(v, meta):
+            raise ConfigError(source, k, f"got {_short(r)}; expected a value {_bounds_text(meta)}")
+        if isinstance(v, float) and meta.get("gt") == 0 and v < MIN_POSITIVE:
+            raise ConfigError(source, k, f"got {_short(r)}; expected a value >= {MIN_POSITIVE:g} "
+                              "(smaller positive values overflow the chain's rates)")
 
 
 def _check_bounds(value, meta) -> bool:
@@ -225,12 +248,7 @@ def build(cls, data, source: str, prefix: str = ""):
                                   + (f" ({f.metadata['help']})" if f.metadata.get("help") else ""))
             continue
         value = _convert(hints[f.name], data[name], key, source)
-        if isinstance(value, (int, float)) and not isinstance(value, bool) and not _check_bounds(
-                value, f.metadata):
-            raise ConfigError(source, key, f"got {_short(data[name])}; expected a value {_bounds_text(f.metadata)}")
-        if isinstance(value, float) and f.metadata.get("gt") == 0 and value < MIN_POSITIVE:
-            raise ConfigError(source, key, f"got {_short(data[name])}; expected a value >= {MIN_POSITIVE:g} "
-                              "(smaller positive values overflow the chain's rates)")
+        _check_field(value, data[name], f.metadata, key, source)
         kwargs[f.name] = value
     obj = cls(**kwargs)
     validate = getattr(obj, "validate", None)
@@ -396,7 +414,7 @@ def load_as(path: str | Path, sets: list[str] | None, kind: str, registry: Mappi
     try:
         cfg = build(registry[found], data, src)
     except ConfigError as exc:
-        if any(exc.key == k or exc.key.startswith(k + ".") for k in set_keys):
+        if any(exc.key == k or exc.key.startswith((k + ".", k + "[")) for k in set_keys):
             raise ConfigError(f"{src} (with --set {exc.key})", exc.key, exc.message) from None
         raise
     return cfg, yaml.safe_dump(to_plain(cfg), sort_keys=False)

@@ -57,7 +57,8 @@ def _type_text(tp, meta) -> str:
     elif origin is tuple:
         item, _ = _inner(typing.get_args(tp)[0])
         text = ("list of mappings" if dataclasses.is_dataclass(item)
-                else f"list of {_type_text(item, {}).replace('number', 'numbers').replace('string', 'strings')}")
+                else f"list of {_type_text(item, {}).replace('number', 'numbers').replace('string', 'strings')}"
+                + (f", each{_bounds(meta)}" if _bounds(meta) else ""))
     elif dataclasses.is_dataclass(tp):
         text = "mapping"
     else:

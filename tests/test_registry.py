@@ -63,28 +63,28 @@ def test_every_registered_problem_and_scenario_passes_its_check():
 def test_a_problem_module_missing_a_member_is_refused_naming_it():
     reg = _fake_registry(NAME="fake", CONFIG=FakeConfig, grid=_noop, solve=_noop)
     with pytest.raises(RegistryError, match=r"problem 'fake' \(fake_problem_\d+\): missing memory_bytes; a problem "
-                       r"module must provide NAME, CONFIG, grid, memory_bytes, solve$"):
+                       r"module must provide NAME, CONFIG, grid, memory_bytes, solve, table_contents$"):
         reg.get("fake")
 
 
 def test_a_member_of_the_wrong_kind_or_a_config_for_another_name_is_refused():
     with pytest.raises(RegistryError, match="solve is a int; expected a function"):
-        _fake_registry(NAME="fake", CONFIG=FakeConfig, grid=_noop, memory_bytes=_noop, solve=3).get("fake")
+        _fake_registry(NAME="fake", CONFIG=FakeConfig, grid=_noop, memory_bytes=_noop, table_contents=_noop, solve=3).get("fake")
 
     @dataclass(frozen=True)
     class Other:
         problem: Literal["other"]
 
     with pytest.raises(RegistryError, match=r"CONFIG Other must have the field problem: Literal\['fake'\]"):
-        _fake_registry(NAME="fake", CONFIG=Other, grid=_noop, memory_bytes=_noop, solve=_noop).get("fake")
+        _fake_registry(NAME="fake", CONFIG=Other, grid=_noop, memory_bytes=_noop, table_contents=_noop, solve=_noop).get("fake")
     with pytest.raises(RegistryError, match="NAME is 'other'; expected 'fake'"):
-        _fake_registry(NAME="other", CONFIG=FakeConfig, grid=_noop, memory_bytes=_noop, solve=_noop).get("fake")
+        _fake_registry(NAME="other", CONFIG=FakeConfig, grid=_noop, memory_bytes=_noop, table_contents=_noop, solve=_noop).get("fake")
     with pytest.raises(RegistryError, match="CONFIG is 3; expected its config dataclass"):
-        _fake_registry(NAME="fake", CONFIG=3, grid=_noop, memory_bytes=_noop, solve=_noop).get("fake")
+        _fake_registry(NAME="fake", CONFIG=3, grid=_noop, memory_bytes=_noop, table_contents=_noop, solve=_noop).get("fake")
 
 
 def test_a_complete_module_loads_with_its_optional_member_defaulted():
-    reg = _fake_registry(NAME="fake", CONFIG=FakeConfig, grid=_noop, memory_bytes=_noop, solve=_noop)
+    reg = _fake_registry(NAME="fake", CONFIG=FakeConfig, grid=_noop, memory_bytes=_noop, table_contents=_noop, solve=_noop)
     p = reg.get("fake")
     assert p.estimate is None and p.CONFIG is FakeConfig and p.help == "A fake problem."
     assert "fake" in reg.configs and reg.configs["fake"] is FakeConfig and list(reg.configs) == ["fake"]

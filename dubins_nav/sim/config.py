@@ -45,6 +45,10 @@ class RelativeStartConfig:
 
 
 MAX_STEPS = 1_000_000  # samples per run (the paper's longest runs take 30,000)
+# steps x moving objects (obstacles, reds) of one run: runs preallocate 8-32 bytes per object
+# and step (noise, trajectories), so this keeps a run (and each worker) within about 320 MB;
+# the paper's largest is 1,200 steps x 50 obstacles
+MAX_OBJECT_STEPS = 10_000_000
 
 
 @dataclass(frozen=True)
@@ -61,6 +65,21 @@ class TimingConfig:
             raise Invalid("max_time", f"got {self.max_time:g} s at sample_time {self.sample_time:g} s, "
                           f"{self.max_time / self.sample_time:.3g} steps; expected at most {MAX_STEPS:,} steps "
                           "per run (runs preallocate their steps)")
+
+
+def max_steps(timing: TimingConfig) -> int:
+    """The most sample steps a run of ``timing`` takes (max_time / sample_time, rounded up)."""
+    return int(math.ceil(timing.max_time / timing.sample_time - 1e-9))
+
+
+def check_object_steps(key: str, timing: TimingConfig, objects: int, what: str) -> None:
+    """Invalid naming ``key`` when ``objects`` moving ``what`` over the run's steps exceed
+    MAX_OBJECT_STEPS (checked before a run preallocates them)."""
+    steps = max_steps(timing)
+    if steps * objects > MAX_OBJECT_STEPS:
+        raise Invalid(key, f"got {objects:,} {what} over {steps:,} steps (timing.max_time / timing.sample_time), "
+                      f"{steps * objects:.3g} object-steps; expected at most {MAX_OBJECT_STEPS:,} (a run "
+                      "preallocates its objects' motion for every step): fewer objects or a shorter max_time")
 
 
 Lookup = Literal["nearest", "linear"]

@@ -17,8 +17,9 @@ import numpy as np
 from ..config import spec
 from ..control.lookahead import table_values
 from ..control.tables import cached_role_table
-from .config import Lookup, PoseConfig, RelativeStartConfig, TimingConfig
-from .engine import RunResult, Series, draw_relative_starts, plot_vehicle_run, prepare_role_tables, streams
+from .config import Lookup, PoseConfig, RelativeStartConfig, TimingConfig, max_steps
+from .engine import (RunResult, Series, check_series_rows, draw_relative_starts, plot_vehicle_run,
+                     prepare_role_tables, streams)
 from .kinematics import relative_state
 from .outcomes import DUEL_NAMES
 
@@ -66,6 +67,8 @@ def run(cfg: DuelConfig, seed: np.random.SeedSequence, record: bool = False) -> 
     """One duel from ``seed`` (start draw, then noise, from separate child streams)."""
     from . import kernels
 
+    if record:  # blue and red at each sample time
+        check_series_rows(max_steps(cfg.timing), 2, "blue and red")
     blue_t = cached_role_table(cfg.table, cfg.blue_group)
     red_t = cached_role_table(cfg.table, "red")
     sector = blue_t.role.sector  # the same sets for both tails (7.14), (7.15)

@@ -16,6 +16,23 @@ class ScenarioError(RuntimeError):
     """A scenario that cannot run as configured (e.g. no room for its random starts)."""
 
 
+# a recorded (single) run keeps its series as Python rows, about 1 KB of memory each, until it
+# writes series.csv: 1,000,000 rows is about 1 GB (the paper's longest single runs: 540,000,
+# Fig. 9.11's 30,000 steps x 9 agents x 2 modes)
+MAX_SERIES_ROWS = 1_000_000
+
+
+def check_series_rows(steps: int, per_step: int, what: str, key: str = "timing.max_time") -> None:
+    """ScenarioError naming ``key`` when a recorded run of up to ``steps`` sample times with
+    ``per_step`` series rows each (``what``: the agents recorded) could exceed MAX_SERIES_ROWS;
+    checked before the run starts recording."""
+    rows = (steps + 1) * per_step
+    if rows > MAX_SERIES_ROWS:
+        raise ScenarioError(f"{key}: a recorded run of up to {steps + 1:,} sample times x {per_step:,} series rows "
+                            f"({what}) = {rows:.3g} rows; expected at most {MAX_SERIES_ROWS:,} (about 1 KB of "
+                            "memory each): a shorter timing.max_time, or a study (--runs) that records no series")
+
+
 @dataclass
 class Series:
     """A run's time series in long form: one row per (time, agent); ``extra`` columns (the

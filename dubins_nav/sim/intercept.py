@@ -19,8 +19,9 @@ import numpy as np
 from ..config import Invalid, spec
 from ..control.lookahead import table_control, table_values
 from ..control.tables import cached_role_table
-from .config import Lookup, PoseConfig, RelativeStartConfig, TimingConfig
-from .engine import RunResult, Series, draw_relative_starts, plot_vehicle_run, prepare_role_tables, streams
+from .config import Lookup, PoseConfig, RelativeStartConfig, TimingConfig, check_object_steps, max_steps
+from .engine import (RunResult, Series, check_series_rows, draw_relative_starts, plot_vehicle_run,
+                     prepare_role_tables, streams)
 from .kinematics import relative_state
 from .outcomes import INTERCEPT_NAMES
 
@@ -53,6 +54,9 @@ class InterceptConfig:
     def validate(self) -> None:
         if (self.reds is None) == (self.random_start is None):
             raise Invalid("reds", "expected exactly one of reds (fixed starts) or random_start")
+        # the kernel preallocates every red's noise and trajectory for the whole horizon
+        key, n = ("reds", len(self.reds)) if self.reds is not None else ("random_start.count", self.random_start.count)
+        check_object_steps(key, self.timing, n, "reds")
 
     def tables(self) -> list[tuple[str, str]]:
         return [(self.table, self.group)]
@@ -82,6 +86,8 @@ def run(cfg: InterceptConfig, seed: np.random.SeedSequence, record: bool = False
     else:
         R = np.array([[p.x, p.y, p.heading] for p in cfg.reds])
     names = [f"R{i + 1}" for i in range(len(R))]
+    if record:  # blue and every red at each sample time
+        check_series_rows(max_steps(cfg.timing), 1 + len(R), f"blue and {len(R)} reds")
     v_red = cfg.red_speed if cfg.red_speed is not None else model.v_other
     sigma = cfg.red_sigma if cfg.red_sigma is not None else model.sigma_other
     dt, steps = cfg.timing.sample_time, int(round(cfg.timing.max_time / cfg.timing.sample_time))

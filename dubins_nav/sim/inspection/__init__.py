@@ -24,7 +24,8 @@ from __future__ import annotations
 import numpy as np
 
 from ...control.tables import cached_role_table
-from ..engine import RunResult, ScenarioError, Series, streams
+from ..config import max_steps
+from ..engine import RunResult, ScenarioError, Series, check_series_rows, streams
 from ..kinematics import relative_state
 from .loop import OUTCOMES, simulate_mode
 from .record import plot_run
@@ -60,6 +61,9 @@ def prepare(cfg: TeamInspectionConfig) -> None:
 
 def run(cfg: TeamInspectionConfig, seed: np.random.SeedSequence, record: bool = False) -> RunResult:
     """One run from ``seed``: the reds' tracks from its first child stream, then every mode on them."""
+    if record:  # every blue and red of every mode at each sample time
+        check_series_rows(max_steps(cfg.timing), (len(cfg.blues) + len(cfg.reds)) * len(cfg.modes),
+                          f"{len(cfg.blues)} blues and {len(cfg.reds)} reds in {len(cfg.modes)} modes")
     tbl = cached_role_table(cfg.table, "/")
     model = tbl.role.model
     (noise_rng,) = streams(seed, 1)  # does not change seed: the same run twice draws the same reds

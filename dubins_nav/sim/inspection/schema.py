@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from ...config import Invalid, spec
-from ..config import Lookup, PoseConfig, TimingConfig
+from ..config import Lookup, PoseConfig, TimingConfig, check_object_steps
 
 MODES = ("sequential", "dynamic")
 
@@ -43,6 +43,8 @@ class TeamInspectionConfig:
         for key, poses in (("blues", self.blues), ("reds", self.reds)):
             if len(poses) > 26:
                 raise Invalid(key, f"got {len(poses)} poses; expected at most 26")
+        # a run keeps every red's pose at every sample time (the modes share the tracks)
+        check_object_steps("reds", self.timing, len(self.reds), "reds")
 
     def tables(self) -> list[tuple[str, str]]:
         return [(self.table, "/")]

@@ -27,11 +27,10 @@ scenario protocol of ``sim``).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from ..engine import RunResult, child_seeds
+from ..config import max_steps
+from ..engine import RunResult, check_series_rows, child_seeds
 from .loop import OUTCOMES, fly
 from .record import plot_run
 from .schema import NavigationScenarioConfig
@@ -54,7 +53,9 @@ def run(cfg: NavigationScenarioConfig, seed: np.random.SeedSequence, record: boo
     n = obstacle_count(cfg, index)
     world_seed, noise_seed = child_seeds(seed, 2)
     X, W, O = initial_world(cfg, n, np.random.default_rng(world_seed))
-    steps = int(math.ceil(cfg.timing.max_time / cfg.timing.sample_time - 1e-9))
+    steps = max_steps(cfg.timing)
+    if record:  # the UAV, the waypoint and every obstacle at each sample time
+        check_series_rows(steps, n + 2, f"the UAV, the waypoint and {n} obstacles")
     noise = np.random.default_rng(noise_seed).standard_normal((steps, n, 2))
     summary: dict = {"obstacles": n, "sigma_o": s.sigma_o}
     primary = None

@@ -17,6 +17,9 @@ from .schema import NavigationScenarioConfig
 from .world import Setup
 
 OUTCOMES = ("reached", "collided", "timeout")
+# the UAV's decision columns of the series: a run that ends at t = 0 decides nothing, and its
+# one row carries them empty so the series (and its plots) have the columns of every run
+DECISION_COLUMNS = ("r_w", "phi_w", "V_upper", "V_best", "depth", "failed", "nodes", "helped", "goal_x", "goal_y")
 
 
 @dataclass
@@ -96,7 +99,7 @@ def fly(cfg: NavigationScenarioConfig, s: Setup, controller: str, X, W, O, noise
         X = np.array([path[-1, 0], path[-1, 1], float(pth[-1])])
         O = O1
     if record:
-        add_world(series, t, X, 0.0, W, O, names)
+        add_world(series, t, X, 0.0, W, O, names, **(dict.fromkeys(DECISION_COLUMNS) if k == 0 else {}))
     return Flight(outcome, t, k, failures, max_depth, min_dist, help_steps, series)
 
 

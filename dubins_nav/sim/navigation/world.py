@@ -7,9 +7,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...config import Invalid
 from ...control.navigation import cached_navigation_table
 from ..engine import ScenarioError
-from .schema import NavigationScenarioConfig
+from .schema import NavigationScenarioConfig, check_search
 
 
 @dataclass(frozen=True)
@@ -31,12 +32,28 @@ def setup(cfg: NavigationScenarioConfig) -> Setup:
     acts = np.asarray(cfg.search.actions if cfg.search.actions is not None else t.controls, dtype=float)
     if np.abs(acts).max() > t.u_max * (1 + 1e-12):
         raise ScenarioError(f"search.actions: expected turn rates within +-u_max = {t.u_max:g} of {cfg.table}")
+    try:  # the default actions are the table's: their tree is known only now
+        check_search("search.actions", len(acts), cfg.search.n_max)
+    except Invalid as exc:
+        raise ScenarioError(f"{exc.key}: {exc.message} (the table's controls)") from None
+    check_clear_start(cfg, t.d)
     sigma = cfg.obstacle_sigma if cfg.obstacle_sigma is not None else t.sigma_o
     clearance = cfg.search.clearance if cfg.search.clearance is not None else t.d + t.v / t.u_max
     if clearance <= t.d:
         raise ScenarioError(f"search.clearance: expected more than the collision distance d = {t.d:g} m of "
                             f"{cfg.table}, got {clearance:g}")
     return Setup(t, acts, float(sigma), float(clearance))
+
+
+def check_clear_start(cfg: NavigationScenarioConfig, d: float) -> None:
+    """ScenarioError naming the first fixed obstacle within the collision distance ``d`` (m, the
+    table's) of the UAV's start: such a run would end collided at t = 0, before any decision."""
+    for i, p in enumerate(cfg.obstacles or ()):
+        dist = float(np.hypot(p.x - cfg.vehicle.x, p.y - cfg.vehicle.y))
+        if dist <= d:
+            raise ScenarioError(f"obstacles[{i}]: at {dist:g} m of the UAV's start (vehicle); expected more than "
+                                f"the collision distance d = {d:g} m of {cfg.table} (the run would end collided "
+                                "at t = 0)")
 
 
 def run_index(seed: np.random.SeedSequence) -> int:

@@ -35,7 +35,8 @@ import math
 import numpy as np
 
 from .. import theory
-from ..engine import RunResult, child_seeds
+from ..config import max_steps
+from ..engine import RunResult, check_series_rows, child_seeds
 from .loop import OUTCOMES, fly
 from .record import plot_run
 from .schema import ObstaclesConfig
@@ -55,6 +56,10 @@ def run(cfg: ObstaclesConfig, seed: np.random.SeedSequence, record: bool = False
     s = setup(cfg)
     start_seed, noise_seed = child_seeds(seed, 2)
     X, W, O = initial_world(cfg, s, np.random.default_rng(start_seed))
+    if record:  # the UAV, the waypoint and the recorded obstacles at each sample time
+        rec = min(len(O), cfg.record_obstacles)
+        check_series_rows(max_steps(cfg.timing), rec + 2, f"the UAV, the waypoint and {rec} obstacles "
+                          "(record_obstacles)")
     rw0 = math.hypot(W[0] - X[0], W[1] - X[1])
     f = fly(cfg, s, X, W, O, noise_seed, cfg.controller, cfg.timing.max_time, record)
     n = len(O)

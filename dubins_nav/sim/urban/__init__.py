@@ -29,7 +29,7 @@ from .loop import fly
 from .record import plot_run
 from .schema import UrbanConfig
 from .study import extra_stats, plot_many
-from .world import choose_buildings, duration, setup, start_pose, target_track
+from .world import choose_buildings, setup, start_pose, target_track
 
 __all__ = ["CONFIG", "OUTCOMES", "extra_stats", "plot_many", "plot_run", "prepare", "run", "run_one"]
 
@@ -50,7 +50,9 @@ def run(cfg: UrbanConfig, seed: np.random.SeedSequence, record: bool = False, in
         index = int(seed.spawn_key[-1]) if seed.spawn_key else 0
     b_seed, x_seed, t_seed = child_seeds(seed, 3)
     used = choose_buildings(cfg, index, np.random.default_rng(b_seed))
-    n_steps = max(1, int(round(duration(cfg) / cfg.timing.sample_time)))
+    n_steps = cfg.steps()
+    if record:
+        cfg.check_recorded()
     track = target_track(cfg, n_steps, np.random.default_rng(t_seed))
     X0 = start_pose(cfg, track[0], np.random.default_rng(x_seed))
     out, series = fly(cfg, s, used, X0, track, record)

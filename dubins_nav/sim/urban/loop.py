@@ -6,12 +6,33 @@ from __future__ import annotations
 import numpy as np
 
 from ...control.tracking import orbit_control, relative, shadow_avoiding_control
-from ...geometry.shadows import compute_shadows, shadow_obstacles
-from ..engine import Series
+from ...geometry.shadows import Shadows, compute_shadows, shadow_obstacles
+from ..engine import ScenarioError, Series
 from ..kinematics import arc_step
 from .record import add_uav
-from .schema import UrbanConfig
+from .schema import UrbanConfig, check_shadow_obstacles, shadow_obstacle_bound
 from .world import Setup
+
+
+def obstacle_bound(sh: Shadows, spacing: float, radius: float) -> int:
+    """The most obstacles ``shadow_obstacles(sh, spacing, radius)`` returns, counted without
+    placing them: per shadow the points along its whole edges, or those of its boundary inside
+    the disc of ``radius`` (m) around the target (``schema.shadow_obstacle_bound``), the fewer."""
+    if sh.count == 0:
+        return 0
+    along = np.ceil(np.hypot(*(sh.edge_b - sh.edge_a).T) / spacing) + 1
+    per_shadow = np.bincount(sh.edge_of, weights=along, minlength=sh.count)
+    return int(np.minimum(per_shadow, shadow_obstacle_bound(1, radius, spacing)).sum())
+
+
+def check_obstacles(sh: Shadows, spacing: float, radius: float) -> None:
+    """ScenarioError naming ``spacing`` before more than MAX_SHADOW_OBSTACLES are placed (the
+    disc grows with the farthest UAV's distance, so the schema's check at ``reach`` is not enough)."""
+    why = check_shadow_obstacles(obstacle_bound(sh, spacing, radius), spacing,
+                                 f"shadows kept within {radius:.4g} m of the target, the farthest UAV's distance "
+                                 "plus the table's r_o range")
+    if why:
+        raise ScenarioError(f"spacing: {why}")
 
 
 def fly(cfg: UrbanConfig, s: Setup, used: np.ndarray, X0: np.ndarray, track: np.ndarray,
@@ -31,7 +52,10 @@ def fly(cfg: UrbanConfig, s: Setup, used: np.ndarray, X0: np.ndarray, track: np.
         need_obs = "avoid" in cfg.controllers or record
         # the obstacles the tables can see from every UAV, also when one has fallen far behind
         far = max(float(np.hypot(*(X[c][:2] - T))) for c in cfg.controllers) + s.avoid.r_o_max
-        obs = shadow_obstacles(sh, s.spacing, max(cfg.reach, far)) if need_obs else np.zeros((0, 2))
+        radius = max(cfg.reach, far)
+        if need_obs:
+            check_obstacles(sh, s.spacing, radius)
+        obs = shadow_obstacles(sh, s.spacing, radius) if need_obs else np.zeros((0, 2))
         poses = np.array([X[c][:2] for c in cfg.controllers])
         inside = sh.contains(poses)
         if record:

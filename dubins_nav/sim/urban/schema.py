@@ -10,8 +10,35 @@ from typing import Literal
 from ...config import Invalid, spec
 from ...geometry.buildings import BuildingConfig, check_buildings
 from ..config import PoseConfig, TimingConfig, check_range
+from ..engine import check_series_rows
 
 CONTROLLERS = ("orbit", "avoid")
+
+# every sample time computes the shadow of every building of the run (about 0.15 ms each on one
+# core): at most 500 buildings and 400,000 building-steps a run (about a minute; the paper's
+# largest, Fig. 10.7 at max_time: 6,000 steps x 11 buildings = 66,000)
+MAX_BUILDINGS = 500
+MAX_BUILDING_STEPS = 400_000
+# shadow obstacles at one sample time: the avoiding control looks the table up for each and the
+# overlap test holds obstacles x shadows x 8 edges numbers (10,000 x 500 x 8 x 8 B = 320 MB);
+# the paper's: at most 11 x 135 = 1,485 (reach 200 m, spacing 10 m)
+MAX_SHADOW_OBSTACLES = 10_000
+
+
+def shadow_obstacle_bound(buildings: int, radius: float, spacing: float) -> int:
+    """The most shadow obstacles at one sample time of ``buildings`` shadows kept within
+    ``radius`` (m) of the target at ``spacing`` (m): a convex shadow's boundary inside a disc is
+    at most the disc's perimeter 2 pi radius, plus one point for each of its at most 8 edges."""
+    return buildings * (math.ceil(2.0 * math.pi * radius / spacing) + 8)
+
+
+def check_shadow_obstacles(count: int, spacing: float, why: str) -> str | None:
+    """The reason ``count`` shadow obstacles (at ``spacing`` m, ``why``: how it was estimated)
+    are too many for one sample time, or None when they fit MAX_SHADOW_OBSTACLES."""
+    if count <= MAX_SHADOW_OBSTACLES:
+        return None
+    return (f"got {spacing:g} m, up to {count:.3g} shadow obstacles at a sample time ({why}); expected at most "
+            f"{MAX_SHADOW_OBSTACLES:,}: a larger spacing, a smaller reach or fewer buildings")
 
 
 @dataclass(frozen=True)
@@ -71,20 +98,23 @@ class UrbanConfig:
                         "(m); at least a UAV's distance plus the table's r_o range")
     spacing: float | None = spec(None, gt=0, help="obstacle spacing along the shadow edges (m); "
                                  "default one diameter, 2 D of the table")
-    use: tuple[int, ...] | None = spec(None, help="indices of the buildings used (default all)")
-    count: tuple[int, ...] | None = spec(None, help="study: N_B per run, cycled; random subsets")
+    use: tuple[int, ...] | None = spec(None, ge=0, help="indices of the buildings used (default all)")
+    count: tuple[int, ...] | None = spec(None, ge=1, help="study: N_B per run, cycled; random subsets")
     target: PathTargetConfig = spec(PathTargetConfig(), help="the target's motion")
     controllers: tuple[Literal["orbit", "avoid"], ...] = spec(("orbit", "avoid"), help="who flies")
     lookup: Literal["nearest", "linear"] = spec("nearest", help="table lookup")
     timing: TimingConfig = spec(TimingConfig(sample_time=0.1, max_time=600.0))
-    snapshots: tuple[float, ...] | None = spec(None, help="single runs: times (s) of the snapshot "
+    snapshots: tuple[float, ...] | None = spec(None, ge=0, help="single runs: times (s) of the snapshot "
                                                "panels (default four, evenly spread)")
-    shadow_times: tuple[float, ...] = spec((0.0, 60.0), help="single runs: target times (s) of the "
+    shadow_times: tuple[float, ...] = spec((0.0, 60.0), ge=0, help="single runs: target times (s) of the "
                                            "shadow panels (Fig. 10.4)")
 
     def validate(self) -> None:
-        check_buildings("buildings", self.buildings, self.altitude, self.h_min)
         n = len(self.buildings)
+        if n > MAX_BUILDINGS:
+            raise Invalid("buildings", f"got {n:,} buildings; expected at most {MAX_BUILDINGS} (every sample "
+                          "time computes each one's shadow)")
+        check_buildings("buildings", self.buildings, self.altitude, self.h_min)
         if self.use is not None and (len(set(self.use)) != len(self.use) or not all(0 <= i < n for i in self.use)):
             raise Invalid("use", f"expected distinct indices 0 .. {n - 1}")
         pool = len(self.use) if self.use is not None else n
@@ -92,6 +122,39 @@ class UrbanConfig:
             raise Invalid("count", f"expected building counts between 1 and {pool}")
         if len(set(self.controllers)) != len(self.controllers):
             raise Invalid("controllers", "expected distinct controllers")
+        key, n_b = self.most_buildings()
+        if self.steps() * n_b > MAX_BUILDING_STEPS:
+            raise Invalid(key, f"got {n_b} buildings over {self.steps():,} sample times (the run's duration / "
+                          f"timing.sample_time), {self.steps() * n_b:.3g} building-steps; expected at most "
+                          f"{MAX_BUILDING_STEPS:,} (each a shadow to compute, about a minute in all): fewer "
+                          "buildings or a shorter timing.max_time")
+        if self.spacing is not None:  # else the table's 2 D, checked when it is open (world.setup)
+            why = check_shadow_obstacles(shadow_obstacle_bound(n_b, self.reach, self.spacing), self.spacing,
+                                         f"{n_b} buildings within reach = {self.reach:g} m")
+            if why:
+                raise Invalid("spacing", why)
+
+    def most_buildings(self) -> tuple[str, int]:
+        """(key, number) of the most buildings a run uses: max(count), or all of use or buildings."""
+        if self.count is not None:
+            return "count", max(self.count)
+        return ("use", len(self.use)) if self.use is not None else ("buildings", len(self.buildings))
+
+    def duration(self) -> float:
+        """How long a run lasts (s): to the path's end (or max_time without a path), at most max_time."""
+        tg = self.target
+        if tg.path is None:
+            return self.timing.max_time
+        length = sum(math.dist(a, b) for a, b in zip(tg.path, tg.path[1:]))
+        return min(self.timing.max_time, length / tg.speed)
+
+    def steps(self) -> int:
+        """The sample times a run flies (at least one)."""
+        return max(1, int(round(self.duration() / self.timing.sample_time)))
+
+    def check_recorded(self) -> None:
+        """ScenarioError when a recorded run's series (the target and each UAV) would be too long."""
+        check_series_rows(self.steps(), 1 + len(self.controllers), "the target and each UAV")
 
     def tables(self) -> list[str]:
         return [self.avoid_table, self.orbit_table]

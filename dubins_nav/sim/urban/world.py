@@ -11,7 +11,7 @@ import numpy as np
 from ...control.tracking import cached_tracking_table
 from ...geometry.buildings import Building
 from ..engine import ScenarioError
-from .schema import UrbanConfig
+from .schema import UrbanConfig, check_shadow_obstacles, shadow_obstacle_bound
 
 
 @dataclass(frozen=True)
@@ -42,10 +42,17 @@ def setup(cfg: UrbanConfig) -> Setup:
         if not math.isclose(getattr(avoid, name), getattr(orbit, name)):
             raise ScenarioError(f"the tables' {name} differ: {getattr(avoid, name):g} ({cfg.avoid_table}) and "
                                 f"{getattr(orbit, name):g} ({cfg.orbit_table})")
+    spacing = cfg.spacing if cfg.spacing is not None else 2.0 * avoid.D
+    n_b = cfg.most_buildings()[1]
+    why = check_shadow_obstacles(shadow_obstacle_bound(n_b, cfg.reach, spacing), spacing,
+                                 f"the default 2 D of {cfg.avoid_table}, {n_b} buildings within reach = "
+                                 f"{cfg.reach:g} m")
+    if why:
+        raise ScenarioError(f"spacing: {why}")
     blds = [Building.from_config(b) for b in cfg.buildings]
     pts = np.stack([b.points(cfg.altitude, cfg.h_min) for b in blds])
     return Setup(avoid, orbit, pts, np.stack([b.footprint for b in blds]), np.array([b.height for b in blds]),
-                 cfg.spacing if cfg.spacing is not None else 2.0 * avoid.D)
+                 spacing)
 
 
 def target_track(cfg: UrbanConfig, n_steps: int, rng: np.random.Generator) -> np.ndarray:
@@ -67,12 +74,8 @@ def target_track(cfg: UrbanConfig, n_steps: int, rng: np.random.Generator) -> np
 
 
 def duration(cfg: UrbanConfig) -> float:
-    """How long a run lasts: to the path's end (or max_time without a path), at most max_time."""
-    tg = cfg.target
-    if tg.path is None:
-        return cfg.timing.max_time
-    length = float(np.sum(np.hypot(*np.diff(np.array(tg.path, dtype=float), axis=0).T)))
-    return min(cfg.timing.max_time, length / tg.speed)
+    """How long a run lasts (s): ``UrbanConfig.duration``."""
+    return cfg.duration()
 
 
 def choose_buildings(cfg: UrbanConfig, index: int, rng: np.random.Generator) -> np.ndarray:
