@@ -15,6 +15,7 @@ import datetime
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -80,6 +81,9 @@ class Contents:
     attrs: dict[str, dict[str, tuple[str, object]]]
     datasets: dict[str, dict[str, Values]]
     optional: tuple[str, ...] = ()
+    # how ``hazard`` follows from the other datasets where a group holds it: "value - time" (a
+    # running cost of 1 s/s: H = max(V - T, 0)) or "value" (no running cost: V is the hazard)
+    hazard: Literal["value - time", "value"] = "value - time"
 
 
 def _attr(v):
@@ -246,7 +250,7 @@ class Table:
         if not self.datasets:
             raise TableError(f"{self.path}: damaged table (no datasets over the grid); solve it again")
         for where, attrs in [("/", self.attrs), *self.group_attrs.items()]:
-            _check_numbers(self.path, where, attrs, NUMERIC_ATTRS)
+            _check_numbers(self.path, where, attrs, NUMERIC_ATTRS, finite=True)
         for g, per in self.solver.items():
             for n, stats in per.items():
                 _check_numbers(self.path, f"{g}/{n} solver_", stats, NUMERIC_STATS)
@@ -319,21 +323,53 @@ class Table:
         for g, names in self.datasets.items():
             for n in names:
                 self.array(n, g)
+            self._check_identities(g)
+
+    def _check_identities(self, group: str) -> None:
+        """Where a group holds them, the identities that tie its datasets together: the hazard
+        (``Contents.hazard``: H = max(V - T, 0), or H = V without a running cost) and the
+        probability P = H / M (11.40), to float32 rounding (``ROUNDING`` of the larger magnitude),
+        on the cells where V and T are finite."""
+        names = set(self.datasets.get(group, []))
+        if not {"value", "time", "hazard"} <= names:
+            return
+        V, T, H = (self.array(n, group).astype(float) for n in ("value", "time", "hazard"))
+        finite = np.isfinite(V) & np.isfinite(T)
+        scale = np.maximum(1.0, np.maximum(np.abs(V), np.abs(T)))
+        rule = self.contents.hazard
+        expected = V if rule == "value" else np.maximum(V - T, 0.0)
+        off = finite & (np.abs(expected - H) > ROUNDING * scale)
+        if off.any():
+            raise TableError(f"{self.path}: damaged table ({_where(group, 'hazard')} differs from "
+                             f"{'value' if rule == 'value' else 'max(value - time, 0)'} in {int(off.sum())} "
+                             "cells); solve it again")
+        M = self.attrs.get("penalty")
+        if "probability" in names and isinstance(M, float) and M > 0:
+            P = self.array("probability", group).astype(float)
+            off = finite & (np.abs(P - H / M) > ROUNDING * scale / M)
+            if off.any():
+                raise TableError(f"{self.path}: damaged table ({_where(group, 'probability')} differs from "
+                                 f"hazard / penalty in {int(off.sum())} cells); solve it again")
 
 
-# results code reads as numbers (plots, reports): a string there is damage; the attributes a config
-# fixes are checked against it (``_check_attrs``)
+# results code reads as numbers (plots, reports): a string there is damage, and so is a negative
+# one (every one is a time, a fraction or a count); the attributes a config fixes are checked
+# against it (``_check_attrs``)
 NUMERIC_ATTRS = {"min_nonzero_time", "min_nonzero_time_to_tail", "avoid_fraction", "avoid_fraction_free",
                  "avoidance_passes", "avoidance_final"}
 NUMERIC_STATS = {"sweeps", "residual", "seconds", "tolerance", "converged", "error_estimate"}
 
 
-def _check_numbers(path: Path, where: str, attrs: dict, names: set[str]) -> None:
+def _check_numbers(path: Path, where: str, attrs: dict, names: set[str], finite: bool = False) -> None:
+    """The attributes ``names`` of ``attrs`` are numbers >= 0 (not NaN; ``finite``: not inf either:
+    an error estimate may be inf, a time or a count may not)."""
     for k in names & set(attrs):
         v = attrs[k]
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or v != v:
+        if (isinstance(v, bool) or not isinstance(v, (int, float)) or v != v or v < 0
+                or (finite and not np.isfinite(v))):
             raise TableError(f"{path}: damaged table (attribute {where.rstrip('/') + ' ' if where != '/' else ''}"
-                             f"{k} = {str(v)[:40]!r}, expected a number); solve it again")
+                             f"{k} = {str(v)[:40]!r}, expected a {'finite ' if finite else ''}number >= 0); "
+                             "solve it again")
 
 
 def _check_attrs(path: Path, where: str, attrs: dict, fixed: dict[str, tuple[str, object]]) -> None:

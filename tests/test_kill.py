@@ -17,10 +17,12 @@ from conftest import ROOT, TINY
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc (Linux)")
 
-# a solve that keeps sweeping for minutes: the paper's grid, a tolerance below rounding, no
-# coarse grids and a large max_sweeps (measured: still sweeping after 60 s)
-ENDLESS = ["grid.r.points=100", "grid.phi.step=5*deg", "grid.alpha.step=5*deg", "solver.tol=1e-15",
-           "solver.max_sweeps=100000000", "solver.extrapolate=false", "solver.coarse_levels=0"]
+# a solve that keeps sweeping for minutes: the paper's grid, a tolerance just above what float64
+# resolves in its values (a lower one is refused up front), plain value iteration with no coarse
+# grids, no extrapolation and a large max_sweeps (measured: still sweeping after 30 s)
+ENDLESS = ["grid.r.points=100", "grid.phi.step=5*deg", "grid.alpha.step=5*deg", "solver.tol=2e-10",
+           "solver.max_sweeps=100000000", "solver.extrapolate=false", "solver.coarse_levels=0",
+           "solver.policy_iteration=false"]
 # the table write held open once the temporary file is written (before it is synced and
 # renamed), so a kill lands inside it
 SLOW_WRITE = """

@@ -248,10 +248,37 @@ def test_the_controllers_refuse_the_values_they_read(demo, tmp_path):
 
 def test_rounding_of_the_stored_values_is_allowed(demo, tmp_path):
     """float32 rounding: a control one unit of float32 rounding off its turn rate, a hazard a few
-    units above M and a time of -1e-9 are a table as solved."""
+    units above M and a time of -1e-9 are a table as solved (the value of that cell the hazard and
+    its probability H / M, so that the identities hold to rounding)."""
+    H = np.float32(1e4) * np.float32(1 + 1e-7)
+
     def change(f):
         for name, value in (("control", np.nextafter(np.float32(1.0), np.float32(2.0))),
-                            ("hazard", np.float32(1e4) * np.float32(1 + 1e-7)), ("time", np.float32(-1e-9))):
+                            ("hazard", H), ("value", H), ("probability", H / np.float32(1e4)),
+                            ("time", np.float32(-1e-9))):
             _cell(name, value)(f)
 
     Table(_copy(demo, "navigation", tmp_path, change)).check_all()
+
+
+# (demo table, dataset, a value out of line with the others at one cell, what the message names)
+IDENTITIES = [
+    ("navigation", "value", 123.0, "/hazard differs from max(value - time, 0) in 1 cells"),
+    ("inspection", "time", 1e3, "/hazard differs from max(value - time, 0)"),
+    ("tailchase", "red/hazard", 1.0, "red/hazard differs from max(value - time, 0)"),
+    ("obstacle", "hazard", 0.5, "/hazard differs from value in 1 cells"),  # the hazard model's V = H
+    ("obstacle_safe", "probability", 0.5, "/probability differs from hazard / penalty in 1 cells"),
+]
+
+
+@pytest.mark.parametrize("name, dataset, value, expected", IDENTITIES, ids=[f"{c[0]}-{c[1]}" for c in IDENTITIES])
+def test_datasets_out_of_line_with_each_other_are_refused(demo, tmp_path, name, dataset, value, expected):
+    """H = max(V - T, 0) (H = V without a running cost) and P = H / M, each dataset in its own range."""
+    path = _copy(demo, name, tmp_path, _cell(dataset, value))
+    _refused(path, expected, at_open=False)
+
+
+@pytest.mark.parametrize("value", [-5.0, float("inf"), "0.3"])
+def test_a_result_attribute_that_no_solve_writes_is_refused_on_open(demo, tmp_path, value):
+    path = _copy(demo, "inspection", tmp_path, _attr("/", "min_nonzero_time", value))
+    _refused(path, "attribute min_nonzero_time", "expected a finite number >= 0", at_open=True)

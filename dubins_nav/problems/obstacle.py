@@ -181,7 +181,7 @@ def table_contents(cfg: ObstacleConfig):
     attrs = {"model": ("model.model", m.objective), "controls": ("model.controls", np.array(m.turn_rates)),
              "penalty": ("model.penalty", m.penalty),
              "sigma": ("sqrt(model.sigma_o^2 + model.sigma_w^2)", m.sigma)}
-    return Contents({"/": attrs}, {"/": datasets})
+    return Contents({"/": attrs}, {"/": datasets}, hazard="value" if m.objective == "hazard" else "value - time")
 
 
 def local_model(cfg: ObstacleConfig):
