@@ -113,10 +113,12 @@ def _solve(problem: str, config: Path, output: Optional[Path], sets: Optional[li
         from .report import print_info
 
         print_info(tables.Table(out), show_config=False)
-    unconverged = [f"{g}/{n}" for g, d in data.solver.items() for n, s in d.items() if not s["converged"]]
+    unconverged = [f"{g.rstrip('/')}/{n}" for g, d in data.solver.items() for n, s in d.items() if not s["converged"]]
     if unconverged:
-        typer.echo(f"warning: not converged: {', '.join(unconverged)} (see solver attributes; raise "
-                   "solver.max_sweeps or loosen solver.tol)", err=True)
+        other = "" if cfg.solver.method == "line" else ", or use the default solver.method: line"
+        typer.echo(f"warning: not converged: {', '.join(unconverged)} after solver.max_sweeps = "
+                   f"{cfg.solver.max_sweeps:,} sweeps (see solver attributes; raise solver.max_sweeps or "
+                   f"loosen solver.tol{other})", err=True)
 
 
 def _solve_command(name: str, doc: str) -> None:
