@@ -15,8 +15,9 @@ help:
 	@echo "make tables   solve the paper-resolution tables (the chapter 7 tail chase and the chapter 10 4-D table are the long ones)"
 	@echo "make figures  every paper figure available so far"
 	@echo "make bench    solver benchmark: gauss-seidel baseline vs the line default, and pymdptoolbox (bench/solver.py)"
-	@echo "make bench-sweep   per-sweep cost of each kernel against the reference kernel (bench/sweep.py, ~2 minutes)"
-	@echo "make bench-honesty   stored error estimates against exact policy iteration (bench/honesty.py, ~3 minutes)"
+	@echo "make bench-sweep   per-sweep cost of each kernel against the reference kernel (bench/sweep.py)"
+	@echo "make bench-honesty   stored error estimates against exact policy iteration on small grids (bench/honesty.py)"
+	@echo "make bench-report   docs/results.md: one table per bench CSV under results/ (bench/report.py)"
 	@echo "make bench-sim bench-obstacles   controller and Monte Carlo throughput against Python loops"
 	@echo "make bench-latency   decision latency of the library controllers (docs/control.md)"
 	@echo "make duel-mc duel-mc-vr075 intercept-mc fig-8.5 fig-9.9 fig-9.11   1000-run studies (results/)"
@@ -47,14 +48,14 @@ tables/ch9_inspection.h5: configs/ch9_inspection.yaml | setup
 tables/ch7_tailchase.h5 tables/ch7_tailchase_vr075.h5 tables/ch4_tailchase.h5 tables/ch7_tailchase_2deg.h5: tables/%.h5: configs/%.yaml | setup
 	$(CLI) solve tailchase $< -o $@
 
-# chapter 7's table at 2-degree steps (100 x 180 x 180): not part of `make tables` (~17 minutes on 2 cores)
+# chapter 7's table at 2-degree steps (100 x 180 x 180, modified policy iteration): not part of `make tables`
 .PHONY: table-ch7-2deg
 table-ch7-2deg: tables/ch7_tailchase_2deg.h5
 
 # Figs. 4.2 and 4.3 show the time-optimal tables before any avoidance (groups blue_plain and red)
 # of chapter 4's own noise, sigma = 10: the alpha diffusion is so stiff (dt ~ 1e-4 s) that point
 # Gauss-Seidel never converges; the line method solves the whole table, both roles and the
-# avoidance pass, at 100 x 72 x 72 in about two minutes on one thread (docs/engine.md).
+# avoidance pass, at 100 x 72 x 72 (docs/engine.md#why-line-relaxation).
 # fig-4.2-ch7noise / fig-4.3-ch7noise: the same maps with chapter 7's noise sqrt(10 pi/180).
 FIG4_SETS := --set model.avoidance=none --set grid.r.points=50 --set grid.phi.step=10*deg --set grid.alpha.step=10*deg
 tables/fig4_tailchase_ch7noise.h5: configs/ch7_tailchase.yaml | setup
@@ -111,6 +112,12 @@ bench-sweep: setup
 bench-honesty: setup
 	$(BIN)/python bench/honesty.py
 
+# docs/results.md from every bench CSV under results/ (each row's date, commit and machine); a bench
+# with no CSV yet is listed with the target that writes it
+.PHONY: bench-report
+bench-report: setup
+	$(BIN)/python bench/report.py
+
 clean:
 	rm -rf tables figures results
 
@@ -149,7 +156,7 @@ figures: fig-6.5 fig-9.9 fig-9.11
 # (5.38) / (8.38)-(8.41) (dubins_nav/control/composition.py). Single runs: Figs. 5.5, 5.6, 8.4
 # (fig-8.4 also draws the variant with each obstacle's hazard V_o - T_o in place of V_o:
 # figures/fig-8.4-hazard.png). fig-8.5: the section 8.7 study, STUDY_RUNS runs for each N with the
-# no-control reference on the same worlds, then the table and bar chart (about ten minutes on 2 cores).
+# no-control reference on the same worlds, then the table and bar chart.
 .PHONY: fig-5.5 fig-5.6 fig-8.4 fig-8.5 fig-8.5-hazard bench-obstacles
 PLANAR_TABLES := tables/ch5_waypoint.h5 tables/ch5_obstacle.h5 tables/ch8_waypoint_wind.h5 tables/ch8_obstacle_safe.h5
 tables: $(PLANAR_TABLES)
@@ -262,8 +269,8 @@ bench-sim: tables/ch7_tailchase.h5
 figures: fig-4.6 fig-4.7 fig-7.5-vr075 fig-7.6 fig-7.7 fig-7.8
 
 # Chapter 11: the 4-D waypoint-and-obstacle table (101 x 72 x 101 x 72 = 52.9 M cells, solved on its
-# mirror half: 2.9 GiB at the peak, 11 minutes on a slow 2-core machine, docs/navigation.md) and its scenarios. NAV_TABLE picks the table the figures use:
-# `make tables/ch11_navigation_small.h5` solves a 41 x 36 x 41 x 36 one in about a minute for
+# mirror half; its memory and time in docs/navigation.md) and its scenarios. NAV_TABLE picks the table the figures use:
+# `make tables/ch11_navigation_small.h5` solves a smaller 41 x 36 x 41 x 36 one for
 # trying them (make fig-11.6 NAV_TABLE=tables/ch11_navigation_small.h5 NAV_RUNS=50).
 # Figs. 11.6-11.8: NAV_RUNS runs per noise level, run k with N = 2, 4, ..., 50 as k mod 25 (5000 =
 # 200 per N), each flying BFS, DFS and BFSC on the same world and obstacle motion; study-11-full

@@ -223,11 +223,10 @@ def main(argv=None) -> int:
         view.add_row(r["case"], str(r["N"]), f"{r['median_us']:.1f}", f"{r['p95_us']:.1f}", bare, ratio, r["table"],
                      r["note"])
     Console(width=220).print(view)
-    from dubins_nav.plots.output import save_rows
+    from results import write_csv  # bench/results.py: + date, commit, machine
 
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    save_rows(out, rows)
+    write_csv(rows, out)
     print(f"wrote {out}")
     return 0
 

@@ -16,12 +16,12 @@ Usage: .venv/bin/python bench/navigation.py [--table tables/ch11_navigation.h5] 
 from __future__ import annotations
 
 import argparse
-import csv
 import time
 from pathlib import Path
 
 import numpy as np
 
+from results import write_csv  # bench/results.py (the script's folder is on sys.path)
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -82,10 +82,7 @@ def main() -> None:
                       f"compiled {ms_fast:.3f} ms, reference {ms_slow:.1f} ms, x{r['speedup']:.0f}")
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    with open(out, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(rows, out)  # bench/results.py: + date, commit, machine
     print(f"wrote {out} (table {a.table}, grid {'x'.join(map(str, t.grid.shape))})")
     _planner(rng, a.scenes, out.parent / "bench_planner.csv")
 
@@ -117,10 +114,7 @@ def _planner(rng, count: int, out: Path) -> None:
         r = rows[-1]
         print(f"planner, {n} obstacles ({count} worlds): compiled {r['compiled_ms']:.3f} ms median, "
               f"{r['compiled_max_ms']:.2f} ms at most; naive {r['naive_ms']:.0f} ms; lengths within {gap:.1e}")
-    with open(out, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(rows, out)  # bench/results.py: + date, commit, machine
     print(f"wrote {out}")
 
 

@@ -11,12 +11,12 @@ Usage: .venv/bin/python bench/navigation_theorem2.py [--table tables/ch11_naviga
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 from pathlib import Path
 
 import numpy as np
 
+from results import write_csv  # bench/results.py (the script's folder is on sys.path)
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -86,10 +86,7 @@ def main() -> None:
           f"(table {a.table}, grid {'x'.join(map(str, t.grid.shape))})")
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    with open(out, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(rows, out)  # bench/results.py: + date, commit, machine
 
 
 if __name__ == "__main__":

@@ -13,12 +13,12 @@ Needs the chapter 8 tables (make tables/ch8_waypoint_wind.h5 tables/ch8_obstacle
 from __future__ import annotations
 
 import argparse
-import csv
 import time
 from pathlib import Path
 
 import numpy as np
 
+from results import write_csv  # bench/results.py (the script's folder is on sys.path)
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -76,10 +76,7 @@ def main() -> None:
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     cols = ["what", "N", "area_m", "method", "count", "seconds", "per_second", "steps", "us_per_step", "speedup_vs_none"]
-    with open(out, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols, restval="")
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(rows, out, cols)  # bench/results.py: + date, commit, machine
     print(f"wrote {out}")
 
 

@@ -20,12 +20,12 @@ Writes results/bench_rmax_boundary.csv. Accuracy, not speed: single thread is fi
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from results import write_csv  # bench/results.py (the script's folder is on sys.path)
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
@@ -188,10 +188,7 @@ def main(argv=None) -> int:
               f"{r['r_from_1e-06']:.3f} {r['r_from_0.0001']:.3f} {r['r_from_0.001']:.3f}")
     out = Path(args.o)
     out.parent.mkdir(parents=True, exist_ok=True)
-    with out.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(rows, out)  # bench/results.py: + date, commit, machine
     print(f"wrote {out}")
     return 0
 

@@ -9,7 +9,6 @@ Usage: .venv/bin/python bench/shadows.py [--steps 2000] [--spacing 10] [--out re
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import time
 from pathlib import Path
@@ -17,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from results import write_csv  # bench/results.py (the script's folder is on sys.path)
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -116,10 +116,7 @@ def main() -> None:
     print(f"mean obstacles per step: {n_obs / a.steps:.1f}; budget of a 0.1 s control step: 100 ms")
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    with open(out, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(rows, out)  # bench/results.py: + date, commit, machine
     print(f"wrote {out}")
 
 

@@ -15,7 +15,6 @@ Writes results/bench_simulation.csv.
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import os
 import sys
@@ -24,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from results import write_csv  # bench/results.py (the script's folder is on sys.path)
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
@@ -156,10 +156,7 @@ def main() -> None:
                      "value": r, "ratio_vs_baseline": r / base_rate, "note": note})
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    with open(out, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(rows, out)  # bench/results.py: + date, commit, machine
     for r in rows:
         print(f"{r['measure']:<62} {r['method']:<40} {r['value']:>12.1f} {r['ratio_vs_baseline']:>9.1f}x  {r['note']}")
     print(f"wrote {out}")

@@ -344,35 +344,36 @@ class SolverConfig:
     method: Literal["line", "gauss-seidel", "point", "multigrid"] = spec(
         "line", help="line: each line of the last (noise) axis solved exactly per sweep; "
         "gauss-seidel: point sweeps (the reference engine); point: the same point sweeps by a kernel "
-        "specialised for grids of up to 3 axes (3.1-3.2x less time a sweep than the reference on one "
-        "thread, in the same run; lexicographic on any number of threads, mirror halves); multigrid: FAS cycles over coarser grids with line sweeps (fast on smooth "
+        "specialised for the folded stencil of grids of up to 3 axes (lexicographic on any number of "
+        "threads, mirror halves); multigrid: FAS cycles over coarser grids with line sweeps (for smooth "
         "slow modes, see docs/engine.md)")
     correction: Literal["none", "global"] = spec(
         "none", help="global: after each line sweep of value iteration, shift every free cell by the "
         "one-aggregate Galerkin correction (method line only; experimental, see docs/engine.md)")
     stop: Literal["error", "residual"] = spec(
         "error", help="error: stop when the estimated error left is below tol; residual: when a "
-        "sweep changes no value by tol (an error estimate 10-10,000x larger on slow problems)")
+        "sweep changes no value by tol (on slowly contracting problems the error left is many times "
+        "that change)")
     tol: float = spec(1e-6, gt=0, help="tolerance on the error estimate (stop: error) or on max |dV| per sweep")
     time_tol: float | None = spec(None, gt=0, help="tolerance for the expected-time table (default: tol)")
     max_sweeps: int = spec(200_000, ge=1, help="give up (converged = false) after this many sweeps")
     init: Literal["above", "zero"] = spec("above", help="start free cells at the penalty M (above) or 0")
     coarse_levels: int = spec(2, ge=0, le=6, help="solve on grids halved this many times first")
     policy_sweeps: int = spec(0, ge=0, le=50, help="fixed-policy sweeps after each Bellman sweep (modified policy "
-                              "iteration; 2: 1.2-1.7x faster value solves at paper resolution, slower on coarse "
-                              "grids; docs/engine.md)")
+                              "iteration: cheaper sweeps of the controls just chosen, which remove a slowly "
+                              "decaying error; docs/engine.md)")
     extrapolate: bool = spec(True, help="remove the slowest error mode once it dominates (Aitken)")
     anderson: int = spec(0, ge=0, le=20, help="experimental: policy iteration first, each policy's "
                          "evaluation Anderson-accelerated with this many past steps (0: plain value "
-                         "iteration; 3-4x fewer sweeps on coarse slow-mixing grids, more at paper "
-                         "resolution; not used by multigrid; 16 anderson + 32 bytes a cell; docs/engine.md)")
+                         "iteration; helps on coarse slow-mixing grids, not on fine ones; not used by multigrid; "
+                         "16 anderson + 32 bytes a cell; docs/engine.md)")
     krylov: bool = spec(True, help="fixed-policy solves (the expected-time tables) by BiCGSTAB over line "
-                        "sweep pairs first, then plain sweeps for the error stop (method line; 5-35x fewer "
-                        "sweeps at paper resolution; 56 bytes a cell; docs/engine.md)")
+                        "sweep pairs first, then plain sweeps for the error stop (method line; removes the few slow "
+                        "modes together; 56 bytes a cell; docs/engine.md)")
     policy_iteration: bool = spec(True, help="value solves by policy iteration, each policy's evaluation by the "
                                   "BiCGSTAB phase, then plain sweeps for the error stop (where krylov is in use: "
-                                  "method line, anderson 0, a tol above rounding; otherwise value iteration; value + time "
-                                  "solves 1.75-2.2x faster at paper resolution; docs/engine.md)")
+                                  "method line, anderson 0, a tol above rounding; otherwise value iteration; falls back to "
+                                  "value iteration where an evaluation fails; docs/engine.md)")
     order: Literal["auto", "lexicographic", "zebra"] = spec(
         "auto", help="sweep order; auto: lexicographic on grids of up to 3 axes (methods line and point: in "
         "parallel wavefront tiles, the same result), zebra on 4-D grids and for gauss-seidel; zebra = parallel even/odd "

@@ -1,0 +1,164 @@
+#!/usr/bin/env python
+"""docs/results.md from the CSVs the benches write (``make bench-report``).
+
+Reads every bench CSV present under ``results/`` (the benches of ``CATALOGUE`` and any other
+``results/bench_*.csv``) and writes one table per bench, each row with the ``date``, ``commit``
+and ``machine`` it was measured on (bench/results.py adds them). A bench whose CSV is not there
+yet gets a line naming the command that makes it. The page is generated: edit this script or run
+the benches again, not the page.
+
+    .venv/bin/python bench/report.py [--results results] [--out docs/results.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+STAMP = ("date", "commit", "machine")
+
+
+@dataclass(frozen=True)
+class Bench:
+    title: str
+    csv: str      # file name under the results folder
+    command: str  # what writes it
+    what: str     # one sentence: what a row measures
+
+
+CATALOGUE = (
+    Bench("Solver", "bench_solver.csv", "make bench",
+          "Whole solves (value, then the expected time) per case and method: the reference "
+          "`gauss-seidel` engine, the default `line` method and its variants, and pymdptoolbox's "
+          "value iteration on the same chain (bench/solver.py)."),
+    Bench("Per sweep", "bench_sweep.csv", "make bench-sweep",
+          "One sweep of each kernel against the reference point Gauss-Seidel kernel, same chain, "
+          "same values, same process, on 1 thread and on all of numba's threads (bench/sweep.py)."),
+    Bench("Error estimates", "bench_honesty.csv", "make bench-honesty",
+          "Every stored error estimate of the undiscounted tables on small grids against the "
+          "exact error from Howard's policy iteration with sparse direct evaluations "
+          "(bench/honesty.py)."),
+    Bench("Simulation", "bench_simulation.csv", "make bench-sim",
+          "Controller decisions and Monte Carlo runs per second against plain Python loops "
+          "(bench/simulation.py)."),
+    Bench("Obstacle studies", "bench_obstacles.csv", "make bench-obstacles",
+          "The chapter 8 composed controller among N obstacles: decisions and study runs per "
+          "second (bench/obstacles.py)."),
+    Bench("Decision latency", "bench_latency.csv", "make bench-latency",
+          "One call of each library controller (dubins_nav.control), median and 95th percentile, "
+          "against the bare function it wraps (bench/latency.py)."),
+    Bench("Navigation search", "bench_navigation.csv", "make bench-navigation",
+          "The chapter 11 search controllers, compiled against the plain-Python reference "
+          "(bench/navigation.py)."),
+    Bench("Navigation planner", "bench_planner.csv", "make bench-navigation",
+          "The planner of `search.on_failure: planner`, compiled against a naive one, path "
+          "lengths compared (bench/navigation.py)."),
+    Bench("Shadows", "bench_shadows.csv", "make bench-shadows",
+          "Chapter 10's shadows and shadow obstacles per simulation step (bench/shadows.py)."),
+    Bench("Theorem 2", "navigation_theorem2.csv", ".venv/bin/python bench/navigation_theorem2.py",
+          "Chapter 11's Theorem 2 checked by Monte Carlo on the navigation table "
+          "(bench/navigation_theorem2.py)."),
+    Bench("Outer boundary", "bench_rmax_boundary.csv", ".venv/bin/python bench/rmax_boundary.py",
+          "How far the outer boundary's treatment reaches into the tables "
+          "(bench/rmax_boundary.py; docs/model.md#the-outer-boundary)."),
+)
+
+
+def _cell(text: str) -> str:
+    """A CSV value as a Markdown table cell: numbers to 4 significant digits, pipes escaped."""
+    text = (text or "").strip()
+    try:
+        x = float(text)
+    except ValueError:
+        return text.replace("|", "\\|").replace("\n", " ")
+    if text.lower() in ("nan", "inf", "-inf", "true", "false") or not math.isfinite(x):
+        return text
+    if x == int(x) and abs(x) < 1e15 and "." not in text and "e" not in text.lower():
+        return text
+    return f"{x:.4g}"
+
+
+def _read(path: Path) -> tuple[list[str], list[dict]]:
+    with open(path, newline="") as fh:
+        reader = csv.DictReader(fh)
+        rows = list(reader)
+        return list(reader.fieldnames or []), rows
+
+
+def table(path: Path) -> list[str]:
+    """Markdown lines of one CSV's table: the date, commit and machine first (empty for rows a
+    bench wrote before it recorded them), then the bench's own columns."""
+    fields, rows = _read(path)
+    if not rows:
+        return ["The CSV holds no rows."]
+    columns = list(STAMP) + [f for f in fields if f not in STAMP]
+    lines = ["| " + " | ".join(columns) + " |", "|" + " --- |" * len(columns)]
+    for row in rows:
+        lines.append("| " + " | ".join(_cell(row.get(c, "")) for c in columns) + " |")
+    if any(not row.get("commit") for row in rows):
+        lines += ["", "Rows without a date, commit and machine were written before the benches "
+                  "recorded them."]
+    return lines
+
+
+def report(results: Path) -> str:
+    """The text of docs/results.md from the CSVs under ``results``."""
+    known = {b.csv for b in CATALOGUE}
+    extra = sorted(p.name for p in results.glob("bench_*.csv") if p.name not in known)
+    benches = list(CATALOGUE) + [Bench(name[len("bench_"):-len(".csv")].replace("_", " ").capitalize(),
+                                       name, "the bench that writes it", "") for name in extra]
+    out = ["# Measured results", "",
+           "Generated by `make bench-report` (`bench/report.py`) from the CSVs the benches write "
+           "under `results/`; do not edit it by hand: run a bench, then `make bench-report`. Each "
+           "row says the date, the commit and the machine it was measured on. A ratio against a "
+           "baseline was measured in the same run; absolute seconds are only comparable between "
+           "rows of the same machine, and a shared machine's timings move from run to run. What "
+           "the engine does and why is in [engine.md](engine.md).", ""]
+    present = [b for b in benches if (results / b.csv).is_file()]
+    out += ["Contents: " + " · ".join(f"[{b.title}](#{_anchor(b.title)})" for b in benches), ""]
+    for b in benches:
+        out += [f"## {b.title}", ""]
+        if b.what:
+            out += [b.what, ""]
+        path = results / b.csv
+        if b in present:
+            out += [f"`results/{b.csv}`, written by `{b.command}`:", ""]
+            out += table(path)
+        else:
+            out += [f"No results yet: `{b.command}` writes `results/{b.csv}`, then "
+                    "`make bench-report` adds its table here."]
+        out.append("")
+    if not present:
+        out += ["(No bench has written its CSV yet.)", ""]
+    return "\n".join(out).rstrip("\n") + "\n"
+
+
+def _anchor(title: str) -> str:
+    """GitHub's anchor of a heading."""
+    keep = "".join(ch for ch in title.lower() if ch.isalnum() or ch in " -_")
+    return keep.replace(" ", "-")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--results", default=str(ROOT / "results"), help="the folder the benches write to")
+    ap.add_argument("--out", default=str(ROOT / "docs/results.md"))
+    args = ap.parse_args(argv)
+    text = report(Path(args.results))
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(out.suffix + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, out)
+    shown = sum(1 for b in CATALOGUE if (Path(args.results) / b.csv).is_file())
+    print(f"wrote {out} ({shown} of {len(CATALOGUE)} benches with results)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
