@@ -22,7 +22,7 @@ from dubins_nav import config
 from dubins_nav.config import SolverConfig
 from dubins_nav.grid import Axis, Grid
 from dubins_nav.mca import BlockModel, End, build_chain
-from dubins_nav.mca.multigrid import error_estimate
+from dubins_nav.mca.stopping import error_estimate
 from dubins_nav.mca.relax import solve_line, solve_lines
 from dubins_nav.pipeline import _solve, solve_min_time
 from dubins_nav.progress import SweepProgress

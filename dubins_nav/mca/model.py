@@ -1,12 +1,13 @@
 """A problem's local model: what the one-step law (``mca.law``) needs at any state and control.
 
-Every problem of the project is a product of blocks of axes, each with one of two drift laws:
+Every problem of the project is a product of blocks of axes, each with a drift law that the
+problems own and pass in (this package imports none of them):
 
-- ``relative`` on (r, phi, alpha), two Dubins vehicles (9.11)-(9.13) (``problems.relative``):
+- ``problems.relative.relative_block_drift`` on (r, phi, alpha), two Dubins vehicles (9.11)-(9.13):
   speeds (v_self, v_other), variance rate ``var`` on alpha only;
-- ``planar`` on (r, phi), a vehicle and a point (5.6)-(5.7) / (8.6)-(8.9) / (10.18)-(10.21) /
-  (11.13)-(11.16) (``problems.planar``): speed v, noise intensity sigma (variance rates sigma^2 on
-  r and sigma^2 / r^2 on phi).
+- ``problems.planar.planar_block_drift`` on (r, phi), a vehicle and a point (5.6)-(5.7) / (8.6)-(8.9) /
+  (10.18)-(10.21) / (11.13)-(11.16): speed v, noise intensity sigma (variance rates sigma^2 on r
+  and sigma^2 / r^2 on phi).
 
 A ``LocalModel`` holds the blocks, the ends of every axis, the running cost, the discount and
 the controls; each problem's ``local_model(cfg)`` builds it from its config, and tests check that
@@ -15,25 +16,26 @@ the law evaluated from it is the chain the problem's solver builds (tests/test_l
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from .chain import ABSORB, END_CODES, PERIODIC, End
 
-LAWS = ("relative", "planar")
-
 
 @dataclass(frozen=True)
 class Block:
-    """One block of axes ``start .. stop-1`` and its drift law (one of ``LAWS``).
+    """One block of axes ``start .. stop-1`` and its drift law: ``law(xs, u, block)`` gives the
+    drifts and variance rates (two lists, one array per axis of the block) at the block's
+    coordinate arrays ``xs`` for turn rates ``u``, numpy broadcasting.
 
     relative: ``v`` = v_self, ``v_other``, ``var`` the variance rate of alpha (rad^2/s);
     planar: ``v`` the speed, ``sigma`` the relative noise intensity. ``cost`` the block's running
     cost rate (per second of the chain); ``orbit`` = (d, L) replaces it by ((r - d) / L)^2 on
     the block's r (chapter 10's (10.16))."""
 
-    law: str
+    law: Callable[..., tuple[list, list]]
     start: int
     stop: int
     v: float
@@ -44,8 +46,8 @@ class Block:
     orbit: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
-        if self.law not in LAWS:
-            raise ValueError(f"drift law must be one of {LAWS}, not {self.law!r}")
+        if not callable(self.law):
+            raise ValueError(f"a block's drift law is a function law(xs, u, block), not {self.law!r}")
 
 
 @dataclass(frozen=True)
@@ -83,19 +85,11 @@ class LocalModel:
     def drift_at(self, x, u) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
         """Drifts b_a and variance rates s_a (per axis) at states ``x`` (a tuple of d coordinate
         arrays) for turn rates ``u``, numpy broadcasting over both."""
-        from ..problems.planar import planar_drift_at
-        from ..problems.relative import relative_drift_at
-
         b, s = [], []
         for blk in self.blocks:
-            xs = x[blk.start:blk.stop]
-            if blk.law == "relative":
-                b += list(relative_drift_at(*xs, u, blk.v, blk.v_other))
-                s += [0.0 * xs[0], 0.0 * xs[0], blk.var + 0.0 * xs[0]]
-            else:
-                (b_r, b_phi), (s_r, s_phi) = planar_drift_at(*xs, u, blk.v, blk.sigma)
-                b += [b_r, b_phi]
-                s += [s_r, s_phi]
+            b_blk, s_blk = blk.law(x[blk.start:blk.stop], u, blk)
+            b += b_blk
+            s += s_blk
         return tuple(b), tuple(s)
 
     def running_cost(self, x) -> np.ndarray:
@@ -108,9 +102,3 @@ class LocalModel:
             else:
                 out = out + blk.cost
         return out
-
-
-def relative_model(v_self: float, v_other: float, var: float, controls, cost: float = 1.0) -> LocalModel:
-    """The (r, phi, alpha) model of ``problems.relative``: both r ends reflect, angles periodic."""
-    return LocalModel((Block("relative", 0, 3, v_self, v_other, var=var, cost=cost),),
-                      ((End("reflect"), End("reflect")), None, None), tuple(float(u) for u in controls))

@@ -14,6 +14,7 @@ import numpy as np
 from . import kernels
 from .aitken import Extrapolator
 from .chain import PERIODIC, Chain
+from .stopping import contraction, error_estimate
 
 Progress = Callable[[int, float], None]
 EPS64 = float(np.finfo(np.float64).eps)
@@ -72,7 +73,9 @@ def _use_zebra(chain: Chain, order: str) -> bool:
     return ok and chain.grid.size >= 20_000 and numba.get_num_threads() > 1
 
 
-def _initial(chain: Chain, V0: np.ndarray | float | None) -> np.ndarray:
+def initial_values(chain: Chain, V0: np.ndarray | float | None) -> np.ndarray:
+    """A solve's first iterate (flat, a fresh array): ``V0`` (None: 0; a number or an array of the
+    grid's shape, broadcast), with the terminal cells at their terminal values."""
     V = np.zeros(chain.grid.size) if V0 is None else np.broadcast_to(
         np.asarray(V0, dtype=float), chain.grid.shape).ravel().copy()
     term = chain.terminal.ravel()
@@ -151,7 +154,6 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
     """The plain sweeps of a solve and their stop. ``handover``: started where the accelerated
     phase (_accelerated) left off, so stop no sooner than FINISH_SWEEPS, and where every change
     since is rounding noise assume the plain rate ROUNDING_RHO."""
-    from .multigrid import contraction, error_estimate
 
     min_sweeps = FINISH_SWEEPS if handover else (MPI_MIN_SWEEPS if policy_sweeps else 0)
     sweep = _sweeper(chain, sweep_method, order, correct) if sweep is None else sweep
@@ -447,7 +449,7 @@ def value_iteration(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0:
     iteration with BiCGSTAB evaluations first (see _policy_iteration), then the plain sweeps and
     stop from its result. ``V0``: initial values of free cells (default 0).
     """
-    V = _initial(chain, V0)
+    V = initial_values(chain, V0)
     policy = (np.zeros(chain.grid.size, dtype=np.int8) if policy0 is None
               else np.ascontiguousarray(policy0, dtype=np.int8).ravel().copy())
     name = method + ("+correction" if correct else "") + (f"+mpi{policy_sweeps}" if policy_sweeps else "")
@@ -507,7 +509,7 @@ def policy_evaluation(chain: Chain, policy: np.ndarray, tol: float, max_sweeps: 
     """Value of a fixed policy (grid-shaped control indices): the backward Kolmogorov equation.
     ``method``, ``stop`` and ``anderson`` as in ``value_iteration``; ``krylov`` (method "line",
     ``anderson`` 0): BiCGSTAB over the sweep pairs first (krylov.py), then the plain sweeps."""
-    V = _initial(chain, V0)
+    V = initial_values(chain, V0)
     pol = np.ascontiguousarray(policy, dtype=np.int8).ravel().copy()
     name = method + ("+correction" if correct else "") + "-policy"
     return _solve(chain, V, pol, False, tol, max_sweeps, 0, order, progress, name, extrapolate, method,

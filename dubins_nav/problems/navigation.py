@@ -36,7 +36,7 @@ from ..config import Invalid, SolverConfig, spec
 from ..grid import EDGE_EPS as EPS
 from ..grid import Axis, Grid
 from ..mca import aitken
-from .planar import TurnRateControls
+from .planar import TurnRateControls, planar_block_drift
 from .schema import AngleAxisConfig, RadialAxisConfig
 
 NAME = "navigation"
@@ -284,5 +284,5 @@ def local_model(cfg: NavigationConfig):
 
     m = cfg.model
     r = (End("reflect"), End("reflect"))
-    return LocalModel((Block("planar", 0, 2, m.v, sigma=0.0, cost=1.0), Block("planar", 2, 4, m.v, sigma=m.sigma_o)),
+    return LocalModel((Block(planar_block_drift, 0, 2, m.v, sigma=0.0, cost=1.0), Block(planar_block_drift, 2, 4, m.v, sigma=m.sigma_o)),
                       (r, None, r, None), tuple(m.turn_rates))

@@ -25,7 +25,7 @@ from ..grid import EDGE_EPS as EPS
 from ..grid import Grid
 from ..mca import BlockModel, Chain, End, build_chain
 from ..mca.chain import chain_bytes, check_memory
-from .planar import PlanarGridConfig, TurnRateControls, planar_drift, planar_grid
+from .planar import PlanarGridConfig, TurnRateControls, planar_block_drift, planar_drift, planar_grid
 
 NAME = "obstacle"
 
@@ -193,5 +193,5 @@ def local_model(cfg: ObstacleConfig):
     m = cfg.model
     hazard = m.objective == "hazard"
     hi = End("absorb", 0.0) if hazard else End("reflect")
-    return LocalModel((Block("planar", 0, 2, m.v, sigma=m.sigma, cost=0.0 if hazard else 1.0),),
+    return LocalModel((Block(planar_block_drift, 0, 2, m.v, sigma=m.sigma, cost=0.0 if hazard else 1.0),),
                       ((End("reflect"), hi), None), tuple(m.turn_rates))

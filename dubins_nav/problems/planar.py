@@ -76,6 +76,13 @@ def planar_drift_at(r, phi, u, v: float, sigma: float):
     return (b_r, b_phi), (sigma ** 2 + 0.0 * r, sigma ** 2 / r ** 2)
 
 
+def planar_block_drift(xs, u, blk) -> tuple[list, list]:
+    """The drift law of a planar block (``mca.model.Block``): (5.6)-(5.7) at its (r, phi) arrays
+    ``xs`` for turn rates ``u``, speed ``blk.v``, noise intensity ``blk.sigma``."""
+    (b_r, b_phi), (s_r, s_phi) = planar_drift_at(*xs, u, blk.v, blk.sigma)
+    return [b_r, b_phi], [s_r, s_phi]
+
+
 def planar_drift(grid: Grid, controls, v: float, sigma: float):
     """Drifts (b_r, b_phi), each (U, n_r, n_phi), and variance rates (s_r, s_phi) broadcastable
     to that shape, of (5.6)-(5.7) / (8.6)-(8.9)."""

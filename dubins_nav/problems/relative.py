@@ -23,7 +23,8 @@ from ..config import Invalid
 from ..grid import EDGE_EPS, Axis, Grid
 from ..mca import BlockModel
 from ..mca.chain import local_law
-from ..mca.model import LocalModel, relative_model
+from ..mca.chain import End
+from ..mca.model import Block, LocalModel
 from .schema import AngleAxisConfig, RadialAxisConfig
 
 
@@ -116,6 +117,13 @@ def relative_drift_at(r, phi, alpha, u, v_self: float, v_other: float):
     return b_r, b_phi, np.broadcast_to(-np.asarray(u, dtype=float), np.shape(b_phi))
 
 
+def relative_block_drift(xs, u, blk) -> tuple[list, list]:
+    """The drift law of a relative block (``mca.model.Block``): (9.11)-(9.13) at its (r, phi,
+    alpha) arrays ``xs`` for turn rates ``u``, variance rate ``blk.var`` on alpha only."""
+    zero = 0.0 * np.asarray(xs[0], dtype=float)
+    return list(relative_drift_at(*xs, u, blk.v, blk.v_other)), [zero, zero, blk.var + zero]
+
+
 def relative_drift(grid: Grid, controls: np.ndarray, v_self: float, v_other: float):
     """Drifts (b_r, b_phi, b_alpha), each of shape (U, n_r, n_phi, n_alpha), per (9.11)-(9.13)."""
     r, phi, alpha = grid.mesh()
@@ -143,4 +151,5 @@ def relative_law(grid: Grid, model: RelativeModel, idx: tuple[np.ndarray, ...], 
 def local_model(model: RelativeModel) -> LocalModel:
     """The chain's local model of one role (``mca.model``): drift (9.11)-(9.13), variance rate
     ``model.var`` on alpha, both r ends reflecting, running cost 1 s/s, no discount."""
-    return relative_model(model.v_self, model.v_other, model.var, model.controls)
+    return LocalModel((Block(relative_block_drift, 0, 3, model.v_self, model.v_other, var=model.var, cost=1.0),),
+                      ((End("reflect"), End("reflect")), None, None), tuple(float(u) for u in model.controls))

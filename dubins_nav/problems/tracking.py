@@ -35,7 +35,7 @@ import numpy as np
 from ..config import Invalid, SolverConfig, spec
 from ..grid import EDGE_EPS as EPS
 from ..grid import Axis, Grid
-from .planar import TurnRateControls
+from .planar import TurnRateControls, planar_block_drift
 from .schema import AngleAxisConfig, RadialAxisConfig
 
 NAME = "tracking"
@@ -316,9 +316,9 @@ def local_model(cfg: TrackingConfig):
 
     m = cfg.model
     r = (End("reflect"), End("reflect"))
-    blocks = [Block("planar", 0, 2, m.v, sigma=m.sigma_T, orbit=(m.d, m.unit))]
+    blocks = [Block(planar_block_drift, 0, 2, m.v, sigma=m.sigma_T, orbit=(m.d, m.unit))]
     ends = [r, None]
     if cfg.table == "shadow":
-        blocks.append(Block("planar", 2, 4, m.v, sigma=m.sigma_o))
+        blocks.append(Block(planar_block_drift, 2, 4, m.v, sigma=m.sigma_o))
         ends += [r, None]
     return LocalModel(tuple(blocks), tuple(ends), tuple(m.turn_rates), beta=m.beta)

@@ -21,7 +21,7 @@ from ..grid import Grid
 from ..mca import BlockModel, Chain, End, build_chain
 from ..mca.chain import chain_bytes, check_memory
 from . import dubins
-from .planar import PlanarGridConfig, TurnRateControls, planar_drift, planar_grid
+from .planar import PlanarGridConfig, TurnRateControls, planar_block_drift, planar_drift, planar_grid
 
 NAME = "waypoint"
 
@@ -185,5 +185,5 @@ def local_model(cfg: WaypointConfig):
     from ..mca.model import Block, LocalModel
 
     m = cfg.model
-    return LocalModel((Block("planar", 0, 2, m.v, sigma=m.sigma_w, cost=1.0),),
+    return LocalModel((Block(planar_block_drift, 0, 2, m.v, sigma=m.sigma_w, cost=1.0),),
                       ((End("reflect"), End("reflect")), None), tuple(m.turn_rates))
