@@ -10,7 +10,8 @@ CLI    := $(BIN)/dubins-nav
 
 help:
 	@echo "make demo     set up .venv, solve the demo inspection table, print it, plot its expected time"
-	@echo "make test     set up .venv and run the test suite"
+	@echo "make test     set up .venv and run the test suite (every test, the 15 slowest listed)"
+	@echo "make test-fast   the suite less the tests marked slow (over ~3 s), for the edit loop"
 	@echo "make check-readme   run every command the README prints, as printed (after make demo and make tables)"
 	@echo "make tables   solve the paper-resolution tables (the chapter 7 tail chase and the chapter 10 4-D table are the long ones)"
 	@echo "make figures  every paper figure available so far"
@@ -35,7 +36,12 @@ demo: setup
 	$(CLI) figures time-map tables/demo_inspection.h5 -o figures/demo_inspection_time.png
 
 test: setup
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q --durations=15
+
+# the edit loop: the suite less the tests marked slow (pyproject.toml [tool.pytest.ini_options] markers)
+.PHONY: test-fast
+test-fast: setup
+	$(BIN)/python -m pytest -q -m "not slow" --durations=15
 
 # every command the README prints, run as printed after `make demo` and `make tables` (tests/readme_commands.py)
 .PHONY: check-readme
@@ -263,8 +269,10 @@ intercept-mc: configs/ch7_intercept_mc.yaml tables/ch7_tailchase.h5
 	$(CLI) simulate intercept $< --runs $(MC_RUNS) --workers $(MC_WORKERS) --seed 0 -o results/ch7_intercept_lookahead
 	$(CLI) simulate intercept $< --runs $(MC_RUNS) --workers $(MC_WORKERS) --seed 0 --set controller=nearest -o results/ch7_intercept_nearest
 
+# bench-sim: also runs/s of every scenario's study (BENCH_SIM_RUNS each; a missing table is reported as skipped)
+BENCH_SIM_RUNS ?= 200
 bench-sim: tables/ch7_tailchase.h5
-	$(BIN)/python bench/simulation.py
+	$(BIN)/python bench/simulation.py --study-runs $(BENCH_SIM_RUNS) --workers $(MC_WORKERS)
 
 figures: fig-4.6 fig-4.7 fig-7.5-vr075 fig-7.6 fig-7.7 fig-7.8
 

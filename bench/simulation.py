@@ -6,10 +6,15 @@ All in this one process (and its workers), against straightforward baselines:
   for 4 and 100 reds, 11 candidates (section 7.5); all three must pick the same control;
 - Monte Carlo: the intercept scenario (4 reds) as run by ``simulate`` (compiled loop, local
   processes) against a straightforward Python step loop (numpy look-ahead and kinematics, one
-  process); the first runs of both must end alike.
-Writes results/bench_simulation.csv.
+  process); the first runs of both must end alike;
+- runs per second of every registered scenario on its shipped study config (``STUDIES``: the
+  Makefile's study targets), ``--study-runs`` runs on ``--workers`` processes through
+  ``montecarlo.run_many`` (as ``simulate --runs``): wall-clock runs/s, and CPU seconds (this
+  process and its workers) per run; a scenario whose table is missing is reported as skipped.
+Writes results/bench_simulation.csv (bench/results.py write_csv).
 
-    python bench/simulation.py [--table tables/ch7_tailchase.h5] [--runs 200]
+    python bench/simulation.py [--table tables/ch7_tailchase.h5] [--runs 200] [--study-runs 200]
+        [--scenarios duel,inspection]
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import resource
 import sys
 import time
 from pathlib import Path
@@ -27,13 +33,61 @@ from results import write_csv  # bench/results.py (the script's folder is on sys
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from dubins_nav import config  # noqa: E402
+from dubins_nav import config, sim  # noqa: E402
 from dubins_nav.control.lookahead import lookahead_control  # noqa: E402
 from dubins_nav.control.tables import load_role_table  # noqa: E402
 from dubins_nav.sim import intercept, kernels  # noqa: E402
 from dubins_nav.sim.engine import draw_relative_starts, streams  # noqa: E402
 from dubins_nav.sim.kinematics import arc_step, relative_state, wrap  # noqa: E402
-from dubins_nav.sim.montecarlo import run_many, run_seeds  # noqa: E402
+from dubins_nav.sim.montecarlo import run_many, run_one, run_seeds  # noqa: E402
+
+# scenario -> (config, --set overrides): the Makefile's study of each (duel-mc, intercept-mc, fig-9.9,
+# fig-8.5 at N = 400, fig-10.7, fig-11.6 on the small chapter 11 table when the full one is absent)
+STUDIES = {
+    "duel": ("configs/ch4_duel_mc.yaml", ["blue_avoids=true"]),
+    "intercept": ("configs/ch7_intercept_mc.yaml", []),
+    "inspection": ("configs/ch9_team_3v3.yaml", []),
+    "obstacles": ("configs/ch8_study.yaml", ["random.count=400"]),
+    "urban": ("configs/ch10_fig10.7.yaml", []),
+    "navigation": ("configs/ch11_study.yaml", ["obstacle_sigma=0.039"]),
+}
+
+
+def _cpu() -> float:
+    """User + system seconds of this process and of its finished workers."""
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def bench_scenarios(names: list[str], runs: int, workers: int) -> list[dict]:
+    """Runs per second of each scenario's study (one warm run first: compile or load the caches)."""
+    rows = []
+    for name in names:
+        path, sets = STUDIES[name]
+        if name == "navigation" and not (ROOT / "tables/ch11_navigation.h5").exists():
+            sets = sets + ["table=tables/ch11_navigation_small.h5"]
+        measure = f"{name} study runs/s ({Path(path).name}{', ' + ' '.join(sets) if sets else ''})"
+        try:
+            cfg, _ = config.load_as(ROOT / path, sets, "scenario", sim.registry(), name)
+            cwd = os.getcwd()
+            os.chdir(ROOT)  # the configs name their tables relative to the checkout
+            try:
+                sim.scenario(name).prepare(cfg)
+                run_one(cfg, 0, run_seeds(1, 1)[0])
+                c0, t0 = _cpu(), time.perf_counter()
+                run_many(run_one, cfg, runs, seed=1, workers=workers)
+                wall, cpu = time.perf_counter() - t0, _cpu() - c0
+            finally:
+                os.chdir(cwd)
+        except Exception as exc:  # a missing table: say so, bench the others
+            rows.append({"measure": measure, "method": "skipped", "value": float("nan"), "ratio_vs_baseline": "",
+                         "note": f"{type(exc).__name__}: {exc}"[:200]})
+            continue
+        rows.append({"measure": measure, "method": f"simulate, {workers} processes", "value": runs / wall,
+                     "ratio_vs_baseline": "",
+                     "note": f"{runs} runs in {wall:.1f} s wall incl. worker start; {cpu / runs * 1e3:.1f} CPU-ms/run "
+                             f"({2 * runs / cpu:.1f} runs/s on 2 idle cores)"})
+    return rows
 
 CAND = [round(-0.5 + 0.1 * k, 10) for k in range(11)]
 
@@ -123,6 +177,8 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=200)
     ap.add_argument("--baseline-runs", type=int, default=10)
     ap.add_argument("--workers", type=int, default=os.cpu_count())
+    ap.add_argument("--study-runs", type=int, default=200, help="runs of each scenario's study")
+    ap.add_argument("--scenarios", default=",".join(STUDIES), help="comma-separated scenarios to bench")
     ap.add_argument("--out", default=str(ROOT / "results/bench_simulation.csv"))
     args = ap.parse_args()
     tbl = load_role_table(args.table, "blue")
@@ -154,11 +210,13 @@ def main() -> None:
                           (f"simulate, {args.workers} processes", rate_w, f"{args.runs} runs, incl. worker start")):
         rows.append({"measure": "intercept Monte Carlo runs/s (4 reds, max 300 s, dt 0.05 s)", "method": name,
                      "value": r, "ratio_vs_baseline": r / base_rate, "note": note})
+    rows += bench_scenarios([n for n in args.scenarios.split(",") if n], args.study_runs, args.workers)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     write_csv(rows, out)  # bench/results.py: + date, commit, machine
     for r in rows:
-        print(f"{r['measure']:<62} {r['method']:<40} {r['value']:>12.1f} {r['ratio_vs_baseline']:>9.1f}x  {r['note']}")
+        ratio = f"{r['ratio_vs_baseline']:>9.1f}x" if r["ratio_vs_baseline"] != "" else " " * 10
+        print(f"{r['measure']:<62} {r['method']:<40} {r['value']:>12.1f} {ratio}  {r['note']}")
     print(f"wrote {out}")
 
 

@@ -11,7 +11,7 @@ under a temporary name that is renamed into place when the last frame is in.
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,9 +19,6 @@ import numpy as np
 
 FORMATS = ("gif", "mp4")
 WRITERS = {"gif": "pillow", "mp4": "ffmpeg"}
-# scenario -> the plots module whose ``scene`` draws its frames (a test checks every scenario has one)
-SCENES = {"duel": "runs", "intercept": "runs", "inspection": "inspection", "obstacles": "obstacles",
-          "navigation": "navigation", "urban": "urban"}
 DEFAULT_FRAMES, DEFAULT_FPS, DEFAULT_DPI = 200, 10, 80
 # a GIF's frames stay in memory (RGB, 3 bytes a pixel) until the file is written: refuse beyond this
 MAX_GIF_BYTES = 2 << 30
@@ -65,8 +62,37 @@ def frame_steps(n: int, frames: int) -> np.ndarray:
     return np.unique(np.linspace(0, n - 1, frames).round().astype(int))
 
 
+class _Scenes(Mapping):
+    """scenario -> the plots module whose ``scene`` draws its frames: each scenario module's ``SCENE``
+    (``sim.Scenario``), read from the scenario registry (no list of its own; imports a scenario's
+    module only when its entry is read)."""
+
+    def __getitem__(self, name: str) -> str:
+        from ..sim import SCENARIOS
+
+        scene = SCENARIOS.get(name).SCENE
+        if scene is None:
+            raise KeyError(f"scenario {name!r} declares no SCENE (its animation's plots module)")
+        return scene
+
+    def __iter__(self) -> Iterator[str]:
+        from ..sim import SCENARIOS
+
+        return iter(SCENARIOS)
+
+    def __len__(self) -> int:
+        from ..sim import SCENARIOS
+
+        return len(SCENARIOS)
+
+
+SCENES: Mapping[str, str] = _Scenes()
+"""The registry's view of the scenes (scenario -> plots module), for callers that list them."""
+
+
 def scene_for(scenario: str, series_csv: Path, meta: dict) -> Scene:
-    """The scene of a recorded run of ``scenario`` (its series CSV and its run meta)."""
+    """The scene of a recorded run of ``scenario`` (its series CSV and its run meta), drawn by the
+    plots module its registry entry names (``SCENE``)."""
     module = importlib.import_module(f"{__package__}.{SCENES[scenario]}")
     return module.scene(Path(series_csv), meta)
 

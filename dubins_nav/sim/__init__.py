@@ -4,17 +4,24 @@ Each scenario (``duel``, ``intercept``, ...) is listed once in ``SCENARIOS`` bel
 help text of ``dubins-nav simulate NAME``). It is a module (``duel``, ``intercept``: their loops are
 compiled in ``kernels``) or a package whose modules keep its concerns apart: ``schema`` (its
 config), ``world`` (the tables, parameters and initial placement of a run), ``loop`` (the flight),
-``record`` (a single run's series and plots) and ``study`` (a study's statistics and plots). Either
+``record`` (a single run's series and plots) and ``study`` (a study's statistics and plots); a
+package's compiled step loop is its ``compiled`` (inspection, navigation) and the Python loop the
+tests hold it to its ``reference`` (inspection; navigation's Python loop flies its recorded runs).
+Obstacles and urban still fly Python loops. Either
 way its top level provides what ``Scenario`` lists, checked when the registry first imports it:
 
 - ``CONFIG``: its frozen config dataclass, with ``scenario: Literal["<name>"]``;
 - ``OUTCOMES``: the outcome names its summary rows use;
 - ``prepare(cfg)``: open and check every table it reads (TableError naming the file), in the
   main process before any run;
-- ``run(cfg, seed_sequence, record) -> engine.RunResult``: one run, reproducible from the seed;
-- ``run_one(cfg, index, seed_sequence) -> dict``: the summary row (picklable, for workers);
+- ``run(cfg, seed_sequence, record) -> engine.RunResult``: one run, reproducible from the seed (its
+  world from the seed, its compiled step loop, its summary);
+- ``run_one``: ``montecarlo.run_one`` itself, re-exported (the one Monte Carlo entry point, which
+  calls the scenario's ``run`` through this registry);
 - ``plot_run(result, outdir) -> list[Path]``; optionally ``plot_many(rows, outdir) -> list[Path]``
-  and ``extra_stats(rows) -> list[dict]`` (aggregate rows beyond the outcome rates).
+  and ``extra_stats(rows) -> list[dict]`` (aggregate rows beyond the outcome rates);
+- ``SCENE``: the plots module (``dubins_nav.plots.<SCENE>``) whose ``scene(series_csv, meta)``
+  draws its animation frames (``plots.animate``).
 """
 
 from __future__ import annotations
@@ -51,6 +58,7 @@ class Scenario:
     plot_run: Callable
     plot_many: Callable = no_plots
     extra_stats: Callable = no_stats
+    SCENE: str | None = None
 
 
 SCENARIOS: Registry[Scenario] = Registry("scenario", Scenario, __name__)

@@ -22,6 +22,7 @@ from .engine import (RunResult, Series, check_series_rows, draw_relative_starts,
                      prepare_role_tables, streams)
 from .kinematics import relative_state
 from .outcomes import DUEL_NAMES
+from .montecarlo import run_one  # noqa: F401  (the one Monte Carlo entry point: montecarlo.run_one)
 
 OUTCOMES = ("blue_tail", "red_tail", "collision", "timeout")
 
@@ -103,9 +104,5 @@ def run(cfg: DuelConfig, seed: np.random.SeedSequence, record: bool = False) -> 
     return RunResult(summary, series, meta)
 
 
-def run_one(cfg: DuelConfig, index: int, seed: np.random.SeedSequence) -> dict:
-    """Monte Carlo entry point: run ``index``'s summary row."""
-    return {"run": index, **run(cfg, seed).summary}
-
-
 CONFIG = DuelConfig
+SCENE = "runs"  # the plots module that animates a recorded run (plots.animate)

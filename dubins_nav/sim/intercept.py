@@ -24,6 +24,7 @@ from .engine import (RunResult, Series, check_series_rows, draw_relative_starts,
                      prepare_role_tables, streams)
 from .kinematics import relative_state
 from .outcomes import INTERCEPT_NAMES
+from .montecarlo import run_one  # noqa: F401  (the one Monte Carlo entry point: montecarlo.run_one)
 
 OUTCOMES = ("intercept", "collision", "timeout")
 SECTION_7_5_CANDIDATES = tuple(round(-0.5 + 0.1 * k, 10) for k in range(11))
@@ -124,9 +125,5 @@ def _series(tbl, lookup, names, dt, trajB, trajR, ctl) -> Series:
     return series
 
 
-def run_one(cfg: InterceptConfig, index: int, seed: np.random.SeedSequence) -> dict:
-    """Monte Carlo entry point: run ``index``'s summary row."""
-    return {"run": index, **run(cfg, seed).summary}
-
-
 CONFIG = InterceptConfig
+SCENE = "runs"  # the plots module that animates a recorded run (plots.animate)

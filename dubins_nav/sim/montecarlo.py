@@ -1,8 +1,11 @@
 """Reproducible Monte Carlo: one master seed, one child SeedSequence per run, fanned out over
 local processes or a Dask cluster with the same rows either way.
 
-``run_one(config, index, seed_sequence) -> dict`` must be a module-level function (it is pickled
-to the workers); rows come back in run order whatever order the workers finish in.
+``run_one(config, index, seed_sequence) -> dict`` is the one Monte Carlo entry point of every
+scenario (each scenario module re-exports it for the registry): run ``index``'s summary row, from
+the scenario's own ``run`` hook (its world from the seed, its compiled step loop, its summary)
+looked up by the config's ``scenario`` name. A module-level function, so it pickles to the workers
+by name; rows come back in run order whatever order the workers finish in.
 """
 
 from __future__ import annotations
@@ -17,6 +20,15 @@ RunFn = Callable[[object, int, np.random.SeedSequence], dict]
 
 class DaskMissing(RuntimeError):
     """--scheduler was given but dask.distributed is not installed."""
+
+
+def run_one(cfg, index: int, seed: np.random.SeedSequence) -> dict:
+    """Monte Carlo entry point of every scenario: run ``index``'s summary row, ``{"run": index,
+    **run(cfg, seed).summary}`` with the ``run`` of the scenario ``cfg.scenario`` names (its run
+    index, where it matters, is the seed's own: run k of ``run_seeds`` has spawn key (k,))."""
+    from . import SCENARIOS
+
+    return {"run": index, **SCENARIOS.get(cfg.scenario).run(cfg, seed).summary}
 
 
 def run_seeds(master: int, runs: int) -> list[np.random.SeedSequence]:

@@ -15,7 +15,8 @@ and a mode's result does not depend on which other modes run beside it. One run 
 ``modes``; its summary row has the columns of each mode, prefixed by the mode's name (``dynamic_time``).
 
 The scenario's parts: ``schema`` (the config), ``world`` (start poses, the reds' tracks, C_),
-``loop`` (one mode of one run), ``record`` (a single run's series and plots), ``study`` (a study's
+``loop`` (one mode of one run; its compiled steps in ``compiled``, the Python loop it is tested
+against in ``reference``), ``record`` (a single run's series and plots), ``study`` (a study's
 statistics and plots); this module runs them (the scenario protocol of ``sim``).
 """
 
@@ -31,7 +32,8 @@ from .loop import OUTCOMES, simulate_mode
 from .record import plot_run
 from .schema import TeamInspectionConfig
 from .study import extra_stats, plot_many
-from .world import RedTracks, _poses, threshold_of
+from .world import TrackArray, _poses, threshold_of
+from ..montecarlo import run_one  # noqa: F401  (the one Monte Carlo entry point: montecarlo.run_one)
 
 __all__ = ["CONFIG", "OUTCOMES", "extra_stats", "plot_many", "plot_run", "prepare", "run", "run_one"]
 
@@ -69,7 +71,7 @@ def run(cfg: TeamInspectionConfig, seed: np.random.SeedSequence, record: bool = 
     (noise_rng,) = streams(seed, 1)  # does not change seed: the same run twice draws the same reds
     v_red = cfg.red_speed if cfg.red_speed is not None else model.v_other
     sigma = cfg.red_sigma if cfg.red_sigma is not None else model.sigma_other
-    tracks = RedTracks(_poses(cfg.reds), v_red, sigma, cfg.timing.sample_time, noise_rng)
+    tracks = TrackArray(_poses(cfg.reds), v_red, sigma, cfg.timing.sample_time, noise_rng)
     thr = threshold_of(cfg, tbl)
     series = Series() if record else None
     results = {mode: simulate_mode(cfg, tbl, tracks, mode, thr, series) for mode in cfg.modes}
@@ -85,8 +87,4 @@ def run(cfg: TeamInspectionConfig, seed: np.random.SeedSequence, record: bool = 
             "outcome": {mode: r.summary["outcome"] for mode, r in results.items()},
             "events": {mode: {"inspections": r.inspections, "switches": r.switches} for mode, r in results.items()}}
     return RunResult(summary, series, meta)
-
-
-def run_one(cfg: TeamInspectionConfig, index: int, seed: np.random.SeedSequence) -> dict:
-    """Monte Carlo entry point: run ``index``'s summary row."""
-    return {"run": index, **run(cfg, seed).summary}
+SCENE = "inspection"  # the plots module that animates a recorded run (plots.animate)

@@ -1,5 +1,12 @@
 """One mode of one run: inspections (9.7), re-assignments (9.20)-(9.27) and the blues' motion
-at every sample time (the loop of Fig. 9.5)."""
+at every sample time (the loop of Fig. 9.5).
+
+``simulate_mode`` runs the step body ``_Mode.step`` (Python: the assignment's scipy solves, the
+events, the record) only at the steps where the assignment may change, and the compiled step loop
+``compiled.advance`` over the steps between them (see there); a recorded run runs the body at every
+step (its series rows are Python dicts anyway). ``reference.simulate_mode`` is the Python loop the
+tests hold it equal to.
+"""
 
 from __future__ import annotations
 
@@ -15,7 +22,7 @@ from ..engine import Series
 from ..kinematics import arc_step, relative_state
 from .record import _label, _record
 from .schema import TeamInspectionConfig
-from .world import RedTracks, _poses
+from .world import _poses
 
 OUTCOMES = ("complete", "timeout")
 
@@ -62,41 +69,45 @@ class ModeRun:
     switches: list[dict] = field(default_factory=list)
 
 
-def simulate_mode(cfg: TeamInspectionConfig, tbl: RoleTable, tracks: RedTracks, mode: str, threshold: float,
-                  series: Series | None = None) -> ModeRun:
-    """Simulate one re-assignment ``mode`` against the reds of ``tracks`` (the loop of Fig. 9.5).
+class _Mode:
+    """The state of one mode of one run between steps, and the step body of the loop of Fig. 9.5
+    (``reference.simulate_mode``'s, statement for statement)."""
 
-    At every sample time: detect inspections (9.7); compute ``V_{j,i}(t)`` of every blue to every red left
-    (only when needed: at the start, after an inspection, in dynamic mode, or when recording); re-assign
-    (:func:`~dubins_nav.control.assignment.reassign`); each blue takes the table control toward its red;
-    the blues move along exact arcs over the step.
-    """
-    model, sector = tbl.role.model, tbl.role.sector
-    dt = cfg.timing.sample_time
-    steps = int(round(cfg.timing.max_time / dt))
-    B = _poses(cfg.blues)
-    n, m = len(B), len(cfg.reds)
-    blue_names = [f"B{j + 1}" for j in range(n)]
-    red_names = [f"R{i + 1}" for i in range(m)]
-    alive = np.ones(m, dtype=bool)
-    current: Assignment | None = None
-    cols = np.arange(m)
-    run = ModeRun({})
-    per_interval = [0]
-    costs_after: list[float] = []
-    cost0 = math.nan
-    t = 0.0
-    for k in range(steps + 1):
-        t = k * dt
-        R = tracks.at(k)
+    def __init__(self, cfg: TeamInspectionConfig, tbl: RoleTable, tracks, mode: str, threshold: float,
+                 series: Series | None):
+        self.cfg, self.tbl, self.tracks, self.mode, self.threshold, self.series = cfg, tbl, tracks, mode, threshold, series
+        self.model, self.sector = tbl.role.model, tbl.role.sector
+        self.dt = cfg.timing.sample_time
+        self.steps = int(round(cfg.timing.max_time / self.dt))
+        self.B = _poses(cfg.blues)
+        self.n, self.m = len(self.B), len(cfg.reds)
+        self.blue_names = [f"B{j + 1}" for j in range(self.n)]
+        self.red_names = [f"R{i + 1}" for i in range(self.m)]
+        self.alive = np.ones(self.m, dtype=bool)
+        self.current: Assignment | None = None
+        self.cols = np.arange(self.m)
+        self.target = np.zeros(self.n, dtype=np.int64)
+        self.run = ModeRun({})
+        self.per_interval = [0]
+        self.costs_after: list[float] = []
+        self.cost0 = math.nan
+
+    def step(self, k: int) -> bool:
+        """Step ``k``; True when the loop ends here (every red inspected, or the last step)."""
+        cfg, tbl, mode, series = self.cfg, self.tbl, self.mode, self.series
+        n, m, B = self.n, self.m, self.B
+        alive, run, per_interval, costs_after = self.alive, self.run, self.per_interval, self.costs_after
+        blue_names, red_names = self.blue_names, self.red_names
+        t = k * self.dt
+        R = self.tracks.at(k)
         rel = relative_state(B[:, None, :], R[None, :, :])
         allowed = None
         if cfg.inspect_by == "assigned":
             allowed = np.zeros((n, m), dtype=bool)
-            if current is not None:
-                for j, i in current.pairs:
-                    allowed[j, cols[i]] = True
-        found = inspections(rel, sector, alive, allowed)
+            if self.current is not None:
+                for j, i in self.current.pairs:
+                    allowed[j, self.cols[i]] = True
+        found = inspections(rel, self.sector, alive, allowed)
         for i, j in found:
             alive[i] = False
             run.inspections.append({"time": t, "red": red_names[i], "blue": blue_names[j],
@@ -104,19 +115,22 @@ def simulate_mode(cfg: TeamInspectionConfig, tbl: RoleTable, tracks: RedTracks, 
             per_interval.append(0)
         if not alive.any():
             costs_after.extend([math.nan] * len(found))
-            _record(series, mode, t, B, np.zeros(n), R, alive, None, cols, None, None, blue_names, red_names)
-            break
-        cols = np.flatnonzero(alive)
+            _record(series, mode, t, B, np.zeros(n), R, alive, None, self.cols, None, None, blue_names, red_names)
+            return True
+        cols = self.cols = np.flatnonzero(alive)
+        current = self.current
         fresh = current is None or bool(found)
         if fresh or mode == "dynamic" or series is not None:
             T, _ = table_values(tbl, rel[:, cols].reshape(-1, 3), cfg.lookup)
             T = T.reshape(n, len(cols))
         before, switched = current, False
         if fresh or mode == "dynamic":
-            current, switched = reassign(T, current, mode, cfg.p, threshold, fresh, threshold_on=cfg.threshold_on)
+            current, switched = reassign(T, current, mode, cfg.p, self.threshold, fresh,
+                                         threshold_on=cfg.threshold_on)
+            self.current = current
         if fresh:
             if before is None:
-                cost0 = current.cost
+                self.cost0 = current.cost
             else:
                 costs_after.extend([current.cost] * len(found))
         if switched:
@@ -128,31 +142,73 @@ def simulate_mode(cfg: TeamInspectionConfig, tbl: RoleTable, tracks: RedTracks, 
                                  "improvement": (ref - current.cost) / ref if math.isfinite(ref) else 1.0,
                                  "interval": len(per_interval)})
             per_interval[-1] += 1
-        target = np.array([cols[i] for _, i in current.pairs])
+        target = self.target = np.array([cols[i] for _, i in current.pairs], dtype=np.int64)
         # the tail sector is the grid's first row, whose cells are terminal: table_control reads them
         # with terminal_control (the least expected next T + H), not the stored placeholder
         u = table_control(tbl, rel[np.arange(n), target], cfg.lookup)
         _record(series, mode, t, B, u, R, alive, current, cols, T if series is not None else None,
                 target, blue_names, red_names)
-        if k == steps:
-            break
-        x, y, th = arc_step(B[:, 0], B[:, 1], B[:, 2], model.v_self, u, dt)
-        B = np.stack([x, y, th], axis=1)
-    complete = not alive.any()
-    s: dict = {"outcome": "complete" if complete else "timeout",
-               "time": run.inspections[-1]["time"] if complete else cfg.timing.max_time,
-               "inspected": len(run.inspections)}
-    for k in range(m):
-        ev = run.inspections[k] if k < len(run.inspections) else None
-        s[f"t{k + 1}"] = ev["time"] if ev else math.nan
-        s[f"red{k + 1}"] = ev["red"] if ev else ""
-        s[f"blue{k + 1}"] = ev["blue"] if ev else ""
-    s["cost0"] = cost0
-    for k in range(m - 1):
-        s[f"cost{k + 1}"] = costs_after[k] if k < len(costs_after) else math.nan
-    s["switches"] = len(run.switches)
-    s["max_switches"] = max(per_interval[:m]) if per_interval else 0
-    for k in range(m):
-        s[f"switches{k + 1}"] = per_interval[k] if k < len(per_interval) else 0
-    run.summary = s
-    return run
+        if k == self.steps:
+            return True
+        x, y, th = arc_step(B[:, 0], B[:, 1], B[:, 2], self.model.v_self, u, self.dt)
+        self.B = np.stack([x, y, th], axis=1)
+        return False
+
+    def summary(self) -> ModeRun:
+        """The mode's ``ModeRun`` once the loop has ended."""
+        cfg, m, run, per_interval, costs_after = self.cfg, self.m, self.run, self.per_interval, self.costs_after
+        complete = not self.alive.any()
+        s: dict = {"outcome": "complete" if complete else "timeout",
+                   "time": run.inspections[-1]["time"] if complete else cfg.timing.max_time,
+                   "inspected": len(run.inspections)}
+        for k in range(m):
+            ev = run.inspections[k] if k < len(run.inspections) else None
+            s[f"t{k + 1}"] = ev["time"] if ev else math.nan
+            s[f"red{k + 1}"] = ev["red"] if ev else ""
+            s[f"blue{k + 1}"] = ev["blue"] if ev else ""
+        s["cost0"] = self.cost0
+        for k in range(m - 1):
+            s[f"cost{k + 1}"] = costs_after[k] if k < len(costs_after) else math.nan
+        s["switches"] = len(run.switches)
+        s["max_switches"] = max(per_interval[:m]) if per_interval else 0
+        for k in range(m):
+            s[f"switches{k + 1}"] = per_interval[k] if k < len(per_interval) else 0
+        run.summary = s
+        return run
+
+
+def simulate_mode(cfg: TeamInspectionConfig, tbl: RoleTable, tracks, mode: str, threshold: float,
+                  series: Series | None = None) -> ModeRun:
+    """Simulate one re-assignment ``mode`` against the reds of ``tracks`` (``world.TrackArray``; the
+    loop of Fig. 9.5).
+
+    At every sample time: detect inspections (9.7); compute ``V_{j,i}(t)`` of every blue to every red left
+    (only when needed: at the start, after an inspection, in dynamic mode, or when recording); re-assign
+    (:func:`~dubins_nav.control.assignment.reassign`); each blue takes the table control toward its red;
+    the blues move along exact arcs over the step. The steps at which the assignment stays are flown
+    by the compiled ``compiled.advance`` (not when recording).
+    """
+    from . import compiled
+
+    st = _Mode(cfg, tbl, tracks, mode, threshold, series)
+    fast = series is None and st.n > 0
+    if fast:
+        tab = compiled.pack_cached(tbl)
+        s = st.sector
+        args = (mode == "dynamic", float(cfg.p), float(threshold), cfg.threshold_on == "reference",
+                cfg.inspect_by == "assigned", cfg.lookup == "linear", float(s.r_min), float(s.r_max),
+                float(s.phi_max), float(s.alpha_max), float(st.model.v_self), float(st.dt))
+    k = 0
+    while not st.step(k):
+        k += 1
+        if not fast:
+            continue
+        B = np.ascontiguousarray(st.B, dtype=float)
+        while True:
+            k, why = compiled.advance(tab, B, tracks.poses, k, st.steps, st.alive, st.target,
+                                      float(st.current.cost), *args)
+            if why != compiled.TRACKS:
+                break
+            tracks.at(k)  # extend the tracks, then go on
+        st.B = B
+    return st.summary()

@@ -37,6 +37,28 @@ class RedTracks:
         return self._poses[k]
 
 
+class TrackArray:
+    """``RedTracks`` as one array the compiled loop reads: the reds' poses ``poses`` (K, M, 3) of the
+    steps drawn so far, extended ``chunk`` steps at a time by ``compiled.red_tracks`` from the same
+    generator (the same normals in the same order, so the same poses to the bits as ``RedTracks``:
+    tests/test_run_loops.py)."""
+
+    def __init__(self, start: np.ndarray, v: float, sigma: float, dt: float, rng: np.random.Generator,
+                 chunk: int = 1024):
+        self.v, self.sigma, self.dt, self.rng, self.chunk = float(v), float(sigma), float(dt), rng, chunk
+        self.poses = np.ascontiguousarray(np.array(start, dtype=float).reshape(1, -1, 3))
+
+    def at(self, k: int) -> np.ndarray:
+        """(M, 3) poses at step ``k`` (time ``k * dt``)."""
+        from .compiled import red_tracks
+
+        while self.poses.shape[0] <= k:
+            m = self.poses.shape[1]
+            more = red_tracks(self.poses[-1], self.v, self.sigma, self.dt, self.rng.standard_normal((self.chunk, m)))
+            self.poses = np.concatenate([self.poses, more[1:]])
+        return self.poses[k]
+
+
 _THRESHOLDS: dict[str, float] = {}
 
 

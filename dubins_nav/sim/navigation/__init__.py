@@ -36,6 +36,7 @@ from .record import plot_run
 from .schema import NavigationScenarioConfig
 from .study import extra_stats, plot_many
 from .world import initial_world, obstacle_count, run_index, setup
+from ..montecarlo import run_one  # noqa: F401  (the one Monte Carlo entry point: montecarlo.run_one)
 
 __all__ = ["CONFIG", "OUTCOMES", "extra_stats", "plot_many", "plot_run", "prepare", "run", "run_one"]
 
@@ -80,9 +81,5 @@ def run(cfg: NavigationScenarioConfig, seed: np.random.SeedSequence, record: boo
     return RunResult(summary, primary.series, meta)
 
 
-def run_one(cfg: NavigationScenarioConfig, index: int, seed: np.random.SeedSequence) -> dict:
-    """Monte Carlo entry point: run ``index``'s summary row."""
-    return {"run": index, **run(cfg, seed).summary}
-
-
 CONFIG = NavigationScenarioConfig
+SCENE = "navigation"  # the plots module that animates a recorded run (plots.animate)

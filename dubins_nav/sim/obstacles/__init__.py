@@ -42,6 +42,7 @@ from .record import plot_run
 from .schema import ObstaclesConfig
 from .study import extra_stats, plot_many
 from .world import _exit_distance, initial_world, setup
+from ..montecarlo import run_one  # noqa: F401  (the one Monte Carlo entry point: montecarlo.run_one)
 
 __all__ = ["CONFIG", "OUTCOMES", "extra_stats", "plot_many", "plot_run", "prepare", "run", "run_one"]
 
@@ -93,9 +94,5 @@ def run(cfg: ObstaclesConfig, seed: np.random.SeedSequence, record: bool = False
     return RunResult(summary, f.series, meta)
 
 
-def run_one(cfg: ObstaclesConfig, index: int, seed: np.random.SeedSequence) -> dict:
-    """Monte Carlo entry point: run ``index``'s summary row."""
-    return {"run": index, **run(cfg, seed).summary}
-
-
 CONFIG = ObstaclesConfig
+SCENE = "obstacles"  # the plots module that animates a recorded run (plots.animate)

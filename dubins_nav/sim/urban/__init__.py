@@ -30,6 +30,7 @@ from .record import plot_run
 from .schema import UrbanConfig
 from .study import extra_stats, plot_many
 from .world import choose_buildings, setup, start_pose, target_track
+from ..montecarlo import run_one  # noqa: F401  (the one Monte Carlo entry point: montecarlo.run_one)
 
 __all__ = ["CONFIG", "OUTCOMES", "extra_stats", "plot_many", "plot_run", "prepare", "run", "run_one"]
 
@@ -73,9 +74,5 @@ def run(cfg: UrbanConfig, seed: np.random.SeedSequence, record: bool = False, in
     return RunResult(summary, series, meta)
 
 
-def run_one(cfg: UrbanConfig, index: int, seed: np.random.SeedSequence) -> dict:
-    """Monte Carlo entry point: run ``index``'s summary row."""
-    return {"run": index, **run(cfg, seed, index=index).summary}
-
-
 CONFIG = UrbanConfig
+SCENE = "urban"  # the plots module that animates a recorded run (plots.animate)
