@@ -102,8 +102,8 @@ def row(case, n, table, t, base_name, tb, extra=""):
 def bench_intercept(tb, calls, warmup, rng):
     from dubins_nav.control import InterceptController
     from dubins_nav.control.lookahead import lookahead_control
-    from dubins_nav.sim import kernels
-    from dubins_nav.sim.kinematics import place
+    from dubins_nav.control import compiled
+    from dubins_nav.kinematics import place
 
     path, desc = tb["tailchase"]
     ctl = InterceptController.from_table(path)
@@ -115,8 +115,8 @@ def bench_intercept(tb, calls, warmup, rng):
         states.append((own, reds))
         rels.append((np.ascontiguousarray(ctl.relative(own, reds)),))
     pack, cand = ctl._pack, ctl.candidates
-    t, b = timed(ctl, states, calls, warmup, lambda rel: kernels.lookahead(pack, rel, cand, False), rels)
-    out = [row("intercept look-ahead (7.48)", 4, desc, t, "kernels.lookahead (the simulator's, relative states given)",
+    t, b = timed(ctl, states, calls, warmup, lambda rel: compiled.lookahead(pack, rel, cand, False), rels)
+    out = [row("intercept look-ahead (7.48)", 4, desc, t, "compiled.lookahead (the simulator's, relative states given)",
                b, f"{len(cand)} candidates")]
     _, b2 = timed(ctl, states, max(calls // 4, 50), warmup,
                   lambda rel: lookahead_control(ctl.table, rel, cand, "nearest"), rels)

@@ -57,23 +57,22 @@ def measure(tables: Path, out: Path) -> None:
     (arrays .npz, latencies .json)."""
     from dubins_nav.control import composition, navigation
     from dubins_nav.control.planar import load_planar_table
-    from dubins_nav.control.tables import load_role_table
-    from dubins_nav.sim import kernels
-
+    from dubins_nav.control.roles import load_role_table
+    from dubins_nav.control import compiled
     rng = np.random.default_rng(7)
     arrays, lat = {}, {}
-    tab = kernels.pack(load_role_table(tables / "tailchase.h5", "blue"))
+    tab = compiled.pack(load_role_table(tables / "tailchase.h5", "blue"))
     cand = np.linspace(-0.5, 0.5, 11)
     reds = [np.column_stack([rng.uniform(0.0, 2.5, 4), rng.uniform(-4, 4, 4), rng.uniform(-4, 4, 4)])
             for _ in range(300)]
     for linear in (False, True):
-        kernels.lookahead(tab, reds[0], cand, linear)  # compile / load the cache outside the timing
-        kernels.one_on_one(tab, reds[0][0], linear)
+        compiled.lookahead(tab, reds[0], cand, linear)  # compile / load the cache outside the timing
+        compiled.one_on_one(tab, reds[0][0], linear)
         lat[f"lookahead_4reds_linear{int(linear)}"], ks = _median_us(
-            lambda R: kernels.lookahead(tab, R, cand, linear), reds)
+            lambda R: compiled.lookahead(tab, R, cand, linear), reds)
         arrays[f"lookahead_{linear}"] = np.array(ks)
-        arrays[f"terms_{linear}"] = np.array([np.concatenate(kernels.terms(tab, R[0], cand, linear)) for R in reds])
-        lat[f"one_on_one_linear{int(linear)}"], us = _median_us(lambda R: kernels.one_on_one(tab, R[0], linear), reds)
+        arrays[f"terms_{linear}"] = np.array([np.concatenate(compiled.terms(tab, R[0], cand, linear)) for R in reds])
+        lat[f"one_on_one_linear{int(linear)}"], us = _median_us(lambda R: compiled.one_on_one(tab, R[0], linear), reds)
         arrays[f"one_on_one_{linear}"] = np.array(us)
 
     wp = load_planar_table(tables / "waypoint.h5")

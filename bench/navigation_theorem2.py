@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def closed_loop(t, start, runs, dt, max_time, rng):
     """Fraction of runs ending in the collision set, its standard error, and the mean time."""
-    from dubins_nav.sim.kinematics import arc_step, wrap
+    from dubins_nav.kinematics import arc_step, wrap
 
     rw, pw, ro, po = start
     X = np.zeros((runs, 3))

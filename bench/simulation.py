@@ -1,7 +1,7 @@
 """Simulation benchmark: look-ahead decisions per second and Monte Carlo runs per second.
 
 All in this one process (and its workers), against straightforward baselines:
-- decisions: the compiled look-ahead (sim/kernels.py) and the numpy reference
+- decisions: the compiled look-ahead (control/compiled.py) and the numpy reference
   (control/lookahead.py) against a plain Python loop over candidates and reds (math module),
   for 4 and 100 reds, 11 candidates (section 7.5); all three must pick the same control;
 - Monte Carlo: the intercept scenario (4 reds) as run by ``simulate`` (compiled loop, local
@@ -35,10 +35,11 @@ sys.path.insert(0, str(ROOT))
 
 from dubins_nav import config, sim  # noqa: E402
 from dubins_nav.control.lookahead import lookahead_control  # noqa: E402
-from dubins_nav.control.tables import load_role_table  # noqa: E402
-from dubins_nav.sim import intercept, kernels  # noqa: E402
+from dubins_nav.control.roles import load_role_table  # noqa: E402
+from dubins_nav.control import compiled
+from dubins_nav.sim import intercept  # noqa: E402
 from dubins_nav.sim.engine import draw_relative_starts, streams  # noqa: E402
-from dubins_nav.sim.kinematics import arc_step, relative_state, wrap  # noqa: E402
+from dubins_nav.kinematics import arc_step, relative_state, wrap  # noqa: E402
 from dubins_nav.sim.montecarlo import run_many, run_one, run_seeds  # noqa: E402
 
 # scenario -> (config, --set overrides): the Makefile's study of each (duel-mc, intercept-mc, fig-9.9,
@@ -131,13 +132,13 @@ def bench_decisions(tbl, n_reds, n_states=200, seed=0):
     states = [np.stack([rng.uniform(0.1, 2.5, n_reds), rng.uniform(-np.pi, np.pi, n_reds),
                         rng.uniform(-np.pi, np.pi, n_reds)], 1) for _ in range(n_states)]
     cand = np.array(CAND)
-    tab = kernels.pack(tbl)
-    kernels.lookahead(tab, states[0], cand, False)  # compile (or load the cache) outside the timing
+    tab = compiled.pack(tbl)
+    compiled.lookahead(tab, states[0], cand, False)  # compile (or load the cache) outside the timing
     out, picks = {}, {}
     T, H = tbl.time.ravel().tolist(), tbl.hazard.ravel().tolist()
     for name, fn in (("python loop (baseline)", lambda s: python_lookahead(tbl, s.tolist(), CAND, T, H)),
                      ("numpy reference", lambda s: lookahead_control(tbl, s, cand).index),
-                     ("compiled (simulate)", lambda s: kernels.lookahead(tab, s, cand, False))):
+                     ("compiled (simulate)", lambda s: compiled.lookahead(tab, s, cand, False))):
         reps = 1 if name.startswith("python") and n_reds > 10 else 3
         t0 = time.perf_counter()
         for _ in range(reps):

@@ -73,7 +73,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from dubins_nav import config  # noqa: E402
-from dubins_nav.mca import chain_law, value_iteration  # noqa: E402
+from dubins_nav.mca import chain_law, optimal_value  # noqa: E402
 from dubins_nav.pipeline import solve_min_time  # noqa: E402
 from dubins_nav.problems import inspection, navigation, obstacle, tailchase  # noqa: E402
 from results import write_csv  # noqa: E402  (bench/results.py)
@@ -180,7 +180,7 @@ def extrapolate_sweeps(history: list[float], tol: float, window: int = 200) -> f
 def probe_rate(chain, solver, n: int = 10) -> float:
     """Seconds per fine sweep of ``solver.method`` (multigrid: of its line smoother) on ``chain``."""
     method = "line" if solver.method == "multigrid" else solver.method
-    r = value_iteration(chain, 0.0, n, V0=0.0, order=solver.order, extrapolate=False, method=method,
+    r = optimal_value(chain, 0.0, n, V0=0.0, order=solver.order, extrapolate=False, method=method,
                         stop="residual")
     return r.stats.seconds / max(r.stats.sweeps, 1)
 

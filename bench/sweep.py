@@ -7,7 +7,7 @@ noisy neighbour slows all kernels alike), forward sweeps in even rounds and back
 rounds, as a solve alternates them (a backward sweep can cost more: docs/engine.md); a kernel's
 time is the mean of its forward and its backward median:
 
-- ``reference``: the point Gauss-Seidel kernel the project started from (``mca/kernels.py``,
+- ``reference``: the point Gauss-Seidel kernel the project started from (``mca/gauss_seidel.py``,
   ``solver.method: gauss-seidel``), the baseline of the ratios;
 - ``point``: one sweep of ``solver.method: point``, the same point Gauss-Seidel sweep by the
   kernel specialised for the stencil form (``mca/point.py``; on the product form, its line
@@ -53,7 +53,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from dubins_nav import config  # noqa: E402
-from dubins_nav.mca import kernels, value_iteration  # noqa: E402
+from dubins_nav.mca import gauss_seidel, optimal_value  # noqa: E402
 from dubins_nav.mca.operator import Operator  # noqa: E402
 from dubins_nav.problems import inspection, navigation  # noqa: E402
 from results import write_csv  # noqa: E402  (bench/results.py)
@@ -80,7 +80,7 @@ def start_state(chain, cfg, values: str, rng) -> tuple[np.ndarray, np.ndarray, s
     s = cfg.solver
     tol = s.tol * 1e3
     t0 = time.perf_counter()
-    res = value_iteration(chain, tol, s.max_sweeps, order=s.order, extrapolate=s.extrapolate, method="line",
+    res = optimal_value(chain, tol, s.max_sweeps, order=s.order, extrapolate=s.extrapolate, method="line",
                           stop="error", krylov=s.krylov, policy_iteration=s.policy_iteration)
     how = f"solved by the line method to tol {tol:g}: {res.stats.sweeps} sweeps, {time.perf_counter() - t0:.1f} s"
     return res.V.ravel().copy(), res.policy.ravel().astype(np.int8), how
@@ -103,9 +103,9 @@ def kernels_of(chain, V: np.ndarray, policy: np.ndarray) -> tuple[dict, int]:
     def reference(forward):
         p = policy.copy()
         if par():
-            kernels.sweep_zebra(V, p, True, *args, forward)   # args end with the slab axis
+            gauss_seidel.sweep_zebra(V, p, True, *args, forward)   # args end with the slab axis
         else:
-            kernels.sweep(V, p, True, *args, forward)
+            gauss_seidel.sweep(V, p, True, *args, forward)
 
     def point(forward):
         op.point(V, policy.copy(), True, forward, op.zebra_ok("auto"))

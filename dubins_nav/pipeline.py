@@ -15,7 +15,7 @@ import numpy as np
 
 from .config import SolverConfig
 from .grid import Axis, Grid
-from .mca import Chain, Result, policy_evaluation, value_iteration
+from .mca import Chain, Result, optimal_value, policy_evaluation
 from .mca.krylov import in_use
 from .mca.mirror import Mirror
 from .mca.solve import SolverStats
@@ -212,7 +212,7 @@ def _solve(chain_for, grid: Grid, solver: SolverConfig, improve: bool, V0, polic
                          policy0=policy, stop=solver.stop, order=solver.order, progress=progress_cb)
     chain = chain_for(grid) if chain is None else chain
     if improve:
-        return value_iteration(chain, tol, solver.max_sweeps, V0=V0, policy_sweeps=solver.policy_sweeps,
+        return optimal_value(chain, tol, solver.max_sweeps, V0=V0, policy_sweeps=solver.policy_sweeps,
                                order=solver.order, extrapolate=solver.extrapolate, progress=progress_cb,
                                method=solver.method, stop=solver.stop,
                                correct=solver.correction == "global", anderson=solver.anderson,

@@ -93,7 +93,7 @@ def simulate(name: str, config: Path, output: Optional[Path], seed: int, sets: O
     ``animation``, the one run's animation too)."""
     from .. import config as cfgmod
     from .. import sim
-    from ..sim import output as out_mod
+    from ..sim import run_folder as out_mod
     from ..sim.engine import ScenarioError
     from ..tables import TableError
     from .common import Fail, guard_folder
@@ -115,8 +115,8 @@ def simulate(name: str, config: Path, output: Optional[Path], seed: int, sets: O
 
 def _simulate(scenario, name, config, cfg, effective, outdir, whole, seed, sets, runs, workers, scheduler, quiet,
               replay, animation=None) -> None:
-    """The runs and their outputs, staged into ``outdir`` (see ``sim.output.staged``)."""
-    from ..sim import montecarlo, output as out_mod, stats
+    """The runs and their outputs, staged into ``outdir`` (see ``sim.run_folder.staged``)."""
+    from ..sim import montecarlo, run_folder as out_mod, stats
 
     scenario.prepare(cfg)
     meta = {"scenario": name, "config": str(config), "overrides": list(sets or []), "seed": seed,

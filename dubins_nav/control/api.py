@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from ..sim import kernels as _kernels
+from . import compiled as _compiled
 from ..tables import Table, TableError
 from . import arguments as _arg
 from . import assignment as _assignment
@@ -44,7 +44,7 @@ from . import lookahead as _lookahead
 from . import navigation as _navigation
 from . import tracking as _tracking
 from .planar import PlanarTable, load_planar_table
-from .tables import RoleTable, load_role_table
+from .roles import RoleTable, load_role_table
 
 __all__ = ["InterceptController", "InterceptDecision", "ObstacleNavigator", "ObstacleDecision", "TeamController",
            "TeamDecision", "SearchNavigator", "SearchDecision", "ShadowTracker", "ShadowTrackerDecision",
@@ -80,15 +80,15 @@ def _place(own_pose, waypoint, obstacles, most: int) -> tuple[np.ndarray, np.nda
 @njit(cache=True)
 def _intercept_decide(own, reds, tab, cand, linear, T, H):  # pragma: no cover - compiled
     """One compiled call per decision: the simulator's relative states and look-ahead (7.48)
-    (sim/kernels.py) and, for the record, every red's (T_i, H_i) (7.49) at the chosen candidate
+    (control/compiled.py) and, for the record, every red's (T_i, H_i) (7.49) at the chosen candidate
     into T, H (N,). Returns (candidate index, the red of least T_i, min_i T_i + sum_i H_i)."""
     rels = np.empty((reds.shape[0], 3))
     for i in range(reds.shape[0]):
-        _kernels.relative(own, reds[i], rels[i])
-    k = _kernels.lookahead(tab, rels, cand, linear)
+        _compiled.relative(own, reds[i], rels[i])
+    k = _compiled.lookahead(tab, rels, cand, linear)
     red, hsum = 0, 0.0
     for i in range(reds.shape[0]):
-        t, h = _kernels.terms(tab, rels[i], cand[k:k + 1], linear)
+        t, h = _compiled.terms(tab, rels[i], cand[k:k + 1], linear)
         T[i], H[i] = t[0], h[0]
         hsum += h[0]
         if T[i] < T[red]:
@@ -134,7 +134,7 @@ class InterceptController:
         _arg.choice("policy", self.policy, ("lookahead", "nearest"))
         _arg.choice("lookup", self.lookup, LOOKUPS)
         if not self._pack:  # the compiled loops' form of the table, made once
-            object.__setattr__(self, "_pack", _kernels.pack(self.table))
+            object.__setattr__(self, "_pack", _compiled.pack(self.table))
 
     @classmethod
     def from_table(cls, path: str | Path, group: str = "blue", candidates=SECTION_7_5_CANDIDATES,
@@ -158,7 +158,7 @@ class InterceptController:
 
     def relative(self, own_pose, red_poses) -> np.ndarray:
         """(r, phi, alpha) (N, 3) of every red seen from blue (own_pose (3,), red_poses (N, 3))."""
-        from ..sim.kinematics import relative_state
+        from ..kinematics import relative_state
 
         X, R = self._state(own_pose, red_poses)
         return relative_state(X[None], R)
@@ -353,7 +353,7 @@ class TeamController:
 
     def relative(self, blues, reds) -> np.ndarray:
         """(r, phi, alpha) (N, M, 3) of every red seen from every blue."""
-        from ..sim.kinematics import relative_state
+        from ..kinematics import relative_state
 
         B = _arg.rows("blues", blues, 3, "x, y, heading", _arg.MAX_TEAM, least=1)
         R = _arg.rows("reds", reds, 3, "x, y, heading", _arg.MAX_TEAM, least=1)

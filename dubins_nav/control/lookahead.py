@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..problems.relative import relative_law
-from .tables import RoleTable
+from .roles import RoleTable
 
 
 def far_time(tbl: RoleTable, r: np.ndarray) -> np.ndarray:

@@ -24,7 +24,7 @@ import yaml
 
 from ..grid import Grid
 from ..problems import tracking
-from ..sim.kinematics import wrap
+from ..kinematics import wrap
 
 
 @dataclass(frozen=True, eq=False)

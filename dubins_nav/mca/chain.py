@@ -348,7 +348,7 @@ def _binding_limit() -> str:
     return min(limits, key=limits.get) if limits else "memory"
 
 
-def check_memory(grid: Grid, block_cells: list[int], n_controls: int, fraction: float = 0.8) -> int:
+def check_chain_memory(grid: Grid, block_cells: list[int], n_controls: int, fraction: float = 0.8) -> int:
     """Refuse (GridTooLarge) a chain that needs more than ``fraction`` of available memory."""
     return check_bytes(chain_bytes(grid, block_cells, n_controls), grid, f"{n_controls} controls", fraction)
 
@@ -383,7 +383,7 @@ def build_chain(grid: Grid, blocks: list[BlockModel], controls, terminal: np.nda
     if d > 4 or len(blocks) > 2:
         raise ValueError("the kernels handle up to 4 axes in up to 2 blocks")
     block_cells = [int(np.prod(shape[b.start:b.stop])) for b in blocks]
-    check_memory(grid, block_cells, n_u)
+    check_chain_memory(grid, block_cells, n_u)
     k_max = max(block_cells)
     rates = np.zeros((k_max, n_u, d, 2))
     cost = np.zeros((k_max, n_u, len(blocks)))

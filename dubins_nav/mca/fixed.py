@@ -46,8 +46,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .kernels import _around
-from .relax import _largest
+from .stencil import around
+from .relax import largest
 
 # The sweeps' kernels let LLVM fuse a multiply and the add of its product into one instruction (one
 # rounding instead of two; no other fast-math rule): each step of the substitutions' recurrences,
@@ -277,12 +277,12 @@ def _lines_last(V, coef, shape, periodic, mirror, rden, beta, ok, slab_lo, slab_
     res = 0.0
     for sq in range(slab_hi - slab_lo):
         ja = slab_lo + sq if forward else slab_hi - 1 - sq
-        o0m, o0p = _around(0, ja, n0, st0, periodic[0])  # the neighbours in the slabs either side
+        o0m, o0p = around(0, ja, n0, st0, periodic[0])  # the neighbours in the slabs either side
         for cq in range(line_hi - line_lo):
             jb = line_lo + cq if forward else line_hi - 1 - cq
             line = ja * n1 + jb
             base = line * n2
-            o1m, o1p = _around(0, jb, n1, n2, periodic[1])
+            o1m, o1p = around(0, jb, n1, n2, periodic[1])
             # the lines either side along phi, or beyond a mirror end the next line inside, reversed
             lo = jb == 0 and mirror[0]
             hi = jb == n1 - 1 and mirror[1]
@@ -324,12 +324,12 @@ def _lines_phi(V, coef, shape, periodic, mirror, rden, beta, ok, slab_lo, slab_h
     res = 0.0
     for sq in range(slab_hi - slab_lo):
         ja = slab_lo + sq if forward else slab_hi - 1 - sq
-        o0m, o0p = _around(0, ja, n0, st0, periodic[0])
+        o0m, o0p = around(0, ja, n0, st0, periodic[0])
         for cq in range(line_hi - line_lo):
             jb = line_lo + cq if forward else line_hi - 1 - cq
             line = ja * n2 + jb
             base = ja * st0 + jb
-            o2m, o2p = _around(0, jb, n2, 1, periodic[2])
+            o2m, o2p = around(0, jb, n2, 1, periodic[2])
             for k in range(n1):
                 i = base + k * n2
                 iu = np.uint64(i)
@@ -364,7 +364,7 @@ def sweep(V, coef, shape, periodic, mirror, axis, rden, beta, ok, tiles, phases,
             else:
                 part[t] = _lines_phi(V, coef, shape, periodic, mirror, rden, beta, ok, tiles[t, 0],
                                      tiles[t, 1], tiles[t, 2], tiles[t, 3], forward)
-    return _largest(part)
+    return largest(part)
 
 
 # The slabs of a fused sweep's phi lines trail its alpha lines by this many slabs, so that two
@@ -398,7 +398,7 @@ def sweep_both(V, coef, shape, periodic, mirror, rden2, beta2, ok2, rden1, beta1
                 else:
                     part[step, 1] = _lines_phi(V, coef, shape, periodic, mirror, rden1, beta1, ok1, ja, ja + 1,
                                                0, n2, forward)
-    return _largest(part.ravel())
+    return largest(part.ravel())
 
 
 def factors(coef: np.ndarray, shape: np.ndarray, periodic: np.ndarray, axis: int) -> tuple:

@@ -42,7 +42,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .kernels import _around
+from .stencil import around
 from .prefetch import prefetch
 
 
@@ -290,7 +290,7 @@ def _stencil_backup(i, u, fi, V, W, C, INV, m0, p0, m1, p1, m2, p2):
 
 
 @njit(cache=True, inline="always")
-def _neighbours(i, axis, k, slab, jc, shape, periodic, mirror):
+def neighbours(i, axis, k, slab, jc, shape, periodic, mirror):
     """Flat indices (m0, p0, m1, p1, m2, p2) of cell ``i``'s neighbours, the cell ``k`` of the line
     along ``axis`` in ``slab`` and line ``jc`` (``_lines_stencil``), and whether the term beyond a
     mirror end of axis 1 is off the line (lo_off, hi_off): on lines along axis 1 it is."""
@@ -301,9 +301,9 @@ def _neighbours(i, axis, k, slab, jc, shape, periodic, mirror):
         j0, j1, j2 = slab, k, jc
     else:
         j0, j1, j2 = slab, jc, k
-    m0, p0 = _around(i, j0, n0, n1 * n2, periodic[0])
-    m1, p1 = _around(i, j1, n1, n2, periodic[1])
-    m2, p2 = _around(i, j2, n2, 1, periodic[2])
+    m0, p0 = around(i, j0, n0, n1 * n2, periodic[0])
+    m1, p1 = around(i, j1, n1, n2, periodic[1])
+    m2, p2 = around(i, j2, n2, 1, periodic[2])
     lo_image = mirror[0] and j1 == 0
     hi_image = mirror[1] and j1 == n1 - 1
     if lo_image:
@@ -314,7 +314,7 @@ def _neighbours(i, axis, k, slab, jc, shape, periodic, mirror):
 
 
 @njit(cache=True, inline="always")
-def _choose(V, policy, improve, f, W, C, INV, axis, i, m0, p0, m1, p1, m2, p2, lo_off, hi_off):
+def choose(V, policy, improve, f, W, C, INV, axis, i, m0, p0, m1, p1, m2, p2, lo_off, hi_off):
     """The point pass at free cell ``i`` of a line along ``axis``: (value, control, part off the
     line) of the best control from the current values when ``improve``, else of its own. The part
     off the line is the line system's right-hand side, a sum of its own terms so that it keeps their
@@ -441,9 +441,9 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
                         ap[k, b] = 0.0
                         rhs[k, b] = V[iu]
                         continue
-                    m0, p0, m1, p1, m2, p2, lo_off, hi_off = _neighbours(i, axis, k, slab, jcs[b], shape,
+                    m0, p0, m1, p1, m2, p2, lo_off, hi_off = neighbours(i, axis, k, slab, jcs[b], shape,
                                                                          periodic, mirror)
-                    best, bu, b_off = _choose(V, policy, improve, f, W, C, INV, axis, i, m0, p0, m1, p1,
+                    best, bu, b_off = choose(V, policy, improve, f, W, C, INV, axis, i, m0, p0, m1, p1,
                                               m2, p2, lo_off, hi_off)
                     policy[iu] = bu
                     am[k, b] = 0.0 if lo_off else W[iu, bu, 2 * axis]
@@ -536,11 +536,11 @@ def _lines_last(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mir
     res = 0.0
     for sq in range(slab_hi - slab_lo):
         slab = slab_lo + sq if forward else slab_hi - 1 - sq
-        o0m, o0p = _around(0, slab, n0, st0, periodic[0])
+        o0m, o0p = around(0, slab, n0, st0, periodic[0])
         for cq in range(line_hi - line_lo):
             jc = line_lo + cq if forward else line_hi - 1 - cq
             base = slab * st0 + jc * n2
-            o1m, o1p = _around(0, jc, n1, n2, periodic[1])
+            o1m, o1p = around(0, jc, n1, n2, periodic[1])
             even = not ((mirror[0] and jc == 0) or (mirror[1] and jc == n1 - 1))  # no mirror image
             for q in range(n2):
                 k = q if forward else last - q
@@ -555,8 +555,8 @@ def _lines_last(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mir
                 if even and 0 < k < last:
                     m0, p0, m1, p1, m2, p2 = i + o0m, i + o0p, i + o1m, i + o1p, i - 1, i + 1
                 else:
-                    m0, p0, m1, p1, m2, p2, _, _ = _neighbours(i, 2, k, slab, jc, shape, periodic, mirror)
-                best, bu, b_off = _choose(V, policy, improve, f, W, C, INV, 2, i, m0, p0, m1, p1, m2, p2,
+                    m0, p0, m1, p1, m2, p2, _, _ = neighbours(i, 2, k, slab, jc, shape, periodic, mirror)
+                best, bu, b_off = choose(V, policy, improve, f, W, C, INV, 2, i, m0, p0, m1, p1, m2, p2,
                                           False, False)
                 policy[iu] = bu
                 am[k] = W[iu, bu, 4]
@@ -592,11 +592,11 @@ def sweep_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, m
                 part[t] = _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic,
                                          mirror, axis, tiles[t, 0], tiles[t, 1], tiles[t, 2], tiles[t, 3],
                                          forward, exact)
-    return _largest(part)
+    return largest(part)
 
 
 @njit(cache=True)
-def _largest(part):
+def largest(part):
     """max of ``part``, nan as inf (a change that is not finite)."""
     res = 0.0
     for t in range(part.shape[0]):
@@ -669,9 +669,9 @@ def residual_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic
             if terminal[i]:
                 out[i] = 0.0
                 continue
-            m0, p0 = _around(i, j0, n0, s0, periodic[0])
-            m1, p1 = _around(i, j1, n1, s1, periodic[1])
-            m2, p2 = _around(i, j2, n, 1, periodic[2])
+            m0, p0 = around(i, j0, n0, s0, periodic[0])
+            m1, p1 = around(i, j1, n1, s1, periodic[1])
+            m2, p2 = around(i, j2, n, 1, periodic[2])
             best = math.inf
             for u in range(n_u):
                 if not improve and u != policy[i]:
@@ -855,7 +855,7 @@ def _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n, 
             ap[j] = 0.0
             rhs[j] = V[i]
         else:
-            # unsigned indices, as in _choose
+            # unsigned indices, as in choose
             uc = np.uint64(policy[i])
             k1 = np.uint64(kb + j)
             q = A0[uc, 0, k0] + A1[uc, 0, k1]
@@ -940,9 +940,9 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
         kb = j2 * n3
         base = line * n3
         # the first cells of the neighbouring lines: the line's cells share their other indices
-        m0, p0 = _around(base, j0, n0, s0, periodic[0])
-        m1, p1 = _around(base, j1, n1, s1, periodic[1])
-        m2, p2 = _around(base, j2, n2, s2, periodic[2])
+        m0, p0 = around(base, j0, n0, s0, periodic[0])
+        m1, p1 = around(base, j1, n1, s1, periodic[1])
+        m2, p2 = around(base, j2, n2, s2, periodic[2])
         # where the neighbours along axis 1 are read: V, or beyond a mirror end the reversed line
         lo_image = mirror[0] and j1 == 0
         hi_image = mirror[1] and j1 == n1 - 1
@@ -980,7 +980,7 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
                 ap[j3] = 0.0
                 rhs[j3] = V[iu]
                 continue
-            m3, p3 = _around(i, j3, n3, 1, c3)
+            m3, p3 = around(i, j3, n3, 1, c3)
             vm = V[np.uint64(m3)]
             vp = V[np.uint64(p3)]
             best = math.inf
@@ -1057,10 +1057,10 @@ def residual_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shap
                 out[i] = 0.0
                 continue
             k1 = j2 * n3 + j3
-            m0, p0 = _around(i, j0, n0, s0, periodic[0])
-            m1, p1 = _around(i, j1, n1, s1, periodic[1])
-            m2, p2 = _around(i, j2, n2, s2, periodic[2])
-            m3, p3 = _around(i, j3, n3, 1, periodic[3])
+            m0, p0 = around(i, j0, n0, s0, periodic[0])
+            m1, p1 = around(i, j1, n1, s1, periodic[1])
+            m2, p2 = around(i, j2, n2, s2, periodic[2])
+            m3, p3 = around(i, j3, n3, 1, periodic[3])
             best = math.inf
             for u in range(n_u):
                 if not improve and u != policy[i]:
@@ -1110,9 +1110,9 @@ def correction_sums_stencil(V, policy, terminal, f, W, C, INV, shape, periodic):
             u = policy[i]
             if INV[i, u] <= 0.0:
                 continue
-            m0, p0 = _around(i, j0, n0, s0, periodic[0])
-            m1, p1 = _around(i, j1, n1, s1, periodic[1])
-            m2, p2 = _around(i, j2, n, 1, periodic[2])
+            m0, p0 = around(i, j0, n0, s0, periodic[0])
+            m1, p1 = around(i, j1, n1, s1, periodic[1])
+            m2, p2 = around(i, j2, n, 1, periodic[2])
             d = _stencil_backup(i, u, f[i], V, W, C, INV, m0, p0, m1, p1, m2, p2) - V[i]
             sd += d
             sm += abs(d)
@@ -1159,10 +1159,10 @@ def correction_sums_product(V, policy, terminal, f, R0, A0, R1, A1, beta, shape,
                 continue
             k1 = j2 * n3 + j3
             u = policy[i]
-            m0, p0 = _around(i, j0, n0, s0, periodic[0])
-            m1, p1 = _around(i, j1, n1, s1, periodic[1])
-            m2, p2 = _around(i, j2, n2, s2, periodic[2])
-            m3, p3 = _around(i, j3, n3, 1, periodic[3])
+            m0, p0 = around(i, j0, n0, s0, periodic[0])
+            m1, p1 = around(i, j1, n1, s1, periodic[1])
+            m2, p2 = around(i, j2, n2, s2, periodic[2])
+            m3, p3 = around(i, j3, n3, 1, periodic[3])
             val, _, _, den = _product_backup(u, k0, k1, f[i], V, m0, p0, m1, p1, m2, p2, m3, p3,
                                              R0, A0, R1, A1, beta)
             if not den > 0.0:

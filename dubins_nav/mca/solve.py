@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from . import kernels
+from . import gauss_seidel
 from .aitken import Extrapolator
 from .chain import PERIODIC, Chain
 from .stopping import contraction, error_estimate
@@ -101,7 +101,7 @@ def _sweeper(chain: Chain, method: str, order: str, correct: bool = False,
             from .operator import UnsupportedChain
 
             raise UnsupportedChain("point Gauss-Seidel has no kernel for mirror ends (method line has)")
-        kernel = kernels.sweep_zebra if _use_zebra(chain, order) else kernels.sweep
+        kernel = gauss_seidel.sweep_zebra if _use_zebra(chain, order) else gauss_seidel.sweep
         args = chain.kernel_args
         return lambda V, policy, improve, forward: kernel(V, policy, improve, *args, forward)
     if method == "point":
@@ -430,12 +430,13 @@ def _below(V: np.ndarray, floor: float) -> bool:
     return low < floor - 64 * EPS64 * max(1.0, abs(floor), float(np.abs(finite).max(initial=0.0)))
 
 
-def value_iteration(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0: np.ndarray | None = None,
+def optimal_value(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0: np.ndarray | None = None,
                     policy_sweeps: int = 0, order: str = "auto", extrapolate: bool = False,
                     progress: Progress | None = None, method: str = "gauss-seidel",
                     stop: str = "residual", correct: bool = False, anderson: int = 0,
                     krylov: bool = False, policy_iteration: bool = False) -> Result:
-    """Minimise over the chain's controls by Gauss-Seidel value iteration.
+    """The optimal value and policy of the chain (minimum over its controls): Gauss-Seidel value
+    iteration, or policy iteration first where ``policy_iteration`` or ``anderson`` asks for it.
 
     ``method``: "gauss-seidel" (point sweeps, the reference), "point" (the same sweeps by the
     specialised kernels of point.py) or "line" (each line of the last axis solved exactly for the
@@ -507,7 +508,7 @@ def policy_evaluation(chain: Chain, policy: np.ndarray, tol: float, max_sweeps: 
                       stop: str = "residual", correct: bool = False, anderson: int = 0,
                       krylov: bool = False) -> Result:
     """Value of a fixed policy (grid-shaped control indices): the backward Kolmogorov equation.
-    ``method``, ``stop`` and ``anderson`` as in ``value_iteration``; ``krylov`` (method "line",
+    ``method``, ``stop`` and ``anderson`` as in ``optimal_value``; ``krylov`` (method "line",
     ``anderson`` 0): BiCGSTAB over the sweep pairs first (krylov.py), then the plain sweeps."""
     V = initial_values(chain, V0)
     pol = np.ascontiguousarray(policy, dtype=np.int8).ravel().copy()

@@ -118,8 +118,7 @@ def write(scene: Scene, path: Path, fmt: str = "gif", fps: int = DEFAULT_FPS, fr
     from .. import __version__
     from ..atomic import OutputError
     from ..progress import counted
-    from .output import SOFTWARE, _writing
-    from .runs import _plt
+    from .output import SOFTWARE, pyplot, writing
 
     path = Path(path)
     steps = frame_steps(len(scene.time), frames)
@@ -129,14 +128,14 @@ def write(scene: Scene, path: Path, fmt: str = "gif", fps: int = DEFAULT_FPS, fr
         raise OutputError(f"{path}: {len(steps)} frames of {int(w * dpi)} x {int(h * dpi)} pixels would hold "
                           f"{held / 2 ** 20:,.0f} MiB in memory; lower --frames or --dpi (or use "
                           "--animate-format mp4); nothing was written")
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(1, scene.panels, figsize=(w, h), squeeze=False)
     axes = list(axes[0])
     tag = f"{SOFTWARE} {__version__}"
     writer = (animation.PillowWriter(fps=fps) if fmt == "gif"
               else animation.FFMpegWriter(fps=fps, metadata={"comment": tag}))
     try:
-        with _writing(path, keep_suffix=True) as tmp, counted(f"frames of {path.name}", len(steps), quiet) as done, \
+        with writing(path, keep_suffix=True) as tmp, counted(f"frames of {path.name}", len(steps), quiet) as done, \
                 matplotlib.rc_context({"savefig.bbox": None}):  # a tight box would change the frame size
             writer.setup(fig, str(tmp), dpi)
             try:

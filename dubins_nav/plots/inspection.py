@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .output import save_csv, save_png
-from .runs import _plt, _tail, _vehicle, frame_panels
+from .output import pyplot, save_csv, save_png
+from .runs import draw_tail_sector, draw_vehicle, frame_panels
 
 TEXT_COLUMNS = ("agent", "mode", "target", "assignment")
 BLUE_COLORS = ("tab:blue", "tab:cyan", "navy", "tab:purple", "tab:olive", "tab:brown")
@@ -101,7 +101,7 @@ def _team_panel(ax, agents: dict, meta: dict, k: int, size: float) -> str:
         c = "0.6" if done else RED_COLORS[i % len(RED_COLORS)]
         ax.plot(s["x"][:k + 1], s["y"][:k + 1], color=c, lw=0.8)
         if not done:
-            _tail(ax, s["x"][k], s["y"][k], s["heading"][k], meta["sector"], c)
+            draw_tail_sector(ax, s["x"][k], s["y"][k], s["heading"][k], meta["sector"], c)
         _car(ax, s["x"][k], s["y"][k], s["heading"][k], c, size)
         ax.annotate(a, (s["x"][k], s["y"][k]), xytext=(3, 3), textcoords="offset points", fontsize=7, color=c)
     for j, a in enumerate(blues):
@@ -112,7 +112,7 @@ def _team_panel(ax, agents: dict, meta: dict, k: int, size: float) -> str:
         if tgt:
             r = agents[tgt]
             ax.plot([s["x"][k], r["x"][k]], [s["y"][k], r["y"][k]], ls=":", color=c, lw=0.9)
-        _vehicle(ax, s["x"][k], s["y"][k], s["heading"][k], c, size * 1.3)
+        draw_vehicle(ax, s["x"][k], s["y"][k], s["heading"][k], c, size * 1.3)
         ax.annotate(a, (s["x"][k], s["y"][k]), xytext=(3, -9), textcoords="offset points", fontsize=7, color=c)
     return agents[blues[0]]["assignment"][k]
 
@@ -149,7 +149,7 @@ def scene(series_csv: Path, meta: dict):
 
 
 def _trajectories(mode, agents, meta, events, path: Path, panels: int) -> list[Path]:
-    plt = _plt()
+    plt = pyplot()
     blues, reds = _split(agents, meta)
     t = agents[blues[0]]["time"]
     xs, ys, pad, size = _extent(agents)
@@ -171,7 +171,7 @@ def _trajectories(mode, agents, meta, events, path: Path, panels: int) -> list[P
 
 def _assignment(mode, agents, meta, events, path: Path) -> list[Path]:
     """(a) the cost C_k(t) (9.26) of the assignment in force and its C_k(tau^s); (b) each blue's red."""
-    plt = _plt()
+    plt = pyplot()
     blues, reds = _split(agents, meta)
     b = agents[blues[0]]
     t = b["time"]
@@ -221,7 +221,7 @@ def study_histograms(rows: list[dict], path: Path, long_time: float = 700.0, wid
     Right: the expected time to inspect the last red right after the next-to-last inspection (the cost of
     the assignment solved then). Thin line: sequential; thick: dynamic.
     """
-    plt = _plt()
+    plt = pyplot()
     m = int(rows[0]["reds"])
     modes = [md for md in ("sequential", "dynamic") if f"{md}_time" in rows[0]]
     style = {"sequential": dict(lw=0.9, color="k"), "dynamic": dict(lw=2.2, color="tab:blue")}

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .obstacles import _extent, _world
-from .output import save_png
-from .runs import _plt, _vehicle, frame_panels, read_series
+from .obstacles import run_extent, draw_world
+from .output import pyplot, save_png
+from .runs import draw_vehicle, frame_panels, read_series
 
 STUDY_COLORS = {"dfs": "tab:red", "bfs": "tab:blue", "bfsc": "c", "lookahead": "tab:green",
                 "max_hazard": "tab:gray"}
@@ -19,11 +19,11 @@ def _navigation_panel(ax, s: dict, meta: dict, k: int, size: float) -> None:
     """One snapshot panel at step ``k``: obstacles magenta, the waypoint black, the UAV's path blue."""
     b = s["B"]
     obstacles = [a for a in s if a.startswith("O")]
-    _world(ax, s, k, meta["d"], meta["r_min"], obstacles, trails=len(obstacles) <= 30)
+    draw_world(ax, s, k, meta["d"], meta["r_min"], obstacles, trails=len(obstacles) <= 30)
     for p in ax.patches:
         if p.get_fill():
             p.set_color("m")
-    _vehicle(ax, b["x"][k], b["y"][k], b["heading"][k], "tab:blue", size)
+    draw_vehicle(ax, b["x"][k], b["y"][k], b["heading"][k], "tab:blue", size)
     if "helped" in b and k < len(b["helped"]) and b["helped"][k] > 0:  # the planner's corner steered to
         ax.plot([b["x"][k], b["goal_x"][k]], [b["y"][k], b["goal_y"][k]], ":", color="tab:green", lw=1)
         ax.plot(b["goal_x"][k], b["goal_y"][k], "+", color="tab:green", ms=9, mew=2)
@@ -43,7 +43,7 @@ def scene(series_csv: Path, meta: dict):
 
     s = read_series(series_csv)
     t = s["B"]["time"]
-    xs, ys, pad, size = _extent(s, 0.1)
+    xs, ys, pad, size = run_extent(s, 0.1)
 
     def draw(axes, k):
         _navigation_panel(axes[0], s, meta, k, size)
@@ -57,11 +57,11 @@ def navigation_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 4) 
     """snapshots.png: panels (a)-(d) at evenly spaced times (obstacles magenta, waypoint black,
     the UAV's path blue); search.png: V_upper at the state and of the chosen node, the depth of the
     accepted sequence and the failed decisions over time."""
-    plt = _plt()
+    plt = pyplot()
     s = read_series(series_csv)
     b = s["B"]
     t = b["time"]
-    xs, ys, pad, size = _extent(s, 0.1)
+    xs, ys, pad, size = run_extent(s, 0.1)
     idx = np.unique(np.linspace(0, len(t) - 1, panels).round().astype(int))
     fig, axes = plt.subplots(2, 2, figsize=(9.2, 8.0), squeeze=False)
     for n, (ax, k) in enumerate(zip(axes.ravel(), idx)):
@@ -105,7 +105,7 @@ def navigation_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 4) 
 def study_plot(table: list[dict], path: Path, sigma_o: float | None = None) -> list[Path]:
     """Figs. 11.6-11.8: collision percentage against the number of obstacles per controller, with
     the 95% Wilson intervals as error bars (``table`` from ``sim.navigation.study.study_rows``)."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 4.8))
     ctrls = list(dict.fromkeys(r["controller"] for r in table))
     for j, c in enumerate(ctrls):

@@ -10,11 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .output import save_png, save_rows
-from .runs import _plt, _vehicle, frame_panels, read_series
+from .output import pyplot, save_png, save_rows
+from .runs import draw_vehicle, frame_panels, read_series
 
 
-def _world(ax, s, k, d, r_min, obstacles, trails=True):
+def draw_world(ax, s, k, d, r_min, obstacles, trails=True):
     from matplotlib.patches import Circle
 
     b = s["B"]
@@ -29,7 +29,7 @@ def _world(ax, s, k, d, r_min, obstacles, trails=True):
     ax.add_patch(Circle((w["x"][k], w["y"][k]), max(r_min, 0.02), fill=False, color="k", lw=1.2))
 
 
-def _extent(s: dict, pad: float) -> tuple[np.ndarray, np.ndarray, float, float]:
+def run_extent(s: dict, pad: float) -> tuple[np.ndarray, np.ndarray, float, float]:
     """Every position of the run (xs, ys), the panels' pad (``pad`` of the span) and the UAV's size."""
     xs = np.concatenate([s[a]["x"] for a in s])
     ys = np.concatenate([s[a]["y"] for a in s])
@@ -41,8 +41,8 @@ def _obstacle_panel(ax, s: dict, meta: dict, k: int, size: float) -> None:
     """One snapshot panel at step ``k``: the world (obstacles, waypoint, paths so far) and the UAV."""
     b = s["B"]
     obstacles = [a for a in s if a.startswith("O")]
-    _world(ax, s, k, meta["d"], meta["r_min"], obstacles, trails=len(obstacles) <= 30)
-    _vehicle(ax, b["x"][k], b["y"][k], b["heading"][k], "tab:blue", size)
+    draw_world(ax, s, k, meta["d"], meta["r_min"], obstacles, trails=len(obstacles) <= 30)
+    draw_vehicle(ax, b["x"][k], b["y"][k], b["heading"][k], "tab:blue", size)
 
 
 def _obstacle_title(meta: dict, t: np.ndarray) -> str:
@@ -61,7 +61,7 @@ def scene(series_csv: Path, meta: dict):
 
     s = read_series(series_csv)
     t = s["B"]["time"]
-    xs, ys, pad, size = _extent(s, 0.15)
+    xs, ys, pad, size = run_extent(s, 0.15)
 
     def draw(axes, k):
         _obstacle_panel(axes[0], s, meta, k, size)
@@ -74,12 +74,12 @@ def scene(series_csv: Path, meta: dict):
 def obstacle_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 4) -> list[Path]:
     """snapshots.png (trajectory so far at evenly spaced times), values.png (V_w, the obstacles'
     sum and largest value, the composite cost per candidate) and controls.png."""
-    plt = _plt()
+    plt = pyplot()
     s = read_series(series_csv)
     b = s["B"]
     t = b["time"]
     out = []
-    xs, ys, pad, size = _extent(s, 0.15)
+    xs, ys, pad, size = run_extent(s, 0.15)
     idx = np.unique(np.linspace(0, len(t) - 1, panels).round().astype(int))
     cols = min(3 if len(idx) > 4 else 2, len(idx))
     rows = -(-len(idx) // cols)
@@ -194,7 +194,7 @@ def collision_study(folders: list[Path], png: Path, csv_path: Path) -> tuple[Pat
     """Fig. 8.5: the table (controlled vs no-control with 95% intervals, (8.44), timeouts) and a bar
     chart of the collision rates with their intervals; writes ``csv_path`` (one row per N)."""
     table = sorted(collision_table(folders), key=lambda r: r["N"])
-    plt = _plt()
+    plt = pyplot()
     fig = plt.figure(figsize=(11, 5.2))
     ax = fig.add_axes([0.07, 0.12, 0.45, 0.78])
     x = np.arange(len(table))

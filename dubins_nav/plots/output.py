@@ -22,6 +22,16 @@ SOFTWARE = "dubins-nav"
 _PENDING: contextvars.ContextVar[list | None] = contextvars.ContextVar("pending_figures", default=None)
 
 
+def pyplot():
+    """matplotlib.pyplot on the non-interactive Agg backend (figures are written, never shown)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
 @contextmanager
 def batch():
     """Hold every ``save_png`` / ``save_csv`` / ``save_rows`` rename until the block ends; on an
@@ -47,7 +57,7 @@ def _commit(tmp: Path, path: Path) -> None:
 
 
 @contextmanager
-def _writing(path: Path, keep_suffix: bool = False):
+def writing(path: Path, keep_suffix: bool = False):
     """A temporary for ``path``: committed on success, removed on failure; OSError -> OutputError.
     ``keep_suffix``: the temporary ends in ``path``'s extension too, for writers that choose the
     format by the name (Pillow, ffmpeg)."""
@@ -69,23 +79,23 @@ def _writing(path: Path, keep_suffix: bool = False):
 
 def save_png(fig, path: Path) -> None:
     """Save a matplotlib figure to ``path`` (130 dpi PNG) without ever leaving a partial file."""
-    with _writing(path) as tmp:
+    with writing(path) as tmp:
         fig.savefig(tmp, dpi=130, format="png", metadata={"Software": f"{SOFTWARE} {__version__}"})
 
 
 def save_csv(path: Path, columns: dict[str, np.ndarray]) -> Path:
     """Write equal-sized arrays as CSV columns (header = the keys), atomically."""
-    with _writing(path) as tmp:
+    with writing(path) as tmp:
         np.savetxt(tmp, np.column_stack([np.ravel(v) for v in columns.values()]), delimiter=",",
                    header=",".join(columns), comments="", fmt="%.6g")
     return path
 
 
 def save_rows(path: Path, rows: list[dict]) -> Path:
-    """Rows of dicts as CSV (``sim.output.write_rows``), atomically."""
-    from ..sim.output import write_rows
+    """Rows of dicts as CSV (``sim.run_folder.write_rows``), atomically."""
+    from ..sim.run_folder import write_rows
 
-    with _writing(path) as tmp:
+    with writing(path) as tmp:
         write_rows(tmp, rows)
     return path
 

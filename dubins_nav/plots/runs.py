@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .output import save_png
+from .output import pyplot, save_png
 
 COLORS = {"B": "tab:blue", "R": "tab:red", "R1": "tab:red", "R2": "tab:green", "R3": "tab:purple",
           "R4": "tab:gray"}
@@ -30,20 +30,11 @@ def read_series(path: Path) -> dict[str, dict[str, np.ndarray]]:
     return {a: {k: np.asarray(v) for k, v in c.items()} for a, c in by_agent.items()}
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def _color(name: str, k: int) -> str:
     return COLORS.get(name, f"C{k % 10}")
 
 
-def _vehicle(ax, x, y, th, color, size):
+def draw_vehicle(ax, x, y, th, color, size):
     tri = np.array([[1.0, 0.0], [-0.6, 0.5], [-0.6, -0.5]]) * size
     c, s = np.cos(th), np.sin(th)
     pts = tri @ np.array([[c, s], [-s, c]]) + [x, y]
@@ -62,7 +53,7 @@ def frame_panels(axes, used: int, xs, ys, pad: float) -> None:
         ax.axis("off")
 
 
-def _tail(ax, x, y, th, sector, color):
+def draw_tail_sector(ax, x, y, th, sector, color):
     """The tail sector behind a vehicle (where the chaser must be) and its collision disc."""
     from matplotlib.patches import Circle, Wedge
 
@@ -92,8 +83,8 @@ def _vehicle_panel(ax, s: dict, meta: dict, k: int) -> None:
         c = _color(a, j)
         ax.plot(s[a]["x"][:k + 1], s[a]["y"][:k + 1], color=c, lw=1)
         if meta["agents"].get(a) == "red" or meta["scenario"] == "duel":
-            _tail(ax, s[a]["x"][k], s[a]["y"][k], s[a]["heading"][k], meta["sector"], c)
-        _vehicle(ax, s[a]["x"][k], s[a]["y"][k], s[a]["heading"][k], c, size)
+            draw_tail_sector(ax, s[a]["x"][k], s[a]["y"][k], s[a]["heading"][k], meta["sector"], c)
+        draw_vehicle(ax, s[a]["x"][k], s[a]["y"][k], s[a]["heading"][k], c, size)
     ax.set_title(f"t = {s[agents[0]]['time'][k]:.2f} s", fontsize=9)
 
 
@@ -119,7 +110,7 @@ def scene(series_csv: Path, meta: dict):
 
 def vehicle_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 6) -> list[Path]:
     """snapshots.png, times.png and controls.png for one duel / intercept run."""
-    plt = _plt()
+    plt = pyplot()
     s = read_series(series_csv)
     agents = list(s)
     t = s[agents[0]]["time"]
@@ -192,7 +183,7 @@ def vehicle_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 6) -> 
 
 def outcome_histogram(rows: list[dict], outcomes: tuple[str, ...], path: Path) -> list[Path]:
     """Histogram of the run times per outcome, with each outcome's rate in the legend."""
-    plt = _plt()
+    plt = pyplot()
     n = len(rows)
     fig, ax = plt.subplots(figsize=(7, 4))
     times = np.array([r["time"] for r in rows], dtype=float)

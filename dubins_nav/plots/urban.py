@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from ..geometry.shadows import compute_shadows, shadow_obstacles
-from .output import save_png
-from .runs import _plt, _vehicle, frame_panels, read_series
+from .output import pyplot, save_png
+from .runs import draw_vehicle, frame_panels, read_series
 
 COLORS = {"orbit": "tab:blue", "avoid": "tab:red"}
 LABELS = {"orbit": "orbit (ignores shadows)", "avoid": "shadow-avoiding (10.27)"}
@@ -55,7 +55,7 @@ def _urban_panel(ax, meta: dict, agents: dict, ctrls: list[str], k: int) -> None
     for c in ctrls:
         a = agents[c]
         ax.plot(a["x"][:k + 1], a["y"][:k + 1], color=COLORS[c], lw=1.2, label=LABELS[c])
-        _vehicle(ax, a["x"][k], a["y"][k], a["heading"][k], COLORS[c], 9.0)
+        draw_vehicle(ax, a["x"][k], a["y"][k], a["heading"][k], COLORS[c], 9.0)
     ax.set_title(f"t = {T['time'][k]:.1f} s", fontsize=9)
 
 
@@ -86,7 +86,7 @@ def scene(series_csv: Path, meta: dict):
 def urban_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 4) -> list[Path]:
     """snapshots.png (trajectories to each snapshot time over that time's shadows), shadows.png
     (the shadows at two target times), series.png (distance to the target and the in-shadow flag)."""
-    plt = _plt()
+    plt = pyplot()
     agents = read_series(series_csv)
     T = agents["T"]
     t = T["time"]
@@ -130,7 +130,7 @@ def urban_run(series_csv: Path, meta: dict, outdir: Path, panels: int = 4) -> li
 def shadow_panels(meta: dict, targets: list, path: Path) -> Path:
     """Fig. 10.4: a 3-D view of the buildings and the target, then the shadows (top view) for
     each target position."""
-    plt = _plt()
+    plt = pyplot()
     fig = plt.figure(figsize=(4.4 * (len(targets) + 1), 4.4))
     ax3 = fig.add_subplot(1, len(targets) + 1, 1, projection="3d")
     for fp, h in zip(meta["footprints"], meta["heights"]):
@@ -161,7 +161,7 @@ def shadow_panels(meta: dict, targets: list, path: Path) -> Path:
 def study_plot(rows: list[dict], png: Path, csv_path: Path) -> list[Path]:
     """Fig. 10.7: mean percent of time in shadow per N_B, both controllers, one-standard-deviation
     bars (dashed), and the CSV of the numbers (the 95% interval of each mean too)."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
     cols = {"buildings": [], "controller": [], "runs": [], "mean_pct": [], "std_pct": [], "ci95_lo": [], "ci95_hi": []}
     for r in rows:

@@ -16,7 +16,7 @@ from ..config import Invalid, SolverConfig, spec
 from ..grid import EDGE_EPS as EPS
 from ..grid import Grid
 from ..mca import Chain, build_chain
-from ..mca.chain import chain_bytes, check_memory
+from ..mca.chain import chain_bytes, check_chain_memory
 from .relative import (RelativeGridConfig, RelativeModel, Role, Sector, check_tail_fits, in_sector, relative_block,
                        relative_grid)
 from .schema import check_controls
@@ -139,7 +139,7 @@ def role(cfg: InspectionConfig, group: str = "/") -> Role:
 
 def chain(cfg: InspectionConfig, grid: Grid) -> Chain:
     """The Markov chain of (9.17): value 0 on the tail sector, M on P, reflective elsewhere."""
-    check_memory(grid, [grid.size], len(cfg.model.controls))  # before the drift arrays are allocated
+    check_chain_memory(grid, [grid.size], len(cfg.model.controls))  # before the drift arrays are allocated
     s = sets(cfg, grid)
     tail, penalty = s.target, s.penalty
     return build_chain(grid, [relative_block(grid, model(cfg))], np.array(cfg.model.controls),

@@ -200,7 +200,7 @@ def memory_bytes(cfg: NavigationConfig, g: Grid | None = None) -> int:
     return max(solve, write) + rates + 256 * 2**20  # + interpreter, numpy, numba, h5py (measured ~230 MB)
 
 
-def check_memory(cfg: NavigationConfig, grid: Grid) -> tuple[int, int]:
+def check_navigation_memory(cfg: NavigationConfig, grid: Grid) -> tuple[int, int]:
     """(needed, available) bytes; GridTooLarge (``mca.chain.check_bytes``) when needed exceeds
     ``cfg.memory_fraction`` of available."""
     from ..mca.chain import available_bytes, check_bytes
@@ -229,7 +229,7 @@ def solve(cfg: NavigationConfig, progress):
     from ..tables import TableData
 
     g = grid(cfg)
-    need, have = check_memory(cfg, g)
+    need, have = check_navigation_memory(cfg, g)
     refuse_unsolvable(cfg, g)
     solved = solved_grid(cfg, g)
     half = "" if solved is g else f", solved on its mirror half {'x'.join(map(str, solved.shape))}"

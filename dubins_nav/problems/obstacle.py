@@ -24,7 +24,7 @@ from ..config import Invalid, SolverConfig, spec
 from ..grid import EDGE_EPS as EPS
 from ..grid import Grid
 from ..mca import BlockModel, Chain, End, build_chain
-from ..mca.chain import chain_bytes, check_memory
+from ..mca.chain import chain_bytes, check_chain_memory
 from .planar import PlanarGridConfig, TurnRateControls, planar_block_drift, planar_drift, planar_grid
 
 NAME = "obstacle"
@@ -114,7 +114,7 @@ def chain(cfg: ObstacleConfig, grid: Grid) -> Chain:
     """The chain of (5.30)-(5.33) (hazard) or (8.34)-(8.36) (safe), diagonal diffusion."""
     m = cfg.model
     controls = np.array(m.turn_rates)
-    check_memory(grid, [grid.size], len(controls))
+    check_chain_memory(grid, [grid.size], len(controls))
     drift, var = planar_drift(grid, controls, m.v, m.sigma)
     s = sets(cfg, grid)
     collision, safe = s.collision, s.safe

@@ -29,7 +29,7 @@ from ..config import Invalid, SolverConfig, spec
 from ..grid import EDGE_EPS as EPS
 from ..grid import Grid
 from ..mca import Chain, build_chain
-from ..mca.chain import chain_bytes, check_memory
+from ..mca.chain import chain_bytes, check_chain_memory
 from .. import problems
 from .relative import (RelativeGridConfig, RelativeModel, Role, Sector, check_tail_fits, in_sector, relative_block,
                        relative_grid)
@@ -178,7 +178,7 @@ def role_chain(cfg: TailchaseConfig, grid: Grid, role: str, avoid: np.ndarray | 
     """The chain of ``role`` ("blue" or "red") with value 0 on the tail, M on ``avoid``
     (default: the collision disc)."""
     model = role_model(cfg, role)
-    check_memory(grid, [grid.size], len(model.controls))
+    check_chain_memory(grid, [grid.size], len(model.controls))
     s = sets(cfg, grid)
     tail = s.target
     avoid = s.collision if avoid is None else avoid

@@ -19,7 +19,7 @@ from ..config import Invalid, SolverConfig, spec
 from ..grid import EDGE_EPS as EPS
 from ..grid import Grid
 from ..mca import BlockModel, Chain, End, build_chain
-from ..mca.chain import chain_bytes, check_memory
+from ..mca.chain import chain_bytes, check_chain_memory
 from . import dubins
 from .planar import PlanarGridConfig, TurnRateControls, planar_block_drift, planar_drift, planar_grid
 
@@ -99,7 +99,7 @@ def chain(cfg: WaypointConfig, grid: Grid) -> Chain:
     """The Markov chain of (8.24)-(8.27) with diagonal diffusion (docs/model.md#diagonal-diffusion)."""
     m = cfg.model
     controls = np.array(m.turn_rates)
-    check_memory(grid, [grid.size], len(controls))
+    check_chain_memory(grid, [grid.size], len(controls))
     drift, var = planar_drift(grid, controls, m.v, m.sigma_w)
     block = BlockModel(0, 2, drift, var, cost=1.0)
     return build_chain(grid, [block], controls, sets(cfg, grid).target, 0.0)

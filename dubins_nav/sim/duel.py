@@ -16,11 +16,11 @@ import numpy as np
 
 from ..config import spec
 from ..control.lookahead import table_values
-from ..control.tables import cached_role_table
-from .config import Lookup, PoseConfig, RelativeStartConfig, TimingConfig, max_steps
+from ..control.roles import cached_role_table
+from .schema import Lookup, PoseConfig, RelativeStartConfig, TimingConfig, max_steps
 from .engine import (RunResult, Series, check_series_rows, draw_relative_starts, plot_vehicle_run,
                      prepare_role_tables, streams)
-from .kinematics import relative_state
+from ..kinematics import relative_state
 from .outcomes import DUEL_NAMES
 from .montecarlo import run_one  # noqa: F401  (the one Monte Carlo entry point: montecarlo.run_one)
 
@@ -66,6 +66,7 @@ def plot_many(rows: list[dict], outdir):
 
 def run(cfg: DuelConfig, seed: np.random.SeedSequence, record: bool = False) -> RunResult:
     """One duel from ``seed`` (start draw, then noise, from separate child streams)."""
+    from ..control import compiled
     from . import kernels
 
     if record:  # blue and red at each sample time
@@ -84,7 +85,7 @@ def run(cfg: DuelConfig, seed: np.random.SeedSequence, record: bool = False) -> 
     noise = np.sqrt(dt) * noise_rng.standard_normal((steps, 2))
     k, code, dmin, trajB, trajR, uB, uR = kernels.duel_loop(
         B, R, cfg.blue_heading_noise * noise[:, 0], cfg.red_heading_noise * noise[:, 1], dt,
-        kernels.pack(blue_t), kernels.pack(red_t), cfg.lookup == "linear", cfg.sets == "table")
+        compiled.pack(blue_t), compiled.pack(red_t), cfg.lookup == "linear", cfg.sets == "table")
     outcome = DUEL_NAMES[code]
     start_rel = relative_state(B, R)
     summary = {"outcome": outcome, "time": k * dt, "min_distance": float(dmin),

@@ -8,8 +8,8 @@ import numpy as np
 
 from ..problems import tailchase
 from ..problems.relative import Sector
-from .config import RelativeStartConfig
-from .kinematics import place, relative_state
+from .schema import RelativeStartConfig
+from ..kinematics import place, relative_state
 
 
 class ScenarioError(RuntimeError):
@@ -111,7 +111,7 @@ def clear_of_sets(a, b, sectors: list[Sector]) -> bool:
 def prepare_role_tables(cfg, problem: str = tailchase.NAME) -> None:
     """Open every (file, group) of ``cfg.tables()`` in the main process, each a ``problem`` table
     (TableError names the file)."""
-    from ..control.tables import cached_role_table
+    from ..control.roles import cached_role_table
     from ..tables import Table
 
     for path, group in cfg.tables():

@@ -18,11 +18,11 @@ import numpy as np
 
 from ..config import Invalid, spec
 from ..control.lookahead import table_control, table_values
-from ..control.tables import cached_role_table
-from .config import Lookup, PoseConfig, RelativeStartConfig, TimingConfig, check_object_steps, max_steps
+from ..control.roles import cached_role_table
+from .schema import Lookup, PoseConfig, RelativeStartConfig, TimingConfig, check_object_steps, max_steps
 from .engine import (RunResult, Series, check_series_rows, draw_relative_starts, plot_vehicle_run,
                      prepare_role_tables, streams)
-from .kinematics import relative_state
+from ..kinematics import relative_state
 from .outcomes import INTERCEPT_NAMES
 from .montecarlo import run_one  # noqa: F401  (the one Monte Carlo entry point: montecarlo.run_one)
 
@@ -76,6 +76,7 @@ def plot_many(rows: list[dict], outdir):
 
 def run(cfg: InterceptConfig, seed: np.random.SeedSequence, record: bool = False) -> RunResult:
     """One intercept from ``seed`` (start draw, then the reds' heading noise, separate streams)."""
+    from ..control import compiled
     from . import kernels
 
     tbl = cached_role_table(cfg.table, cfg.group)
@@ -96,7 +97,7 @@ def run(cfg: InterceptConfig, seed: np.random.SeedSequence, record: bool = False
     # controller see the same red trajectories (common random numbers)
     noise = sigma * np.sqrt(dt) * noise_rng.standard_normal((steps, len(R)))
     k, code, which, dmin, trajB, trajR, ctl = kernels.intercept_loop(
-        B, R, v_red, cfg.red_turn_rate, noise, dt, kernels.pack(tbl), np.asarray(cfg.candidates, dtype=float),
+        B, R, v_red, cfg.red_turn_rate, noise, dt, compiled.pack(tbl), np.asarray(cfg.candidates, dtype=float),
         0 if cfg.controller == "lookahead" else 1, cfg.lookup == "linear", cfg.sets == "table")
     outcome = INTERCEPT_NAMES[code]
     summary = {"outcome": outcome, "time": k * dt, "red": names[which] if which >= 0 else "",

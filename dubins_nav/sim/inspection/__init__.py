@@ -24,15 +24,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...control.tables import cached_role_table
-from ..config import max_steps
+from ...control.roles import cached_role_table
+from ..schema import max_steps
 from ..engine import RunResult, ScenarioError, Series, check_series_rows, streams
-from ..kinematics import relative_state
+from ...kinematics import relative_state
 from .loop import OUTCOMES, simulate_mode
 from .record import plot_run
 from .schema import TeamInspectionConfig
 from .study import extra_stats, plot_many
-from .world import TrackArray, _poses, threshold_of
+from .world import TrackArray, pose_array, threshold_of
 from ..montecarlo import run_one  # noqa: F401  (the one Monte Carlo entry point: montecarlo.run_one)
 
 __all__ = ["CONFIG", "OUTCOMES", "extra_stats", "plot_many", "plot_run", "prepare", "run", "run_one"]
@@ -49,7 +49,7 @@ def prepare(cfg: TeamInspectionConfig) -> None:
     if t.problem != "inspection":
         raise TableError(f"{cfg.table}: a {t.problem!r} table; simulate inspection needs an inspection table")
     tbl = cached_role_table(cfg.table, "/")
-    B, R = _poses(cfg.blues), _poses(cfg.reds)
+    B, R = pose_array(cfg.blues), pose_array(cfg.reds)
     rel = relative_state(B[:, None, :], R[None, :, :])
     inside = tbl.role.sector.contains(rel[..., 0], rel[..., 1], rel[..., 2])
     if inside.any():
@@ -71,7 +71,7 @@ def run(cfg: TeamInspectionConfig, seed: np.random.SeedSequence, record: bool = 
     (noise_rng,) = streams(seed, 1)  # does not change seed: the same run twice draws the same reds
     v_red = cfg.red_speed if cfg.red_speed is not None else model.v_other
     sigma = cfg.red_sigma if cfg.red_sigma is not None else model.sigma_other
-    tracks = TrackArray(_poses(cfg.reds), v_red, sigma, cfg.timing.sample_time, noise_rng)
+    tracks = TrackArray(pose_array(cfg.reds), v_red, sigma, cfg.timing.sample_time, noise_rng)
     thr = threshold_of(cfg, tbl)
     series = Series() if record else None
     results = {mode: simulate_mode(cfg, tbl, tracks, mode, thr, series) for mode in cfg.modes}

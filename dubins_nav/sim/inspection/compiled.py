@@ -28,8 +28,7 @@ import numpy as np
 from numba import njit
 
 from ...angles import wrap_scalar
-from .. import kernels
-from ..kernels import _far, _one_on_one, _view
+from ...control.compiled import beyond_time, kernel_view, one_on_one_control, pack
 from ...lookup import value as _lookup_value
 from ...grid import EDGE_EPS
 
@@ -189,7 +188,7 @@ def _advance(tab, B, R, k, steps, alive, target, cost, dynamic, p, threshold, on
             for j in range(n):
                 for c in range(cols.shape[0]):
                     x = rel[j, cols[c]]
-                    T[j, c] = _lookup_value(tab.time, x, tab.lo, tab.step, tab.n, tab.periodic, linear) + _far(tab, x[0])
+                    T[j, c] = _lookup_value(tab.time, x, tab.lo, tab.step, tab.n, tab.periodic, linear) + beyond_time(tab, x[0])
             now = -np.inf
             for j in range(n):
                 now = max(now, T[j, pos[target[j]]])
@@ -199,7 +198,7 @@ def _advance(tab, B, R, k, steps, alive, target, cost, dynamic, p, threshold, on
                 if should_switch(now, cost, _bottleneck(T), p, threshold, on_reference):
                     return k, EVENT
         for j in range(n):
-            u = _one_on_one(tab, rel[j, target[j]], linear)
+            u = one_on_one_control(tab, rel[j, target[j]], linear)
             blue_arc(B[j], v, u, dt)
         k += 1
 
@@ -213,7 +212,7 @@ def advance(table, B, R, k, steps, alive, target, cost, dynamic, p, threshold, o
     ``dynamic``, an assignment that may pass (9.27); ``END``: k' = steps; ``TRACKS``: the reds'
     tracks R (K, M, 3) end before k'). The sector (r_min, r_max, phi_max, alpha_max), the blues'
     speed v and the sample time dt as in the Python loop."""
-    return _advance(_view(table), B, R, k, steps, alive, target, cost, dynamic, p, threshold, on_reference,
+    return _advance(kernel_view(table), B, R, k, steps, alive, target, cost, dynamic, p, threshold, on_reference,
                     by_assigned, linear, r_min, r_max, phi_max, alpha_max, v, dt, EDGE_EPS)
 
 
@@ -222,8 +221,8 @@ _PACKS: dict[int, tuple] = {}
 
 def pack_cached(tbl):
     """The kernel table of an inspection table (``sim.kernels.pack``), made once per table object
-    (``control.tables.cached_role_table`` keeps one per file and group)."""
+    (``control.roles.cached_role_table`` keeps one per file and group)."""
     hit = _PACKS.get(id(tbl))
     if hit is None or hit[0] is not tbl:
-        hit = _PACKS[id(tbl)] = (tbl, kernels.pack(tbl))
+        hit = _PACKS[id(tbl)] = (tbl, pack(tbl))
     return hit[1]

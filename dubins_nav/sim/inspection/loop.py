@@ -17,12 +17,12 @@ import numpy as np
 
 from ...control.assignment import Assignment, assignment_cost, reassign
 from ...control.lookahead import table_control, table_values
-from ...control.tables import RoleTable
+from ...control.roles import RoleTable
 from ..engine import Series
-from ..kinematics import arc_step, relative_state
-from .record import _label, _record
+from ...kinematics import arc_step, relative_state
+from .record import assignment_label, record_step
 from .schema import TeamInspectionConfig
-from .world import _poses
+from .world import pose_array
 
 OUTCOMES = ("complete", "timeout")
 
@@ -79,7 +79,7 @@ class _Mode:
         self.model, self.sector = tbl.role.model, tbl.role.sector
         self.dt = cfg.timing.sample_time
         self.steps = int(round(cfg.timing.max_time / self.dt))
-        self.B = _poses(cfg.blues)
+        self.B = pose_array(cfg.blues)
         self.n, self.m = len(self.B), len(cfg.reds)
         self.blue_names = [f"B{j + 1}" for j in range(self.n)]
         self.red_names = [f"R{i + 1}" for i in range(self.m)]
@@ -115,7 +115,7 @@ class _Mode:
             per_interval.append(0)
         if not alive.any():
             costs_after.extend([math.nan] * len(found))
-            _record(series, mode, t, B, np.zeros(n), R, alive, None, self.cols, None, None, blue_names, red_names)
+            record_step(series, mode, t, B, np.zeros(n), R, alive, None, self.cols, None, None, blue_names, red_names)
             return True
         cols = self.cols = np.flatnonzero(alive)
         current = self.current
@@ -136,8 +136,8 @@ class _Mode:
         if switched:
             now = assignment_cost(T, before.pairs)
             ref = min(now, before.cost)
-            run.switches.append({"time": t, "from": _label(before.pairs, cols, blue_names, red_names),
-                                 "to": _label(current.pairs, cols, blue_names, red_names),
+            run.switches.append({"time": t, "from": assignment_label(before.pairs, cols, blue_names, red_names),
+                                 "to": assignment_label(current.pairs, cols, blue_names, red_names),
                                  "cost_now": now, "cost_at_switch": before.cost, "new_cost": current.cost,
                                  "improvement": (ref - current.cost) / ref if math.isfinite(ref) else 1.0,
                                  "interval": len(per_interval)})
@@ -146,7 +146,7 @@ class _Mode:
         # the tail sector is the grid's first row, whose cells are terminal: table_control reads them
         # with terminal_control (the least expected next T + H), not the stored placeholder
         u = table_control(tbl, rel[np.arange(n), target], cfg.lookup)
-        _record(series, mode, t, B, u, R, alive, current, cols, T if series is not None else None,
+        record_step(series, mode, t, B, u, R, alive, current, cols, T if series is not None else None,
                 target, blue_names, red_names)
         if k == self.steps:
             return True

@@ -9,17 +9,17 @@ from ...control.assignment import assignment_cost
 from ..engine import RunResult
 
 
-def _label(pairs, cols, blue_names, red_names) -> str:
+def assignment_label(pairs, cols, blue_names, red_names) -> str:
     return " ".join(f"{blue_names[j]}>{red_names[cols[i]]}" for j, i in pairs)
 
 
-def _record(series, mode, t, B, u, R, alive, current, cols, T, target, blue_names, red_names) -> None:
+def record_step(series, mode, t, B, u, R, alive, current, cols, T, target, blue_names, red_names) -> None:
     """Series rows of one sample time: every blue (its red, expected times, the assignment's cost
     C_k(t) and C_k(tau^s)) and every red (inspected or not)."""
     if series is None:
         return
     cost_now = assignment_cost(T, current.pairs) if current is not None else math.nan
-    label = _label(current.pairs, cols, blue_names, red_names) if current is not None else ""
+    label = assignment_label(current.pairs, cols, blue_names, red_names) if current is not None else ""
     col_of = {int(c): k for k, c in enumerate(cols)}
     for j, name in enumerate(blue_names):
         extra = {"mode": mode, "target": red_names[target[j]] if target is not None else "",

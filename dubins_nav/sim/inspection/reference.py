@@ -10,13 +10,13 @@ import numpy as np
 
 from ...control.assignment import Assignment, assignment_cost, reassign
 from ...control.lookahead import table_control, table_values
-from ...control.tables import RoleTable
+from ...control.roles import RoleTable
 from ..engine import Series
-from ..kinematics import arc_step, relative_state
+from ...kinematics import arc_step, relative_state
 from .loop import ModeRun, inspections
-from .record import _label, _record
+from .record import assignment_label, record_step
 from .schema import TeamInspectionConfig
-from .world import RedTracks, _poses
+from .world import RedTracks, pose_array
 
 
 def simulate_mode(cfg: TeamInspectionConfig, tbl: RoleTable, tracks: RedTracks, mode: str, threshold: float,
@@ -31,7 +31,7 @@ def simulate_mode(cfg: TeamInspectionConfig, tbl: RoleTable, tracks: RedTracks, 
     model, sector = tbl.role.model, tbl.role.sector
     dt = cfg.timing.sample_time
     steps = int(round(cfg.timing.max_time / dt))
-    B = _poses(cfg.blues)
+    B = pose_array(cfg.blues)
     n, m = len(B), len(cfg.reds)
     blue_names = [f"B{j + 1}" for j in range(n)]
     red_names = [f"R{i + 1}" for i in range(m)]
@@ -61,7 +61,7 @@ def simulate_mode(cfg: TeamInspectionConfig, tbl: RoleTable, tracks: RedTracks, 
             per_interval.append(0)
         if not alive.any():
             costs_after.extend([math.nan] * len(found))
-            _record(series, mode, t, B, np.zeros(n), R, alive, None, cols, None, None, blue_names, red_names)
+            record_step(series, mode, t, B, np.zeros(n), R, alive, None, cols, None, None, blue_names, red_names)
             break
         cols = np.flatnonzero(alive)
         fresh = current is None or bool(found)
@@ -79,8 +79,8 @@ def simulate_mode(cfg: TeamInspectionConfig, tbl: RoleTable, tracks: RedTracks, 
         if switched:
             now = assignment_cost(T, before.pairs)
             ref = min(now, before.cost)
-            run.switches.append({"time": t, "from": _label(before.pairs, cols, blue_names, red_names),
-                                 "to": _label(current.pairs, cols, blue_names, red_names),
+            run.switches.append({"time": t, "from": assignment_label(before.pairs, cols, blue_names, red_names),
+                                 "to": assignment_label(current.pairs, cols, blue_names, red_names),
                                  "cost_now": now, "cost_at_switch": before.cost, "new_cost": current.cost,
                                  "improvement": (ref - current.cost) / ref if math.isfinite(ref) else 1.0,
                                  "interval": len(per_interval)})
@@ -89,7 +89,7 @@ def simulate_mode(cfg: TeamInspectionConfig, tbl: RoleTable, tracks: RedTracks, 
         # the tail sector is the grid's first row, whose cells are terminal: table_control reads them
         # with terminal_control (the least expected next T + H), not the stored placeholder
         u = table_control(tbl, rel[np.arange(n), target], cfg.lookup)
-        _record(series, mode, t, B, u, R, alive, current, cols, T if series is not None else None,
+        record_step(series, mode, t, B, u, R, alive, current, cols, T if series is not None else None,
                 target, blue_names, red_names)
         if k == steps:
             break

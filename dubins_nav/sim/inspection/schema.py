@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from ...config import Invalid, spec
-from ..config import Lookup, PoseConfig, TimingConfig, check_object_steps
+from ..schema import Lookup, PoseConfig, TimingConfig, check_object_steps
 
 MODES = ("sequential", "dynamic")
 

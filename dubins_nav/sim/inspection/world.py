@@ -6,13 +6,13 @@ from __future__ import annotations
 import numpy as np
 
 from ...control.assignment import switching_threshold
-from ...control.tables import RoleTable
-from ..config import PoseConfig
-from ..kinematics import arc_step, heading_noise
+from ...control.roles import RoleTable
+from ..schema import PoseConfig
+from ...kinematics import arc_step, heading_noise
 from .schema import TeamInspectionConfig
 
 
-def _poses(poses: tuple[PoseConfig, ...]) -> np.ndarray:
+def pose_array(poses: tuple[PoseConfig, ...]) -> np.ndarray:
     return np.array([[p.x, p.y, p.heading] for p in poses], dtype=float).reshape(-1, 3)
 
 

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..config import max_steps
+from ..schema import max_steps
 from ..engine import RunResult, check_series_rows, child_seeds
 from .loop import OUTCOMES, fly
 from .record import plot_run

@@ -2,7 +2,7 @@
 the exact arc, Brownian obstacles, the swept event check) without the per-step Python, for Monte
 Carlo studies. ``fly`` keeps the Python loop for recorded single runs; tests check both agree.
 
-The arithmetic follows ``sim.kinematics.arc_step`` and ``sim.culling.swept_contact`` term by term.
+The arithmetic follows ``kinematics.arc_step`` and ``sim.culling.swept_contact`` term by term.
 """
 
 from __future__ import annotations

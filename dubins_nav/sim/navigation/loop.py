@@ -12,7 +12,7 @@ import numpy as np
 from ...control.navigation import decide, guide
 from ..culling import swept_contact
 from ..engine import Series, add_world
-from ..kinematics import arc_step, wrap
+from ...kinematics import arc_step, wrap
 from .schema import NavigationScenarioConfig
 from .world import Setup
 

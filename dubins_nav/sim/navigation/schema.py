@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from ...config import Invalid, spec
-from ..config import AreaConfig, PointConfig, PoseConfig, TimingConfig, check_object_steps
+from ..schema import AreaConfig, PointConfig, PoseConfig, TimingConfig, check_object_steps
 
 # every decision evaluates every obstacle at every search node: 10,000 obstacles make a 600-step
 # run about 10 s on one core (the paper's largest study: 50)

@@ -55,7 +55,7 @@ def plot_many(rows: list[dict], outdir):
     study.csv, plus the outcome histogram."""
     from ...plots.navigation import study_plot
     from ...plots.runs import outcome_histogram
-    from ..output import write_rows
+    from ..run_folder import write_rows
 
     table = study_rows(rows)
     write_rows(outdir / "study.csv", table)

@@ -35,13 +35,13 @@ import math
 import numpy as np
 
 from .. import theory
-from ..config import max_steps
+from ..schema import max_steps
 from ..engine import RunResult, check_series_rows, child_seeds
 from .loop import OUTCOMES, fly
 from .record import plot_run
 from .schema import ObstaclesConfig
 from .study import extra_stats, plot_many
-from .world import _exit_distance, initial_world, setup
+from .world import exit_distance, initial_world, setup
 from ..montecarlo import run_one  # noqa: F401  (the one Monte Carlo entry point: montecarlo.run_one)
 
 __all__ = ["CONFIG", "OUTCOMES", "extra_stats", "plot_many", "plot_run", "prepare", "run", "run_one"]
@@ -83,7 +83,7 @@ def run(cfg: ObstaclesConfig, seed: np.random.SeedSequence, record: bool = False
         if cfg.random is not None:
             # static straight-line prediction over the part of the flight inside the area
             density = n / cfg.random.area.size
-            inside = min(s.v * horizon, _exit_distance(X, cfg.random.area))
+            inside = min(s.v * horizon, exit_distance(X, cfg.random.area))
             summary["reference_p_static"] = 1.0 - theory.no_collision_straight(
                 density, s.d, inside, cfg.random.clear_start)
     meta = {"scenario": "obstacles", "outcome": f.outcome, "d": s.d, "r_min": s.r_min,

@@ -12,7 +12,7 @@ import numpy as np
 from ...control.composition import composed_control
 from ..culling import ObstacleIndex, swept_contact
 from ..engine import Series, add_world
-from ..kinematics import arc_step, wrap
+from ...kinematics import arc_step, wrap
 from .record import decision_columns
 from .schema import ObstaclesConfig
 from .world import Setup

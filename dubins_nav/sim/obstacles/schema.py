@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from ...config import Invalid, spec
-from ..config import AreaConfig, PointConfig, PoseConfig, TimingConfig
+from ..schema import AreaConfig, PointConfig, PoseConfig, TimingConfig
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ import numpy as np
 
 from ...control.planar import cached_planar_table
 from ..engine import ScenarioError
-from ..config import AreaConfig
+from ..schema import AreaConfig
 from .schema import ObstaclesConfig
 
 
@@ -86,7 +86,7 @@ def initial_world(cfg: ObstaclesConfig, s: Setup, rng: np.random.Generator):
     return X, W, O
 
 
-def _exit_distance(X, area: AreaConfig) -> float:
+def exit_distance(X, area: AreaConfig) -> float:
     """Distance along the heading from pose X to the area's boundary (0 if outside)."""
     c, sn = math.cos(X[2]), math.sin(X[2])
     out = math.inf

@@ -8,7 +8,7 @@ import numpy as np
 from ...control.tracking import orbit_control, relative, shadow_avoiding_control
 from ...geometry.shadows import Shadows, compute_shadows, shadow_obstacles
 from ..engine import ScenarioError, Series
-from ..kinematics import arc_step
+from ...kinematics import arc_step
 from .record import add_uav
 from .schema import UrbanConfig, check_shadow_obstacles, shadow_obstacle_bound
 from .world import Setup

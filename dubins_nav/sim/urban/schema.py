@@ -9,7 +9,7 @@ from typing import Literal
 
 from ...config import Invalid, spec
 from ...geometry.buildings import BuildingConfig, check_buildings
-from ..config import PoseConfig, TimingConfig, check_range
+from ..schema import PoseConfig, TimingConfig, check_range
 from ..engine import check_series_rows
 
 CONTROLLERS = ("orbit", "avoid")

@@ -25,23 +25,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-
-@njit(cache=True, inline="always")
-def _around(i, ja, n, st, periodic):
-    """Flat indices of the lower and upper neighbour along one axis (i itself off a closed end)."""
-    if ja > 0:
-        im = i - st
-    elif periodic:
-        im = i + (n - 1) * st
-    else:
-        im = i
-    if ja < n - 1:
-        ip = i + st
-    elif periodic:
-        ip = i - (n - 1) * st
-    else:
-        ip = i
-    return im, ip
+from .stencil import around
 
 
 @njit(cache=True, inline="always")
@@ -107,10 +91,10 @@ def _sweep_range(V, policy, improve, terminal, shape, strides, periodic, bstride
             k1 = kb0 if b1 == 0 else kb1
             k2 = kb0 if b2 == 0 else kb1
             k3 = kb0 if b3 == 0 else kb1
-            m0, p0 = _around(i, j0, n0, s0, c0)
-            m1, p1 = _around(i, j1, n1, s1, c1)
-            m2, p2 = _around(i, j2, n2, s2, c2)
-            m3, p3 = _around(i, j3, n3, s3, c3)
+            m0, p0 = around(i, j0, n0, s0, c0)
+            m1, p1 = around(i, j1, n1, s1, c1)
+            m2, p2 = around(i, j2, n2, s2, c2)
+            m3, p3 = around(i, j3, n3, s3, c3)
             if improve:
                 best = math.inf
                 best_u = policy[i]

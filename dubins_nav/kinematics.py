@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..angles import TWO_PI, wrap  # noqa: F401  (the one angle wrap; re-exported)
+from .angles import TWO_PI, wrap  # noqa: F401  (the one angle wrap; re-exported)
 
 
 def arc_step(x, y, theta, v, u, dt: float):
