@@ -220,7 +220,7 @@ _PACKS: dict[int, tuple] = {}
 
 
 def pack_cached(tbl):
-    """The kernel table of an inspection table (``sim.kernels.pack``), made once per table object
+    """The kernel table of an inspection table (``control.compiled.pack``), made once per table object
     (``control.roles.cached_role_table`` keeps one per file and group)."""
     hit = _PACKS.get(id(tbl))
     if hit is None or hit[0] is not tbl:
