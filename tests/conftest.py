@@ -140,6 +140,27 @@ def run_cli(*args: str) -> int:
     return run([str(a) for a in args])
 
 
+@pytest.fixture
+def cli_here(capsys):
+    """``cli`` in this process (``run_cli``, from the repository root as ``cli`` runs): a
+    CompletedProcess with the exit code and the captured stdout and stderr. For the refusals of
+    bad input, which need no process of their own (tests/test_cli.py checks the real entry
+    point's exit status and stderr)."""
+    import subprocess
+
+    def call(*args: str):
+        capsys.readouterr()
+        here = os.getcwd()
+        os.chdir(ROOT)
+        try:
+            code = run_cli(*args)
+        finally:
+            os.chdir(here)
+        out, err = capsys.readouterr()
+        return subprocess.CompletedProcess([str(a) for a in args], code, out, err)
+    return call
+
+
 @pytest.fixture(scope="session")
 def tiny_tables(tmp_path_factory):
     """{problem: path} of tiny tables solved from configs/demo/*.yaml, made once per session."""
@@ -191,3 +212,31 @@ def tracking_tables(tmp_path_factory):
         tables.write(path, tracking.solve(cfg, SweepProgress(quiet=True)), effective)
         paths.append(path)
     return tuple(paths)
+
+
+def png_pixels(path) -> np.ndarray:
+    """The RGB pixels of a PNG as floats in [0, 1], (H, W, 3), read by matplotlib.image.imread."""
+    from matplotlib import image
+
+    img = np.asarray(image.imread(str(path)), dtype=float)
+    assert img.ndim == 3 and img.shape[2] in (3, 4), img.shape
+    return img[..., :3]
+
+
+def colormap_index(img: np.ndarray, cmap: str, tol: float = 0.02) -> np.ndarray:
+    """For each pixel the position in [0, 1] along ``cmap`` of the nearest of its 256 colours,
+    NaN where no colour of it lies within ``tol`` (Euclidean, RGB): where a figure shows data
+    in that colour map, and which values."""
+    from matplotlib import colormaps
+    from scipy.spatial import cKDTree
+
+    colours = colormaps[cmap](np.linspace(0.0, 1.0, 256))[:, :3]
+    d, k = cKDTree(colours).query(img.reshape(-1, 3), distance_upper_bound=tol)
+    return np.where(np.isfinite(d), np.minimum(k, 255) / 255.0, np.nan).reshape(img.shape[:2])
+
+
+def colour_fraction(img: np.ndarray, colour, tol: float = 0.02) -> float:
+    """The fraction of pixels within ``tol`` (each channel) of a matplotlib colour."""
+    from matplotlib.colors import to_rgb
+
+    return float((np.abs(img - np.array(to_rgb(colour))).max(axis=2) <= tol).mean())

@@ -79,7 +79,7 @@ def test_every_scenario_writes_a_gif_of_its_snapshot_panels(name, tables, tmp_pa
     """The scenario's recorded run (as ``simulate`` records it, without its PNGs) through its
     scene and the shared writer: 4 frames of the expected size, each a new time."""
     from dubins_nav import config
-    from dubins_nav.sim import montecarlo, output
+    from dubins_nav.sim import montecarlo, run_folder
 
     cfg_name, keys, sets = RUNS[name]
     cfg, _ = config.load_as(ROOT / "configs" / cfg_name, [f"{k}={tables[t]}" for k, t in keys.items()] + sets,
@@ -87,7 +87,7 @@ def test_every_scenario_writes_a_gif_of_its_snapshot_panels(name, tables, tmp_pa
     module = sim.get(name)
     module.prepare(cfg)
     result = module.run(cfg, montecarlo.run_seed(3, 0), record=True)
-    output.write_rows(tmp_path / "series.csv", result.series.rows)
+    run_folder.write_rows(tmp_path / "series.csv", result.series.rows)
     scene = anim.scene_for(name, tmp_path / "series.csv", result.meta)
     assert len(scene.time) > 4  # so 4 frames are a choice of 4 out of more steps
     anim.write(scene, tmp_path / "animation.gif", frames=4, dpi=25, fps=5, quiet=True)

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -52,7 +50,7 @@ def _euler(pose, v, u, dt, n=10):
 def test_intercept_decision_is_the_numpy_lookahead_of_7_48(tiny_tables, lookup):
     from dubins_nav.control import InterceptController
     from dubins_nav.control.lookahead import lookahead_control, lookahead_terms
-    from dubins_nav.sim.kinematics import relative_state
+    from dubins_nav.kinematics import relative_state
 
     ctl = InterceptController.from_table(tiny_tables["tailchase"], lookup=lookup)
     rng = np.random.default_rng(7)
@@ -75,6 +73,7 @@ def test_intercept_controller_flies_what_the_compiled_intercept_loop_flew(tiny_t
     """On every state of a run of the simulator's loop (sim/kernels.py), the library decides the
     turn rate the loop applied."""
     from dubins_nav.control import InterceptController
+    from dubins_nav.control import compiled
     from dubins_nav.sim import kernels
 
     ctl = InterceptController.from_table(tiny_tables["tailchase"], policy=policy)
@@ -82,7 +81,7 @@ def test_intercept_controller_flies_what_the_compiled_intercept_loop_flew(tiny_t
     B = np.zeros(3)
     R = np.array([[0.8, 0.4, 0.5], [-0.5, 0.9, -1.0], [0.2, -1.0, 2.5], [1.2, -0.3, 3.0]])
     noise = 0.05 * rng.standard_normal((400, 4))
-    k, _, _, _, trajB, trajR, u = kernels.intercept_loop(B, R, 0.05, 0.0, noise, 0.05, kernels.pack(ctl.table),
+    k, _, _, _, trajB, trajR, u = kernels.intercept_loop(B, R, 0.05, 0.0, noise, 0.05, compiled.pack(ctl.table),
                                                           ctl.candidates, 0 if policy == "lookahead" else 1,
                                                           False, True)
     assert k > 20
@@ -241,7 +240,7 @@ def test_search_navigator_with_the_planners_help_flies_round_the_wall(more_table
     import yaml
 
     from dubins_nav.control import SearchNavigator
-    from dubins_nav.sim.kinematics import arc_step
+    from dubins_nav.kinematics import arc_step
 
     wall = yaml.safe_load(open(ROOT / "configs/ch11_fig11.4.yaml"))["obstacles"]
     O = np.array([[o["x"], o["y"]] for o in wall])
@@ -356,14 +355,20 @@ def test_wrong_state_shapes_name_the_argument(tiny_tables):
 
 # ---------------------------------------------------------------- the example
 
-def test_example_own_loop_runs_and_reaches_its_goals(tiny_tables, tmp_path):
-    """examples/own_loop.py: solves the demo planar tables itself (the tail chase is reused)."""
+def test_example_own_loop_runs_and_reaches_its_goals(tiny_tables, tmp_path, capsys):
+    """examples/own_loop.py: solves the demo planar tables itself (the tail chase is reused). Its
+    ``main`` in this process (the script is ``raise SystemExit(main())``): a process of its own
+    compiled or loaded every kernel again (88 s of a cold run on a loaded 2-core machine)."""
+    import importlib.util
     import shutil
 
     shutil.copy(tiny_tables["tailchase"], tmp_path / "tailchase.h5")
-    p = subprocess.run([sys.executable, str(ROOT / "examples/own_loop.py"), "--tables", str(tmp_path), "--seed", "1"],
-                       capture_output=True, text=True, cwd=ROOT, timeout=300)
-    assert p.returncode == 0, p.stderr
-    lines = dict(line.split(": ", 1) for line in p.stdout.strip().splitlines())
+    spec = importlib.util.spec_from_file_location("own_loop_example", ROOT / "examples/own_loop.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    assert "raise SystemExit(main())" in (ROOT / "examples/own_loop.py").read_text()
+    capsys.readouterr()
+    assert example.main(["--tables", str(tmp_path), "--seed", "1"]) == 0
+    lines = dict(line.split(": ", 1) for line in capsys.readouterr().out.strip().splitlines())
     assert lines["obstacles"].startswith("outcome reached") and lines["intercept"].startswith("outcome intercept")
     assert (tmp_path / "waypoint.h5").exists() and (tmp_path / "obstacle.h5").exists()

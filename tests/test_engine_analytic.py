@@ -1,10 +1,15 @@
-"""The engine on problems with known answers."""
+"""The engine on problems with known answers.
+
+The closed forms of a pure drift (travel time, discounted cost, an absorbing end's outside
+value) are checked for every solver method in test_engine_methods.py, its gauss-seidel case the
+same sweeps as ``optimal_value``'s defaults here; the two-block product problem is kept here too,
+its plain sweeps (no extrapolation) differing from that file's gauss-seidel case."""
 
 import numpy as np
 import pytest
 
 from dubins_nav.grid import Axis, Grid
-from dubins_nav.mca import BlockModel, End, build_chain, chain_law, value_iteration
+from dubins_nav.mca import BlockModel, build_chain, chain_law, optimal_value
 
 MU, S, L = 0.3, 0.5, 2.0  # drift, variance rate, interval length
 
@@ -29,7 +34,7 @@ def test_brownian_exit_time_matches_closed_form_with_error_shrinking_in_h():
     errors = []
     for n in (41, 81):
         g, ch = brownian_chain(n, cost=1.0, right_value=0.0)
-        res = value_iteration(ch, 1e-11, 10**6)
+        res = optimal_value(ch, 1e-11, 10**6)
         assert res.stats.converged
         T, _ = exact_exit(g.axes[0].coords())
         errors.append(np.max(np.abs(res.V - T)))
@@ -42,31 +47,10 @@ def test_brownian_exit_probability_matches_closed_form():
     errors = []
     for n in (41, 81):
         g, ch = brownian_chain(n, cost=0.0, right_value=1.0)
-        res = value_iteration(ch, 1e-12, 10**6)
+        res = optimal_value(ch, 1e-12, 10**6)
         _, P = exact_exit(g.axes[0].coords())
         errors.append(np.max(np.abs(res.V - P)))
     assert errors[0] < 0.01 and errors[1] < errors[0] * 0.6
-
-
-def test_pure_drift_travel_time_is_exact():
-    n, b = 51, 0.7  # move left at speed b; absorb at x = 0
-    g = Grid((Axis.span("x", 0.0, 1.0, n),))
-    term = np.zeros(n, bool)
-    term[0] = True
-    blk = BlockModel(0, 1, (np.full((1, n), -b),), (0.0,), cost=1.0)
-    res = value_iteration(build_chain(g, [blk], [0.0], term, 0.0), 1e-12, 10**5)
-    assert np.max(np.abs(res.V - g.axes[0].coords() / b)) < 1e-9
-
-
-def test_absorbing_end_uses_outside_value():
-    # drift to the right into an absorbing upper end worth 5: V = 5 + travel time to the end
-    n, b = 21, 2.0
-    g = Grid((Axis.span("x", 0.0, 1.0, n),))
-    blk = BlockModel(0, 1, (np.full((1, n), b),), (0.0,), cost=1.0)
-    ch = build_chain(g, [blk], [0.0], np.zeros(n, bool), 0.0, ends={0: (End(), End("absorb", 5.0))})
-    res = value_iteration(ch, 1e-12, 10**5)
-    h = g.axes[0].step
-    assert np.max(np.abs(res.V - (5.0 + (1.0 - g.axes[0].coords() + h) / b))) < 1e-9
 
 
 def test_two_block_product_problem_equals_its_one_dimensional_factor():
@@ -75,14 +59,14 @@ def test_two_block_product_problem_equals_its_one_dimensional_factor():
     so the 2-D table equals the 1-D one in every y row."""
     n, m = 41, 12
     g1, ch1 = brownian_chain(n, cost=1.0, right_value=0.0)
-    T1 = value_iteration(ch1, 1e-11, 10**6).V
+    T1 = optimal_value(ch1, 1e-11, 10**6).V
     g = Grid((g1.axes[0], Axis.angle("y", m)))
     term = np.zeros((n, m), bool)
     term[[0, -1], :] = True
     bx = BlockModel(0, 1, (np.full((1, n), MU),), (np.full((1, n), S),), cost=1.0)
     y = g.axes[1].coords()
     by = BlockModel(1, 2, (np.sin(y)[None, :] + 0.3,), (np.full((1, m), 0.2),))
-    res = value_iteration(build_chain(g, [bx, by], [0.0], term, 0.0), 1e-11, 10**6)
+    res = optimal_value(build_chain(g, [bx, by], [0.0], term, 0.0), 1e-11, 10**6)
     assert res.stats.converged
     assert np.max(np.abs(res.V - T1[:, None])) < 1e-7
 
@@ -131,28 +115,16 @@ def test_gauss_seidel_orders_agree(small_inspection):
     cfg, _ = small_inspection
     grid = inspection.grid(cfg)
     ch = inspection.chain(cfg, grid)
-    a = value_iteration(ch, 1e-9, 10**6, V0=cfg.model.penalty, order="lexicographic")
-    b = value_iteration(ch, 1e-9, 10**6, V0=cfg.model.penalty, order="zebra")
+    a = optimal_value(ch, 1e-9, 10**6, V0=cfg.model.penalty, order="lexicographic")
+    b = optimal_value(ch, 1e-9, 10**6, V0=cfg.model.penalty, order="zebra")
     assert a.stats.converged and b.stats.converged
     assert np.max(np.abs(a.V - b.V)) < 1e-5
 
 
 def test_unconverged_solve_is_reported_as_such():
     g, ch = brownian_chain(81, cost=1.0, right_value=0.0)
-    res = value_iteration(ch, 1e-12, 50)
+    res = optimal_value(ch, 1e-12, 50)
     assert not res.stats.converged and res.stats.sweeps == 50 and res.stats.residual > 1e-12
-
-
-def test_discount_gives_the_closed_form_of_a_pure_drift():
-    # dx = -b dt, running cost 1, discount beta: V(x) ~ (1 - exp(-beta x / b)) / beta
-    n, b, beta = 201, 1.0, 0.5
-    g = Grid((Axis.span("x", 0.0, 1.0, n),))
-    term = np.zeros(n, bool)
-    term[0] = True
-    blk = BlockModel(0, 1, (np.full((1, n), -b),), (0.0,), cost=1.0)
-    res = value_iteration(build_chain(g, [blk], [0.0], term, 0.0, beta=beta), 1e-12, 10**5)
-    x = g.axes[0].coords()
-    assert np.max(np.abs(res.V - (1 - np.exp(-beta * x / b)) / beta)) < 2e-3
 
 
 def test_chain_refuses_a_grid_that_does_not_fit_in_memory():

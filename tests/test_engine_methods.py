@@ -195,21 +195,50 @@ def inspection_small():
     return cfg, inspection.grid(cfg)
 
 
-@pytest.mark.parametrize("method", ["line", "line+vi", "line+sweeps", "multigrid", "line+correction",
-                                    "line+anderson", "gauss-seidel+anderson"])
-def test_methods_give_gauss_seidels_inspection_tables(inspection_small, method):
-    cfg, g = inspection_small
+# 12 x 16 x 16 cells (the tail sector one phi step and two alpha steps wide, as in SMALL_INSPECTION):
+# still two multigrid levels (6 x 8 x 8 below it), for the experimental multigrid method's cases,
+# which took 18-73 s on inspection_small's 24 x 24 x 24 and take a tenth of that here
+TINY_INSPECTION = [s for s in SMALL_INSPECTION if not s.startswith(("grid.", "model.tail."))] + [
+    "grid.r.points=12", "grid.r.hi=1.2", "grid.phi.step=22.5*deg", "grid.alpha.step=22.5*deg",
+    "model.tail.phi_max=22.5*deg", "model.tail.alpha_max=45*deg"]
+
+
+@pytest.fixture(scope="module")
+def inspection_tiny():
+    cfg, _ = config.load(ROOT / "configs/ch9_inspection.yaml", TINY_INSPECTION)
+    return cfg, inspection.grid(cfg)
+
+
+_REFERENCES: dict = {}
+
+
+def reference(key, make):
+    """``make()`` once per test session for ``key``: the reference solves that several
+    parametrised cases compare with (read only; every case still solves its own method)."""
+    if key not in _REFERENCES:
+        _REFERENCES[key] = make()
+    return _REFERENCES[key]
+
+
+@pytest.mark.parametrize("method", ["line", "line+vi", "line+sweeps", pytest.param("multigrid", marks=pytest.mark.slow),
+                                    "line+correction", "line+anderson", "gauss-seidel+anderson"])
+def test_methods_give_gauss_seidels_inspection_tables(inspection_small, inspection_tiny, method):
+    name = "tiny" if method == "multigrid" else "small"
+    cfg, g = inspection_tiny if method == "multigrid" else inspection_small
     M = cfg.model.penalty
 
     def chain_for(gg):
         return inspection.chain(cfg, gg)
-    ref = solve(chain_for, g, "gauss-seidel", 1e-10, V0=M)
+
+    def references():
+        ref = solve(chain_for, g, "gauss-seidel", 1e-10, V0=M)
+        return ref, solve(chain_for, g, "gauss-seidel", 1e-10, improve=False, V0=0.0, policy=ref.policy, time=True)
+    ref, Tref = reference(("gauss-seidel inspection tables", name), references)
     res = solve(chain_for, g, method, 1e-9, V0=M)
     assert res.stats.converged
     assert np.max(np.abs(res.V - ref.V)) < 1e-6 * M
     # controls agree except at near-ties (cells where another control is within 1e-6 of the best)
     assert np.mean(res.policy != ref.policy) < 0.005
-    Tref = solve(chain_for, g, "gauss-seidel", 1e-10, improve=False, V0=0.0, policy=ref.policy, time=True)
     T = solve(chain_for, g, method, 1e-9, improve=False, V0=0.0, policy=ref.policy, time=True)
     assert np.max(np.abs(T.V - Tref.V)) < 1e-6
 
@@ -257,29 +286,40 @@ def small_redrole():
     return cfg, tailchase.grid(cfg), lambda gg: tailchase.role_chain(cfg, gg, "red")
 
 
+SLOW = pytest.mark.slow
+
+
+def _slow(method, problem):
+    return pytest.param(method, problem, marks=SLOW)
+
+
 @pytest.mark.parametrize("method, problem", [
     ("gauss-seidel", "fast-mixing inspection"), ("line", "fast-mixing inspection"),
-    ("multigrid", "fast-mixing inspection"), ("gauss-seidel", "slow-mixing red role"),
-    ("line", "slow-mixing red role"), ("line+correction", "fast-mixing inspection"),
-    ("line+correction", "slow-mixing red role"), ("line+anderson", "fast-mixing inspection"),
-    ("line+anderson", "slow-mixing red role"), ("line+sweeps", "fast-mixing inspection"),
-    ("line+sweeps", "slow-mixing red role"), ("line+vi", "fast-mixing inspection"),
-    ("line+vi", "slow-mixing red role")])
-def test_error_estimate_is_not_below_the_actual_error(method, problem, inspection_small):
-    """Stop on the estimate at tol and compare with a solve converged 1e4 x tighter."""
+    _slow("multigrid", "fast-mixing tiny inspection"), _slow("gauss-seidel", "slow-mixing red role"),
+    _slow("line", "slow-mixing red role"), _slow("line+correction", "fast-mixing inspection"),
+    _slow("line+correction", "slow-mixing red role"), ("line+anderson", "fast-mixing inspection"),
+    _slow("line+anderson", "slow-mixing red role"), ("line+sweeps", "fast-mixing inspection"),
+    _slow("line+sweeps", "slow-mixing red role"), ("line+vi", "fast-mixing inspection"),
+    _slow("line+vi", "slow-mixing red role")])
+def test_error_estimate_is_not_below_the_actual_error(method, problem, inspection_small, inspection_tiny):
+    """Stop on the estimate at tol and compare with a solve converged 1e4 x tighter (one per
+    problem, shared by the methods' cases)."""
     if problem.startswith("fast"):
-        cfg, g = inspection_small
+        cfg, g = inspection_tiny if "tiny" in problem else inspection_small
         chain_for = lambda gg: inspection.chain(cfg, gg)  # noqa: E731
     else:
         cfg, g, chain_for = small_redrole()
     M, tol = cfg.model.penalty, 1e-4
-    ref = solve(chain_for, g, "line", tol * 1e-4, V0=M, stop="error")
+
+    def references():
+        ref = solve(chain_for, g, "line", tol * 1e-4, V0=M, stop="error")
+        return ref, solve(chain_for, g, "line", tol * 1e-4, improve=False, V0=0.0, policy=ref.policy, time=True,
+                          stop="error")
+    ref, Tref = reference(("error-estimate references", problem), references)
     res = solve(chain_for, g, method, tol, V0=M, stop="error")
     actual = np.max(np.abs(res.V - ref.V))
     assert res.stats.converged and res.stats.stop == "error"
     assert actual <= res.stats.error_estimate <= tol
-    Tref = solve(chain_for, g, "line", tol * 1e-4, improve=False, V0=0.0, policy=ref.policy, time=True,
-                 stop="error")
     T = solve(chain_for, g, method, tol, improve=False, V0=0.0, policy=ref.policy, time=True, stop="error")
     assert np.max(np.abs(T.V - Tref.V)) <= T.stats.error_estimate <= tol
 
@@ -362,6 +402,7 @@ def test_plain_sweeps_that_reach_rounding_before_a_rate_stop_at_once():
         assert np.max(np.abs(res.V.ravel() - exact)) <= res.stats.error_estimate < cfg.solver.tol
 
 
+@pytest.mark.slow
 def test_cells_that_cannot_reach_the_target_are_reported_unconverged():
     """An undiscounted problem with a closed region (a periodic axis the chain can never leave
     on the rows it cannot exit from) has no finite expected time there: every method must say
@@ -914,14 +955,15 @@ def test_follower_holds_the_fixed_operator_of_each_policy_it_follows(inspection_
                 assert np.array_equal(a, b)
 
 
+@pytest.mark.slow
 def test_modified_policy_iteration_reaches_value_iteration_within_tol(inspection_small):
     cfg, g = inspection_small
     chain = inspection.chain(cfg, g)
     M, tol = cfg.model.penalty, 1e-6
-    from dubins_nav.mca import value_iteration
+    from dubins_nav.mca import optimal_value
 
-    plain = value_iteration(chain, tol * 1e-3, 10**5, V0=M, method="line", stop="error")
-    mpi = value_iteration(chain, tol, 10**5, V0=M, method="line", stop="error", policy_sweeps=2)
+    plain = optimal_value(chain, tol * 1e-3, 10**5, V0=M, method="line", stop="error")
+    mpi = optimal_value(chain, tol, 10**5, V0=M, method="line", stop="error", policy_sweeps=2)
     assert mpi.stats.converged
     assert np.max(np.abs(mpi.V - plain.V)) <= mpi.stats.error_estimate <= tol
 
@@ -945,6 +987,7 @@ def test_parallel_line_sweeps_do_not_depend_on_the_thread_count(inspection_small
     assert np.array_equal(out[0], out[-1])
 
 
+@pytest.mark.slow
 def test_anderson_policy_iteration_cuts_the_sweeps_of_the_slow_mixing_red_role():
     """The red role at 30 x 24 x 24 converges slowly (the chaser is slower); policy iteration
     with Anderson-accelerated evaluations reaches the same table in a fraction of the sweeps
@@ -959,6 +1002,7 @@ def test_anderson_policy_iteration_cuts_the_sweeps_of_the_slow_mixing_red_role()
     assert fast.stats.cycles > 1 and "anderson5" in fast.stats.method
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["line+anderson", "line"])   # Anderson's, and BiCGSTAB's policy iteration
 def test_accelerated_value_solve_does_not_depend_on_the_thread_count(inspection_small, method):
     cfg, g = inspection_small
@@ -972,6 +1016,17 @@ def test_accelerated_value_solve_does_not_depend_on_the_thread_count(inspection_
     assert np.array_equal(out[0], out[-1])
 
 
+def red_time_references(chain_for, g, M):
+    """The red role's value iteration table at 1e-6 and its policy's expected time by plain line
+    sweeps at 1e-9: the references of the two Krylov tests below, solved once for both."""
+    def make():
+        value = solve(chain_for, g, "line+vi", 1e-6, V0=M, stop="error")
+        return value, solve(chain_for, g, "line+sweeps", 1e-9, improve=False, V0=0.0, policy=value.policy,
+                            time=True, stop="error")
+    return reference("red role time references", make)
+
+
+@pytest.mark.slow
 def test_krylov_evaluation_cuts_the_sweeps_of_the_slow_mixing_red_role_time_table():
     """The red role's expected time at 30 x 24 x 24 (the chaser is slower: slow mixing): BiCGSTAB
     over line sweep pairs reaches the plain sweeps' table in a fraction of their sweeps, and its
@@ -982,9 +1037,7 @@ def test_krylov_evaluation_cuts_the_sweeps_of_the_slow_mixing_red_role_time_tabl
     # sweeps' reference reached rounding level (8.5e-14 a sweep on times up to 149 s) without its
     # estimate ever falling below 1e-10 (30,000 sweeps); under value iteration's it reaches 1e-9 in
     # 561 sweeps (1e-10 lies below what the rounding floor, 2.1e-12 a sweep, lets it claim)
-    value = solve(chain_for, g, "line+vi", 1e-6, V0=M, stop="error")
-    ref = solve(chain_for, g, "line+sweeps", 1e-9, improve=False, V0=0.0, policy=value.policy, time=True,
-                stop="error")
+    value, ref = red_time_references(chain_for, g, M)
     plain = solve(chain_for, g, "line+sweeps", 1e-6, improve=False, V0=0.0, policy=value.policy, time=True,
                   stop="error")
     fast = solve(chain_for, g, "line", 1e-6, improve=False, V0=0.0, policy=value.policy, time=True,
@@ -994,6 +1047,7 @@ def test_krylov_evaluation_cuts_the_sweeps_of_the_slow_mixing_red_role_time_tabl
     assert np.max(np.abs(fast.V - ref.V)) <= fast.stats.error_estimate <= 1e-6
 
 
+@pytest.mark.slow
 def test_plain_sweeps_extrapolate_after_a_krylov_phase_that_stopped_short(monkeypatch):
     """A BiCGSTAB phase ended by its stall rules short of its target leaves the slow modes to the
     plain sweeps, which then extrapolate (chapter 7's red time table at 2-degree steps: 1,829
@@ -1003,9 +1057,7 @@ def test_plain_sweeps_extrapolate_after_a_krylov_phase_that_stopped_short(monkey
     from dubins_nav.mca import krylov
 
     cfg, g, chain_for = small_redrole()
-    value = solve(chain_for, g, "line+vi", 1e-6, V0=cfg.model.penalty, stop="error")
-    ref = solve(chain_for, g, "line+sweeps", 1e-9, improve=False, V0=0.0, policy=value.policy, time=True,
-                stop="error")
+    value, ref = red_time_references(chain_for, g, cfg.model.penalty)
     real = krylov.evaluate
 
     def stopped_short(pair, V, target, max_sweeps, progress=None):
@@ -1024,6 +1076,7 @@ def test_plain_sweeps_extrapolate_after_a_krylov_phase_that_stopped_short(monkey
     assert np.max(np.abs(on.V - ref.V)) <= on.stats.error_estimate <= 1e-6
 
 
+@pytest.mark.slow
 def test_policy_iteration_cuts_the_sweeps_of_the_slow_mixing_red_role_value():
     """The red role's value at 30 x 24 x 24 from M: policy iteration with BiCGSTAB evaluations
     reaches value iteration's table in a fraction of its sweeps, and its stored estimate (the

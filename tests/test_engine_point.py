@@ -1,6 +1,6 @@
 """``solver.method: point``: the specialised point Gauss-Seidel kernel (mca/point.py) against its
 slow references: the line kernel's point pass (the same sums, bit for bit) and the reference
-engine's kernel (mca/kernels.py, to rounding); and the method's solves against the reference's."""
+engine's kernel (mca/gauss_seidel.py, to rounding); and the method's solves against the reference's."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import numba
 import numpy as np
 import pytest
 
-from dubins_nav.mca import kernels, point, relax
+from dubins_nav.mca import gauss_seidel, point, relax
 from dubins_nav.mca.operator import Operator
-from dubins_nav.mca.solve import value_iteration
+from dubins_nav.mca.solve import optimal_value
 from dubins_nav.problems import inspection
 
 from test_engine_methods import (_assert_same_passes, _inspection_chain, _small_product_chain,  # noqa: F401
@@ -46,7 +46,7 @@ def test_point_kernel_gives_the_line_kernels_point_pass_bit_for_bit(inspection_s
 
 
 def test_point_kernel_gives_the_reference_kernels_sweep_to_rounding(inspection_small):
-    # the same point Gauss-Seidel sweep as mca/kernels.py, which folds the rates at every cell:
+    # the same point Gauss-Seidel sweep as mca/gauss_seidel.py, which folds the rates at every cell:
     # values within 1e-13 relative (its weights are grouped differently) and the same controls,
     # from random values, both directions, controls chosen and held
     cfg, g = inspection_small
@@ -59,13 +59,14 @@ def test_point_kernel_gives_the_reference_kernels_sweep_to_rounding(inspection_s
         p1 = rng.integers(0, len(chain.controls), g.size).astype(np.int8)
         p2 = p1.copy()
         for forward in (True, False):
-            d1 = kernels.sweep(V1, p1, improve, *chain.kernel_args, forward)
+            d1 = gauss_seidel.sweep(V1, p1, improve, *chain.kernel_args, forward)
             d2 = op.point(V2, p2, improve, forward)
             assert np.max(np.abs(V1 - V2)) <= 1e-13 * np.max(np.abs(V1))
             assert np.array_equal(p1, p2)
             assert d2 == pytest.approx(d1, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_point_method_takes_the_reference_methods_sweeps_to_the_same_table(inspection_small):
     # value iteration by the point kernel and by the reference kernel, both lexicographic on 1
     # thread: the same number of sweeps, values within 1e-9 (tol 1e-8) and the same controls but
@@ -75,8 +76,8 @@ def test_point_method_takes_the_reference_methods_sweeps_to_the_same_table(inspe
     before = numba.get_num_threads()
     try:
         numba.set_num_threads(1)
-        ref = value_iteration(chain, 1e-8, 20_000, V0=cfg.model.penalty, method="gauss-seidel")
-        fast = value_iteration(chain, 1e-8, 20_000, V0=cfg.model.penalty, method="point")
+        ref = optimal_value(chain, 1e-8, 20_000, V0=cfg.model.penalty, method="gauss-seidel")
+        fast = optimal_value(chain, 1e-8, 20_000, V0=cfg.model.penalty, method="point")
     finally:
         numba.set_num_threads(before)
     assert ref.stats.converged and fast.stats.converged
@@ -84,7 +85,7 @@ def test_point_method_takes_the_reference_methods_sweeps_to_the_same_table(inspe
     assert np.max(np.abs(fast.V - ref.V)) < 1e-9
     assert np.mean(fast.policy != ref.policy) < 1e-3
     h, half_chain = _inspection_chain(cfg, g, True)
-    half = value_iteration(half_chain, 1e-8, 20_000, V0=cfg.model.penalty, method="point")
+    half = optimal_value(half_chain, 1e-8, 20_000, V0=cfg.model.penalty, method="point")
     mirror = inspection.mirror(cfg, g)
     assert half.stats.converged
     assert np.max(np.abs(mirror.unfold(half.V, g) - ref.V.reshape(g.shape))) < 1e-7
@@ -93,7 +94,7 @@ def test_point_method_takes_the_reference_methods_sweeps_to_the_same_table(inspe
 def test_point_method_on_a_product_chain_reaches_the_reference_value():
     # 4-D chains sweep the product form's point pass: the fixed point of plain Gauss-Seidel
     chain = _small_product_chain("navigation")
-    ref = value_iteration(chain, 1e-10, 50_000, method="gauss-seidel")
-    fast = value_iteration(chain, 1e-10, 50_000, method="point")
+    ref = optimal_value(chain, 1e-10, 50_000, method="gauss-seidel")
+    fast = optimal_value(chain, 1e-10, 50_000, method="point")
     assert ref.stats.converged and fast.stats.converged
     assert np.max(np.abs(fast.V - ref.V)) < 1e-8

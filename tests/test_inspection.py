@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 
 from dubins_nav.mca.montecarlo import simulate_chain
 from dubins_nav.pipeline import smallest_nonzero
@@ -65,6 +66,7 @@ def test_time_and_value_solves_converged(small_inspection_solution):
     assert np.all(sol.hazard > -1e-4)  # V >= T up to the tolerance of the two solves
 
 
+@pytest.mark.slow
 def test_mirror_half_solve_gives_the_whole_grids_tables_and_its_chains_expected_time():
     """The 3-axis line kernels with mirror ends (phi cut to [-pi, 0], alpha negated across its
     ends): the table solved on the half (20 x 13 x 24) and unfolded equals the whole grid's

@@ -100,6 +100,7 @@ def _solve_args(out: Path, extra=None):
             *_sets(extra or TINY["inspection"])]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
 def test_kill_during_the_solve_leaves_nothing(tmp_path, sig):
     out = tmp_path / "t.h5"
@@ -115,6 +116,7 @@ def test_kill_during_the_solve_leaves_nothing(tmp_path, sig):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
 def test_kill_during_the_table_write_leaves_no_table_and_the_next_solve_cleans_up(tmp_path, sig):
     out = tmp_path / "t.h5"
@@ -134,6 +136,7 @@ def test_kill_during_the_table_write_leaves_no_table_and_the_next_solve_cleans_u
     assert [p.name for p in tmp_path.iterdir()] == ["t.h5"]  # the leftover is gone
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
 def test_kill_during_a_study_stops_the_workers_and_leaves_no_folder(tmp_path, tiny_tables, sig):
     out = tmp_path / "study"

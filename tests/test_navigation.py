@@ -22,25 +22,26 @@ def test_obstacle_free_table_is_the_planar_waypoint_table():
     equals the 2-D waypoint problem's (8.18) with sigma_w = 0 in every obstacle cell (to the solver
     tolerance; times are ~20 s)."""
     from dubins_nav import config
-    from dubins_nav.mca import value_iteration
+    from dubins_nav.mca import optimal_value
     from dubins_nav.problems import navigation, waypoint
 
     cfg, _ = config.load(DEMO, ["grid.r_w.points=10", "grid.r_o.points=8", "grid.phi_w.step=30*deg",
                                 "grid.phi_o.step=45*deg"])
     free = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, d=0.0))  # no r_o <= d cell
     g4 = navigation.grid(free)
-    res4 = value_iteration(navigation.chain(free, g4), 1e-10, 100_000)
+    res4 = optimal_value(navigation.chain(free, g4), 1e-10, 100_000)
     wcfg, _ = config.load(ROOT / "configs/demo/waypoint.yaml", [
         "model.model=wind", "model.sigma_w=0", "model.u_max=1", "model.controls=[-1, 0, 1]",
         "grid.r.points=10", "grid.phi.step=30*deg"])
     g2 = waypoint.grid(wcfg)
-    res2 = value_iteration(waypoint.chain(wcfg, g2), 1e-10, 100_000)
+    res2 = optimal_value(waypoint.chain(wcfg, g2), 1e-10, 100_000)
     assert res4.stats.converged and res2.stats.converged
     assert float(res2.V.max()) > 15.0
     err = np.abs(res4.V - res2.V[:, :, None, None]).max()
     assert err < 1e-6, err
 
 
+@pytest.mark.slow
 def test_coarse_to_fine_start_gives_the_same_4d_tables_in_fewer_sweeps():
     """Started from the 8 x 9 x 8 x 9 solution (resampled axis by axis, no 4-D mesh), the demo
     grid's value and time solves stop at the tables of a start from M and 0 (within 1e-5 s at
@@ -170,15 +171,15 @@ def test_max_hazard_takes_the_tables_control_at_the_worst_obstacle(nav_table):
     assert d.u == float(data.groups["/"]["control"][t.grid.nearest(np.array([1.2, 0.5, ro[i], po[i]]))])
 
 
-def test_cli_solve_refuses_a_grid_too_large_and_bad_config(tmp_path):
+def test_cli_solve_refuses_a_grid_too_large_and_bad_config(tmp_path, cli_here):
     """Memory is estimated before allocation: a too-small allowance refuses with one line, exit 2,
     no table; a collision radius inside the first r_o row is a config error naming the key."""
     out = tmp_path / "nav.h5"
-    p = cli("solve", "navigation", str(DEMO), "-o", str(out), "--set", "memory_fraction=1e-9")
+    p = cli_here("solve", "navigation", str(DEMO), "-o", str(out), "--set", "memory_fraction=1e-9")
     assert p.returncode == 2 and "grid 16x18x16x18" in p.stderr and "GiB" in p.stderr
     assert p.stderr.count("error:") == 1
     assert "Traceback" not in p.stderr and not out.exists()
-    p = cli("solve", "navigation", str(DEMO), "-o", str(out), "--set", "model.d=0.01")
+    p = cli_here("solve", "navigation", str(DEMO), "-o", str(out), "--set", "model.d=0.01")
     assert p.returncode == 2 and "model.d" in p.stderr and not out.exists()
 
 
@@ -240,7 +241,8 @@ def test_study_runs_are_reproducible_with_common_random_numbers(nav_table):
     assert k >= 10 and o1[:k] == o2[:k]
 
 
-def test_single_run_series_and_plots_then_cli_study(nav_table, tmp_path):
+@pytest.mark.slow
+def test_single_run_series_and_plots_then_cli_study(nav_table, tmp_path, cli_here):
     """A single run records per step V_upper, the depth used and failures, the obstacles stay put
     when stationary, and plot_run writes the two PNGs; a 4-run CLI study writes study.csv with one
     row per (controller, N) and the collision rates' Wilson intervals; a missing table, or a planner
@@ -250,7 +252,7 @@ def test_single_run_series_and_plots_then_cli_study(nav_table, tmp_path):
     from dubins_nav import config, sim
     from dubins_nav.sim import navigation as scen
     from dubins_nav.sim.montecarlo import run_seeds
-    from dubins_nav.sim.output import write_rows
+    from dubins_nav.sim.run_folder import write_rows
 
     _, _, path = nav_table
     cfg, _ = config.load_as(ROOT / "configs/ch11_fig11.4.yaml", [f"table={path}", "search.actions=[-1, 0, 1]",
@@ -276,10 +278,10 @@ def test_single_run_series_and_plots_then_cli_study(nav_table, tmp_path):
     for r in study:
         assert 0.0 <= float(r["lo"]) <= float(r["p_collided"]) <= float(r["hi"]) <= 1.0
     assert (out / "study.png").exists()
-    p = cli("simulate", "navigation", str(ROOT / "configs/ch11_study.yaml"), "--set", "table=nowhere.h5", "-o",
+    p = cli_here("simulate", "navigation", str(ROOT / "configs/ch11_study.yaml"), "--set", "table=nowhere.h5", "-o",
             str(tmp_path / "x"), "-q")
     assert p.returncode == 2 and "nowhere.h5" in p.stderr and "Traceback" not in p.stderr
-    p = cli("simulate", "navigation", str(ROOT / "configs/ch11_fig11.4.yaml"), "--set", f"table={path}", "--set",
+    p = cli_here("simulate", "navigation", str(ROOT / "configs/ch11_fig11.4.yaml"), "--set", f"table={path}", "--set",
             "search.clearance=0.1", "-o", str(tmp_path / "y"), "-q")
     assert p.returncode == 2 and "search.clearance: expected more than the collision distance d = 0.1" in p.stderr
     assert "Traceback" not in p.stderr and not (tmp_path / "y").exists()
@@ -413,7 +415,7 @@ def test_mirror_chain_moves_across_its_ends_onto_the_image_and_solves_like_a_den
     evaluation on the half (mirror ends read by the kernel) and the whole grid's, to 1e-8 s."""
     from conftest import dense_expected_time
     from dubins_nav import config
-    from dubins_nav.mca import chain_law, policy_evaluation, value_iteration
+    from dubins_nav.mca import chain_law, policy_evaluation, optimal_value
     from dubins_nav.problems import navigation
 
     cfg, _ = config.load(DEMO, ["grid.r_w.points=8", "grid.r_o.points=6", "grid.phi_w.step=45*deg",
@@ -431,7 +433,7 @@ def test_mirror_chain_moves_across_its_ends_onto_the_image_and_solves_like_a_den
     c = (4, 0, 3, 2)                                   # phi_w = -pi, phi_o = -90 deg
     assert targets[idx[c], 2] == idx[4, 1, 3, 6]       # down from -pi: the image of -pi - 45 deg
     # a symmetric policy: the whole grid's value solve, its half's controls, unfolded
-    res = value_iteration(navigation.chain(cfg, g), 1e-9, 100_000, V0=cfg.model.penalty, method="line")
+    res = optimal_value(navigation.chain(cfg, g), 1e-9, 100_000, V0=cfg.model.penalty, method="line")
     pol_half = np.ascontiguousarray(res.policy[:, :half.shape[1]])
     policy = m.unfold_policy(pol_half, g, len(cfg.model.turn_rates), ch_half.terminal)
     T_whole = policy_evaluation(navigation.chain(cfg, g).time_chain(), policy, 1e-11, 200_000,
@@ -450,7 +452,7 @@ def test_mirror_is_not_used_where_the_symmetry_or_the_kernel_is_missing():
     """Asymmetric controls or an odd number of bearings: the whole grid is solved; point
     Gauss-Seidel refuses a mirrored chain rather than sweep it wrongly."""
     from dubins_nav import config
-    from dubins_nav.mca import value_iteration
+    from dubins_nav.mca import optimal_value
     from dubins_nav.mca.operator import UnsupportedChain
     from dubins_nav.pipeline import uses_mirror
     from dubins_nav.problems import navigation
@@ -466,4 +468,4 @@ def test_mirror_is_not_used_where_the_symmetry_or_the_kernel_is_missing():
     m = navigation.mirror(cfg, g)
     ch = m.mark(navigation.chain(cfg, m.half(g)))
     with pytest.raises(UnsupportedChain, match="mirror"):
-        value_iteration(ch, 1e-6, 10, method="gauss-seidel")
+        optimal_value(ch, 1e-6, 10, method="gauss-seidel")

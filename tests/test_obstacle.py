@@ -142,6 +142,7 @@ def simulate_cartesian(cfg, grid, control, terminal, collision, r0, phi0, n, see
 P_TOL, T_TOL = 0.06, 0.15
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["hazard", "safe"])
 def test_cartesian_monte_carlo_matches_table(which, paper):
     cfg, grid, chain, sol = paper[which]
@@ -191,6 +192,6 @@ def test_hazard_is_value_minus_time_and_never_below_zero():
     assert H.tolist() == [0.0, 3.0, 1.0e4 - 3.0, 0.0]
 
 
-def test_config_refuses_an_obstacle_smaller_than_the_first_row():
-    res = cli("solve", "obstacle", str(ROOT / "configs/demo/obstacle.yaml"), "--set", "model.d=0.01")
+def test_config_refuses_an_obstacle_smaller_than_the_first_row(cli_here):
+    res = cli_here("solve", "obstacle", str(ROOT / "configs/demo/obstacle.yaml"), "--set", "model.d=0.01")
     assert res.returncode == 2 and "model.d" in res.stderr

@@ -193,7 +193,7 @@ def test_first_contact_on_known_segments():
 def test_swept_check_follows_the_arc_not_the_chord():
     """A turning step (u = 0.5, v = 0.1, 2 s: a 1 rad arc of radius 0.2) passes 0.095 m from an
     obstacle outside the arc's middle: the chord alone misses it (0.12 m), 16 arc points find it."""
-    from dubins_nav.sim.kinematics import arc_step
+    from dubins_nav.kinematics import arc_step
 
     centre = np.array([0.0, 0.2])
     mid = centre + 0.2 * np.array([math.sin(0.5), -math.cos(0.5)])
@@ -205,6 +205,7 @@ def test_swept_check_follows_the_arc_not_the_chord():
         assert (not math.isnan(tau)) == hit
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("length", [2.0, 5.0])
 def test_straight_flight_among_static_discs_matches_the_stadium_area(tabs, length):
     """Static obstacles of radius d uniform at density lambda, a straight flight of length L:
@@ -265,6 +266,7 @@ def _study(tabs, **over):
     return _scenario(tabs, 8, **base)
 
 
+@pytest.mark.slow
 def test_seeded_20_run_study_reproduces_exactly(tabs):
     """The same master seed gives the same 20 rows, in one process or two workers."""
     cfg = _study(tabs)
@@ -283,15 +285,14 @@ def test_culling_changes_nothing_but_speed(tabs):
     assert rows["kdtree"] == rows["scan"] == rows["none"]
 
 
-def test_bad_scenario_key_is_one_line_naming_the_key(tmp_path):
-    from conftest import cli
-
+def test_bad_scenario_key_is_one_line_naming_the_key(tmp_path, cli_here):
     bad = tmp_path / "bad.yaml"
     bad.write_text("scenario: obstacles\nwaypoint_table: x.h5\nobstacle_table: y.h5\nrandom: {count: -1}\n")
-    p = cli("simulate", "obstacles", str(bad), "-o", str(tmp_path / "out"))
+    p = cli_here("simulate", "obstacles", str(bad), "-o", str(tmp_path / "out"))
     assert p.returncode == 2 and "random.count" in p.stderr and len(p.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_cli_study_and_fig_8_5(tabs, tmp_path):
     """`simulate obstacles --runs` for two N, then `figures collisions`: one CSV row per N with the
     outcome counts adding up to the runs, rates inside their intervals, and the PNG."""
@@ -319,8 +320,33 @@ timing: {{sample_time: 0.5, max_time: 40.0}}
     p = cli("figures", "collisions", *dirs, "-o", str(png), "--csv", str(table))
     assert p.returncode == 0, p.stderr
     rows = list(csv.DictReader(open(table)))
-    assert [int(r["N"]) for r in rows] == [10, 40] and png.stat().st_size > 0
-    for r in rows:
+    assert [int(r["N"]) for r in rows] == [10, 40]
+    for r, folder in zip(rows, dirs):
         assert int(r["reached"]) + int(r["collided"]) + int(r["timeout"]) == int(r["runs"]) == 6
         for key in ("p_controlled", "p_no_control"):
             assert float(r[f"{key}_lo"]) - 1e-12 <= float(r[key]) <= float(r[f"{key}_hi"]) + 1e-12
+        # the CSV's rates are the study's own runs counted
+        runs = list(csv.DictReader(open(f"{folder}/summary.csv")))
+        assert float(r["p_controlled"]) == pytest.approx(sum(x["outcome"] == "collided" for x in runs) / 6)
+        assert float(r["p_no_control"]) == pytest.approx(sum(x["reference_outcome"] == "collided" for x in runs) / 6)
+        assert float(r["p_8_44"]) == pytest.approx(float(runs[0]["p_8_44"]))
+    # the chart: its (8.44) bars (orange, proportional to N) four times as tall at N = 40 as at N = 10
+    _assert_orange_bars_scale(png, float(rows[1]["p_8_44"]) / float(rows[0]["p_8_44"]))
+
+
+def _assert_orange_bars_scale(png, ratio):
+    """The two tallest orange column groups of the bar axes (the legend's patch is a short one)
+    stand in the height ratio ``ratio`` (within 10%), the taller one on the right."""
+    from conftest import png_pixels
+
+    img = png_pixels(png)
+    orange = (np.abs(img - np.array([1.0, 0.498, 0.055])).max(axis=2) <= 0.03)
+    left = orange[:, : img.shape[1] // 2]                    # the bar axes fill the left half
+    height = left.sum(axis=0)
+    cols = np.flatnonzero(height)
+    groups = np.split(cols, np.flatnonzero(np.diff(cols) > 1) + 1)
+    bars = sorted(groups, key=lambda g: -height[g].max())[:2]
+    assert len(bars) == 2, len(groups)
+    (a, b) = sorted(bars, key=lambda g: g[0])
+    ha, hb = height[a].max(), height[b].max()
+    assert hb == pytest.approx(ratio * ha, rel=0.1), (ha, hb, ratio)

@@ -22,6 +22,7 @@ def _solve(out, *extra):
     return run_cli("solve", "inspection", DEMO / "inspection.yaml", "-o", out, "-q", *_sets(TINY["inspection"]), *extra)
 
 
+@pytest.mark.slow
 def test_a_table_is_replaced_and_a_foreign_file_only_with_force(tmp_path, capsys):
     out = tmp_path / "t.h5"
     assert _solve(out) == 0

@@ -64,7 +64,7 @@ def _same_mode_run(a, b):
                                   {"threshold_on": "reference", "p": 0.02}],
                          ids=["default", "many-switches", "inspect-by-assigned", "threshold-on-reference"])
 def test_inspection_compiled_loop_is_the_python_loop(team_table, over):
-    from dubins_nav.control.tables import load_role_table
+    from dubins_nav.control.roles import load_role_table
     from dubins_nav.sim.engine import streams
     from dubins_nav.sim.inspection import loop, reference, world
     from dubins_nav.sim.montecarlo import run_seeds
@@ -78,8 +78,8 @@ def test_inspection_compiled_loop_is_the_python_loop(team_table, over):
     for seed in run_seeds(4, 6):
         (rng_a,) = streams(seed, 1)
         (rng_b,) = streams(seed, 1)
-        ref_tracks = world.RedTracks(world._poses(cfg.reds), m.v_other, sigma, cfg.timing.sample_time, rng_a)
-        tracks = world.TrackArray(world._poses(cfg.reds), m.v_other, sigma, cfg.timing.sample_time, rng_b, chunk=64)
+        ref_tracks = world.RedTracks(world.pose_array(cfg.reds), m.v_other, sigma, cfg.timing.sample_time, rng_a)
+        tracks = world.TrackArray(world.pose_array(cfg.reds), m.v_other, sigma, cfg.timing.sample_time, rng_b, chunk=64)
         for mode in cfg.modes:
             a = reference.simulate_mode(cfg, tbl, ref_tracks, mode, thr)
             b = loop.simulate_mode(cfg, tbl, tracks, mode, thr)
@@ -122,7 +122,7 @@ def test_bottleneck_is_the_min_max_assignment_cost():
 
 def test_compiled_arcs_are_the_numpy_arcs_to_the_bits():
     from dubins_nav.sim.inspection import compiled
-    from dubins_nav.sim.kinematics import arc_step
+    from dubins_nav.kinematics import arc_step
 
     rng = np.random.default_rng(2)
     for u in (-0.5, 0.0, 0.5, 1e-10, rng.uniform(-1, 1)):
@@ -139,7 +139,7 @@ def test_compiled_arcs_are_the_numpy_arcs_to_the_bits():
 def _python_duel(cfg, blue, red, B, R, noiseB, noiseR, dt):
     """The duel as a numpy step loop (control.lookahead's table control; events by the tables' cells)."""
     from dubins_nav.control.lookahead import table_control
-    from dubins_nav.sim.kinematics import arc_step, relative_state, wrap
+    from dubins_nav.kinematics import arc_step, relative_state, wrap
 
     traj = []
     for k in range(noiseB.shape[0] + 1):
@@ -171,7 +171,8 @@ def _cell_event(tbl, rel):
 
 def test_duel_compiled_loop_is_the_python_loop(tiny_tables):
     from dubins_nav import config
-    from dubins_nav.control.tables import load_role_table
+    from dubins_nav.control.roles import load_role_table
+    from dubins_nav.control import compiled
     from dubins_nav.sim import duel, kernels
     from dubins_nav.sim.montecarlo import run_seeds
     from dubins_nav.sim.outcomes import DUEL_NAMES
@@ -187,7 +188,7 @@ def test_duel_compiled_loop_is_the_python_loop(tiny_tables):
         B = np.array([0.0, 0.0, rng.uniform(-np.pi, np.pi)])
         R = np.array([rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-np.pi, np.pi)])
         nB, nR = 0.3 * np.sqrt(0.05) * rng.standard_normal((2, 800))
-        k, code, _, trajB, trajR, _, _ = kernels.duel_loop(B, R, nB, nR, 0.05, kernels.pack(blue), kernels.pack(red),
+        k, code, _, trajB, trajR, _, _ = kernels.duel_loop(B, R, nB, nR, 0.05, compiled.pack(blue), compiled.pack(red),
                                                            False, True)
         outcome, k_ref, traj = _python_duel(cfg, blue, red, B, R, nB, nR, 0.05)
         assert (DUEL_NAMES[code], k) == (outcome, k_ref)
@@ -200,9 +201,10 @@ def test_duel_compiled_loop_is_the_python_loop(tiny_tables):
 
 def test_intercept_compiled_loop_is_the_python_loop(tiny_tables):
     from dubins_nav.control.lookahead import lookahead_control
-    from dubins_nav.control.tables import load_role_table
+    from dubins_nav.control.roles import load_role_table
+    from dubins_nav.control import compiled
     from dubins_nav.sim import kernels
-    from dubins_nav.sim.kinematics import arc_step, relative_state, wrap
+    from dubins_nav.kinematics import arc_step, relative_state, wrap
 
     tbl = load_role_table(tiny_tables["tailchase"], "blue")
     m = tbl.role.model
@@ -213,7 +215,7 @@ def test_intercept_compiled_loop_is_the_python_loop(tiny_tables):
         R = np.stack([rng.uniform(-1.5, 1.5, 3), rng.uniform(-1.5, 1.5, 3), rng.uniform(-np.pi, np.pi, 3)], 1)
         noise = m.sigma_other * np.sqrt(0.05) * rng.standard_normal((600, 3))
         k, code, which, _, trajB, trajR, ctl = kernels.intercept_loop(B, R, m.v_other, 0.0, noise, 0.05,
-                                                                      kernels.pack(tbl), cand, 0, False, True)
+                                                                      compiled.pack(tbl), cand, 0, False, True)
         b, r = B.copy(), R.copy()
         for j in range(k + 1):
             np.testing.assert_allclose(trajB[j], b, atol=1e-12)

@@ -11,11 +11,12 @@ import pytest
 from conftest import ROOT, cli
 from dubins_nav import config, tables
 from dubins_nav.control.lookahead import lookahead_control, lookahead_terms, table_control
-from dubins_nav.control.tables import load_role_table
+from dubins_nav.control.roles import load_role_table
 from dubins_nav.problems import tailchase
 from dubins_nav.progress import SweepProgress
-from dubins_nav.sim import duel, intercept, kernels
-from dubins_nav.sim.kinematics import arc_step, brownian_step, heading_noise, place, relative_state
+from dubins_nav.control import compiled
+from dubins_nav.sim import duel, intercept
+from dubins_nav.kinematics import arc_step, brownian_step, heading_noise, place, relative_state
 from dubins_nav.sim.montecarlo import run_many, run_seeds
 
 SMALL = ["grid.r.points=16", "grid.r.hi=0.8", "grid.phi.step=20*deg", "grid.alpha.step=20*deg",
@@ -60,7 +61,7 @@ def test_compiled_arc_equals_the_numpy_arc():
         pose = rng.uniform(-1, 1, 3)
         v, u, dt = rng.uniform(0.01, 1), rng.choice([0.0, rng.uniform(-1, 1)]), rng.uniform(0.01, 1)
         p = pose.copy()
-        kernels.arc(p, v, u, dt)
+        compiled.arc(p, v, u, dt)
         assert np.allclose(p, arc_step(*pose, v, u, dt), atol=1e-12)
 
 
@@ -109,18 +110,18 @@ def test_lookahead_with_one_red_is_the_table_control(chase_table):
 @pytest.mark.parametrize("lookup", ["nearest", "linear"])
 def test_compiled_controllers_match_the_numpy_reference(chase_table, lookup):
     tbl = load_role_table(chase_table, "blue")
-    tab = kernels.pack(tbl)
+    tab = compiled.pack(tbl)
     rng = np.random.default_rng(7)
     cand = np.array(FINE)
     for _ in range(60):
         rel = np.stack([rng.uniform(0.05, 1.0, 4), rng.uniform(-np.pi, np.pi, 4), rng.uniform(-np.pi, np.pi, 4)], 1)
         ref = lookahead_control(tbl, rel, cand, lookup)
-        assert kernels.lookahead(tab, rel, cand, lookup == "linear") == ref.index
+        assert compiled.lookahead(tab, rel, cand, lookup == "linear") == ref.index
         for i in range(4):
             T, H = lookahead_terms(tbl, rel[i:i + 1], cand[3:4], lookup)
-            t, h = kernels.terms(tab, rel[i], cand[3:4], lookup == "linear")
+            t, h = compiled.terms(tab, rel[i], cand[3:4], lookup == "linear")
             assert (t[0], h[0]) == pytest.approx((T[0, 0], H[0, 0]), rel=1e-12, abs=1e-9)
-            u_k = kernels.one_on_one(tab, rel[i], lookup == "linear")
+            u_k = compiled.one_on_one(tab, rel[i], lookup == "linear")
             u_n = table_control(tbl, rel[i:i + 1], lookup)[0]
             if u_k != u_n:  # only a tie in the one-step cost (a terminal cell's Bellman step) may differ
                 T, H = lookahead_terms(tbl, rel[i:i + 1], np.array([u_k, u_n]), "nearest")
@@ -141,6 +142,7 @@ def test_intercept_run_decisions_are_the_lookahead_of_the_recorded_states(chase_
 
 # ------------------------------------------------------------------ reproducibility and executors
 
+@pytest.mark.slow
 def test_same_seed_writes_the_same_csv(chase_table, tmp_path):
     cfg = tmp_path / "intercept.yaml"
     cfg.write_text(f"scenario: intercept\ntable: {chase_table}\nrandom_start: {{r: [0.3, 0.8], count: 4}}\n"
@@ -163,6 +165,7 @@ def test_a_run_is_a_function_of_its_seed(chase_table):
     assert intercept.run(cfg, seed).summary == intercept.run(cfg, seed).summary
 
 
+@pytest.mark.slow
 def test_local_processes_give_the_rows_of_one_process(chase_table):
     cfg = _intercept(chase_table, random_start={"r": [0.3, 0.8], "count": 2})
     one = run_many(intercept.run_one, cfg, 12, seed=3, workers=1)
@@ -190,7 +193,7 @@ def test_duel_outcomes_and_reproducibility(chase_table):
     assert [r["start_r"] for r in plain] == [r["start_r"] for r in rows]
 
 
-def test_simulate_refuses_bad_input_with_one_line(chase_table, tmp_path):
+def test_simulate_refuses_bad_input_with_one_line(chase_table, tmp_path, cli_here):
     cases = {
         "table: /no/such.h5\nreds: [{x: 0.5}]\n": "no such table file",
         f"table: {chase_table}\nreds: [{{x: 0.5}}]\ntiming: {{sample_time: -1}}\n": "timing.sample_time",
@@ -203,7 +206,7 @@ def test_simulate_refuses_bad_input_with_one_line(chase_table, tmp_path):
         f = tmp_path / f"bad{k}.yaml"
         f.write_text("scenario: intercept\n" + text)
         out = tmp_path / f"out{k}"
-        p = cli("simulate", "intercept", str(f), "-o", str(out))
+        p = cli_here("simulate", "intercept", str(f), "-o", str(out))
         assert p.returncode == 2, (text, p.stderr)
         assert needle in p.stderr and "Traceback" not in p.stderr and len(p.stderr.strip().splitlines()) == 1
         assert not out.exists()
@@ -274,6 +277,7 @@ def test_scripted_straight_red_is_caught_at_the_closing_speed(blue_only_table):
     assert np.allclose([math.hypot(r["x"] - 0.8, r["y"] - centre_y) for r in red], centre_y, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_replay_records_run_k_of_the_study(chase_table, tmp_path):
     import csv
 

@@ -122,13 +122,13 @@ def test_discounted_values_above_the_ceiling_are_not_written(capsys, tmp_path, m
 def test_the_chain_ceiling_bounds_a_discounted_solve():
     """The bound that the check uses is finite and above the solved values."""
     from dubins_nav import config
-    from dubins_nav.mca import value_iteration
+    from dubins_nav.mca import optimal_value
     from dubins_nav.problems import tracking
 
     cfg, _ = config.load(DEMO / "tracking.yaml", ["table=orbit"])
     g = tracking.grid(cfg)
     ch = tracking.chain(cfg, g)
-    res = value_iteration(ch, 1e-6, 100_000, V0=0.0, method="line", stop="error")
+    res = optimal_value(ch, 1e-6, 100_000, V0=0.0, method="line", stop="error")
     assert res.V.max() <= ch.value_ceiling < np.inf
     assert ch.value_floor == 0.0
 

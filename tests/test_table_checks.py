@@ -232,7 +232,7 @@ def test_the_controllers_refuse_the_values_they_read(demo, tmp_path):
     """The readers go through the same open and ``array``: a control beyond u_max or a negative
     time never reaches a controller."""
     from dubins_nav.control.navigation import load_navigation_table
-    from dubins_nav.control.tables import load_role_table
+    from dubins_nav.control.roles import load_role_table
     from dubins_nav.control.tracking import load_tracking_table
 
     cases = [(lambda p: load_navigation_table(p, hazard=True), "navigation", "control", 30.0),

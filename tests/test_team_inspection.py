@@ -94,7 +94,7 @@ def test_blues_near_the_tail_row_steer_in(small_table):
     outside the continuous sector but on that row still gets a turn from table_control that keeps it
     behind the red, not the stored placeholder (the first control, -0.5 rad/s)."""
     from dubins_nav.control.lookahead import table_control
-    from dubins_nav.control.tables import load_role_table
+    from dubins_nav.control.roles import load_role_table
 
     tbl = load_role_table(small_table, "/")
     ax = tbl.grid.axes[0]
@@ -144,6 +144,7 @@ def test_dynamic_with_a_rule_that_never_fires_is_sequential(small_table, tmp_pat
             {k[8:]: v for k, v in row.items() if k.startswith("dynamic_")}
 
 
+@pytest.mark.slow
 def test_seeded_runs_reproduce_exactly_in_process_and_in_workers(small_table, tmp_path):
     """The same (config, seed) gives the same summary row, in this process or in worker processes;
     other seeds give other reds."""
@@ -158,12 +159,13 @@ def test_seeded_runs_reproduce_exactly_in_process_and_in_workers(small_table, tm
     assert run_many(inspection.run_one, cfg, 3, 11, workers=2) == a
 
 
+@pytest.mark.slow
 def test_switches_obey_the_rule_and_stay_finite_on_long_runs(small_table, tmp_path):
     """Every recorded switch improves min{C_k(t), C_k(tau^s)} by at least p and happens only above the
     threshold C_ (9.27), C(tau^s) falls by the factor (1 - p) from switch to switch, and the number of
     switches between two inspections stays within the geometric bound. Runs with noisier reds and a
     smaller p (so that switches are frequent) and long time limits; all complete."""
-    from dubins_nav.control.tables import load_role_table
+    from dubins_nav.control.roles import load_role_table
     from dubins_nav.sim import inspection
     from dubins_nav.sim.inspection import loop, world
 
@@ -239,6 +241,7 @@ def test_study_stats_on_known_rows():
 
 # ---------------------------------------------------------------- the command line
 
+@pytest.mark.slow
 def test_simulate_inspection_cli_single_run_and_study(small_table, tmp_path):
     """`simulate inspection` writes the series, summary and plots of one run, and with --runs the
     summary rows (both modes' columns), the statistics and the histograms."""
@@ -257,7 +260,18 @@ def test_simulate_inspection_cli_single_run_and_study(small_table, tmp_path):
     agg = {r["metric"]: r for r in csv.DictReader(open(tmp_path / "many" / "aggregate.csv"))}
     assert float(agg["sequential: mean time to inspect all (s)"]["value"]) == pytest.approx(
         np.mean([float(r["sequential_time"]) for r in rows]), rel=1e-6)
-    assert (tmp_path / "many" / "study.png").stat().st_size > 0
+    # the histograms' CSV (beside study.png): each mode's counts are its runs' times binned
+    from conftest import png_pixels
+
+    hist = np.loadtxt(tmp_path / "many" / "study.csv", delimiter=",", skiprows=1, ndmin=2)
+    names = open(tmp_path / "many" / "study.csv").readline().strip().split(",")
+    bins = np.r_[hist[:, names.index("bin_lo")], hist[-1, names.index("bin_hi")]]
+    for mode in ("sequential", "dynamic"):
+        times = np.array([float(r[f"{mode}_time"]) for r in rows])
+        counts = hist[:, names.index(f"{mode}_time_runs")]
+        assert np.array_equal(counts, np.histogram(times[times <= 700.0], bins=bins)[0])
+        assert counts.sum() + (times > 700.0).sum() == 3
+    assert png_pixels(tmp_path / "many" / "study.png").shape[:2] == (int(4.2 * 130), 11 * 130)
 
 
 @pytest.mark.parametrize("over, key, needle", [
@@ -278,11 +292,11 @@ def test_bad_scenario_config_names_file_and_key(small_table, tmp_path, over, key
     assert err.value.key == key and str(path) in str(err.value) and needle in str(err.value)
 
 
-def test_start_inside_a_tail_sector_is_one_clear_line(small_table, tmp_path):
+def test_start_inside_a_tail_sector_is_one_clear_line(small_table, tmp_path, cli_here):
     """The CLI refuses a start already inside a tail sector: exit 2, one line naming the poses' keys."""
     cfg = team_config(small_table, tmp_path, blues=[{"x": 0.0, "y": 0.0, "heading": 0.0}],
                       reds=[{"x": 0.03, "y": 0.0, "heading": 0.0}])
-    res = cli("simulate", "inspection", str(cfg), "-o", str(tmp_path / "out"), "-q")
+    res = cli_here("simulate", "inspection", str(cfg), "-o", str(tmp_path / "out"), "-q")
     lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
     assert res.returncode == 2 and len(lines) == 1, res.stderr
     assert lines[0].startswith(f"error: {cfg}: blues[0], reds[0]: B1 starts inside R1's tail sector"), lines

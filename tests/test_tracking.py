@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from conftest import ROOT, cli
+from conftest import ROOT
 from dubins_nav import config
 from dubins_nav.grid import Axis, Grid
-from dubins_nav.mca import BlockModel, build_chain, value_iteration
+from dubins_nav.mca import BlockModel, build_chain, optimal_value
 from dubins_nav.mca.montecarlo import simulate_chain_cost
 
 BETA = 0.5
@@ -25,7 +25,7 @@ def test_discounted_pure_drift_matches_the_closed_form():
         term = np.zeros(n, bool)
         term[0] = True
         blk = BlockModel(0, 1, (np.full((1, n), -b),), (0.0,), cost=c)
-        res = value_iteration(build_chain(g, [blk], [0.0], term, 0.0, beta=BETA), 1e-13, 10**5)
+        res = optimal_value(build_chain(g, [blk], [0.0], term, 0.0, beta=BETA), 1e-13, 10**5)
         x, h = g.axes[0].coords(), g.axes[0].step
         dt = h / b
         gam = math.exp(-BETA * dt)
@@ -53,7 +53,7 @@ def test_discounted_exit_matches_the_closed_form_and_the_chain_monte_carlo():
     errors = []
     for n in (41, 81):
         g, ch = exit_chain(n, M, S, L)
-        res = value_iteration(ch, 1e-12, 10**6)
+        res = optimal_value(ch, 1e-12, 10**6)
         assert res.stats.converged
         x = g.axes[0].coords()
         errors.append(np.max(np.abs(res.V - M * np.cosh(kk * (x - L / 2)) / math.cosh(kk * L / 2))))
@@ -73,7 +73,7 @@ def demo():
     cfg, _ = config.load(ROOT / "configs/demo/tracking.yaml", ["solver.tol=1e-7"])
     g = tracking.grid(cfg)
     ch = tracking.chain(cfg, g)
-    return cfg, g, ch, value_iteration(ch, cfg.solver.tol, cfg.solver.max_sweeps, V0=cfg.model.penalty)
+    return cfg, g, ch, optimal_value(ch, cfg.solver.tol, cfg.solver.max_sweeps, V0=cfg.model.penalty)
 
 
 def test_tracking_table_is_its_chain_monte_carlo(demo):
@@ -98,7 +98,7 @@ def test_orbit_table_is_mirror_symmetric_and_best_abeam_at_d():
     cfg, _ = config.load(ROOT / "configs/demo/tracking.yaml", ["table=orbit", "grid.r_T.points=41",
                                                                "grid.phi_T.points=36", "solver.tol=1e-9"])
     g = tracking.grid(cfg)
-    res = value_iteration(tracking.chain(cfg, g), cfg.solver.tol, 10**6)
+    res = optimal_value(tracking.chain(cfg, g), cfg.solver.tol, 10**6)
     V = res.V
     n = g.axes[1].n
     mirror = V[:, (n - np.arange(n)) % n]
@@ -110,9 +110,9 @@ def test_orbit_table_is_mirror_symmetric_and_best_abeam_at_d():
     assert abs(abs(phi) - math.pi / 2) <= 2 * g.axes[1].step
 
 
-def test_paper_grid_prints_its_estimate_and_refuses_cleanly(tmp_path):
+def test_paper_grid_prints_its_estimate_and_refuses_cleanly(tmp_path, cli_here):
     out = tmp_path / "paper.h5"
-    p = cli("solve", "tracking", "configs/ch10_tracking_paper.yaml", "-o", str(out))
+    p = cli_here("solve", "tracking", "configs/ch10_tracking_paper.yaml", "-o", str(out))
     assert p.returncode == 2
     assert "200x360x100x126: 907,200,000 cells x 3 controls" in p.stderr
     err = [line for line in p.stderr.splitlines() if line.startswith("error:")]
@@ -120,8 +120,8 @@ def test_paper_grid_prints_its_estimate_and_refuses_cleanly(tmp_path):
     assert not out.exists()
 
 
-def test_bad_tracking_config_names_the_key(tmp_path):
-    p = cli("solve", "tracking", "configs/demo/tracking.yaml", "--set", "model.d=30", "-o", str(tmp_path / "x.h5"))
+def test_bad_tracking_config_names_the_key(tmp_path, cli_here):
+    p = cli_here("solve", "tracking", "configs/demo/tracking.yaml", "--set", "model.d=30", "-o", str(tmp_path / "x.h5"))
     assert p.returncode == 2
     assert "model.d: got 30 m; expected more than the turn radius" in p.stderr
 

@@ -7,7 +7,7 @@ import numpy as np
 from dubins_nav.control.tracking import (cached_tracking_table, escape_control, orbit_control,
                                          shadow_avoiding_control)
 from dubins_nav.geometry import Building, BuildingConfig, compute_shadows, shadow_obstacles
-from dubins_nav.sim.kinematics import arc_step
+from dubins_nav.kinematics import arc_step
 
 
 def test_escape_turns_towards_the_target():

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import ROOT, cli
+from conftest import ROOT
 from dubins_nav import config
 from dubins_nav.problems import dubins, waypoint
 from dubins_nav.progress import SweepProgress
@@ -200,23 +200,45 @@ def test_noiseless_chain_against_deterministic_table(windy, deterministic):
     assert rel.mean() < 0.02 and rel.max() < 0.08
 
 
-def test_cli_solves_the_demo_waypoint_tables(tmp_path):
+def test_cli_solves_the_demo_waypoint_tables(tmp_path, cli_here):
+    # in this process (run_cli): tests/test_cli.py runs the real entry point
+    from conftest import colormap_index, colour_fraction, png_pixels
+    from dubins_nav.plots.planar import project
+    from dubins_nav.tables import Table
+
     for model in ("deterministic", "wind"):
         out = tmp_path / f"w_{model}.h5"
         extra = [] if model == "deterministic" else ["--set", "model.model=wind", "--set", "model.sigma_w=0.001"]
-        res = cli("solve", "waypoint", str(ROOT / "configs/demo/waypoint.yaml"), "-o", str(out), "-q",
-                  "--threads", "1", *extra)
+        res = cli_here("solve", "waypoint", str(ROOT / "configs/demo/waypoint.yaml"), "-o", str(out), "-q",
+                       "--threads", "1", *extra)
         assert res.returncode == 0, res.stderr
-        from dubins_nav.tables import Table
-
         t = Table(out)
         assert t.problem == "waypoint"
         T = np.asarray(t.array("time"))
         assert T.shape == (41, 36) and np.all(T[0] == 0) and np.all(T[1:] > 0) and np.isfinite(T).all()
-    det = tmp_path / "w_deterministic.h5"
-    for args, png in ((["control-regions", str(det)], "f52.png"), (["planar-map", str(det), "--dataset", "time"], "f53.png")):
-        res = cli("figures", *args, "-o", str(tmp_path / png))
+    det = Table(tmp_path / "w_deterministic.h5")
+    for args, png, dataset in ((["control-regions"], "f52.png", "control"),
+                               (["planar-map", "--dataset", "time"], "f53.png", "time")):
+        res = cli_here("figures", args[0], str(tmp_path / "w_deterministic.h5"), *args[1:], "-o", str(tmp_path / png))
         assert res.returncode == 0, res.stderr
-        assert (tmp_path / png).stat().st_size > 0
+        # the CSV beside the figure: the table projected onto the plane, point for point
         rows = np.loadtxt(tmp_path / png.replace(".png", ".csv"), delimiter=",", skiprows=1)
-        assert rows.shape[1] == 5 and np.isfinite(rows[:, 4]).any()
+        X, Y, V = project(det.grid, det.array(dataset))
+        assert rows.shape == (X.size, 5)
+        assert np.allclose(rows[:, 0], X.ravel()) and np.allclose(rows[:, 1], Y.ravel())
+        assert np.array_equal(np.isnan(rows[:, 4]), np.isnan(V.ravel()))
+        assert np.allclose(rows[:, 4][~np.isnan(V.ravel())], V[~np.isnan(V)])
+        img = png_pixels(tmp_path / png)
+        if dataset == "control":
+            # Fig. 5.2: -u_max in blue and +u_max in orange, mirror images of each other (about
+            # as many of each), their shares of the coloured pixels those of the CSV's cells
+            blue, orange = colour_fraction(img, "tab:blue"), colour_fraction(img, "tab:orange")
+            u = rows[:, 4][np.isfinite(rows[:, 4])]
+            assert blue > 0.05 and orange > 0.05 and abs(blue - orange) < 0.1 * max(blue, orange), (blue, orange)
+            share = np.mean(u > 0) / (np.mean(u > 0) + np.mean(u < 0))
+            assert abs(orange / (blue + orange) - share) < 0.02, (orange / (blue + orange), share)
+        else:
+            # the time map: a disc of viridis, short times (the dark end) beside the waypoint only
+            idx = colormap_index(img, "viridis")
+            assert np.isfinite(idx).mean() > 0.15
+            assert np.nanmean(idx) > 0.25 and np.nanmean(idx < 0.1) < 0.1
