@@ -28,7 +28,7 @@ import numpy as np
 from numba import njit
 
 from ...angles import wrap_scalar
-from ...control.compiled import beyond_time, kernel_view, one_on_one_control, pack
+from ...control.compiled import beyond_time, kernel_view, one_on_one_control, pack, relative
 from ...lookup import value as _lookup_value
 from ...grid import EDGE_EPS
 
@@ -70,15 +70,6 @@ def blue_arc(pose, v, u, dt):
     pose[0] = pose[0] + length * math.cos(mid)
     pose[1] = pose[1] + length * math.sin(mid)
     pose[2] = wrap_scalar(pose[2] + du)
-
-
-@njit(cache=True)
-def _relative(own, other, out):
-    """``kinematics.relative_state`` for one pair into ``out`` (atan2: libm's)."""
-    dx, dy = other[0] - own[0], other[1] - own[1]
-    out[0] = math.hypot(dx, dy)
-    out[1] = wrap_scalar(math.atan2(dy, dx) - own[2])
-    out[2] = wrap_scalar(other[2] - own[2])
 
 
 @njit(cache=True)
@@ -173,7 +164,7 @@ def _advance(tab, B, R, k, steps, alive, target, cost, dynamic, p, threshold, on
             return k, END
         for j in range(n):
             for i in range(m):
-                _relative(B[j], R[k, i], rel[j, i])
+                relative(B[j], R[k, i], rel[j, i])
         for i in range(m):  # (9.7): any alive red with a blue (its own with by_assigned) in its tail sector
             if not alive[i]:
                 continue
