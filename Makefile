@@ -124,8 +124,11 @@ bench-honesty: setup
 bench-report: setup
 	$(BIN)/python bench/report.py
 
+# also numba's on-disk cache of compiled kernels (__pycache__/*.nbi, *.nbc): after a kernel moves to
+# another module, a stale index naming the old module cannot be read back
 clean:
 	rm -rf tables figures results
+	find dubins_nav -name '*.nbi' -delete -o -name '*.nbc' -delete
 
 # Chapters 6 and 9: N blues inspect M stochastic reds on the min-max assignment (9.20), sequential vs
 # dynamic re-assignment (9.27) on the same red trajectories. Start poses: configs/ch9_team_*.yaml (our
