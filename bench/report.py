@@ -19,8 +19,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-STAMP = ("date", "commit", "machine")
+from results import ROOT, STAMP  # the columns every bench row carries (bench/results.py)
 
 
 @dataclass(frozen=True)

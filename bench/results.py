@@ -36,21 +36,24 @@ def commit() -> str:
 def machine() -> str:
     """The CPU model (``model name`` of /proc/cpuinfo, else ``platform.processor()`` or the
     architecture) and the number of cores this process may use."""
-    model = ""
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.lower().startswith(("model name", "hardware", "cpu model")):
-                    model = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    model = " ".join((model or platform.processor() or platform.machine() or "unknown CPU").split())
+    model = " ".join((_cpuinfo_model() or platform.processor() or platform.machine() or "unknown CPU").split())
     try:
         cores = len(os.sched_getaffinity(0))
     except (AttributeError, OSError):
         cores = os.cpu_count() or 0
     return f"{model}, {cores} cores"
+
+
+def _cpuinfo_model() -> str:
+    """The CPU model line of /proc/cpuinfo (``model name``, ``Hardware`` or ``cpu model``), or ""."""
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.lower().startswith(("model name", "hardware", "cpu model")):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        return ""
+    return ""
 
 
 def stamp() -> dict:

@@ -81,12 +81,13 @@ def bound_slack(scale: float, *stats: SolverStats) -> float:
             + ROUNDING_UNITS * EPS64 * max(scale, 1.0))
 
 
-def check_bounds(label: str, values: np.ndarray, lo: float, hi: float, slack: float,
+def check_bounds(label: str, v_range: tuple[float, float], lo: float, hi: float, slack: float,
                  stats: SolverStats, bound: str) -> None:
-    """Refuse (Refused) a solved ``values`` array that is not finite or leaves [lo - slack, hi +
-    slack]; ``label`` names the table ("value", "time", "hazard = value - time"), ``bound`` says
-    where the bounds come from, ``stats`` the solve that made it (for the message)."""
-    v_min, v_max = _range(values)
+    """Refuse (Refused) a solved table whose values (their (min, max) ``v_range``, ``_range``) are
+    not finite or leave [lo - slack, hi + slack]; ``label`` names the table ("value", "time",
+    "hazard = value - time"), ``bound`` says where the bounds come from, ``stats`` the solve that
+    made it (for the message)."""
+    v_min, v_max = v_range
     finite = math.isfinite(v_min) and math.isfinite(v_max)
     if finite and lo - slack <= v_min and v_max <= hi + slack:
         return
@@ -104,19 +105,19 @@ def check_solution(chain: Chain, value: Result, time: Result | None) -> None:
     the bounds the chain implies: V within [Chain.value_floor, Chain.value_ceiling]; T >= 0;
     where the running cost is 1 s/s (the minimum-time chains, ``time_chain``'s cost) V - T is
     the expected end value, within the end values (the hazard: 0 to M); all finite."""
-    v_min, v_max = _range(value.V)
+    v_range = v_min, v_max = _range(value.V)
     scale = max(abs(v_min), abs(v_max)) if math.isfinite(v_min) and math.isfinite(v_max) else 1.0
     stats = (value.stats,) if time is None else (value.stats, time.stats)
     slack = bound_slack(scale, *stats)
-    check_bounds("value", value.V, chain.value_floor, chain.value_ceiling, slack, value.stats,
+    check_bounds("value", v_range, chain.value_floor, chain.value_ceiling, slack, value.stats,
                  "the chain's end values, running cost and discount")
     if time is None:
         return
-    check_bounds("time", time.V, 0.0, math.inf, slack, time.stats, "an expected time")
+    check_bounds("time", _range(time.V), 0.0, math.inf, slack, time.stats, "an expected time")
     if _costs_time(chain):
         lo, hi = chain.end_values()
         either = time.stats if not time.stats.converged else value.stats  # the one that did not converge
-        check_bounds("hazard = value - time", _Difference(value.V, time.V), min(lo, 0.0), max(hi, 0.0),
+        check_bounds("hazard = value - time", _range(_Difference(value.V, time.V)), min(lo, 0.0), max(hi, 0.0),
                      slack, either, "the expected end value: 0 to the penalty M")
 
 

@@ -85,6 +85,10 @@ class Contents:
     # running cost of 1 s/s: H = max(V - T, 0)) or "value" (no running cost: V is the hazard)
     hazard: Literal["value - time", "value"] = "value - time"
 
+    def fixed(self, group: str = "/") -> dict[str, object]:
+        """The attributes of ``group`` its config fixes, name -> value: what a solve writes."""
+        return {name: value for name, (_, value) in self.attrs.get(group, {}).items()}
+
 
 def _attr(v):
     if isinstance(v, bool):

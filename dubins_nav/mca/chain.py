@@ -276,17 +276,23 @@ def _read_int(path: str) -> int | None:
     return int(text) if text.isdigit() else None
 
 
+def _proc_kib(path: str, key: str) -> int | None:
+    """The ``key:`` line of a /proc file in kB, as bytes; None where the file or the line is not
+    there (off Linux)."""
+    try:
+        with open(path) as fh:
+            for line in fh:
+                if line.startswith(key + ":"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        return None
+    return None
+
+
 def meminfo_available() -> int | None:
     """MemAvailable of /proc/meminfo (bytes): what the system can give without swapping; None
     off Linux."""
-    try:
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    return None
+    return _proc_kib("/proc/meminfo", "MemAvailable")
 
 
 def address_space_left() -> int | None:
@@ -298,16 +304,7 @@ def address_space_left() -> int | None:
     soft, _ = resource.getrlimit(resource.RLIMIT_AS)
     if soft == resource.RLIM_INFINITY or soft < 0:
         return None
-    mapped = 0
-    try:
-        with open("/proc/self/status") as fh:
-            for line in fh:
-                if line.startswith("VmSize:"):
-                    mapped = int(line.split()[1]) * 1024
-                    break
-    except OSError:
-        pass
-    return max(soft - mapped, 0)
+    return max(soft - (_proc_kib("/proc/self/status", "VmSize") or 0), 0)
 
 
 def cgroup_left() -> int | None:
@@ -333,19 +330,20 @@ def memory_limits() -> dict[str, int]:
     return {name: value for name, value in found.items() if value is not None}
 
 
+def _least_limit() -> tuple[str, int]:
+    """(name, bytes) of the smallest of ``memory_limits``, or ("memory", half the physical memory)
+    where none can be read."""
+    limits = memory_limits()
+    if limits:
+        name = min(limits, key=limits.get)
+        return name, limits[name]
+    return "memory", os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2
+
+
 def available_bytes() -> int:
     """Memory this process may still allocate now: the smallest of ``memory_limits`` (bytes), or
     half the physical memory where none can be read."""
-    limits = memory_limits()
-    if limits:
-        return min(limits.values())
-    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2
-
-
-def _binding_limit() -> str:
-    """The name of the smallest of ``memory_limits`` (for messages), or "memory"."""
-    limits = memory_limits()
-    return min(limits, key=limits.get) if limits else "memory"
+    return _least_limit()[1]
 
 
 def check_chain_memory(grid: Grid, block_cells: list[int], n_controls: int, fraction: float = 0.8) -> int:
@@ -356,13 +354,13 @@ def check_chain_memory(grid: Grid, block_cells: list[int], n_controls: int, frac
 def check_bytes(need: int, grid: Grid, what: str = "", fraction: float = 0.8) -> int:
     """Refuse (GridTooLarge) ``need`` bytes for work on ``grid`` beyond ``fraction`` of the memory
     available; ``what`` adds to the message (e.g. the number of controls). Returns ``need``."""
-    have = available_bytes()
+    limit, have = _least_limit()
     if need > fraction * have:
         extra = f", {what}" if what else ""
         raise GridTooLarge(
             f"grid {'x'.join(map(str, grid.shape))} ({grid.size:,} cells{extra}) needs "
             f"about {need / 2**30:.3g} GiB, but only {have / 2**30:.2f} GiB is available "
-            f"({_binding_limit()}, of which {fraction:g} may be used); "
+            f"({limit}, of which {fraction:g} may be used); "
             "use fewer points (--set grid.<axis>.points=...)")
     return need
 

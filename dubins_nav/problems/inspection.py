@@ -187,7 +187,7 @@ def solve(cfg: InspectionConfig, progress):
               "hazard": sol.hazard, "target": tail, "penalty": penalty}
     attrs = {"min_nonzero_time": tmin, "min_nonzero_time_cells": _cells_text(cells),
              "min_nonzero_time_to_tail": tmin_tail, "min_nonzero_time_to_tail_cells": _cells_text(cells_tail),
-             "controls": np.array(cfg.model.controls), "penalty": cfg.model.penalty}
+             **table_contents(cfg).fixed()}
     return TableData(NAME, g, {"/": arrays},
                      solver={"/": {"value": sol.value.stats.as_attrs(), "time": sol.time.stats.as_attrs()}},
                      attrs=attrs)

@@ -255,10 +255,7 @@ def solve(cfg: NavigationConfig, progress):
     del sol
     H = V - T  # (11.37), float32
     arrays = {"value": V, "control": control, "time": T, "hazard": H, "probability": H / f32(M)}
-    m = cfg.model
-    attrs = {"controls": np.array(m.turn_rates), "penalty": M, "sigma_o": m.sigma_o, "d": m.d,
-             "r_min": cfg.grid.r_w.lo, "v": m.v, "u_max": m.u_max}
-    return TableData(NAME, g, {"/": arrays}, solver={"/": stats}, attrs=attrs)
+    return TableData(NAME, g, {"/": arrays}, solver={"/": stats}, attrs=table_contents(cfg).fixed())
 
 
 def table_contents(cfg: NavigationConfig):

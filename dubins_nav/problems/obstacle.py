@@ -159,10 +159,9 @@ def solve(cfg: ObstacleConfig, progress):
               "hazard": hazard, "probability": hazard / M, "collision": collision}
     if m.objective == "safe":
         arrays["target"] = safe
-    attrs = {"model": m.objective, "controls": np.array(m.turn_rates), "penalty": M, "sigma": m.sigma}
     return TableData(NAME, g, {"/": arrays},
                      solver={"/": {"value": sol.value.stats.as_attrs(), "time": sol.time.stats.as_attrs()}},
-                     attrs=attrs)
+                     attrs=table_contents(cfg).fixed())
 
 
 def table_contents(cfg: ObstacleConfig):

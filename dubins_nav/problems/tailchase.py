@@ -294,6 +294,7 @@ def solve(cfg: TailchaseConfig, progress):
         "red": {"value": red.value.V, "control": red.value.control, "time": red.time.V,
                 "hazard": red.hazard, "avoid": collision, "target": tail},
     }
+    contents = table_contents(cfg)
     group_attrs = {}
     if plain is not blue:
         # blue before any avoidance (u_B^* of section 4.6): duels compare it with u_B^S
@@ -301,17 +302,15 @@ def solve(cfg: TailchaseConfig, progress):
                                 "time": plain.time.V, "hazard": plain.hazard, "avoid": collision,
                                 "target": tail}
         solver["blue_plain"] = {"value": plain.value.stats.as_attrs(), "time": plain.time.stats.as_attrs()}
-        group_attrs["blue_plain"] = {"controls": np.array(cfg.model.controls_blue)}
-    blue_attrs = {"avoidance": cfg.model.avoidance, "avoidance_passes": len(added),
+        group_attrs["blue_plain"] = contents.fixed("blue_plain")
+    blue_attrs = {**contents.fixed("blue"), "avoidance_passes": len(added),
                   "avoidance_added": np.array(added, dtype=np.int64),
                   "avoidance_size": np.array(sizes, dtype=np.int64),
                   "avoidance_final": int(converged_iteration),
                   "avoid_fraction": float(avoid.sum() / g.size),
-                  "avoid_fraction_free": float((avoid & ~collision).sum() / (~collision & ~tail).sum()),
-                  "controls": np.array(cfg.model.controls_blue)}
-    red_attrs = {"controls": np.array(cfg.model.controls_red)}
-    return TableData(NAME, g, groups, solver=solver, attrs={"penalty": M},
-                     group_attrs={"blue": blue_attrs, "red": red_attrs, **group_attrs})
+                  "avoid_fraction_free": float((avoid & ~collision).sum() / (~collision & ~tail).sum())}
+    return TableData(NAME, g, groups, solver=solver, attrs=contents.fixed(),
+                     group_attrs={"blue": blue_attrs, "red": contents.fixed("red"), **group_attrs})
 
 
 def table_contents(cfg: TailchaseConfig):

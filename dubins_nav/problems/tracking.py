@@ -290,9 +290,8 @@ def solve(cfg: TrackingConfig, progress):
     res = solve_value(lambda gg: chain(cfg, gg), g, cfg.solver, m.penalty, progress, f"{cfg.table} value",
                       mirror=mirror(cfg, g))
     arrays = {"value": res.V, "control": res.control}
-    attrs = {"table": cfg.table, "controls": np.array(m.turn_rates), "penalty": m.penalty, "beta": m.beta,
-             "d": m.d, "D": m.D, "v": m.v, "u_max": m.u_max}
-    return TableData(NAME, g, {"/": arrays}, solver={"/": {"value": res.stats.as_attrs()}}, attrs=attrs)
+    return TableData(NAME, g, {"/": arrays}, solver={"/": {"value": res.stats.as_attrs()}},
+                     attrs=table_contents(cfg).fixed())
 
 
 def table_contents(cfg: TrackingConfig):

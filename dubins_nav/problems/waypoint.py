@@ -158,8 +158,7 @@ def solve(cfg: WaypointConfig, progress):
         arrays = {"value": sol.value.V, "control": sol.value.control, "time": sol.time.V,
                   "target": sets(cfg, g).target}
         solver = {"value": sol.value.stats.as_attrs(), "time": sol.time.stats.as_attrs()}
-    attrs = {"model": m.dynamics, "controls": np.array(m.turn_rates), "rho_min": m.v / m.u_max}
-    return TableData(NAME, g, {"/": arrays}, solver={"/": solver}, attrs=attrs)
+    return TableData(NAME, g, {"/": arrays}, solver={"/": solver}, attrs=table_contents(cfg).fixed())
 
 
 def table_contents(cfg: WaypointConfig):

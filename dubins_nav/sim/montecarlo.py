@@ -43,6 +43,13 @@ def run_seed(master: int, k: int) -> np.random.SeedSequence:
     return np.random.SeedSequence(master, spawn_key=(k,))
 
 
+def run_index(seed: np.random.SeedSequence) -> int:
+    """The run index k of a run's seed (``run_seeds`` / ``run_seed`` give run k spawn key (k,));
+    0 for a seed of no study. Scenarios whose runs cycle a setting (obstacle or building counts)
+    read it, so ``--replay K`` repeats run K exactly."""
+    return int(seed.spawn_key[-1]) if seed.spawn_key else 0
+
+
 def _run_chunk(fn: RunFn, cfg, items: list[tuple[int, np.random.SeedSequence]]) -> list[dict]:
     return [fn(cfg, i, s) for i, s in items]
 

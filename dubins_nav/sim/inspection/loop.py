@@ -156,25 +156,33 @@ class _Mode:
 
     def summary(self) -> ModeRun:
         """The mode's ``ModeRun`` once the loop has ended."""
-        cfg, m, run, per_interval, costs_after = self.cfg, self.m, self.run, self.per_interval, self.costs_after
-        complete = not self.alive.any()
-        s: dict = {"outcome": "complete" if complete else "timeout",
-                   "time": run.inspections[-1]["time"] if complete else cfg.timing.max_time,
-                   "inspected": len(run.inspections)}
-        for k in range(m):
-            ev = run.inspections[k] if k < len(run.inspections) else None
-            s[f"t{k + 1}"] = ev["time"] if ev else math.nan
-            s[f"red{k + 1}"] = ev["red"] if ev else ""
-            s[f"blue{k + 1}"] = ev["blue"] if ev else ""
-        s["cost0"] = self.cost0
-        for k in range(m - 1):
-            s[f"cost{k + 1}"] = costs_after[k] if k < len(costs_after) else math.nan
-        s["switches"] = len(run.switches)
-        s["max_switches"] = max(per_interval[:m]) if per_interval else 0
-        for k in range(m):
-            s[f"switches{k + 1}"] = per_interval[k] if k < len(per_interval) else 0
-        run.summary = s
-        return run
+        return summarise(self.cfg, self.run, self.alive, self.cost0, self.costs_after, self.per_interval)
+
+
+def summarise(cfg: TeamInspectionConfig, run: ModeRun, alive: np.ndarray, cost0: float,
+              costs_after: list[float], per_interval: list[int]) -> ModeRun:
+    """``run`` with its summary row set: the outcome and time, each inspection's time, red and
+    blue, the assignment's cost at the start and after each inspection, the switches in all and
+    per interval between inspections (``alive``: the reds not inspected, (M,) bool)."""
+    m = len(alive)
+    complete = not alive.any()
+    s: dict = {"outcome": "complete" if complete else "timeout",
+               "time": run.inspections[-1]["time"] if complete else cfg.timing.max_time,
+               "inspected": len(run.inspections)}
+    for k in range(m):
+        ev = run.inspections[k] if k < len(run.inspections) else None
+        s[f"t{k + 1}"] = ev["time"] if ev else math.nan
+        s[f"red{k + 1}"] = ev["red"] if ev else ""
+        s[f"blue{k + 1}"] = ev["blue"] if ev else ""
+    s["cost0"] = cost0
+    for k in range(m - 1):
+        s[f"cost{k + 1}"] = costs_after[k] if k < len(costs_after) else math.nan
+    s["switches"] = len(run.switches)
+    s["max_switches"] = max(per_interval[:m]) if per_interval else 0
+    for k in range(m):
+        s[f"switches{k + 1}"] = per_interval[k] if k < len(per_interval) else 0
+    run.summary = s
+    return run
 
 
 def simulate_mode(cfg: TeamInspectionConfig, tbl: RoleTable, tracks, mode: str, threshold: float,

@@ -13,7 +13,7 @@ from ...control.lookahead import table_control, table_values
 from ...control.roles import RoleTable
 from ..engine import Series
 from ...kinematics import arc_step, relative_state
-from .loop import ModeRun, inspections
+from .loop import ModeRun, inspections, summarise
 from .record import assignment_label, record_step
 from .schema import TeamInspectionConfig
 from .world import RedTracks, pose_array
@@ -95,21 +95,4 @@ def simulate_mode(cfg: TeamInspectionConfig, tbl: RoleTable, tracks: RedTracks, 
             break
         x, y, th = arc_step(B[:, 0], B[:, 1], B[:, 2], model.v_self, u, dt)
         B = np.stack([x, y, th], axis=1)
-    complete = not alive.any()
-    s: dict = {"outcome": "complete" if complete else "timeout",
-               "time": run.inspections[-1]["time"] if complete else cfg.timing.max_time,
-               "inspected": len(run.inspections)}
-    for k in range(m):
-        ev = run.inspections[k] if k < len(run.inspections) else None
-        s[f"t{k + 1}"] = ev["time"] if ev else math.nan
-        s[f"red{k + 1}"] = ev["red"] if ev else ""
-        s[f"blue{k + 1}"] = ev["blue"] if ev else ""
-    s["cost0"] = cost0
-    for k in range(m - 1):
-        s[f"cost{k + 1}"] = costs_after[k] if k < len(costs_after) else math.nan
-    s["switches"] = len(run.switches)
-    s["max_switches"] = max(per_interval[:m]) if per_interval else 0
-    for k in range(m):
-        s[f"switches{k + 1}"] = per_interval[k] if k < len(per_interval) else 0
-    run.summary = s
-    return run
+    return summarise(cfg, run, alive, cost0, costs_after, per_interval)

@@ -35,8 +35,8 @@ from .loop import OUTCOMES, fly
 from .record import plot_run
 from .schema import NavigationScenarioConfig
 from .study import extra_stats, plot_many
-from .world import initial_world, obstacle_count, run_index, setup
-from ..montecarlo import run_one  # noqa: F401  (the one Monte Carlo entry point: montecarlo.run_one)
+from .world import initial_world, obstacle_count, setup
+from ..montecarlo import run_index, run_one  # noqa: F401  (the one Monte Carlo entry point: montecarlo.run_one)
 
 __all__ = ["CONFIG", "OUTCOMES", "extra_stats", "plot_many", "plot_run", "prepare", "run", "run_one"]
 

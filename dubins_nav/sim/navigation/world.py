@@ -56,11 +56,6 @@ def check_clear_start(cfg: NavigationScenarioConfig, d: float) -> None:
                                 "at t = 0)")
 
 
-def run_index(seed: np.random.SeedSequence) -> int:
-    """The Monte Carlo run index of a run's seed (``SeedSequence(master).spawn`` numbers them)."""
-    return int(seed.spawn_key[-1]) if seed.spawn_key else 0
-
-
 def obstacle_count(cfg: NavigationScenarioConfig, index: int) -> int:
     if cfg.random is None:
         return len(cfg.obstacles)

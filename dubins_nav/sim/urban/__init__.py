@@ -30,7 +30,7 @@ from .record import plot_run
 from .schema import UrbanConfig
 from .study import extra_stats, plot_many
 from .world import choose_buildings, setup, start_pose, target_track
-from ..montecarlo import run_one  # noqa: F401  (the one Monte Carlo entry point: montecarlo.run_one)
+from ..montecarlo import run_index, run_one  # noqa: F401  (the one Monte Carlo entry point: montecarlo.run_one)
 
 __all__ = ["CONFIG", "OUTCOMES", "extra_stats", "plot_many", "plot_run", "prepare", "run", "run_one"]
 
@@ -42,15 +42,12 @@ def prepare(cfg: UrbanConfig) -> None:
     setup(cfg)
 
 
-def run(cfg: UrbanConfig, seed: np.random.SeedSequence, record: bool = False, index: int | None = None) -> RunResult:
+def run(cfg: UrbanConfig, seed: np.random.SeedSequence, record: bool = False) -> RunResult:
     """One run from ``seed``: buildings, start and target noise each from their own child stream.
-    Run ``index`` of a study picks its N_B; by default the index is the seed's own (run k's seed
-    from ``montecarlo.run_seeds`` has spawn key (k,)), so ``--replay K`` repeats run K exactly."""
+    Run k of a study (``montecarlo.run_index`` of its seed) picks its N_B."""
     s = setup(cfg)
-    if index is None:
-        index = int(seed.spawn_key[-1]) if seed.spawn_key else 0
     b_seed, x_seed, t_seed = child_seeds(seed, 3)
-    used = choose_buildings(cfg, index, np.random.default_rng(b_seed))
+    used = choose_buildings(cfg, run_index(seed), np.random.default_rng(b_seed))
     n_steps = cfg.steps()
     if record:
         cfg.check_recorded()
