@@ -151,16 +151,20 @@ def test_fixed_heading_dubins_over_sampled_headings_brackets_the_closed_form():
     print(f"min over headings - closed form: max {max(gaps):.2e} m, mean {np.mean(gaps):.2e} m")
 
 
-def test_dubins_package_is_never_shorter():
-    """With the `dubins` package: the minimum over 72 terminal headings of its shortest path is
-    never shorter than the closed form (free terminal heading is a relaxation)."""
-    pkg = pytest.importorskip("dubins")
+def test_published_dubins_planner_is_never_shorter():
+    """With an independent, published implementation of the six Dubins words (easydubins, in the
+    test extra): the minimum over 72 terminal headings of its shortest path is never shorter than
+    the closed form (a free terminal heading is a relaxation), and exceeds it by at most 1 cm (72
+    headings 5 degrees apart)."""
+    from easydubins.dubin_path import dubins_path
+
     rng = np.random.default_rng(2)
     for r, phi in zip(rng.uniform(0.05, 1.5, 100), rng.uniform(-math.pi, math.pi, 100)):
         x, y = r * math.cos(phi), r * math.sin(phi)
-        best = min(pkg.shortest_path((0, 0, 0), (x, y, h), RHO).path_length()
+        best = min(sum(dubins_path((0.0, 0.0, 0.0), (x, y, h), RHO)[1])
                    for h in np.linspace(-math.pi, math.pi, 72, endpoint=False))
-        assert best >= dubins.path_length(r, phi, RHO) - 1e-9
+        mine = dubins.path_length(r, phi, RHO)
+        assert mine - 1e-9 <= best <= mine + 1e-2, (r, phi, best, mine)
 
 
 @pytest.fixture(scope="module")
