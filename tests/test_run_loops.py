@@ -7,7 +7,8 @@ outcome, series equal to float tolerance, on the tiny tables of conftest.py (sec
 - duel, intercept: ``kernels.duel_loop`` / ``kernels.intercept_loop`` against a numpy step loop of
   the controllers of ``control.lookahead`` (written here);
 - navigation: the compiled flight against the Python flight (``navigation.loop.fly``);
-- obstacles, urban: Python loops only so far (no compiled loop to compare).
+- obstacles, urban: their compiled flights against ``obstacles.reference`` and
+  ``urban.reference`` in tests/test_obstacles_loop.py and tests/test_urban_loop.py.
 """
 
 from __future__ import annotations

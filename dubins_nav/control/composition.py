@@ -78,8 +78,8 @@ def _value(V, i, j, n_r, slope, extend):
 
 
 @numba.njit(cache=True, nogil=True)
-def _terms_kernel(V, lo_r, dr, n_r, lo_phi, dphi, n_phi, v, sigma, cost, extend, hi_end, hi_value,
-                  r, phi, u, gen, hat, v0):  # pragma: no cover - compiled; checked against mca.chain's law
+def terms_kernel(V, lo_r, dr, n_r, lo_phi, dphi, n_phi, v, sigma, cost, extend, hi_end, hi_value,
+                 r, phi, u, gen, hat, v0):  # pragma: no cover - compiled; checked against mca.chain's law
     """Fill gen and hat (U, N) and v0 (N,) in place for states (r, phi) (N,) and turn rates u (U,):
     the nearest cell (``lookup``) and the one-step law there (``mca.law``: the rates of the drift
     (5.6)-(5.7) / (8.6)-(8.9), the first row reflecting, R_max reflecting or absorbing into
@@ -124,8 +124,8 @@ def composition_terms(tbl: PlanarTable, r, phi, u, extend: bool = False) -> Term
     gen = np.empty((len(u), len(r)))
     hat = np.empty_like(gen)
     v0 = np.empty(len(r))
-    _terms_kernel(tbl.value, ax_r.lo, ax_r.step, ax_r.n, ax_p.lo, ax_p.step, ax_p.n, tbl.v, tbl.sigma, tbl.cost,
-                  extend, END_CODES[tbl.hi_end.kind], float(tbl.hi_end.value), r, phi, u, gen, hat, v0)
+    terms_kernel(tbl.value, ax_r.lo, ax_r.step, ax_r.n, ax_p.lo, ax_p.step, ax_p.n, tbl.v, tbl.sigma, tbl.cost,
+                 extend, END_CODES[tbl.hi_end.kind], float(tbl.hi_end.value), r, phi, u, gen, hat, v0)
     return Terms(gen, hat, v0)
 
 

@@ -23,6 +23,7 @@ import numpy as np
 import shapely
 
 EPS = 1e-6  # m: points this close to a hull edge count as on it (closed test) / not interior
+HULL_TOL = 1e-9  # m: hull vertices this close to the chord of their neighbours are dropped (simplify)
 
 
 @dataclass(frozen=True)
@@ -94,7 +95,7 @@ def compute_shadows(points: np.ndarray | list[np.ndarray], target, h: float) -> 
     owner = np.repeat(np.arange(len(counts)), counts)
     hull = shapely.convex_hull(shapely.multipoints(images, indices=owner))
     # GEOS keeps vertices that are collinear up to rounding (edge samples, Fig. 10.3a): drop them
-    hull = shapely.orient_polygons(shapely.simplify(hull, 1e-9, preserve_topology=False),
+    hull = shapely.orient_polygons(shapely.simplify(hull, HULL_TOL, preserve_topology=False),
                                    exterior_cw=False)
     ring, which = shapely.get_coordinates(hull, return_index=True)  # closed rings, counter-clockwise
     same = which[:-1] == which[1:]

@@ -14,6 +14,7 @@ INTERCEPT_NAMES = {NONE: "timeout", TAIL: "intercept", COLLISION: "collision"}
 DUEL_TIMEOUT, BLUE_TAIL, RED_TAIL, DUEL_COLLISION = 0, 1, 2, 3
 DUEL_NAMES = ("timeout", "blue_tail", "red_tail", "collision")
 
-# sim.navigation.compiled.fly_loop (chapter 11 flights)
+# flights to a waypoint: sim.navigation.compiled.fly_loop (chapter 11), sim.obstacles.compiled.fly_steps
+# (chapters 5 and 8)
 TIMEOUT, REACHED, COLLIDED = 0, 1, 2
 FLIGHT_NAMES = ("timeout", "reached", "collided")

@@ -33,7 +33,7 @@ def _arc(x, y, th, v, u, dt):
 
 
 @njit(cache=True)
-def _first_contact(d0x, d0y, d1x, d1y, radius):
+def first_contact(d0x, d0y, d1x, d1y, radius):
     """``culling.first_contact`` for one segment (nan: none)."""
     ex, ey = d1x - d0x, d1y - d0y
     a = ex * ex + ey * ey
@@ -50,13 +50,13 @@ def _first_contact(d0x, d0y, d1x, d1y, radius):
 
 
 @njit(cache=True)
-def _swept(px, py, sx, sy, ex, ey, radius):
+def swept(px, py, sx, sy, ex, ey, radius):
     """``culling.swept_contact`` for one object moving linearly from (sx, sy) to (ex, ey)."""
     s = px.shape[0] - 1
     for j in range(s):
         f0, f1 = j / s, (j + 1) / s
-        tau = _first_contact(sx + f0 * (ex - sx) - px[j], sy + f0 * (ey - sy) - py[j],
-                             sx + f1 * (ex - sx) - px[j + 1], sy + f1 * (ey - sy) - py[j + 1], radius)
+        tau = first_contact(sx + f0 * (ex - sx) - px[j], sy + f0 * (ey - sy) - py[j],
+                            sx + f1 * (ex - sx) - px[j + 1], sy + f1 * (ey - sy) - py[j + 1], radius)
         if tau == tau:
             return (j + tau) / s
     return math.nan
@@ -146,12 +146,12 @@ def fly_loop(V, H, C, lo, step, n, periodic, linear, code, actions, n_max, x0, y
         hit_o = math.nan
         for i in range(N):
             if ro[i] <= reach:
-                tau = _swept(px[:S + 1], py[:S + 1], Ox[i], Oy[i], O1x[i], O1y[i], d)
+                tau = swept(px[:S + 1], py[:S + 1], Ox[i], Oy[i], O1x[i], O1y[i], d)
                 if tau == tau and not (hit_o <= tau):
                     hit_o = tau
         tau_w = math.nan
         if rw <= r_min + v * dt:
-            tau_w = _swept(px[:S + 1], py[:S + 1], wx, wy, wx, wy, r_min)
+            tau_w = swept(px[:S + 1], py[:S + 1], wx, wy, wx, wy, r_min)
         k += 1
         if hit_o == hit_o and (tau_w != tau_w or hit_o <= tau_w):
             outcome, t = COLLIDED, t + hit_o * dt

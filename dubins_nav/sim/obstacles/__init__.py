@@ -24,8 +24,9 @@ exposure of a flight as long as the direct one), ``matched`` = the controlled ru
 ``max_time``.
 
 The scenario's parts: ``schema`` (the config), ``world`` (tables, parameters, initial placement),
-``loop`` (the decision and the flight), ``record`` (a single run's series and plots), ``study``
-(a study's statistics and plots); this module runs them (the scenario protocol of ``sim``).
+``loop`` (the decision and the flight; its compiled steps in ``compiled``, the Python loop it is
+tested against in ``reference``), ``record`` (a single run's series and plots), ``study`` (a
+study's statistics and plots); this module runs them (the scenario protocol of ``sim``).
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ import numpy as np
 from .. import theory
 from ..schema import max_steps
 from ..engine import RunResult, check_series_rows, child_seeds
-from .loop import OUTCOMES, fly
+from .loop import OUTCOMES, Noise, fly
 from .record import plot_run
 from .schema import ObstaclesConfig
 from .study import extra_stats, plot_many
@@ -62,8 +63,9 @@ def run(cfg: ObstaclesConfig, seed: np.random.SeedSequence, record: bool = False
         check_series_rows(max_steps(cfg.timing), rec + 2, f"the UAV, the waypoint and {rec} obstacles "
                           "(record_obstacles)")
     rw0 = math.hypot(W[0] - X[0], W[1] - X[1])
-    f = fly(cfg, s, X, W, O, noise_seed, cfg.controller, cfg.timing.max_time, record)
     n = len(O)
+    noise = Noise(noise_seed, n)  # both flights fly through the same obstacle motion
+    f = fly(cfg, s, X, W, O, noise, cfg.controller, cfg.timing.max_time, record)
     summary = {"outcome": f.outcome, "time": f.time, "obstacles": n, "start_rw": rw0,
                "steps": f.steps, "min_distance": f.min_distance, "fallbacks": f.fallbacks,
                "left_area": int(f.left_area), "controller": cfg.controller}
@@ -76,7 +78,7 @@ def run(cfg: ObstaclesConfig, seed: np.random.SeedSequence, record: bool = False
     if cfg.reference.enabled:
         horizon = {"direct": rw0 / s.v, "matched": f.time, "max_time": cfg.timing.max_time}[cfg.reference.horizon]
         horizon = min(horizon, cfg.timing.max_time)
-        ref = fly(cfg, s, X, W, O, noise_seed, "none", horizon)
+        ref = fly(cfg, s, X, W, O, noise, "none", horizon)
         summary.update({"reference_outcome": ref.outcome, "reference_time": ref.time,
                         "reference_horizon": horizon, "reference_steps": ref.steps,
                         "reference_left_area": int(ref.left_area)})

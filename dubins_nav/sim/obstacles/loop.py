@@ -1,6 +1,13 @@
 """The flight loop: the controller's decision each sample time, the motion over the step (the
 UAV's exact arc plus wind, Brownian obstacles and waypoint reflecting at the walls) and the swept
-event check, until an event or the horizon."""
+event check, until an event or the horizon.
+
+``fly`` flies it compiled (``compiled.fly_steps``), recorded or not, on the motion noise of a
+``Noise`` (drawn in chunks, shared by the flights of a run); ``reference.fly`` is the Python loop
+the tests hold it equal to. ``decide`` is one decision by the library's numpy controllers
+(``control.composition``, ``sim.culling``): the reference loop's, and what bench/obstacles.py
+times for each culling method.
+"""
 
 from __future__ import annotations
 
@@ -10,21 +17,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...control.composition import composed_control
-from ..culling import ObstacleIndex, swept_contact
+from ..culling import ObstacleIndex
 from ..engine import Series, add_world
-from ...kinematics import arc_step, wrap
-from .record import decision_columns
+from ..outcomes import COLLIDED, FLIGHT_NAMES, REACHED, TIMEOUT
+from ...kinematics import wrap
+from . import compiled
+from .record import columns
 from .schema import ObstaclesConfig
 from .world import Setup
 
 OUTCOMES = ("reached", "collided", "timeout")
-
-
-def _reflect(x, lo: float, hi: float):
-    """Fold coordinates into [lo, hi] by mirror reflection at the walls."""
-    span = hi - lo
-    y = np.mod(np.asarray(x, dtype=float) - lo, 2.0 * span)
-    return lo + np.where(y > span, 2.0 * span - y, y)
 
 
 def _relative(X, P):
@@ -79,85 +81,114 @@ class Flight:
     left_area: bool = False
 
 
-def fly(cfg: ObstaclesConfig, s: Setup, X, W, O, noise: np.random.SeedSequence, controller: str,
-        horizon: float, record: bool = False) -> Flight:
-    """Fly one UAV from the world (X, W, O) under ``controller`` until an event or ``horizon`` s.
+# a chunk of noise holds about this many normals (2 MB), at most CHUNK_STEPS steps
+CHUNK_NORMALS = 1 << 18
+CHUNK_STEPS = 64
 
-    The noise stream draws, per step, the obstacles' (N, 2), the waypoint's (2,) and the wind's
-    (2,) normals in that order, whatever the controller: two flights from the same ``noise`` see
-    the same obstacle motion while both last."""
-    rng = np.random.default_rng(noise)
-    X, W, O = X.copy(), W.copy(), O.copy()
-    dt = cfg.timing.sample_time
-    walls = cfg.random is not None and cfg.random.walls
-    if walls:
-        lo = np.array([cfg.random.area.x[0], cfg.random.area.y[0]])
-        hi = np.array([cfg.random.area.x[1], cfg.random.area.y[1]])
-    series = Series() if record else None
+
+class Noise:
+    """A run's motion noise: per step k the standard normals (2N + 4,) of the obstacles (N, 2),
+    the waypoint (2,) and the wind (2,), in the order the Python loop draws them per step from
+    ``np.random.default_rng(seed)`` (a Generator draws the same numbers in one call as in
+    several). Drawn in chunks of ``steps`` steps as the flights reach them: the flights of a run
+    read the same noise (common random numbers) and the run draws it once."""
+
+    def __init__(self, seed: np.random.SeedSequence, n: int):
+        self.seed = seed
+        self.width = 2 * n + 4
+        self.steps = max(1, min(CHUNK_STEPS, CHUNK_NORMALS // self.width))
+        self._rng = np.random.default_rng(seed)
+        self._chunks: list[np.ndarray] = []
+
+    def chunk(self, c: int) -> np.ndarray:
+        """Chunk ``c`` (steps, 2N + 4): steps c * ``steps`` onwards."""
+        while len(self._chunks) <= c:
+            self._chunks.append(self._rng.standard_normal((self.steps, self.width)))
+        return self._chunks[c]
+
+
+class _Record:
+    """A recorded flight's arrays (``compiled.fly_steps``), grown as the flight goes on."""
+
+    def __init__(self, steps: int, n_rec: int, n_u: int):
+        self.arrays = (np.empty(steps), np.empty((steps, 3)), np.empty(steps), np.empty((steps, 2)),
+                       np.empty((steps, n_rec, 2)), np.empty((steps, 5)), np.empty((steps, n_u)))
+
+    def grow(self) -> None:
+        self.arrays = tuple(np.concatenate([a, np.empty_like(a)]) for a in self.arrays)
+
+    @staticmethod
+    def empty(n_u: int) -> tuple:
+        return (np.empty(0), np.empty((0, 3)), np.empty(0), np.empty((0, 2)), np.empty((0, 0, 2)), np.empty((0, 5)),
+                np.empty((0, n_u)))
+
+
+def fly(cfg: ObstaclesConfig, s: Setup, X, W, O, noise: Noise, controller: str, horizon: float,
+        record: bool = False) -> Flight:
+    """Fly one UAV from the world (X (3,), W (2,), O (N, 2)) under ``controller`` until an event
+    or ``horizon`` s, on the motion noise ``noise``, compiled (``compiled.fly_steps``); with
+    ``record`` the series of the UAV, the waypoint and the first ``record_obstacles`` obstacles."""
+    X = np.array(X, dtype=np.float64)
+    W = np.array(W, dtype=np.float64)
+    O = np.array(O, dtype=np.float64).reshape(-1, 2)
     n = len(O)
-    rec = min(n, cfg.record_obstacles)
-    names = [f"O{i + 1}" for i in range(rec)]
-    # events at the start (possible without clear_start)
+    n_rec = min(n, cfg.record_obstacles)
+    # events at the start (possible without clear_start), as the reference decides them
     r0 = np.hypot(O[:, 0] - X[0], O[:, 1] - X[1]) if n else np.zeros(0)
     min_dist = float(r0.min()) if n else math.inf
-    t, k, fallbacks = 0.0, 0, 0
     if n and r0.min() <= s.d:
-        outcome = "collided"
+        outcome = COLLIDED
     elif math.hypot(W[0] - X[0], W[1] - X[1]) <= s.r_min:
-        outcome = "reached"
+        outcome = REACHED
     else:
-        outcome = "timeout"
-    sq = math.sqrt
-    left = False
-    while outcome == "timeout" and t < horizon - 1e-9:
-        h = min(dt, horizon - t)
-        # motion noise over h: obstacles, waypoint, wind (this order, whatever the controller)
-        dO = s.sigma_o * sq(h) * rng.standard_normal((n, 2))
-        dW = cfg.waypoint.sigma * sq(h) * rng.standard_normal(2)
-        dX = s.wind * sq(h) * rng.standard_normal(2)
-        # one index query per step: the obstacles in the table's range (the controller's) and,
-        # among them, those the step could reach (the event check's)
-        reach = s.d + s.v * h + (sq(float((dO * dO).sum(axis=1).max())) if n else 0.0) + math.hypot(*dX)
-        d = decide(cfg, s, X, W, O, controller, reach, cfg.culling)
-        u, near, ro = d.u, d.near, d.ro
-        extra = {}
-        if d.decision is not None:
-            fallbacks += int(d.decision.fallback)
-            close = ro[ro <= s.r_cull]
-            if controller == "composed" and len(close):
-                min_dist = min(min_dist, float(close.min()))
-            if record:
-                extra = decision_columns(d, s.u, close)
-        if record:
-            add_world(series, t, X, u, W, O, names, **extra)
-        O1, W1 = O + dO, W + dW
-        if walls:
-            P = np.vstack([O1, W1[None]])
-            out = (P < lo) | (P > hi)
-            if out.any():
-                P = np.where(out, _reflect(P, lo, hi), P)
-            O1, W1 = P[:-1], P[-1]
-        S = 1 if u == 0.0 else cfg.substeps
-        frac = np.arange(S + 1) / S
-        px, py, pth = arc_step(X[0], X[1], X[2], s.v, u, h * frac)
-        path = np.column_stack([px + frac * dX[0], py + frac * dX[1]])
-        # events along the step (swept): the obstacles the step could reach, and the waypoint
-        cand = near[ro <= reach]
-        tau_o = swept_contact(path, O[cand], O1[cand], s.d) if len(cand) else np.zeros(0)
-        near_w = d.rw <= s.r_min + s.v * h + math.hypot(*dW) + math.hypot(*dX)
-        tau_w = float(swept_contact(path, W[None], W1[None], s.r_min)[0]) if near_w else math.nan
-        hit_o = float(np.nanmin(tau_o)) if len(tau_o) and not np.all(np.isnan(tau_o)) else math.nan
-        k += 1
-        if not math.isnan(hit_o) and (math.isnan(tau_w) or hit_o <= tau_w):
-            outcome, t = "collided", t + hit_o * h
-        elif not math.isnan(tau_w):
-            outcome, t = "reached", t + tau_w * h
+        outcome = TIMEOUT
+    ints = np.array([0, 0, 0, outcome], dtype=np.int64)
+    reals = np.array([0.0, min_dist])
+    p = compiled.params(cfg, s)
+    code = compiled.CONTROLLERS[controller]
+    wp, ob = compiled.planar(s.wp), compiled.planar(s.obs)
+    dt = cfg.timing.sample_time
+    # a recorded flight takes at most ceil(horizon / dt) + 1 steps (the last one may be short)
+    rec = _Record(int(math.ceil(horizon / dt)) + 2, n_rec, len(p.cand)) if record else None
+    unrecorded = _Record.empty(len(p.cand))
+    c = 0
+    while True:
+        arrays = rec.arrays if record else unrecorded
+        status = compiled.fly_steps(wp, ob, p, code, float(horizon), X, W, O, noise.chunk(c), c * noise.steps,
+                                    ints, reals, *arrays)
+        if status == compiled.DONE:
+            break
+        if status == compiled.MORE_NOISE:
+            c += 1
         else:
-            t = t + h
-        X = np.array([path[-1, 0], path[-1, 1], float(pth[-1])])
-        O, W = O1, W1
-        if walls and not left:
-            left = bool((X[:2] < lo).any() or (X[:2] > hi).any())
+            rec.grow()
+    k = int(ints[compiled.STEPS])
+    t = float(reals[compiled.TIME])
+    series = None
     if record:
-        add_world(series, t, X, 0.0, W, O, names)
-    return Flight(outcome, t, k, min_dist, fallbacks, series, left)
+        series = _series(s, controller, rec.arrays, k, (t, X, W, O[:n_rec]))
+    return Flight(FLIGHT_NAMES[int(ints[compiled.OUTCOME])], t, k, float(reals[compiled.MIN_DIST]),
+                  int(ints[compiled.FALLBACKS]), series, bool(ints[compiled.LEFT]))
+
+
+def _series(s: Setup, controller: str, arrays, steps: int, end) -> Series:
+    """The series of a recorded flight from its arrays (``compiled.fly_steps``): per step the
+    world and the decision's columns (``record.columns``), then the world at the end (``end``:
+    time, pose, waypoint, the recorded obstacles)."""
+    rec_t, rec_X, rec_u, rec_W, rec_O, rec_dec, rec_cost = arrays
+    series = Series()
+    names = [f"O{i + 1}" for i in range(rec_O.shape[1])]
+    for k in range(steps):
+        X, W = rec_X[k], rec_W[k]
+        extra = {}
+        if controller != "none":
+            # the waypoint's (r, phi) by the reference's numpy formula (numpy's arctan2, which
+            # may differ from the loop's libm atan2 in the last bit)
+            rw, pw = _relative(X, W)
+            dec = rec_dec[k]
+            extra = columns(rw, pw, dec[compiled.V_W], dec[compiled.V_O_SUM], dec[compiled.V_O_MAX],
+                            int(dec[compiled.IN_RANGE]), bool(dec[compiled.FALLBACK]), s.u, rec_cost[k])
+        add_world(series, float(rec_t[k]), X, float(rec_u[k]), W, rec_O[k], names, **extra)
+    t, X, W, O = end
+    add_world(series, t, X, 0.0, W, O, names)
+    return series

@@ -16,8 +16,9 @@ numbers of buildings N_B: run k uses N_B = count[k % len(count)] buildings drawn
 start with a uniform heading.
 
 The scenario's parts: ``schema`` (the config), ``world`` (tables, buildings, the target's track,
-the UAV's start), ``loop`` (the flight), ``record`` (a single run's plots), ``study`` (a study's
-statistics and plots); this module runs them (the scenario protocol of ``sim``).
+the UAV's start), ``loop`` (the flight, by the compiled step loop of ``compiled``; ``reference``
+the Python loop the tests hold it equal to), ``record`` (a single run's plots), ``study`` (a
+study's statistics and plots); this module runs them (the scenario protocol of ``sim``).
 """
 
 from __future__ import annotations
@@ -38,8 +39,12 @@ OUTCOMES = ("done",)
 
 
 def prepare(cfg: UrbanConfig) -> None:
-    """Open and check both tables in the main process."""
-    setup(cfg)
+    """Open and check both tables in the main process, and fly one step of the compiled loop
+    there: numba compiles it on a cold cache (seconds) once, before any worker starts, and the
+    workers load it from the cache."""
+    s = setup(cfg)
+    T = np.array(cfg.target.path[0] if cfg.target.path is not None else cfg.target.start, dtype=float)
+    fly(cfg, s, np.zeros(1, dtype=np.int64), np.array([T[0], T[1] - s.avoid.d, 0.0]), np.stack([T, T]))
 
 
 def run(cfg: UrbanConfig, seed: np.random.SeedSequence, record: bool = False) -> RunResult:

@@ -15,8 +15,17 @@ def add_uav(series: Series, t: float, name: str, X: np.ndarray, dec, in_shadow: 
     that chose it, V_max), whether it is in a shadow, its (r_T, phi_T) to the target and its
     distance to the nearest of the shadow obstacles ``obs`` (K, 2)."""
     r_o = np.hypot(obs[:, 0] - X[0], obs[:, 1] - X[1]) if len(obs) else np.array([np.inf])
-    series.add(t, name, X, dec.u, in_shadow=int(in_shadow), r_T=float(r_T), phi_T=float(phi_T),
-               nearest_obstacle=float(r_o.min()), mode=MODES[dec.mode], V_max=dec.V_max)
+    add_uav_row(series, t, name, X, dec.u, MODES[dec.mode], dec.V_max, in_shadow, r_T, phi_T, float(r_o.min()))
+
+
+def add_uav_row(series: Series, t: float, name: str, X, u: float, mode: int, V_max: float, in_shadow: bool,
+                r_T: float, phi_T: float, nearest: float) -> None:
+    """The row of UAV ``name`` at time t (s): pose X (x, y m, heading rad), turn rate u (rad/s),
+    the rule that chose it (``MODES``), max_i V (nan when no obstacle decided), whether it is in
+    a shadow, its (r_T m, phi_T rad) to the target and the nearest shadow obstacle's distance (m,
+    inf: none)."""
+    series.add(t, name, X, u, in_shadow=int(in_shadow), r_T=float(r_T), phi_T=float(phi_T),
+               nearest_obstacle=float(nearest), mode=int(mode), V_max=V_max)
 
 
 def plot_run(result: RunResult, outdir):

@@ -14,14 +14,16 @@ from ..engine import check_series_rows
 
 CONTROLLERS = ("orbit", "avoid")
 
-# every sample time computes the shadow of every building of the run (about 0.15 ms each on one
-# core): at most 500 buildings and 400,000 building-steps a run (about a minute; the paper's
-# largest, Fig. 10.7 at max_time: 6,000 steps x 11 buildings = 66,000)
+# every sample time computes the shadow of every building of the run (under 1 us each on one core
+# in the compiled loop, about 0.15 ms in the Python reference.fly): at most 500 buildings and
+# 400,000 building-steps a run (the paper's largest, Fig. 10.7 at max_time: 6,000 steps x 11
+# buildings = 66,000)
 MAX_BUILDINGS = 500
 MAX_BUILDING_STEPS = 400_000
-# shadow obstacles at one sample time: the avoiding control looks the table up for each and the
-# overlap test holds obstacles x shadows x 8 edges numbers (10,000 x 500 x 8 x 8 B = 320 MB);
-# the paper's: at most 11 x 135 = 1,485 (reach 200 m, spacing 10 m)
+# shadow obstacles at one sample time: the avoiding control looks the table up for each within
+# its r_o range, and the Python reference's overlap test holds obstacles x shadows x 8 edges
+# numbers (10,000 x 500 x 8 x 8 B = 320 MB); the paper's: at most 11 x 135 = 1,485 (reach 200 m,
+# spacing 10 m)
 MAX_SHADOW_OBSTACLES = 10_000
 
 
@@ -126,7 +128,7 @@ class UrbanConfig:
         if self.steps() * n_b > MAX_BUILDING_STEPS:
             raise Invalid(key, f"got {n_b} buildings over {self.steps():,} sample times (the run's duration / "
                           f"timing.sample_time), {self.steps() * n_b:.3g} building-steps; expected at most "
-                          f"{MAX_BUILDING_STEPS:,} (each a shadow to compute, about a minute in all): fewer "
+                          f"{MAX_BUILDING_STEPS:,} (each a shadow to compute): fewer "
                           "buildings or a shorter timing.max_time")
         if self.spacing is not None:  # else the table's 2 D, checked when it is open (world.setup)
             why = check_shadow_obstacles(shadow_obstacle_bound(n_b, self.reach, self.spacing), self.spacing,
