@@ -28,6 +28,7 @@ class Bench:
     csv: str      # file name under the results folder
     command: str  # what writes it
     what: str     # one sentence: what a row measures
+    record: bool = False  # a committed record under bench/records/ (what no bench can write again)
 
 
 CATALOGUE = (
@@ -35,6 +36,10 @@ CATALOGUE = (
           "Whole solves (value, then the expected time) per case and method: the reference "
           "`gauss-seidel` engine, the default `line` method and its variants, and pymdptoolbox's "
           "value iteration on the same chain (bench/solver.py)."),
+    Bench("4-D solve against its floor", "bench_lean4d.csv", ".venv/bin/python bench/lean4d.py",
+          "A chapter 11 navigation solve (value and time, one thread) in sweeps of the plainest "
+          "Gauss-Seidel kernel of such a chain on the same grid, and the growth of its peak RSS "
+          "per grid cell between two grids (bench/lean4d.py)."),
     Bench("Per sweep", "bench_sweep.csv", "make bench-sweep",
           "One sweep of each kernel against the reference point Gauss-Seidel kernel, same chain, "
           "same values, same process, on 1 thread and on all of numba's threads (bench/sweep.py)."),
@@ -65,7 +70,14 @@ CATALOGUE = (
     Bench("Outer boundary", "bench_rmax_boundary.csv", ".venv/bin/python bench/rmax_boundary.py",
           "How far the outer boundary's treatment reaches into the tables "
           "(bench/rmax_boundary.py; docs/model.md#the-outer-boundary)."),
+    Bench("Removed solver options", "solver_options_removed.csv",
+          "bench/solver.py, before the options were removed",
+          "The solver options that lost at the paper's resolution, measured against the default "
+          "`line` method in the same run before they were removed (`solver.method: multigrid`, "
+          "`solver.anderson`, `solver.correction: global`); kept as a record in "
+          "bench/records/.", record=True),
 )
+RECORDS = ROOT / "bench/records"
 
 
 def _cell(text: str) -> str:
@@ -118,15 +130,19 @@ def report(results: Path) -> str:
            "baseline was measured in the same run; absolute seconds are only comparable between "
            "rows of the same machine, and a shared machine's timings move from run to run. What "
            "the engine does and why is in [engine.md](engine.md).", ""]
-    present = [b for b in benches if (results / b.csv).is_file()]
+    def where(b: Bench) -> Path:
+        return (RECORDS if b.record else results) / b.csv
+
+    present = [b for b in benches if where(b).is_file()]
     out += ["Contents: " + " · ".join(f"[{b.title}](#{_anchor(b.title)})" for b in benches), ""]
     for b in benches:
         out += [f"## {b.title}", ""]
         if b.what:
             out += [b.what, ""]
-        path = results / b.csv
+        path = where(b)
         if b in present:
-            out += [f"`results/{b.csv}`, written by `{b.command}`:", ""]
+            folder = "bench/records" if b.record else "results"
+            out += [f"`{folder}/{b.csv}`, written by `{b.command}`:", ""]
             out += table(path)
         else:
             out += [f"No results yet: `{b.command}` writes `results/{b.csv}`, then "

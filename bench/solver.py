@@ -1,5 +1,5 @@
 """Solver benchmark: today's engine (Gauss-Seidel, residual stop) against the new default (line
-relaxation, error stop), optionally FAS multigrid, and a peer library (pymdptoolbox).
+relaxation, error stop), and a peer library (pymdptoolbox).
 
 What it measures, one process, paper resolution (``--quick``: small grids, to check it runs):
 
@@ -8,18 +8,16 @@ What it measures, one process, paper resolution (``--quick``: small grids, to ch
   sigma = 10, the stiff one), ``obstacle`` (the 2-D table of configs/ch5_obstacle.yaml) and
   ``navigation`` (configs/ch11_navigation.yaml on a reduced 4-D grid, see NAV_REDUCED);
 * each case is solved by ``pipeline.solve_min_time`` (the value, then the expected time of its
-  policy) once per method: ``baseline`` = ``method=gauss-seidel, stop=residual, anderson=0`` (the
+  policy) once per method: ``baseline`` = ``method=gauss-seidel, stop=residual`` (the
   engine the project started from), ``point`` = the same settings with ``method=point`` (the
   same point sweeps by the specialised kernel of mca/point.py, lexicographic on any number of
-  threads and on the mirror half), ``line`` = line relaxation and the error stop, plain value
-  iteration (``anderson=0``), the time table by BiCGSTAB over sweep pairs where the config
-  keeps ``krylov`` on (the default), ``sweeps`` = the same with ``krylov=false`` (plain line sweeps),
-  ``mpi`` = ``line`` with modified policy iteration (``policy_sweeps=2``), ``anderson`` = the
-  same sweeps after policy iteration with Anderson-accelerated evaluations (``anderson=5``,
-  experimental), ``multigrid`` = ``method=multigrid, stop=error``, ``whole`` = ``line`` on the whole
-  grid of a mirror-symmetric case (``solver.mirror=false``; ``line`` solves every case but the 2-D
-  obstacle table on its mirror half, mca/mirror.py); every other solver setting is the config's
-  (tolerance, coarse levels, extrapolation);
+  threads and on the mirror half), ``line`` = line relaxation and the error stop, the value by
+  policy iteration (``vi``: plain value iteration), the time table by BiCGSTAB over sweep pairs
+  where the config keeps ``krylov`` on (the default), ``sweeps`` = the same with ``krylov=false``
+  (plain line sweeps), ``mpi`` = ``line`` with modified policy iteration (``policy_sweeps=2``),
+  ``whole`` = ``line`` on the whole grid of a mirror-symmetric case (``solver.mirror=false``;
+  ``line`` solves every case but the 2-D obstacle table on its mirror half, mca/mirror.py); every
+  other solver setting is the config's (tolerance, coarse levels, extrapolation);
 * per case x method: fine-grid sweeps (and the coarse-level sweeps before them), seconds, converged,
   the solver's error estimate, the last sweep's max|dV|, the peak memory (tracemalloc peak over the
   whole solve_min_time call: numpy and Python allocations, and numba's, whose runtime reports its
@@ -49,7 +47,7 @@ for the peer), rewritten after every row so partial runs keep what finished.
     make bench                                  # = .venv/bin/python bench/solver.py
     NUMBA_NUM_THREADS=2 .venv/bin/python bench/solver.py --baseline-limit 240 > results/bench_solver.log 2>&1
     .venv/bin/python bench/solver.py --quick    # small grids: checks that everything runs (~1-2 min)
-    .venv/bin/python bench/solver.py --cases inspection,obstacle --methods baseline,line,multigrid
+    .venv/bin/python bench/solver.py --cases inspection,obstacle --methods baseline,line,point
     .venv/bin/python bench/solver.py --no-peer --threads 1
 """
 
@@ -108,15 +106,13 @@ CASES = {
                     "grid.phi_o.step=45*deg"],
                    lambda cfg, g: navigation.chain(cfg, g), navigation.grid, navigation.mirror),
 }
-METHODS = {"baseline": dict(method="gauss-seidel", stop="residual", anderson=0, policy_sweeps=0, krylov=False),
-           "point": dict(method="point", stop="residual", anderson=0, policy_sweeps=0, krylov=False),
-           "line": dict(method="line", stop="error", anderson=0, policy_sweeps=0),
-           "vi": dict(method="line", stop="error", anderson=0, policy_sweeps=0, policy_iteration=False),
-           "sweeps": dict(method="line", stop="error", anderson=0, policy_sweeps=0, krylov=False),
-           "mpi": dict(method="line", stop="error", anderson=0, policy_sweeps=2, policy_iteration=False),
-           "anderson": dict(method="line", stop="error", anderson=5, policy_sweeps=0),
-           "multigrid": dict(method="multigrid", stop="error", anderson=0),
-           "whole": dict(method="line", stop="error", anderson=0, policy_sweeps=0, mirror=False)}
+METHODS = {"baseline": dict(method="gauss-seidel", stop="residual", policy_sweeps=0, krylov=False),
+           "point": dict(method="point", stop="residual", policy_sweeps=0, krylov=False),
+           "line": dict(method="line", stop="error", policy_sweeps=0),
+           "vi": dict(method="line", stop="error", policy_sweeps=0, policy_iteration=False),
+           "sweeps": dict(method="line", stop="error", policy_sweeps=0, krylov=False),
+           "mpi": dict(method="line", stop="error", policy_sweeps=2, policy_iteration=False),
+           "whole": dict(method="line", stop="error", policy_sweeps=0, mirror=False)}
 
 
 class _Timeout(Exception):
@@ -178,9 +174,8 @@ def extrapolate_sweeps(history: list[float], tol: float, window: int = 200) -> f
 
 
 def probe_rate(chain, solver, n: int = 10) -> float:
-    """Seconds per fine sweep of ``solver.method`` (multigrid: of its line smoother) on ``chain``."""
-    method = "line" if solver.method == "multigrid" else solver.method
-    r = optimal_value(chain, 0.0, n, V0=0.0, order=solver.order, extrapolate=False, method=method,
+    """Seconds per fine sweep of ``solver.method`` on ``chain``."""
+    r = optimal_value(chain, 0.0, n, V0=0.0, order=solver.order, extrapolate=False, method=solver.method,
                         stop="residual")
     return r.stats.seconds / max(r.stats.sweeps, 1)
 
@@ -374,9 +369,6 @@ def print_row(row: dict) -> None:
                   f"{row['dT_vs_baseline']:.2e}, policy differs in {row.get('policy_cells_vs_baseline', '?')} cells")
         if row.get("speedup_vs_baseline"):
             extra += f", speed-up {row['speedup_vs_baseline']}"
-    if row["method"] == "multigrid" and isinstance(row.get("dV_vs_line"), float):
-        extra += (f", max|dV - line| {row['dV_vs_line']:.2e}, max|dT - line| {row['dT_vs_line']:.2e}, "
-                  f"policy differs in {row.get('policy_cells_vs_line', '?')} cells")
     print(extra, flush=True)
     if row.get("notes"):
         print(f"  {'':<10} NOTE: {row['notes']}", flush=True)

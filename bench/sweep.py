@@ -114,13 +114,13 @@ def kernels_of(chain, V: np.ndarray, policy: np.ndarray) -> tuple[dict, int]:
         op.point(V, policy.copy(), True, forward, op.zebra_ok("zebra"))
 
     def line(forward):
-        op.relax(V, policy.copy(), True, None, forward, op.zebra_ok("auto"))
+        op.relax(V, policy.copy(), True, forward, op.zebra_ok("auto"))
 
     def line_one(forward):
         if one is op:
-            op.relax(V, policy.copy(), False, None, forward, par())
+            op.relax(V, policy.copy(), False, forward, par())
         else:
-            one.relax(V, None, False, None, forward, one.zebra_ok("auto"))
+            one.relax(V, None, False, forward, one.zebra_ok("auto"))
 
     return {"reference": reference, "point": point, "point, zebra": point_zebra, "line": line,
             "line, one policy": line_one}, n

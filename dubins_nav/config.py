@@ -337,19 +337,31 @@ def apply_overrides(data: dict, sets: list[str]) -> dict:
 
 # ---------------------------------------------------------------- the solver (every problem)
 
+# solver settings removed from the engine (their measurements: docs/results.md) that the configs
+# stored in older tables still hold: how a table was solved does not change what it holds, so a
+# stored config is read without them (``without_retired``); a config file that sets them is refused
+RETIRED_SOLVER_KEYS = ("anderson", "correction")
+RETIRED_SOLVER_METHODS = ("multigrid",)
+
+
+def without_retired(data):
+    """A stored config (``data``, parsed YAML) without the retired solver settings."""
+    if not (isinstance(data, dict) and isinstance(data.get("solver"), dict)):
+        return data
+    solver = {k: v for k, v in data["solver"].items() if k not in RETIRED_SOLVER_KEYS
+              and not (k == "method" and v in RETIRED_SOLVER_METHODS)}
+    return {**data, "solver": solver}
+
+
 @dataclass(frozen=True)
 class SolverConfig:
     """How to solve: tolerance on max |dV| per sweep, limits and accelerations (see README)."""
 
-    method: Literal["line", "gauss-seidel", "point", "multigrid"] = spec(
+    method: Literal["line", "gauss-seidel", "point"] = spec(
         "line", help="line: each line of the last (noise) axis solved exactly per sweep; "
         "gauss-seidel: point sweeps (the reference engine); point: the same point sweeps by a kernel "
         "specialised for the folded stencil of grids of up to 3 axes (lexicographic on any number of "
-        "threads, mirror halves); multigrid: FAS cycles over coarser grids with line sweeps (for smooth "
-        "slow modes, see docs/engine.md)")
-    correction: Literal["none", "global"] = spec(
-        "none", help="global: after each line sweep of value iteration, shift every free cell by the "
-        "one-aggregate Galerkin correction (method line only; experimental, see docs/engine.md)")
+        "threads, mirror halves)")
     stop: Literal["error", "residual"] = spec(
         "error", help="error: stop when the estimated error left is below tol; residual: when a "
         "sweep changes no value by tol (on slowly contracting problems the error left is many times "
@@ -363,16 +375,12 @@ class SolverConfig:
                               "iteration: cheaper sweeps of the controls just chosen, which remove a slowly "
                               "decaying error; docs/engine.md)")
     extrapolate: bool = spec(True, help="remove the slowest error mode once it dominates (Aitken)")
-    anderson: int = spec(0, ge=0, le=20, help="experimental: policy iteration first, each policy's "
-                         "evaluation Anderson-accelerated with this many past steps (0: plain value "
-                         "iteration; helps on coarse slow-mixing grids, not on fine ones; not used by multigrid; "
-                         "16 anderson + 32 bytes a cell; docs/engine.md)")
     krylov: bool = spec(True, help="fixed-policy solves (the expected-time tables) by BiCGSTAB over line "
                         "sweep pairs first, then plain sweeps for the error stop (method line; removes the few slow "
                         "modes together; 56 bytes a cell; docs/engine.md)")
     policy_iteration: bool = spec(True, help="value solves by policy iteration, each policy's evaluation by the "
                                   "BiCGSTAB phase, then plain sweeps for the error stop (where krylov is in use: "
-                                  "method line, anderson 0, a tol above rounding; otherwise value iteration; falls back to "
+                                  "method line, a tol above rounding; otherwise value iteration; falls back to "
                                   "value iteration where an evaluation fails; docs/engine.md)")
     order: Literal["auto", "lexicographic", "zebra"] = spec(
         "auto", help="sweep order; auto: lexicographic on grids of up to 3 axes (methods line and point: in "
@@ -382,11 +390,6 @@ class SolverConfig:
                         "relative and 4-D table with symmetric controls and an even number of bearings) solve "
                         "the half with phi in [-pi, 0] and unfold it (methods line and point; gauss-seidel solves "
                         "the whole grid): about half the memory and seconds; docs/engine.md")
-
-    def validate(self) -> None:
-        if self.correction != "none" and self.method != "line":
-            raise Invalid("correction", f"got {self.correction}; expected none with method {self.method} "
-                          "(the correction follows line sweeps)")
 
 
 def load(path: str | Path, sets: list[str] | None = None, problem: str | None = None):

@@ -172,12 +172,57 @@ def coarsen(grid: Grid) -> Grid | None:
 
 
 @dataclass(frozen=True)
+class Unfold:
+    """How the results of a solve on its solved grid (a mirror half, or ``grid`` itself) give the
+    whole ``grid``'s values, a slab of axis-0 rows at a time: the mirror halves axis 1 and negates
+    later axes, never axis 0, so rows ``lo:hi`` of the whole grid come from rows ``lo:hi`` of the
+    half. The 4-D tables are written slab by slab (``tables.Slabs``): the whole grid's arrays never
+    exist beside the half's. ``terminal``: the half chain's terminal cells (with a mirror)."""
+
+    grid: Grid
+    mirror: Mirror | None = None
+    terminal: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.mirror is not None and 0 in (self.mirror.axis, *self.mirror.flips):
+            raise ValueError("a mirror that moves axis 0 cannot be unfolded by rows")
+
+    def rows(self, half: np.ndarray, lo: int, hi: int) -> np.ndarray:
+        """Rows ``lo:hi`` (axis 0) of the whole grid's values from the solved grid's ``half``
+        (same dtype)."""
+        return half[lo:hi] if self.mirror is None else self.mirror.unfold(half[lo:hi], self.grid)
+
+    def policy_rows(self, half: np.ndarray, n_controls: int, lo: int, hi: int) -> np.ndarray:
+        """Rows ``lo:hi`` of the whole grid's control indices (``Mirror.unfold_policy``)."""
+        if self.mirror is None:
+            return half[lo:hi]
+        return self.mirror.unfold_policy(half[lo:hi], self.grid, n_controls, self.terminal[lo:hi])
+
+    def result(self, res: Result) -> Result:
+        """``res`` on the whole grid, its method named ``+mirror`` where it was solved on a half."""
+        if self.mirror is None:
+            return res
+        n = self.grid.shape[0]
+        V = self.rows(res.V, 0, n)
+        policy = self.policy_rows(res.policy, len(res.controls), 0, n)
+        stats = dataclasses.replace(res.stats, method=res.stats.method + "+mirror")
+        return Result(V, policy, res.controls, stats)
+
+    def method(self, stats: dict) -> dict:
+        """Solver attributes (``SolverStats.as_attrs``) with the method named as ``result`` names it."""
+        return stats if self.mirror is None else {**stats, "method": stats["method"] + "+mirror"}
+
+
+@dataclass(frozen=True)
 class MinTime:
-    """Result of a minimum-time solve: value (cost-to-go), the policy, expected time, hazard."""
+    """Result of a minimum-time solve: value (cost-to-go), the policy, expected time, hazard; on
+    ``unfold``'s solved grid where the solve was asked not to unfold (``solve_min_time(whole=False)``),
+    else on ``grid``."""
 
     value: Result
     time: Result
     grid: Grid
+    unfold: Unfold | None = None
 
     @property
     def hazard(self) -> np.ndarray:
@@ -188,40 +233,20 @@ class MinTime:
         return np.maximum(self.value.V - self.time.V, 0.0)
 
 
-def hierarchy(chain_for: Callable[[Grid], Chain], grid: Grid, time: bool = False,
-              chain: Chain | None = None) -> list:
-    """Operators of the problem on ``grid`` (its ``chain`` when given) and every coarser grid
-    ``coarsen`` gives (finest first), for the multigrid method; of the time chains when ``time``."""
-    from .mca.operator import Operator
-
-    ops, g = [], grid
-    while g is not None:
-        ch = chain if (chain is not None and g is grid) else chain_for(g)
-        ops.append(Operator.of(ch.time_chain() if time else ch))
-        g = coarsen(g)
-    return ops
-
-
 def _solve(chain_for, grid: Grid, solver: SolverConfig, improve: bool, V0, policy, tol: float,
            progress_cb, time: bool = False, chain: Chain | None = None) -> Result:
     """One solve on ``grid`` by ``solver.method``: value iteration, or when ``improve`` is False
     the evaluation of ``policy`` (on the time chain when ``time``)."""
-    if solver.method == "multigrid":
-        from .mca.multigrid import fas_solve
-
-        return fas_solve(hierarchy(chain_for, grid, time, chain), improve, tol, solver.max_sweeps, V0=V0,
-                         policy0=policy, stop=solver.stop, order=solver.order, progress=progress_cb)
     chain = chain_for(grid) if chain is None else chain
     if improve:
         return optimal_value(chain, tol, solver.max_sweeps, V0=V0, policy_sweeps=solver.policy_sweeps,
                                order=solver.order, extrapolate=solver.extrapolate, progress=progress_cb,
                                method=solver.method, stop=solver.stop,
-                               correct=solver.correction == "global", anderson=solver.anderson,
                                krylov=solver.krylov, policy_iteration=solver.policy_iteration)
     return policy_evaluation(chain.time_chain() if time else chain, policy, tol, solver.max_sweeps,
                              V0=V0, order=solver.order, extrapolate=solver.extrapolate,
                              progress=progress_cb, method=solver.method, stop=solver.stop,
-                             anderson=solver.anderson, krylov=solver.krylov)
+                             krylov=solver.krylov)
 
 
 def start_bytes(solver: SolverConfig) -> int:
@@ -241,22 +266,27 @@ def ladder(grid: Grid, levels: int) -> list[Grid]:
 
 
 def solve_value(chain_for: Callable[[Grid], Chain], grid: Grid, solver: SolverConfig, above: float,
-                progress: SweepProgress, label: str = "value", mirror: Mirror | None = None) -> Result:
+                progress: SweepProgress, label: str = "value",
+                mirror: Mirror | None = None) -> tuple[Result, Unfold]:
     """Value iteration on ``grid`` by ``solver.method``, started from the solution on
     ``solver.coarse_levels`` coarser grids (multilinear resampling), the coarsest from ``above``
-    or 0 (``solver.init``); ``mirror`` as in ``solve_min_time``."""
-    return _coarse_to_fine(chain_for, grid, solver, above, progress, label, "", with_time=False,
-                           mirror=mirror)[0]
+    or 0 (``solver.init``); ``mirror`` as in ``solve_min_time``. Returns the result on the solved
+    grid and the ``Unfold`` that gives the whole grid's rows from it."""
+    value, _, unfold = _coarse_to_fine(chain_for, grid, solver, above, progress, label, "", with_time=False,
+                                       mirror=mirror)
+    return value, unfold
 
 
 def solve_min_time(chain_for: Callable[[Grid], Chain], grid: Grid, solver: SolverConfig, penalty: float,
-                   progress: SweepProgress, label: str = "", mirror: Mirror | None = None) -> MinTime:
+                   progress: SweepProgress, label: str = "", mirror: Mirror | None = None,
+                   whole: bool = True) -> MinTime:
     """Cost-to-go by value iteration, then the expected time of its policy (backward Kolmogorov),
     the value started on each finer grid from the coarser grid's solution.
 
     ``mirror``: the problem's reflection symmetry on this grid (``Mirror.applies``), or None. With
     ``solver.mirror`` and method line, every grid of the ladder is solved on its half
-    (mca/mirror.py) and the results come back unfolded onto ``grid``.
+    (mca/mirror.py); the results come back unfolded onto ``grid``, or with ``whole`` False stay on
+    the half with the ``Unfold`` of their rows (``MinTime.unfold``: a table written slab by slab).
 
     The time solve does not start from the cost-to-go (an upper bound, M-sized where P is likely:
     2230 sweeps against 1940 from 0, and 597 with the extrapolation, which the M-sized start
@@ -267,16 +297,17 @@ def solve_min_time(chain_for: Callable[[Grid], Chain], grid: Grid, solver: Solve
     time 296 sweeps against 383 plain. A 3-D BiCGSTAB time solve starts from 0 (the inspection
     time 216 sweeps from 0, 234 from the coarse time, at 100 x 72 x 72)."""
     pre = f"{label} " if label else ""
-    value, time = _coarse_to_fine(chain_for, grid, solver, penalty, progress, f"{pre}value", f"{pre}time",
-                                  with_time=True, mirror=mirror)
-    return MinTime(value, time, grid)
+    value, time, unfold = _coarse_to_fine(chain_for, grid, solver, penalty, progress, f"{pre}value",
+                                          f"{pre}time", with_time=True, mirror=mirror)
+    if whole:
+        value, time, unfold = unfold.result(value), unfold.result(time), Unfold(grid)
+    return MinTime(value, time, grid, unfold)
 
 
 def uses_mirror(solver: SolverConfig) -> bool:
     """Whether a solve by these settings runs on half of a mirror-symmetric problem: the kernels
-    of methods line and point have mirror ends, the reference point Gauss-Seidel's and the
-    one-aggregate correction's have none."""
-    return solver.mirror and solver.method in ("line", "point") and solver.correction == "none"
+    of methods line and point have mirror ends, the reference point Gauss-Seidel's has none."""
+    return solver.mirror and solver.method in ("line", "point")
 
 
 def solved_grid(grid: Grid, mirror: Mirror | None, solver: SolverConfig) -> Grid:
@@ -284,21 +315,13 @@ def solved_grid(grid: Grid, mirror: Mirror | None, solver: SolverConfig) -> Grid
     return mirror.half(grid) if mirror is not None and uses_mirror(solver) else grid
 
 
-def _unfold(res: Result, mirror: Mirror, grid: Grid, terminal: np.ndarray) -> Result:
-    """A half grid's result on the whole ``grid`` (``terminal``: the half chain's terminal cells),
-    its method named ``+mirror``."""
-    V = mirror.unfold(res.V, grid)
-    policy = mirror.unfold_policy(res.policy, grid, len(res.controls), terminal)
-    stats = dataclasses.replace(res.stats, method=res.stats.method + "+mirror")
-    return Result(V, policy, res.controls, stats)
-
-
 def _coarse_to_fine(chain_for, grid: Grid, solver: SolverConfig, above: float, progress: SweepProgress,
                     value_label: str, time_label: str, with_time: bool,
-                    mirror: Mirror | None = None) -> tuple[Result, Result | None]:
+                    mirror: Mirror | None = None) -> tuple[Result, Result | None, Unfold]:
     """The value (and with ``with_time`` the expected time of its policy) on each grid of
     ``ladder(grid, solver.coarse_levels)``, each level started from the last one's solution; with
-    ``mirror`` (and ``uses_mirror(solver)``) on each grid's mirror half, unfolded onto ``grid``."""
+    ``mirror`` (and ``uses_mirror(solver)``) on each grid's mirror half. Returns them on the solved
+    grid, and the ``Unfold`` of the whole grid's rows from it."""
     if mirror is not None and uses_mirror(solver):
         half = mirror.half(grid)
         terminal = []
@@ -309,10 +332,9 @@ def _coarse_to_fine(chain_for, grid: Grid, solver: SolverConfig, above: float, p
                 terminal.append(ch.terminal)
             return ch
 
-        value, time = _coarse_to_fine(chain_half, half, solver, above, progress, value_label, time_label,
-                                      with_time)
-        return (_unfold(value, mirror, grid, terminal[0]),
-                None if time is None else _unfold(time, mirror, grid, terminal[0]))
+        value, time, _ = _coarse_to_fine(chain_half, half, solver, above, progress, value_label, time_label,
+                                         with_time)
+        return value, time, Unfold(grid, mirror, terminal[0])
     chain = chain_for(grid)  # first: a grid too large fails before any coarse solve
     V0 = above if solver.init == "above" else 0.0
     T0 = 0.0
@@ -321,7 +343,7 @@ def _coarse_to_fine(chain_for, grid: Grid, solver: SolverConfig, above: float, p
     # where BiCGSTAB runs the time solve, a 3-D table's starts better from 0 (the inspection time
     # 216 sweeps from 0, 234 from the coarse time, at 100 x 72 x 72) but a 4-D table's from the
     # coarse time (chapter 11's at 51 x 36 x 51 x 36: 148 sweeps against 204 from 0)
-    coarse_time = with_time and (len(grid.axes) == 4 or not in_use(solver.krylov, solver.method, solver.anderson))
+    coarse_time = with_time and (len(grid.axes) == 4 or not in_use(solver.krylov, solver.method))
     for g in ladder(grid, solver.coarse_levels):
         ch = chain if g is grid else chain_for(g)
         if prev is not None:
@@ -340,7 +362,7 @@ def _coarse_to_fine(chain_for, grid: Grid, solver: SolverConfig, above: float, p
     # the finest grid's results, before any table is made of them (on the mirror half: the
     # unfolded tables hold the same values)
     check_solution(chain, value, time)
-    return value, time
+    return value, time, Unfold(grid)
 
 
 def smallest_nonzero(T: np.ndarray, free: np.ndarray, grid: Grid, rel: float = 1e-9):

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import datetime
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -30,10 +31,30 @@ class TableError(Exception):
     """A table that cannot be used: missing, not HDF5, another format or version, inconsistent."""
 
 
+# rows of a dataset made and written at a time: a few MiB beside a 4-D table's half arrays
+SLAB_BYTES = 64 * 2**20
+
+
+@dataclass(frozen=True)
+class Slabs:
+    """A grid-shaped dataset that ``write`` stores a slab of axis-0 rows at a time: ``rows(lo, hi)``
+    makes rows ``lo:hi`` (shape ``(hi - lo,) + shape[1:]``), so the whole array never exists (the
+    4-D tables unfold their mirror half and round to float32 slab by slab). ``np.asarray`` makes
+    the whole array (tests, small tables)."""
+
+    shape: tuple[int, ...]
+    rows: Callable[[int, int], np.ndarray]
+
+    def __array__(self, dtype=None, copy=None):
+        whole = self.rows(0, self.shape[0])
+        return whole if dtype is None else whole.astype(dtype)
+
+
 @dataclass
 class TableData:
-    """What ``write`` stores: ``groups[name][dataset]`` grid-shaped arrays; ``solver[name][dataset]``
-    the SolverStats attributes of solved datasets; ``attrs`` extra root attributes."""
+    """What ``write`` stores: ``groups[name][dataset]`` grid-shaped arrays or ``Slabs``;
+    ``solver[name][dataset]`` the SolverStats attributes of solved datasets; ``attrs`` extra root
+    attributes."""
 
     problem: str
     grid: Grid
@@ -41,6 +62,10 @@ class TableData:
     solver: dict[str, dict[str, dict]] = field(default_factory=dict)
     attrs: dict[str, object] = field(default_factory=dict)
     group_attrs: dict[str, dict[str, object]] = field(default_factory=dict)
+
+    def whole(self, group: str = "/") -> dict[str, np.ndarray]:
+        """The datasets of ``group`` as whole arrays (``Slabs`` made whole; arrays as they are)."""
+        return {name: np.asarray(arr) for name, arr in self.groups[group].items()}
 
 
 @dataclass(frozen=True)
@@ -132,14 +157,7 @@ def write(path: str | Path, data: TableData, config_yaml: str, config_source: st
                 grp = f if gname in ("", "/") else f.create_group(gname)
                 grp.attrs.update({k: _attr(v) for k, v in data.group_attrs.get(gname, {}).items()})
                 for name, arr in arrays.items():
-                    arr = np.asarray(arr)
-                    if arr.shape != data.grid.shape:
-                        raise ValueError(f"{gname}/{name}: shape {arr.shape} is not the grid's {data.grid.shape}")
-                    dtype = np.int8 if arr.dtype == bool else np.float32
-                    ds = grp.create_dataset(name, data=np.asarray(arr, dtype=dtype),
-                                            chunks=chunk_shape(arr.shape, np.dtype(dtype).itemsize),
-                                            compression="gzip", compression_opts=4, shuffle=True,
-                                            fletcher32=True)
+                    ds = _write_dataset(grp, name, arr, data.grid.shape, gname)
                     for k, sc in enumerate(scales):
                         ds.dims[k].attach_scale(sc)
                     stats = data.solver.get(gname, {}).get(name)
@@ -157,6 +175,28 @@ def write(path: str | Path, data: TableData, config_yaml: str, config_source: st
         tmp.unlink(missing_ok=True)
         raise
     return path
+
+
+def _write_dataset(grp, name: str, arr, shape: tuple[int, ...], gname: str):
+    """Dataset ``name`` of ``grp`` from a grid-shaped array or ``Slabs``: float32 (int8 for masks),
+    chunked, compressed, written ``SLAB_BYTES`` of rows at a time."""
+    if not isinstance(arr, Slabs):
+        arr = np.asarray(arr)
+    if tuple(arr.shape) != shape:
+        raise ValueError(f"{gname}/{name}: shape {tuple(arr.shape)} is not the grid's {shape}")
+    rows = arr.rows if isinstance(arr, Slabs) else (lambda lo, hi, a=arr: a[lo:hi])
+    first = rows(0, 1)
+    dtype = np.dtype(np.int8 if first.dtype == bool else np.float32)
+    chunks = chunk_shape(shape, dtype.itemsize)
+    ds = grp.create_dataset(name, shape=shape, dtype=dtype, chunks=chunks, compression="gzip",
+                            compression_opts=4, shuffle=True, fletcher32=True)
+    row_bytes = max(1, int(np.prod(shape[1:], dtype=np.int64)) * dtype.itemsize)
+    step = chunks[0] if chunks else shape[0]
+    step = max(step, SLAB_BYTES // row_bytes // step * step)
+    for lo in range(0, shape[0], step):
+        hi = min(shape[0], lo + step)
+        ds[lo:hi] = np.asarray(rows(lo, hi), dtype=dtype)
+    return ds
 
 
 def is_table(path: str | Path) -> bool:
@@ -274,7 +314,7 @@ class Table:
                              f"({__version__}) does not know (it knows {', '.join(PROBLEMS)})")
         src = f"{self.path} (stored config)"
         try:
-            data = yaml.safe_load(self.attrs["config_yaml"])
+            data = config.without_retired(yaml.safe_load(self.attrs["config_yaml"]))
             cfg = config.build(problem(self.problem).CONFIG, data, src)
         except config.ConfigError as exc:
             raise TableError(f"{exc} (a damaged table; solve it again)") from None

@@ -1,10 +1,8 @@
 """Every solver method on problems with known answers, against each other, and honest stopping.
 
 The reference is plain Gauss-Seidel (``solver.method: gauss-seidel``, the engine the project
-started from); ``line`` solves each line of the periodic axes exactly per sweep (mca/relax.py);
-``multigrid`` runs FAS cycles over coarser grids with line sweeps (mca/multigrid.py);
-``line+correction`` adds the one-aggregate correction after each line sweep of value iteration
-(``solver.correction: global``, mca/relax.py). The line method evaluates a fixed policy by
+started from); ``point`` the same point sweeps by the kernel of mca/point.py; ``line`` solves each
+line of the periodic axes exactly per sweep (mca/relax.py). The line method evaluates a fixed policy by
 BiCGSTAB over its sweep pairs first (``solver.krylov``, mca/krylov.py) and solves for the value by
 policy iteration with those evaluations (``solver.policy_iteration``); ``line+vi`` by plain value
 iteration, its evaluations still BiCGSTAB's; ``line+sweeps`` by plain line sweeps alone.
@@ -31,21 +29,17 @@ from dubins_nav.problems import inspection, tailchase
 from conftest import ROOT, SMALL_INSPECTION
 from test_engine_analytic import MU, S, L, exact_exit
 
-# "+anderson": policy iteration with Anderson-accelerated evaluations first (solver.anderson = 5,
-# the default), then the method's plain sweeps; without it, plain value iteration (anderson = 0)
-METHODS = ["gauss-seidel", "point", "line", "multigrid", "line+correction", "line+anderson", "gauss-seidel+anderson"]
+METHODS = ["gauss-seidel", "point", "line"]
 
 
 def solve(chain_for, grid, method, tol, improve=True, V0=None, policy=None, max_sweeps=10**6,
           stop="residual", time=False):
     """A solve through the pipeline's dispatch, as ``dubins-nav solve`` runs it."""
     method, _, extra = method.partition("+")
-    # the reference and the experimental extras without modified policy iteration, as measured;
-    # "+vi": plain value iteration (the evaluations still by BiCGSTAB); no extra: the default engine
-    # "+sweeps": evaluations by plain line sweeps alone (solver.krylov off)
-    cfg = SolverConfig(method=method, stop=stop, tol=tol, max_sweeps=max_sweeps,
-                       correction="global" if extra == "correction" else "none",
-                       anderson=5 if extra == "anderson" else 0, krylov=extra != "sweeps",
+    # the reference and the extras without modified policy iteration, as measured; no extra: the
+    # default engine; "+vi": plain value iteration (the evaluations still by BiCGSTAB); "+sweeps":
+    # evaluations by plain line sweeps alone (solver.krylov off)
+    cfg = SolverConfig(method=method, stop=stop, tol=tol, max_sweeps=max_sweeps, krylov=extra != "sweeps",
                        policy_iteration=not extra,
                        policy_sweeps=0 if method == "gauss-seidel" or extra else SolverConfig().policy_sweeps)
     return _solve(chain_for, grid, cfg, improve, V0, policy, tol, None, time=time)
@@ -79,7 +73,7 @@ def test_exit_time_and_probability_match_closed_form(method):
 
 # a fixed policy's evaluation (the expected-time tables): the Krylov phase of the line method and
 # the plain sweeps of every method
-EVAL_METHODS = ["gauss-seidel", "point", "line", "line+sweeps", "multigrid", "line+anderson"]
+EVAL_METHODS = ["gauss-seidel", "point", "line", "line+sweeps"]
 
 
 @pytest.mark.parametrize("method", EVAL_METHODS)
@@ -195,20 +189,6 @@ def inspection_small():
     return cfg, inspection.grid(cfg)
 
 
-# 12 x 16 x 16 cells (the tail sector one phi step and two alpha steps wide, as in SMALL_INSPECTION):
-# still two multigrid levels (6 x 8 x 8 below it), for the experimental multigrid method's cases,
-# which took 18-73 s on inspection_small's 24 x 24 x 24 and take a tenth of that here
-TINY_INSPECTION = [s for s in SMALL_INSPECTION if not s.startswith(("grid.", "model.tail."))] + [
-    "grid.r.points=12", "grid.r.hi=1.2", "grid.phi.step=22.5*deg", "grid.alpha.step=22.5*deg",
-    "model.tail.phi_max=22.5*deg", "model.tail.alpha_max=45*deg"]
-
-
-@pytest.fixture(scope="module")
-def inspection_tiny():
-    cfg, _ = config.load(ROOT / "configs/ch9_inspection.yaml", TINY_INSPECTION)
-    return cfg, inspection.grid(cfg)
-
-
 _REFERENCES: dict = {}
 
 
@@ -220,11 +200,9 @@ def reference(key, make):
     return _REFERENCES[key]
 
 
-@pytest.mark.parametrize("method", ["line", "line+vi", "line+sweeps", pytest.param("multigrid", marks=pytest.mark.slow),
-                                    "line+correction", "line+anderson", "gauss-seidel+anderson"])
-def test_methods_give_gauss_seidels_inspection_tables(inspection_small, inspection_tiny, method):
-    name = "tiny" if method == "multigrid" else "small"
-    cfg, g = inspection_tiny if method == "multigrid" else inspection_small
+@pytest.mark.parametrize("method", ["line", "line+vi", "line+sweeps"])
+def test_methods_give_gauss_seidels_inspection_tables(inspection_small, method):
+    cfg, g = inspection_small
     M = cfg.model.penalty
 
     def chain_for(gg):
@@ -233,7 +211,7 @@ def test_methods_give_gauss_seidels_inspection_tables(inspection_small, inspecti
     def references():
         ref = solve(chain_for, g, "gauss-seidel", 1e-10, V0=M)
         return ref, solve(chain_for, g, "gauss-seidel", 1e-10, improve=False, V0=0.0, policy=ref.policy, time=True)
-    ref, Tref = reference(("gauss-seidel inspection tables", name), references)
+    ref, Tref = reference("gauss-seidel inspection tables", references)
     res = solve(chain_for, g, method, 1e-9, V0=M)
     assert res.stats.converged
     assert np.max(np.abs(res.V - ref.V)) < 1e-6 * M
@@ -263,20 +241,6 @@ def test_line_method_solves_chapter_4_noise_that_point_gauss_seidel_cannot():
     assert check.stats.residual < 1e-5  # one more exact Bellman sweep moves no value by more
 
 
-def test_correction_removes_the_near_constant_mode_of_value_iteration():
-    """Chapter 7's red role circles long before it ends: its value iteration error is nearly the
-    same in every cell and plain line sweeps remove it slowly; the correction removes it, to the
-    same table."""
-    cfg, g, chain_for = small_redrole()
-    M = cfg.model.penalty
-    plain = solve(chain_for, g, "line+vi", 1e-4, V0=M, stop="error")   # plain value iteration
-    corrected = solve(chain_for, g, "line+correction", 1e-4, V0=M, stop="error")
-    assert plain.stats.converged and corrected.stats.converged
-    assert corrected.stats.sweeps < 0.3 * plain.stats.sweeps  # measured: 159 against 697
-    assert np.max(np.abs(corrected.V - plain.V)) < 1e-4
-    assert corrected.stats.method.startswith("line+correction")
-
-
 # ---------------------------------------------------------------- honest stopping
 
 def small_redrole():
@@ -295,17 +259,14 @@ def _slow(method, problem):
 
 @pytest.mark.parametrize("method, problem", [
     ("gauss-seidel", "fast-mixing inspection"), ("line", "fast-mixing inspection"),
-    _slow("multigrid", "fast-mixing tiny inspection"), _slow("gauss-seidel", "slow-mixing red role"),
-    _slow("line", "slow-mixing red role"), _slow("line+correction", "fast-mixing inspection"),
-    _slow("line+correction", "slow-mixing red role"), ("line+anderson", "fast-mixing inspection"),
-    _slow("line+anderson", "slow-mixing red role"), ("line+sweeps", "fast-mixing inspection"),
-    _slow("line+sweeps", "slow-mixing red role"), ("line+vi", "fast-mixing inspection"),
-    _slow("line+vi", "slow-mixing red role")])
-def test_error_estimate_is_not_below_the_actual_error(method, problem, inspection_small, inspection_tiny):
+    _slow("gauss-seidel", "slow-mixing red role"), _slow("line", "slow-mixing red role"),
+    ("line+sweeps", "fast-mixing inspection"), _slow("line+sweeps", "slow-mixing red role"),
+    ("line+vi", "fast-mixing inspection"), _slow("line+vi", "slow-mixing red role")])
+def test_error_estimate_is_not_below_the_actual_error(method, problem, inspection_small):
     """Stop on the estimate at tol and compare with a solve converged 1e4 x tighter (one per
     problem, shared by the methods' cases)."""
     if problem.startswith("fast"):
-        cfg, g = inspection_tiny if "tiny" in problem else inspection_small
+        cfg, g = inspection_small
         chain_for = lambda gg: inspection.chain(cfg, gg)  # noqa: E731
     else:
         cfg, g, chain_for = small_redrole()
@@ -417,7 +378,7 @@ def test_cells_that_cannot_reach_the_target_are_reported_unconverged():
         term = np.zeros((n, m), bool)
         term[0] = True
         return build_chain(gg, [blk], [0.0], term, 0.0)
-    for method in ("gauss-seidel", "line", "line+vi", "line+correction", "line+anderson"):
+    for method in ("gauss-seidel", "line", "line+vi"):
         res = solve(chain_for, g, method, 1e-8, max_sweeps=3000, stop="error")
         assert not res.stats.converged
     # the same for a fixed policy's evaluation, Krylov phase first (its singular system)
@@ -534,10 +495,9 @@ def test_one_policy_product_line_sweeps_solve_each_line_exactly_in_order(problem
     n = chain.grid.size
     policy = rng.integers(0, len(chain.controls), n).astype(np.int8)
     V = np.where(op.terminal, chain.terminal_value.ravel(), rng.uniform(0.0, 20.0, n))
-    f = np.zeros(n)
     ref = V.copy()
     for forward in (True, False, True):
-        change = op.sweep(V, policy, False, f, forward, True, False)
+        change = op.sweep(V, policy, False, forward, True, False)
         before = ref.copy()
         ref = _product_line_sweep_naive(ref, policy, op.terminal, op.data, forward)
         assert np.max(np.abs(V - ref)) < 1e-12 * np.abs(ref).max()
@@ -639,7 +599,7 @@ def test_fixed_policy_stencil_sweeps_solve_each_line_exactly_in_order(inspection
     ref = V.copy()
     for forward in (True, False, True):
         for axis in one.line_axes:
-            change = one.sweep(V, None, False, None, forward, True, False, axis)
+            change = one.sweep(V, None, False, forward, True, False, axis)
             before = ref.copy()
             ref = _fixed_line_sweep_naive(ref, policy, one.terminal, W, C, shape, periodic, one.mirror,
                                           axis, forward)
@@ -799,14 +759,13 @@ def test_contiguous_line_kernel_gives_the_generic_kernels_sweep_bit_for_bit(insp
     W, C, INV, shape, periodic = op.data
     rng = np.random.default_rng(9)
     V0 = np.where(op.terminal, chain.terminal_value.ravel(), rng.uniform(0, 50, g.size))
-    f = rng.uniform(-1.0, 1.0, g.size)
     args = (shape, periodic, op.mirror)
     _assert_same_passes(
         rng, V0, len(chain.controls),
         lambda V, p, improve, exact, forward: relax._lines_stencil(
-            V, p, improve, op.terminal, f, W, C, INV, *args, 2, 0, shape[0], 0, shape[1], forward, exact),
+            V, p, improve, op.terminal, W, C, INV, *args, 2, 0, shape[0], 0, shape[1], forward, exact),
         lambda V, p, improve, exact, forward: relax._lines_last(
-            V, p, improve, op.terminal, f, W, C, INV, *args, 0, shape[0], 0, shape[1], forward, exact))
+            V, p, improve, op.terminal, W, C, INV, *args, 0, shape[0], 0, shape[1], forward, exact))
 
 
 def _assert_same_passes(rng, V0, n_controls, one, other, exacts=(True, False)):
@@ -822,30 +781,6 @@ def _assert_same_passes(rng, V0, n_controls, one, other, exacts=(True, False)):
                 d1 = one(V1, p1, improve, exact, forward)
                 d2 = other(V2, p2, improve, exact, forward)
                 assert np.array_equal(V1, V2) and np.array_equal(p1, p2) and d1 == d2 > 0
-
-
-@pytest.mark.parametrize("case", ["whole", "half", "product"])
-def test_sweeps_without_a_source_give_a_zero_sources_bit_for_bit(inspection_small, case):
-    # f None (every solve but multigrid's coarse equations) compiles the stencil kernels without
-    # the source's terms and hands the product kernels a zero array: the same values, controls and
-    # change as a zero source, in every pass the solver runs (both line axes, both directions,
-    # controls chosen and held, line solves and point passes)
-    from dubins_nav.mca.operator import Operator
-
-    if case == "product":
-        chain = _small_product_chain("navigation")
-        g = chain.grid
-    else:
-        g, chain = _inspection_chain(*inspection_small, case == "half")
-    op = Operator.of(chain)
-    rng = np.random.default_rng(4)
-    V0 = np.where(op.terminal, chain.terminal_value.ravel(), rng.uniform(0, 50, g.size))
-    zero = np.zeros(g.size)
-    for axis in op.line_axes:
-        _assert_same_passes(
-            rng, V0, len(chain.controls),
-            lambda V, p, improve, exact, forward: op.sweep(V, p, improve, zero, forward, exact, False, axis),
-            lambda V, p, improve, exact, forward: op.sweep(V, p, improve, None, forward, exact, False, axis))
 
 
 @pytest.mark.parametrize("form", ["stencil", "fixed"])
@@ -864,7 +799,6 @@ def test_wavefront_tiles_give_the_lexicographic_sweep_bit_for_bit(inspection_sma
     op = Operator.of(chain, policy if form == "fixed" else None)
     shape = op.data[-2]
     V0 = np.where(op.terminal, chain.terminal_value.ravel(), rng.uniform(0, 50, g.size))
-    f = np.zeros(g.size)
 
     def sweeps(order):
         V, pol = V0.copy(), policy.copy()
@@ -876,7 +810,7 @@ def test_wavefront_tiles_give_the_lexicographic_sweep_bit_for_bit(inspection_sma
                     changes.append(fixed.sweep(V, *op.data, op.mirror, axis, *op.lines[axis], tiles, phases,
                                                k % 2 == 0))
                 else:
-                    changes.append(relax.sweep_stencil(V, pol, True, op.terminal, f, *op.data, op.mirror,
+                    changes.append(relax.sweep_stencil(V, pol, True, op.terminal, *op.data, op.mirror,
                                                        axis, tiles, phases, k % 2 == 0, True))
         return V, pol, changes
 
@@ -929,7 +863,7 @@ def test_fused_fixed_sweep_gives_the_two_passes_bit_for_bit(inspection_small, ha
         for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
             numba.set_num_threads(threads)
             V = V0.copy()
-            changes = [op.relax(V, None, False, None, k % 2 == 0) for k in range(4)]
+            changes = [op.relax(V, None, False, k % 2 == 0) for k in range(4)]
             assert np.array_equal(V, ref[0])
             assert changes == ref[1]
     finally:
@@ -981,37 +915,22 @@ def test_parallel_line_sweeps_do_not_depend_on_the_thread_count(inspection_small
         V[op.terminal] = 0.0
         pol = np.zeros(g.size, np.int8)
         for k in range(6):
-            op.relax(V, pol, True, np.zeros(g.size), k % 2 == 0, zebra=True)
+            op.relax(V, pol, True, k % 2 == 0, zebra=True)
         out.append(V.copy())
     numba.set_num_threads(before)
     assert np.array_equal(out[0], out[-1])
 
 
 @pytest.mark.slow
-def test_anderson_policy_iteration_cuts_the_sweeps_of_the_slow_mixing_red_role():
-    """The red role at 30 x 24 x 24 converges slowly (the chaser is slower); policy iteration
-    with Anderson-accelerated evaluations reaches the same table in a fraction of the sweeps
-    (measured: 254 against 833 line sweeps, tables within 4e-9)."""
-    cfg, g, chain_for = small_redrole()
-    M = cfg.model.penalty
-    plain = solve(chain_for, g, "line+vi", 1e-7, V0=M, stop="error")
-    fast = solve(chain_for, g, "line+anderson", 1e-7, V0=M, stop="error")
-    assert plain.stats.converged and fast.stats.converged
-    assert fast.stats.sweeps < 0.5 * plain.stats.sweeps
-    assert np.max(np.abs(fast.V - plain.V)) < 1e-6
-    assert fast.stats.cycles > 1 and "anderson5" in fast.stats.method
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("method", ["line+anderson", "line"])   # Anderson's, and BiCGSTAB's policy iteration
-def test_accelerated_value_solve_does_not_depend_on_the_thread_count(inspection_small, method):
+def test_accelerated_value_solve_does_not_depend_on_the_thread_count(inspection_small):
+    # the value by policy iteration with BiCGSTAB evaluations
     cfg, g = inspection_small
     chain_for = lambda gg: inspection.chain(cfg, gg)  # noqa: E731
     before = numba.get_num_threads()
     out = []
     for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
         numba.set_num_threads(threads)
-        out.append(solve(chain_for, g, method, 1e-6, V0=cfg.model.penalty, stop="error").V)
+        out.append(solve(chain_for, g, "line", 1e-6, V0=cfg.model.penalty, stop="error").V)
     numba.set_num_threads(before)
     assert np.array_equal(out[0], out[-1])
 
@@ -1133,27 +1052,6 @@ def test_krylov_phase_solves_a_slow_linear_pair_map_and_leaves_one_without_fixed
     V = np.zeros(rates.size)
     _, _, moved, met = krylov.evaluate(drift, V, 1e-9, 10_000)
     assert not moved and not met and np.all(V == 0.0)
-
-
-def test_anderson_mixing_solves_a_slow_linear_map_in_few_steps():
-    """x = A x + b with one mode at 0.999 a step: plain iteration needs ~14,000 steps to 1e-6,
-    Anderson mixing of depth 5 (GMRES on the same Krylov space) under 60."""
-    from dubins_nav.mca.anderson import Mixer
-
-    rng = np.random.default_rng(0)
-    n = 200
-    Q, _ = np.linalg.qr(rng.normal(size=(n, n)))
-    A = Q @ np.diag(np.r_[0.999, rng.uniform(0.0, 0.5, n - 1)]) @ Q.T
-    b = rng.normal(size=n)
-    exact = np.linalg.solve(np.eye(n) - A, b)
-    mixer, x = Mixer(n, 5), np.zeros(n)
-    for steps in range(1, 200):
-        g = A @ x + b
-        if np.max(np.abs(g - x)) < 1e-9:
-            break
-        mixer.step(x, g)
-    assert steps < 60
-    assert np.max(np.abs(x - exact)) < 1e-6
 
 
 def test_tables_store_method_stop_and_estimate(inspection_small):

@@ -36,8 +36,7 @@ def test_point_kernel_gives_the_line_kernels_point_pass_bit_for_bit(inspection_s
             _assert_same_passes(
                 rng, V0, len(chain.controls),
                 lambda V, p, improve, exact, forward: relax.sweep_stencil(
-                    V, p, improve, op.terminal, None, W, C, INV, shape, periodic, op.mirror, 2, *serial, forward,
-                    exact),
+                    V, p, improve, op.terminal, W, C, INV, shape, periodic, op.mirror, 2, *serial, forward, exact),
                 lambda V, p, improve, exact, forward: point.sweep(
                     V, p, improve, op.terminal, W, C, INV, shape, periodic, op.mirror, *tiles, forward),
                 exacts=(False,))

@@ -77,10 +77,10 @@ def test_hazard_over_M_is_the_chains_hit_probability(nav_cfg, nav_table):
     pchain = dataclasses.replace(ch, cost=np.zeros_like(ch.cost),
                                  terminal_value=np.ascontiguousarray(np.broadcast_to(collision, g.shape), dtype=float))
     controls = np.array(cfg.model.turn_rates)
-    policy = np.abs(data.groups["/"]["control"][..., None] - controls).argmin(axis=-1).astype(np.int8)
+    policy = np.abs(data.whole()["control"][..., None] - controls).argmin(axis=-1).astype(np.int8)
     P = policy_evaluation(pchain, policy, 1e-10, 200_000, V0=0.0)
     assert P.stats.converged
-    prob = data.groups["/"]["probability"]
+    prob = data.whole()["probability"]
     assert 0.2 < float(prob[~(ch.terminal)].max()) <= 1.0
     assert np.abs(prob - P.V).max() < 1e-5
 
@@ -99,8 +99,8 @@ def test_theorem2_monte_carlo_of_the_chain_matches_P_and_T(nav_cfg, nav_table):
     collision = navigation.sets(cfg, g).collision
     coll = np.broadcast_to(collision, g.shape).ravel()
     controls = np.array(cfg.model.turn_rates)
-    policy = np.abs(data.groups["/"]["control"][..., None] - controls).argmin(axis=-1).astype(np.int8)
-    P, T = data.groups["/"]["probability"], data.groups["/"]["time"]
+    policy = np.abs(data.whole()["control"][..., None] - controls).argmin(axis=-1).astype(np.int8)
+    P, T = data.whole()["probability"], data.whole()["time"]
     cells = np.argwhere((P > 0.1) & (P < 0.9) & ~ch.terminal)
     rng = np.random.default_rng(3)
     picks = cells[rng.choice(len(cells), 5, replace=False)]
@@ -168,7 +168,7 @@ def test_max_hazard_takes_the_tables_control_at_the_worst_obstacle(nav_table):
     H = [t.hazard[t.grid.nearest(np.array([1.2, 0.5, r, p]))] for r, p in zip(ro, po)]
     i = int(np.argmax(H))
     assert d.obstacle == i
-    assert d.u == float(data.groups["/"]["control"][t.grid.nearest(np.array([1.2, 0.5, ro[i], po[i]]))])
+    assert d.u == float(data.whole()["control"][t.grid.nearest(np.array([1.2, 0.5, ro[i], po[i]]))])
 
 
 def test_cli_solve_refuses_a_grid_too_large_and_bad_config(tmp_path, cli_here):
@@ -392,7 +392,7 @@ def test_mirror_half_solve_gives_the_whole_grids_tables(nav_cfg, nav_table):
     cfg, half, _ = nav_table
     whole = dataclasses.replace(cfg, solver=dataclasses.replace(cfg.solver, mirror=False))
     full = navigation.solve(whole, SweepProgress(quiet=True))
-    a, b = half.groups["/"], full.groups["/"]
+    a, b = half.whole(), full.whole()
     assert half.solver["/"]["value"]["method"].endswith("+mirror")
     assert not full.solver["/"]["value"]["method"].endswith("+mirror")
     scale = np.maximum(np.abs(b["value"]).astype(float), 1.0)  # H = V - T in float32: V's rounding

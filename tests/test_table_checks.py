@@ -282,3 +282,27 @@ def test_datasets_out_of_line_with_each_other_are_refused(demo, tmp_path, name, 
 def test_a_result_attribute_that_no_solve_writes_is_refused_on_open(demo, tmp_path, value):
     path = _copy(demo, "inspection", tmp_path, _attr("/", "min_nonzero_time", value))
     _refused(path, "attribute min_nonzero_time", "expected a finite number >= 0", at_open=True)
+
+
+def test_a_table_solved_with_a_retired_solver_setting_still_opens(demo, tmp_path):
+    """Tables written before solver.anderson, solver.correction and solver.method: multigrid were
+    removed store them in their config: how a table was solved does not change what it holds, so
+    it opens and reads; a config file that sets them is refused naming the key."""
+    import yaml
+
+    def retire(f):
+        data = yaml.safe_load(f.attrs["config_yaml"])
+        data["solver"].update(anderson=5, correction="global", method="multigrid")
+        f.attrs["config_yaml"] = yaml.safe_dump(data)
+
+    table = Table(_copy(demo, "navigation", tmp_path, retire))
+    assert table.config.solver.method == "line"
+    assert np.isfinite(table.array("value")).all()
+    config = tmp_path / "old.yaml"
+    demo_config = yaml.safe_load((ROOT / "configs/demo/navigation.yaml").read_text())
+    config.write_text(yaml.safe_dump({**demo_config, "solver": {"anderson": 5}}))
+    out = io.StringIO()
+    with contextlib.redirect_stderr(out):
+        code = run_cli("solve", "navigation", config, "-o", tmp_path / "x.h5", "-q")
+    assert code == 2 and "solver.anderson" in out.getvalue() and "unknown key" in out.getvalue()
+    assert not (tmp_path / "x.h5").exists()

@@ -143,7 +143,7 @@ def test_shadow_table_on_its_mirror_half_equals_the_whole_grids():
     whole = tracking.solve(dataclasses.replace(cfg, solver=dataclasses.replace(cfg.solver, mirror=False)),
                            SweepProgress(quiet=True))
     assert half.solver["/"]["value"]["method"].endswith("+mirror")
-    a, b = half.groups["/"], whole.groups["/"]
+    a, b = half.whole(), whole.whole()
     scale = np.maximum(np.abs(b["value"]), 1.0)
     assert np.max(np.abs(a["value"] - b["value"]) / scale) < 1e-8
     differ = a["control"] != b["control"]

@@ -60,6 +60,10 @@ SetOpt = Annotated[Optional[list[str]], typer.Option("--set", metavar="KEY=VALUE
                                                       help="Override a dotted config key, e.g. grid.r.points=40 (repeatable).")]
 ThreadsOpt = Annotated[Optional[int], typer.Option("--threads", help="Threads for the solver \\[default: NUMBA_NUM_THREADS or all cores].")]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bars and no summary.")]
+DryRunOpt = Annotated[bool, typer.Option("--dry-run", help="Solve nothing and write nothing: print the grid "
+                                         "(and the mirror half it is solved on), cells, controls, memory and "
+                                         "time estimates and the output path; exit 2 with the error a solve would "
+                                         "give where it would be refused.")]
 
 
 def _table_output(out: Path, inputs, force: bool) -> Path:
@@ -76,28 +80,56 @@ def _figure_outputs(out: Path, table: Path, force: bool) -> None:
     _guard_file(out.with_suffix(".csv"), ours=is_figure_csv, what="figure's CSV", inputs=[table], force=force)
 
 
+def _check_memory(problem: str, cfg, config: Path) -> None:
+    """The solve's memory check (``problems.check_memory``), before anything grid-sized exists."""
+    from ..mca.chain import GridTooLarge
+    from ..problems import check_memory
+
+    try:
+        check_memory(problem, cfg)
+    except GridTooLarge as exc:
+        raise Fail(f"{config}: grid: {exc}") from None
+
+
+def _dry_run(problem: str, config: Path, cfg, out: Path, force: bool) -> None:
+    """``solve --dry-run``: the estimate (stdout), then the refusals the solve would make before
+    any sweep (its memory check, then its own: one error line, exit 2). Writes nothing: the
+    output path is reported, not checked (nor its stale temporaries cleaned)."""
+    from ..problems import NoSolution, refuse
+    from ..problems.estimate import estimate
+    from .report import print_dry_run
+
+    print_dry_run(estimate(problem, cfg), config, out, force)
+    _check_memory(problem, cfg, config)
+    try:
+        refuse(problem, cfg)
+    except NoSolution as exc:  # named like the solve's own refusals
+        raise Fail(f"{config}: {exc}") from None
+
+
 def _solve(problem: str, config: Path, output: Optional[Path], sets: Optional[list[str]],
-           threads: Optional[int], quiet: bool, force: bool = False) -> None:
+           threads: Optional[int], quiet: bool, force: bool = False, dry_run: bool = False) -> None:
     from .. import config as cfgmod
 
     cfg, effective = cfgmod.load(config, sets or [], problem=problem)
     out = output or Path("tables") / f"{config.stem}.h5"
+    if dry_run:
+        _set_threads(threads)  # the estimate times sweeps with these threads
+        _dry_run(problem, config, cfg, out, force)
+        return
     _table_output(out, [config], force)
     _set_threads(threads)
 
     from .. import tables
     from ..mca.chain import GridTooLarge
-    from ..problems import NoSolution, check_memory, preview
+    from ..problems import NoSolution, preview
     from ..problems import problem as registered
     from ..progress import SweepProgress
 
-    line = preview(problem, cfg)
-    if line and not quiet:
+    line = None if quiet else preview(problem, cfg)
+    if line:
         typer.echo(line, err=True)
-    try:
-        check_memory(problem, cfg)  # before anything grid-sized exists
-    except GridTooLarge as exc:
-        raise Fail(f"{config}: grid: {exc}") from None
+    _check_memory(problem, cfg, config)  # before anything grid-sized exists
 
     progress = SweepProgress(quiet=quiet)
     try:
@@ -125,8 +157,8 @@ def _solve_command(name: str, doc: str) -> None:
     """``dubins-nav solve NAME``: the same options for every problem, its help from the registry."""
 
     def command(config: ConfigArg, output: OutOpt = None, set_: SetOpt = None, threads: ThreadsOpt = None,
-                quiet: QuietOpt = False, force: ForceOpt = False) -> None:
-        _solve(name, config, output, set_, threads, quiet, force)
+                quiet: QuietOpt = False, force: ForceOpt = False, dry_run: DryRunOpt = False) -> None:
+        _solve(name, config, output, set_, threads, quiet, force, dry_run)
 
     command.__doc__ = doc
     command.__name__ = f"solve_{name}"

@@ -61,3 +61,36 @@ def print_info(table, show_config: bool = True, console: Console | None = None) 
     if show_config:
         con.print("[bold]effective config[/bold]:")
         con.print(a["config_yaml"], markup=False, highlight=False)
+
+
+def output_state(out, config, force: bool) -> str:
+    """What a solve would do with its output ``out`` (read only: a dry run checks nothing there
+    and writes nothing; the solve's own guard, cli/common.py, decides when it runs)."""
+    import os
+
+    from ..tables import is_table
+
+    if os.path.abspath(out) == os.path.abspath(config):
+        return "the config itself: the solve would refuse it"
+    if out.is_dir():
+        return "a directory: the solve would refuse it"
+    if not out.exists():
+        return "does not exist: the solve would write it"
+    if is_table(out):
+        return "exists, a table dubins-nav wrote: the solve would replace it"
+    if force:
+        return "exists, not a table dubins-nav wrote: the solve would replace it (--force)"
+    return "exists, not a table dubins-nav wrote: the solve would refuse it without --force"
+
+
+def print_dry_run(est, config, out, force: bool = False) -> None:
+    """``solve --dry-run``'s report on stdout: the grid, cells, controls, memory, time and
+    output path of ``est`` (a ``problems.Estimate``)."""
+    import typer
+
+    typer.echo(f"dry run: {est.problem} {config}; nothing solved, nothing written")
+    typer.echo(f"grid: {est.grid_text()}")
+    typer.echo(f"controls: {'not known' if est.controls is None else est.controls}")
+    typer.echo(f"memory: {est.memory_text()}")
+    typer.echo(f"time: {est.time_text()}")
+    typer.echo(f"output: {out} ({output_state(out, config, force)})")

@@ -73,15 +73,12 @@ class NavigationTable:
 def load_navigation_table(path: str | Path, hazard: bool = False) -> NavigationTable:
     """Open a navigation table (TableError if missing or another problem's); ``hazard`` also loads
     the hazard and control arrays (the max-hazard controller's)."""
-    import yaml
-
-    from .. import config
     from ..problems import get
     from ..tables import Table, TableError
 
     t = Table(path, problem=navigation.NAME)
     a = t.attrs
-    cfg = config.build(navigation.CONFIG, yaml.safe_load(a["config_yaml"]), f"{path} (stored config)")
+    cfg = t.config  # the stored config, checked against the table when it was opened
     lm = get("navigation").local_model(cfg)  # the chain: speed, the obstacle's noise, the turn rates
     _, obstacle = lm.blocks
     value = t.array("value")

@@ -16,11 +16,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from ..grid import Grid
 from ..mca.chain import End
-from ..problems import config_class, obstacle, waypoint
+from ..problems import obstacle, waypoint
 from ..mca.model import LocalModel
 
 PLANAR_PROBLEMS = (waypoint.NAME, obstacle.NAME)
@@ -64,15 +63,13 @@ def load_planar_table(path: str | Path, dataset: str = "value") -> PlanarTable:
 
     ``dataset="hazard"`` (obstacle tables) loads V - T = M P(collision) of the table's policy
     instead of its value, with no running cost: the safe table without its time to safety."""
-    from .. import config
     from ..problems import get
     from ..tables import Table, TableError
 
     t = Table(path)
     if t.problem not in PLANAR_PROBLEMS:
         raise TableError(f"{path}: a {t.problem!r} table; this controller needs a waypoint or obstacle table")
-    cfg = config.build(config_class(t.problem), yaml.safe_load(t.attrs["config_yaml"]),
-                       f"{path} (stored config)")
+    cfg = t.config  # the stored config, checked against the table when it was opened
     m = cfg.model
     if dataset not in ("value", "hazard") or (dataset == "hazard" and t.problem != obstacle.NAME):
         raise TableError(f"{path}: cannot use dataset {dataset!r} (value, or hazard of an obstacle table)")

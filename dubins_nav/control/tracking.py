@@ -20,7 +20,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from ..grid import Grid
 from ..problems import tracking
@@ -51,11 +50,10 @@ class TrackingTable:
 
 def load_tracking_table(path: str | Path) -> TrackingTable:
     """The tracking table file ``path`` (TableError if missing or another problem's)."""
-    from .. import config
     from ..tables import Table
 
     t = Table(path, problem=tracking.NAME)
-    cfg = config.build(tracking.CONFIG, yaml.safe_load(t.attrs["config_yaml"]), f"{path} (stored config)")
+    cfg = t.config  # the stored config, checked against the table when it was opened
     m = cfg.model
     return TrackingTable(t.grid, t.array("value").astype(float), t.array("control").astype(float), cfg.table,
                          m.v, m.u_max, m.d, m.D, m.penalty, str(path))

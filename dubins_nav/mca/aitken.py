@@ -19,7 +19,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .anderson import BLOCK
+from .krylov import BLOCK
 
 # float64 arrays a cell the extrapolation keeps: the last pair's values, its difference, and the
 # values before a jump (to undo it)

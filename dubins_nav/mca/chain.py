@@ -239,27 +239,24 @@ def rates_from_drift(b: np.ndarray, s: np.ndarray, h: float) -> tuple[np.ndarray
 def chain_bytes(grid: Grid, block_cells: list[int], n_controls: int, solver=None) -> int:
     """Bytes a chain and one solve need at their peak: the drift arrays a problem builds, the
     rates (raw and folded for the kernels), V, T, policy, masks, the table written and, by the
-    ``solver`` settings (a SolverConfig; none: neither), the workspace of ``solver.anderson``,
-    with ``solver.policy_sweeps`` or policy iteration the one-policy operator of grids of up to 3
-    axes and with ``solver.krylov`` (method line) the BiCGSTAB vectors of the evaluations."""
+    ``solver`` settings (a SolverConfig; none: neither), with ``solver.policy_sweeps`` or policy
+    iteration the one-policy operator of grids of up to 3 axes, and with ``solver.krylov`` (method
+    line) the BiCGSTAB vectors of the evaluations."""
     from . import krylov
-    from .anderson import workspace_bytes
     from .fixed import FIXED_BYTES
 
-    anderson = solver.anderson if solver is not None else 0
     policy_sweeps = solver.policy_sweeps if solver is not None else 0
     d, n = len(grid.axes), grid.size
     k = max(block_cells)
     per_block_cell = n_controls * 8 * (3 * d + 8 + 8 + len(block_cells))
     per_cell = 8 * 6 + 4 * 6 + 2  # V, T, terminal value, meshes, outputs (float32), masks
-    pi = solver is not None and krylov.in_value_solves(solver.policy_iteration, solver.krylov,
-                                                       solver.method, solver.anderson)
+    pi = solver is not None and krylov.in_value_solves(solver.policy_iteration, solver.krylov, solver.method)
     # the fixed operator that evaluations and modified policy iteration sweep (Operator.follower)
     follower = FIXED_BYTES * n if (policy_sweeps or pi) and d <= 3 else 0
     bicgstab = (krylov.workspace_bytes(n) if solver is not None
-                and krylov.in_use(solver.krylov, solver.method, solver.anderson) else 0)
+                and krylov.in_use(solver.krylov, solver.method) else 0)
     fallback = krylov.PI_COPY_BYTES * n if pi else 0
-    return k * per_block_cell + n * per_cell + workspace_bytes(n, anderson) + follower + bicgstab + fallback
+    return k * per_block_cell + n * per_cell + follower + bicgstab + fallback
 
 
 # a cgroup "limit" at or above this is no limit (v1 writes 2^63 rounded down to a page)

@@ -22,8 +22,8 @@ as the stored one. A cell's row lies together, so a pass reads one stream, not t
 policy's sweep took 0.66-0.72x the time of the same sweep over six weight rows and seven arrays;
 dropping the upper diagonals and the z of the lines that are not cyclic (the mirror half's phi
 lines) took the row from 13 columns to 10 there (docs/engine.md). A terminal cell has no weights
-and its value as constant, so it needs no test in the loops. There is no source term: these
-operators serve evaluations only (the multigrid cycle's coarse equations sweep the full one).
+and its value as constant, so it needs no test in the loops. These operators serve evaluations
+only.
 
 Cells are indexed unsigned in the loops, as in relax.py (a policy's fused sweep 1.09-1.14x
 faster). The lines run in the tiles of ``relax.schedule``, one line at a time (no division waits on

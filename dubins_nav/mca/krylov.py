@@ -28,8 +28,14 @@ from collections.abc import Callable
 import numpy as np
 from numba import njit, prange
 
-# BLOCK: cells per partial sum; JUMP: the largest correction accepted, in first plain changes
-from .anderson import BLOCK, JUMP
+# cells per partial sum (here and in aitken.py): fixed, so sums do not depend on the thread count
+BLOCK = 4096
+# the largest correction accepted, in units of the first plain change: removing a mode of rate rho
+# takes a step of ~1/(1 - rho) plain changes, so this admits every rate up to 1 - 1e-6; a larger
+# one comes from a map with no fixed point (cells that never end, whose values grow for ever: one
+# step went to 1.4e16, where adding a time step no longer changes a float64, and the stop saw a
+# fixed point)
+JUMP = 1e6
 
 # vectors of the workspace, each a float64 per cell: r (then s), r0, p, v, t, the swept copy and G(V)
 VECTORS = 7
@@ -47,20 +53,19 @@ SLOW = 40
 DECADE = 10.0
 
 
-def in_use(enabled: bool, method: str, anderson: int) -> bool:
-    """Whether evaluations run the BiCGSTAB phase: ``solver.krylov`` on, the line method, and no
-    Anderson-accelerated policy iteration (which evaluates by its own mixing)."""
-    return enabled and method == "line" and anderson <= 0
+def in_use(enabled: bool, method: str) -> bool:
+    """Whether evaluations run the BiCGSTAB phase: ``solver.krylov`` on and the line method."""
+    return enabled and method == "line"
 
 
 # policy iteration (mca/solve.py) keeps the values and policy it started from, to give up to
 PI_COPY_BYTES = 8 + 1
 
 
-def in_value_solves(policy_iteration: bool, enabled: bool, method: str, anderson: int) -> bool:
+def in_value_solves(policy_iteration: bool, enabled: bool, method: str) -> bool:
     """Whether value solves run policy iteration with BiCGSTAB evaluations (mca/solve.py):
     ``solver.policy_iteration`` on where evaluations run the BiCGSTAB phase (``in_use``)."""
-    return policy_iteration and in_use(enabled, method, anderson)
+    return policy_iteration and in_use(enabled, method)
 
 
 def workspace_bytes(n_cells: int) -> int:

@@ -7,14 +7,12 @@
 - *product* for 4-D chains of two blocks of two axes: the rates stay per block cell;
 - *fixed*: one policy of a stencil chain, its line eliminations computed once (fixed.py), for
   evaluations.
-The first two sweep lines along the last axis (relax.py) and evaluate the generator-form residual
-that the multigrid cycle restricts.
+The first two sweep lines along the last axis (relax.py).
 """
 
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass, field
 
 import numba
@@ -24,10 +22,6 @@ from . import fixed, point, relax
 from .chain import MIRROR, PERIODIC, Chain
 
 
-# the correction is applied only while the sweep's changes are mostly of one sign (|sum d| >= this
-# x sum |d|), the mark of a near-constant error: measured at 30x24x24, 0.5 took the inspection
-# value in 322 sweeps and chapter 7's red role in 637; 0.9 in 165 and 8,113
-ONE_SIGNED = 0.5
 # stencil sweeps of grids this large run in the tiles of the wavefront schedule (relax.schedule),
 # in parallel where there are threads; smaller ones in one tile (the same result)
 WAVEFRONT_CELLS = 20_000
@@ -47,7 +41,7 @@ class UnsupportedChain(ValueError):
 @dataclass(frozen=True, eq=False)
 class Operator:
     """A chain ready for line sweeps; ``form`` is "stencil", "product" or "fixed"; ``data`` the
-    arrays the kernels take after (V, policy, improve, terminal, f), for "fixed" (coef, shape,
+    arrays the kernels take after (V, policy, improve, terminal), for "fixed" (coef, shape,
     periodic) of ``fixed.fold`` and ``fixed.factor``, and ``lines`` each line axis's per-line
     arrays (``fixed.factors``)."""
 
@@ -157,22 +151,6 @@ class Operator:
     def terminal(self) -> np.ndarray:
         return self.chain.kernel_args[0]
 
-    def step_scale(self) -> np.ndarray:
-        """Per cell, 1 / (largest total rate over the controls) in seconds: turns generator-unit
-        residuals into value units (0 on terminal cells)."""
-        if self.form == "fixed":
-            raise UnsupportedChain("a fixed-policy operator has no step scale (multigrid sweeps the full one)")
-        if self.form == "stencil":
-            with np.errstate(divide="ignore"):
-                qmax = 1.0 / self.data[2].max(axis=1)
-        else:
-            R0, A0, R1, A1 = self.data[:4]
-            qmax = (A0[:, 0, :].max(axis=0)[:, None] + A1[:, 0, :].max(axis=0)[None, :]).ravel()
-        with np.errstate(divide="ignore"):
-            w = np.where(qmax > 0, 1.0 / np.where(qmax > 0, qmax, 1.0), 0.0)
-        w[self.terminal] = 0.0
-        return w
-
     def zebra_ok(self, order: str) -> bool:
         """Whether sweeps run in parallel slabs of the first axis (see mca.solve._use_zebra)."""
         grid = self.chain.grid
@@ -209,35 +187,34 @@ class Operator:
         axes = tuple(a for a in (2, 1, 0) if (periodic[a] or (a == 1 and self.mirror.any())) and shape[a] > 2)
         return axes or (2,)
 
-    def relax(self, V, policy, improve: bool, f, forward: bool, zebra: bool = False) -> float:
-        """One sweep of the line method: lines along each of ``line_axes`` in turn; max |dV|.
-        ``f``: the per-cell source, or None for none (the kernels then read no array for it). A
-        "fixed" operator sweeps its own policy, with ``improve`` False and no source. A fixed
+    def relax(self, V, policy, improve: bool, forward: bool, zebra: bool = False) -> float:
+        """One sweep of the line method: lines along each of ``line_axes`` in turn; max |dV|. A
+        "fixed" operator sweeps its own policy, with ``improve`` False. A fixed
         operator's alpha and phi lines run fused by slab where the order allows it (``fixed.sweep_both``:
         the same values, each slab's coefficients read from memory once a sweep, not twice)."""
         periodic = self.data[-1]
         if (self.form == "fixed" and self.line_axes == (2, 1) and not zebra and not periodic[0]
                 and numba.get_num_threads() <= FUSED_THREADS):
             return fixed.sweep_both(V, *self.data, self.mirror, *self.lines[2], *self.lines[1], forward)
-        return max(self.sweep(V, policy, improve, f, forward, True, zebra, a) for a in self.line_axes)
+        return max(self.sweep(V, policy, improve, forward, True, zebra, a) for a in self.line_axes)
 
-    def sweep(self, V, policy, improve: bool, f, forward: bool, exact: bool = True,
+    def sweep(self, V, policy, improve: bool, forward: bool, exact: bool = True,
               zebra: bool = False, axis: int | None = None) -> float:
         """One line sweep in place (controls chosen when ``improve``), lines along ``axis``
         (default the last); returns max |dV|."""
         term = self.terminal
         if self.form == "fixed":
-            if improve or f is not None or not exact:
-                raise ValueError("a fixed-policy operator sweeps its own policy exactly, with no source")
+            if improve or not exact:
+                raise ValueError("a fixed-policy operator sweeps its own policy exactly")
             axis = 2 if axis is None else axis
             return fixed.sweep(V, *self.data, self.mirror, axis, *self.lines[axis],
                                *self._schedule(axis, zebra), forward)
         if self.form == "stencil":
             axis = 2 if axis is None else axis
-            return relax.sweep_stencil(V, policy, improve, term, f, *self.data, self.mirror, axis,
+            return relax.sweep_stencil(V, policy, improve, term, *self.data, self.mirror, axis,
                                        *self._schedule(axis, zebra), forward, exact)
         kernel = relax.sweep_product_zebra if zebra else relax.sweep_product
-        return kernel(V, policy, improve, term, f, *self.data, self.mirror, forward, exact)
+        return kernel(V, policy, improve, term, *self.data, self.mirror, forward, exact)
 
     def point(self, V, policy, improve: bool, forward: bool, zebra: bool = False) -> float:
         """One point Gauss-Seidel sweep in place (``solver.method: point``), controls chosen when
@@ -247,7 +224,7 @@ class Operator:
             return point.sweep(V, policy, improve, self.terminal, *self.data, self.mirror,
                                *self._schedule(2, zebra), forward)
         if self.form == "product":
-            return self.sweep(V, policy, improve, None, forward, False, zebra)
+            return self.sweep(V, policy, improve, forward, False, zebra)
         raise ValueError("a fixed-policy operator sweeps its lines exactly (relax)")
 
     def _schedule(self, axis: int, zebra: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -262,34 +239,3 @@ class Operator:
         if key not in self._schedules:
             self._schedules[key] = relax.schedule(shape, axis, order, key[2])
         return self._schedules[key]
-
-    def correct(self, V, policy, f) -> float:
-        """The one-aggregate Galerkin correction (relax.py) for the controls in ``policy``: V += c
-        on the free cells, in place; returns |c| (0 where the chain has no free cell or no exit)."""
-        self._not_mirrored("the one-aggregate correction")
-        self._not_fixed("the one-aggregate correction")
-        kernel = relax.correction_sums_stencil if self.form == "stencil" else relax.correction_sums_product
-        sd, sa, sm = kernel(V, policy, self.terminal, f, *self.data)
-        if not (sa > 0.0 and math.isfinite(sd)) or abs(sd) < ONE_SIGNED * sm:
-            return 0.0
-        c = sd / sa
-        relax.shift_free(V, self.terminal, c)
-        return abs(c)
-
-    def residual(self, V, policy, improve: bool, f, out=None) -> np.ndarray:
-        """``f - F(V)`` per cell in generator units (cost per second); 0 on terminal cells."""
-        self._not_mirrored("the residual (multigrid)")
-        self._not_fixed("the residual (multigrid)")
-        out = np.empty_like(V) if out is None else out
-        kernel = relax.residual_stencil if self.form == "stencil" else relax.residual_product
-        kernel(V, policy, improve, self.terminal, f, *self.data, out)
-        return out
-
-    def _not_mirrored(self, what: str) -> None:
-        if self.chain.mirrored:
-            raise UnsupportedChain(f"{what} has no kernel for mirror ends; solve the whole grid "
-                                   "(solver.mirror: false)")
-
-    def _not_fixed(self, what: str) -> None:
-        if self.form == "fixed":
-            raise UnsupportedChain(f"{what} takes the full operator, not a fixed-policy one")

@@ -32,8 +32,7 @@ def _cells(V, policy, improve, terminal, W, C, INV, shape, periodic, mirror, sla
     """The cells of the lines along axis 2 in one tile (slabs ``slab_lo:slab_hi`` x lines
     ``line_lo:line_hi`` of axis 1), each updated in place in the sweep's order; max |dV| (inf
     where a value is nan). ``mirror``: axis 1's ends that are mirrors (their neighbour beyond is
-    the image cell, ``relax.neighbours``); ``INV`` goes to ``relax.choose``, which reads it only
-    with a source (none here)."""
+    the image cell, ``relax.neighbours``); ``INV`` goes to ``relax.choose``, which does not read it."""
     n0, n1, n2 = shape[0], shape[1], shape[2]
     st0 = n1 * n2
     last = n2 - 1
@@ -58,9 +57,9 @@ def _cells(V, policy, improve, terminal, W, C, INV, shape, periodic, mirror, sla
                     m0, p0, m1, p1, m2, p2 = i + o0m, i + o0p, i + o1m, i + o1p, i - 1, i + 1
                 else:
                     m0, p0, m1, p1, m2, p2, _, _ = neighbours(i, 2, k, slab, jc, shape, periodic, mirror)
-                # the line kernels' point pass itself (no source: INV is not read), indexed unsigned
-                best, bu, _ = choose(V, policy, improve, None, W, C, INV, 2, i, m0, p0, m1, p1, m2, p2, False,
-                                      False)
+                # the line kernels' point pass itself, indexed unsigned
+                best, bu, _ = choose(V, policy, improve, W, C, INV, 2, i, m0, p0, m1, p1, m2, p2, False,
+                                     False)
                 dv = abs(best - V[iu])
                 if dv > res or dv != dv:
                     res = dv if dv == dv else math.inf

@@ -2,12 +2,9 @@
 
 The update of a free cell x under control u, in the form the kernels store it (see operator.py):
 
-    B_u(x) = (c_u - f(x) + g (s_abs + sum_y lam_u(x, y) V(y))) / (q_u - g lam_self),   g = exp(-beta/q_u)
+    B_u(x) = (c_u + g (s_abs + sum_y lam_u(x, y) V(y))) / (q_u - g lam_self),   g = exp(-beta/q_u)
 
-``f`` is a per-cell source (0 for the problem itself; the coarse-grid equations of the multigrid
-cycle carry one, docs/engine.md). ``V = min_u B_u`` is the Bellman update of the chain; in
-generator units the same equation reads ``F(V) = min_u [c_u + g(s_abs + sum lam V) - (q_u - g
-lam_self) V] = f``, which is what ``residual_*`` evaluate.
+``V = min_u B_u`` is the Bellman update of the chain.
 
 *Line relaxation.* Cells are visited a line at a time along the grid's last axis (the periodic
 noise angle in every problem). A pass over the line picks each cell's control from the current
@@ -284,12 +281,6 @@ def stencil_fold(rates, blocks, block_div, block_mod, block_of_axis, pad, policy
 
 
 @njit(cache=True, inline="always")
-def _stencil_backup(i, u, fi, V, W, C, INV, m0, p0, m1, p1, m2, p2):
-    return (C[i, u] - fi * INV[i, u] + W[i, u, 0] * V[m0] + W[i, u, 1] * V[p0]
-            + W[i, u, 2] * V[m1] + W[i, u, 3] * V[p1] + W[i, u, 4] * V[m2] + W[i, u, 5] * V[p2])
-
-
-@njit(cache=True, inline="always")
 def neighbours(i, axis, k, slab, jc, shape, periodic, mirror):
     """Flat indices (m0, p0, m1, p1, m2, p2) of cell ``i``'s neighbours, the cell ``k`` of the line
     along ``axis`` in ``slab`` and line ``jc`` (``_lines_stencil``), and whether the term beyond a
@@ -314,12 +305,13 @@ def neighbours(i, axis, k, slab, jc, shape, periodic, mirror):
 
 
 @njit(cache=True, inline="always")
-def choose(V, policy, improve, f, W, C, INV, axis, i, m0, p0, m1, p1, m2, p2, lo_off, hi_off):
+def choose(V, policy, improve, W, C, INV, axis, i, m0, p0, m1, p1, m2, p2, lo_off, hi_off):
     """The point pass at free cell ``i`` of a line along ``axis``: (value, control, part off the
     line) of the best control from the current values when ``improve``, else of its own. The part
     off the line is the line system's right-hand side, a sum of its own terms so that it keeps their
     sign (``lo_off``, ``hi_off``: with the term beyond a mirror end of axis 1). Indexed unsigned
-    (numba wraps negative signed indices, two instructions a load). point.py's kernel calls it too."""
+    (numba wraps negative signed indices, two instructions a load). ``INV`` is not read. point.py's
+    kernel calls it too."""
     i, m0, p0, m1, p1, m2, p2 = (np.uint64(i), np.uint64(m0), np.uint64(p0), np.uint64(m1), np.uint64(p1),
                                  np.uint64(m2), np.uint64(p2))
     u0 = np.uint64(0) if improve else np.uint64(policy[i])
@@ -331,9 +323,7 @@ def choose(V, policy, improve, f, W, C, INV, axis, i, m0, p0, m1, p1, m2, p2, lo
         s0 = W[i, u, 0] * V[m0] + W[i, u, 1] * V[p0]
         s1 = W[i, u, 2] * V[m1] + W[i, u, 3] * V[p1]
         s2 = W[i, u, 4] * V[m2] + W[i, u, 5] * V[p2]
-        # no source (f None, every solve but the multigrid cycle's coarse equations): the kernel is
-        # compiled without its loads, C - 0 INV being C (INV is finite)
-        c = C[i, u] if f is None else C[i, u] - f[i] * INV[i, u]
+        c = C[i, u]
         if axis == 2:
             off = c + s0 + s1
             val = off + s2
@@ -388,7 +378,7 @@ BLOCK = 8
 
 
 @njit(cache=True, error_model="numpy")
-def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mirror, axis, slab_lo,
+def _lines_stencil(V, policy, improve, terminal, W, C, INV, shape, periodic, mirror, axis, slab_lo,
                    slab_hi, line_lo, line_hi, forward, exact):
     """The lines of one tile (``tiles``) along ``axis`` (of the padded 3-D grid): slabs slab_lo..slab_hi-1
     of the outer other axis, in each the lines line_lo..line_hi-1 of the inner one, in that order (reversed
@@ -443,8 +433,8 @@ def _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, 
                         continue
                     m0, p0, m1, p1, m2, p2, lo_off, hi_off = neighbours(i, axis, k, slab, jcs[b], shape,
                                                                          periodic, mirror)
-                    best, bu, b_off = choose(V, policy, improve, f, W, C, INV, axis, i, m0, p0, m1, p1,
-                                              m2, p2, lo_off, hi_off)
+                    best, bu, b_off = choose(V, policy, improve, W, C, INV, axis, i, m0, p0, m1, p1,
+                                             m2, p2, lo_off, hi_off)
                     policy[iu] = bu
                     am[k, b] = 0.0 if lo_off else W[iu, bu, 2 * axis]
                     ap[k, b] = 0.0 if hi_off else W[iu, bu, 2 * axis + 1]
@@ -515,7 +505,7 @@ def _finish_line1(V, terminal, base, n, exact, cyclic, am, ap, rhs, old, x, cp, 
 
 
 @njit(cache=True, error_model="numpy")
-def _lines_last(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mirror, slab_lo, slab_hi,
+def _lines_last(V, policy, improve, terminal, W, C, INV, shape, periodic, mirror, slab_lo, slab_hi,
                 line_lo, line_hi, forward, exact):
     """``_lines_stencil`` for the lines along axis 2, the contiguous one, with the same result bit
     for bit: one line at a time in vectors rather than blocks of lines, so no loop over the lines
@@ -556,8 +546,8 @@ def _lines_last(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mir
                     m0, p0, m1, p1, m2, p2 = i + o0m, i + o0p, i + o1m, i + o1p, i - 1, i + 1
                 else:
                     m0, p0, m1, p1, m2, p2, _, _ = neighbours(i, 2, k, slab, jc, shape, periodic, mirror)
-                best, bu, b_off = choose(V, policy, improve, f, W, C, INV, 2, i, m0, p0, m1, p1, m2, p2,
-                                          False, False)
+                best, bu, b_off = choose(V, policy, improve, W, C, INV, 2, i, m0, p0, m1, p1, m2, p2,
+                                         False, False)
                 policy[iu] = bu
                 am[k] = W[iu, bu, 4]
                 ap[k] = W[iu, bu, 5]
@@ -570,13 +560,13 @@ def _lines_last(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mir
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def sweep_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mirror, axis, tiles,
+def sweep_stencil(V, policy, improve, terminal, W, C, INV, shape, periodic, mirror, axis, tiles,
                   phases, forward, exact):
     """One line sweep of the stencil form, lines along ``axis`` of the padded 3-D grid, forward or
     backward, in the order of the schedule ``tiles``, ``phases`` (``schedule``): the tiles of a
     phase in parallel, the phases in turn; returns max |dV|.
 
-    V: (N,) float64; f: (N,) float64 or None (no source); policy: (N,) int8; terminal: (N,) bool;
+    V: (N,) float64; policy: (N,) int8; terminal: (N,) bool;
     W: (N, U, 6); C, INV: (N, U);
     shape: (3,) int64 padded grid shape; periodic: (3,) bool; mirror: (2,) bool, axis 1's ends
     that are mirrors (``_lines_stencil``). ``exact`` False: point sweeps."""
@@ -586,10 +576,10 @@ def sweep_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, m
         p = q if forward else n_phases - 1 - q
         for t in prange(phases[p], phases[p + 1]):
             if axis == 2:
-                part[t] = _lines_last(V, policy, improve, terminal, f, W, C, INV, shape, periodic, mirror,
+                part[t] = _lines_last(V, policy, improve, terminal, W, C, INV, shape, periodic, mirror,
                                       tiles[t, 0], tiles[t, 1], tiles[t, 2], tiles[t, 3], forward, exact)
             else:
-                part[t] = _lines_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic,
+                part[t] = _lines_stencil(V, policy, improve, terminal, W, C, INV, shape, periodic,
                                          mirror, axis, tiles[t, 0], tiles[t, 1], tiles[t, 2], tiles[t, 3],
                                          forward, exact)
     return largest(part)
@@ -654,36 +644,6 @@ def schedule(shape, axis: int, order: str, threads: int = 1) -> tuple[np.ndarray
     return np.array(rows, dtype=np.int64), np.array(phases, dtype=np.int64)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def residual_stencil(V, policy, improve, terminal, f, W, C, INV, shape, periodic, out):
-    """``out = f - F(V)`` per cell (0 on terminal cells), F in generator units (per second):
-    F_u = (B_u - V) / INV_u with B_u the update without source; min over u when ``improve``."""
-    n0, n1, n = shape[0], shape[1], shape[2]
-    s0, s1 = n1 * n, n
-    n_u = C.shape[1]
-    for line in prange(n0 * n1):
-        j1 = line % n1
-        j0 = line // n1
-        for j2 in range(n):
-            i = line * n + j2
-            if terminal[i]:
-                out[i] = 0.0
-                continue
-            m0, p0 = around(i, j0, n0, s0, periodic[0])
-            m1, p1 = around(i, j1, n1, s1, periodic[1])
-            m2, p2 = around(i, j2, n, 1, periodic[2])
-            best = math.inf
-            for u in range(n_u):
-                if not improve and u != policy[i]:
-                    continue
-                if INV[i, u] <= 0.0:
-                    continue
-                val = (_stencil_backup(i, u, 0.0, V, W, C, INV, m0, p0, m1, p1, m2, p2) - V[i]) / INV[i, u]
-                if val < best:
-                    best = val
-            out[i] = f[i] - best if best < math.inf else 0.0
-
-
 # ---------------------------------------------------------------- the discount of one step
 
 _EXP_SERIES = (1.0, -1.0, 1.0 / 2, -1.0 / 6, 1.0 / 24, -1.0 / 120, 1.0 / 720, -1.0 / 5040,
@@ -740,32 +700,8 @@ def _discount_line(Q, G, beta, n):
 # value, running cost). A cell of the 4-D grid is (k0, k1) = (its block-0 cell, its block-1 cell).
 
 @njit(cache=True, inline="always")
-def _source(f, i):
-    """The source at cell i: 0 where there is none (f None, every solve but multigrid's coarse
-    equations), so that no zero array need be kept."""
-    return 0.0 if f is None else f[i]
-
-
-@njit(cache=True, inline="always")
-def _product_backup(u, k0, k1, fi, V, m0, p0, m1, p1, m2, p2, m3, p3, R0, A0, R1, A1, beta):
-    """(B_u, a-, a+, den) at one cell: the update without the line's own terms split out."""
-    q = A0[u, 0, k0] + A1[u, 0, k1]
-    if q <= 0.0:
-        return math.inf, 0.0, 0.0, 0.0
-    g = _discount(beta, q)
-    den = q - g * (A0[u, 1, k0] + A1[u, 1, k1])
-    if den <= 1e-15 * q:
-        return math.inf, 0.0, 0.0, 0.0
-    s = (A0[u, 2, k0] + A1[u, 2, k1]
-         + R0[u, 0, k0] * V[m0] + R0[u, 1, k0] * V[p0] + R0[u, 2, k0] * V[m1] + R0[u, 3, k0] * V[p1]
-         + R1[u, 0, k1] * V[m2] + R1[u, 1, k1] * V[p2] + R1[u, 2, k1] * V[m3] + R1[u, 3, k1] * V[p3])
-    c = A0[u, 3, k0] + A1[u, 3, k1] - fi
-    return (c + g * s) / den, g * R1[u, 2, k1] / den, g * R1[u, 3, k1] / den, den
-
-
-@njit(cache=True, inline="always")
 def _off_terms(q0, q1, l0, l1, a0, a1, c0, c1, w0, w1, w2, w3, w4, w5, w6, w7, v0, v1, v2, v3, v4,
-               v5, fi, g):
+               v5, g):
     """(the part of B_u from off the axis-3 line, a-, a+) at one cell from its two blocks' terms
     (q, reflected rate, absorbed rate * outside value, running cost: block 0's then block 1's),
     the in-grid rates w0 .. w7 (block 0's two axes, then block 1's), the values v0 .. v5 of its
@@ -776,26 +712,26 @@ def _off_terms(q0, q1, l0, l1, a0, a1, c0, c1, w0, w1, w2, w3, w4, w5, w6, w7, v
     r = 1.0 / den
     s_off = a0 + a1 + w0 * v0 + w1 * v1 + w2 * v2 + w3 * v3 + w4 * v4 + w5 * v5
     ok = q > 0.0 and den > 1e-15 * q
-    off = (c0 + c1 - fi + g * s_off) * r if ok else math.inf
+    off = (c0 + c1 + g * s_off) * r if ok else math.inf
     return off, g * w6 * r if ok else 0.0, g * w7 * r if ok else 0.0
 
 
 @njit(cache=True, inline="always")
-def _off_line(u, k0, k1, fi, V, m0, p0, V1m, m1, V1p, p1, m2, p2, R0, A0, R1, A1, beta):
+def _off_line(u, k0, k1, V, m0, p0, V1m, m1, V1p, p1, m2, p2, R0, A0, R1, A1, beta):
     """``_off_terms`` of one cell under control u (block cells k0, k1; neighbours m0 .. p2, those
     along axis 1 read from V1m and V1p: V, or a mirror end's reversed line)."""
     g = _discount(beta, A0[u, 0, k0] + A1[u, 0, k1])
     return _off_terms(A0[u, 0, k0], A1[u, 0, k1], A0[u, 1, k0], A1[u, 1, k1], A0[u, 2, k0],
                       A1[u, 2, k1], A0[u, 3, k0], A1[u, 3, k1], R0[u, 0, k0], R0[u, 1, k0],
                       R0[u, 2, k0], R0[u, 3, k0], R1[u, 0, k1], R1[u, 1, k1], R1[u, 2, k1],
-                      R1[u, 3, k1], V[m0], V[p0], V1m[m1], V1p[p1], V[m2], V[p2], fi, g)
+                      R1[u, 3, k1], V[m0], V[p0], V1m[m1], V1p[p1], V[m2], V[p2], g)
 
 
 @njit(cache=True, inline="always")
-def _off_lines(u, k0, kb, base, n3, fa, V, m0, p0, V1m, m1, V1p, p1, m2, p2, R0, A0, R1, A1, beta, OFF,
-               AM, AP, G):
-    """``_off_terms`` for control u at every cell j of a line (block-1 cells kb + j, grid cells
-    base + j, neighbours m0 + j ...) into row u of OFF, AM, AP; discounts from row u of G (where
+def _off_lines(u, k0, kb, n3, V, m0, p0, V1m, m1, V1p, p1, m2, p2, R0, A0, R1, A1, beta, OFF, AM, AP,
+               G):
+    """``_off_terms`` for control u at every cell j of a line (block-1 cells kb + j, neighbours
+    m0 + j ...) into row u of OFF, AM, AP; discounts from row u of G (where
     beta > 0, by ``_line_discounts``: computed inside this loop, the series kept the loop from
     running as vectors, 84-88 ns a cell against 66-68 on chapter 11's). The line's block-0 terms are
     loaded once and its block-1 terms as slices, so the loop runs as vectors (measured on
@@ -810,8 +746,7 @@ def _off_lines(u, k0, kb, base, n3, fa, V, m0, p0, V1m, m1, V1p, p1, m2, p2, R0,
         off[j], am[j], ap[j] = _off_terms(q0, q1[j], l0, l1[j], a0, a1[j], c0, c1[j], w0, w1, w2, w3,
                                           w4[j], w5[j], w6[j], w7[j], V[np.uint64(m0 + j)], V[np.uint64(p0 + j)],
                                           V1m[np.uint64(m1 + j)], V1p[np.uint64(p1 + j)], V[np.uint64(m2 + j)],
-                                          V[np.uint64(p2 + j)], _source(fa, base + j),
-                                          G[u, j] if beta > 0.0 else 1.0)
+                                          V[np.uint64(p2 + j)], G[u, j] if beta > 0.0 else 1.0)
 
 
 @njit(cache=True)
@@ -826,7 +761,7 @@ def _line_discounts(A0, A1, k0, kb, n3, beta, Q, G):
 
 
 @njit(cache=True, inline="always")
-def _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n, periodic, m0, p0, side1,
+def _policy_line(V, policy, terminal, R0, A0, R1, A1, beta, k0, kb, base, n, periodic, m0, p0, side1,
                  m2, p2, am, ap, rhs, old, x, cp, z, u, Q, G):
     """The exact solve of one line of one policy (cells base .. base + n - 1 along axis 3, each
     under its own control ``policy``): its system built cell by cell, with no staging per control
@@ -866,7 +801,7 @@ def _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n, 
                  + R0[uc, 1, k0] * V[np.uint64(p0 + j)] + R0[uc, 2, k0] * V1m[np.uint64(m1 + j)]
                  + R0[uc, 3, k0] * V1p[np.uint64(p1 + j)] + R1[uc, 0, k1] * V[np.uint64(m2 + j)]
                  + R1[uc, 1, k1] * V[np.uint64(p2 + j)])
-            rhs[j] = (A0[uc, 3, k0] + A1[uc, 3, k1] - _source(f, i) + g * s) * r
+            rhs[j] = (A0[uc, 3, k0] + A1[uc, 3, k1] + g * s) * r
             am[j] = g * R1[uc, 2, k1] * r
             ap[j] = g * R1[uc, 3, k1] * r
             if not (q > 0.0 and den > 1e-15 * q):
@@ -900,7 +835,7 @@ def _beyond(V, out, image, start, n):
 
 
 @njit(cache=True, error_model="numpy")
-def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic, mirror, l0,
+def _lines_product(V, policy, improve, terminal, R0, A0, R1, A1, beta, shape, periodic, mirror, l0,
                    l1, forward, exact):
     """Lines l0..l1-1 along axis 3, each in three passes: the part of every control's update from
     off the line, for the whole line at once (no cell of the line enters it, so the loop runs as
@@ -953,7 +888,7 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
         if exact and not improve:
             # one policy: the line's system straight from each cell's own control, solved; the
             # point pass below only where the solve fails
-            d = _policy_line(V, policy, terminal, f, R0, A0, R1, A1, beta, k0, kb, base, n3, c3, m0,
+            d = _policy_line(V, policy, terminal, R0, A0, R1, A1, beta, k0, kb, base, n3, c3, m0,
                              p0, (V1m, m1, V1p, p1), m2, p2, am, ap, rhs, old, x, cp, z, uu, Q, G[0])
             if d >= 0.0:
                 if d > res:
@@ -963,11 +898,11 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
             if beta > 0.0:
                 _line_discounts(A0, A1, k0, kb, n3, beta, Q, G)
             for u in range(n_u):
-                _off_lines(u, k0, kb, base, n3, f, V, m0, p0, V1m, m1, V1p, p1, m2, p2, R0, A0, R1, A1,
-                           beta, OFF, AM, AP, G)
+                _off_lines(u, k0, kb, n3, V, m0, p0, V1m, m1, V1p, p1, m2, p2, R0, A0, R1, A1, beta,
+                           OFF, AM, AP, G)
         else:
             for j in range(n3):
-                OFF[0, j], AM[0, j], AP[0, j] = _off_line(policy[base + j], k0, kb + j, _source(f, base + j), V,
+                OFF[0, j], AM[0, j], AP[0, j] = _off_line(policy[base + j], k0, kb + j, V,
                                                           m0 + j, p0 + j, V1m, m1 + j, V1p, p1 + j,
                                                           m2 + j, p2 + j, R0, A0, R1, A1, beta)
         for q in range(n3):
@@ -1008,19 +943,19 @@ def _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
 
 
 @njit(cache=True, error_model="numpy")
-def sweep_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic, mirror,
+def sweep_product(V, policy, improve, terminal, R0, A0, R1, A1, beta, shape, periodic, mirror,
                   forward, exact):
     """One serial line sweep of the product form (4-D, lines along axis 3); max |dV|.
 
-    f: (N,) float64 or None (no source); R_b, A_b: (U, 4, K_b), see above; shape: (4,) int64;
+    R_b, A_b: (U, 4, K_b), see above; shape: (4,) int64;
     periodic: (4,) bool; mirror: (2,) bool, whether axis 1's lower / upper end is a mirror
     (``_lines_product``)."""
-    return _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic, mirror,
+    return _lines_product(V, policy, improve, terminal, R0, A0, R1, A1, beta, shape, periodic, mirror,
                           0, V.shape[0] // shape[3], forward, exact)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def sweep_product_zebra(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic,
+def sweep_product_zebra(V, policy, improve, terminal, R0, A0, R1, A1, beta, shape, periodic,
                         mirror, forward, exact):
     """Parallel line sweep of the product form: even slabs of axis 0, then odd ones."""
     n_slabs = shape[0]
@@ -1032,172 +967,9 @@ def sweep_product_zebra(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, s
         part = np.zeros(n_half)
         for t in prange(n_half):
             j = 2 * t + parity
-            part[t] = _lines_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape,
+            part[t] = _lines_product(V, policy, improve, terminal, R0, A0, R1, A1, beta, shape,
                                      periodic, mirror, j * lines, (j + 1) * lines, forward, exact)
         for t in range(n_half):
             if part[t] > res or part[t] != part[t]:
                 res = part[t]
     return res
-
-
-@njit(cache=True, parallel=True, error_model="numpy")
-def residual_product(V, policy, improve, terminal, f, R0, A0, R1, A1, beta, shape, periodic, out):
-    """``out = f - F(V)`` per cell of the product form (0 on terminal cells), generator units."""
-    n0, n1, n2, n3 = shape[0], shape[1], shape[2], shape[3]
-    s0, s1, s2 = n1 * n2 * n3, n2 * n3, n3
-    n_u = A0.shape[0]
-    for line in prange(V.shape[0] // n3):
-        j2 = line % n2
-        j1 = (line // n2) % n1
-        j0 = line // (n1 * n2)
-        k0 = j0 * n1 + j1
-        for j3 in range(n3):
-            i = line * n3 + j3
-            if terminal[i]:
-                out[i] = 0.0
-                continue
-            k1 = j2 * n3 + j3
-            m0, p0 = around(i, j0, n0, s0, periodic[0])
-            m1, p1 = around(i, j1, n1, s1, periodic[1])
-            m2, p2 = around(i, j2, n2, s2, periodic[2])
-            m3, p3 = around(i, j3, n3, 1, periodic[3])
-            best = math.inf
-            for u in range(n_u):
-                if not improve and u != policy[i]:
-                    continue
-                val, _, _, den = _product_backup(u, k0, k1, 0.0, V, m0, p0, m1, p1, m2, p2, m3, p3,
-                                                 R0, A0, R1, A1, beta)
-                if den > 0.0:
-                    val = (val - V[i]) * den
-                    if val < best:
-                        best = val
-            out[i] = f[i] - best if best < math.inf else 0.0
-
-
-# ---------------------------------------------------------------- the one-aggregate coarse correction
-#
-# The slowest error mode of value iteration on these chains is nearly constant over the whole grid:
-# the vehicle circles for a long time before it ends, so every cell's value carries the same slowly
-# decaying tail (measured on the inspection chain, 30x24x24: the error after 600 line sweeps is
-# within 0.3% of its maximum in every cell, contracting by 0.9984 a sweep). The Galerkin correction
-# with the constant as coarse space removes it: V += c on the free cells, with
-#
-#     c = sum_i d_i / sum_i a_i,   d = B(V) - V,   a = (I - W) 1 = 1 - sum_{j free} W_ij,
-#
-# sums over the free cells, W the current controls' neighbour weights (value units). Partial sums
-# per line, added in order, keep the result independent of the thread count.
-
-@njit(cache=True, parallel=True, error_model="numpy")
-def correction_sums_stencil(V, policy, terminal, f, W, C, INV, shape, periodic):
-    """(sum of d, sum of a, sum of |d|) over the free cells of the stencil form (see above); arrays as
-    ``sweep_stencil``."""
-    n0, n1, n = shape[0], shape[1], shape[2]
-    s0, s1 = n1 * n, n
-    lines = n0 * n1
-    pd = np.zeros(lines)
-    pa = np.zeros(lines)
-    pm = np.zeros(lines)
-    for line in prange(lines):
-        j1 = line % n1
-        j0 = line // n1
-        sd = 0.0
-        sa = 0.0
-        sm = 0.0
-        for j2 in range(n):
-            i = line * n + j2
-            if terminal[i]:
-                continue
-            u = policy[i]
-            if INV[i, u] <= 0.0:
-                continue
-            m0, p0 = around(i, j0, n0, s0, periodic[0])
-            m1, p1 = around(i, j1, n1, s1, periodic[1])
-            m2, p2 = around(i, j2, n, 1, periodic[2])
-            d = _stencil_backup(i, u, f[i], V, W, C, INV, m0, p0, m1, p1, m2, p2) - V[i]
-            sd += d
-            sm += abs(d)
-            a = 1.0
-            if not terminal[m0]:
-                a -= W[i, u, 0]
-            if not terminal[p0]:
-                a -= W[i, u, 1]
-            if not terminal[m1]:
-                a -= W[i, u, 2]
-            if not terminal[p1]:
-                a -= W[i, u, 3]
-            if not terminal[m2]:
-                a -= W[i, u, 4]
-            if not terminal[p2]:
-                a -= W[i, u, 5]
-            sa += a
-        pd[line] = sd
-        pa[line] = sa
-        pm[line] = sm
-    return pd.sum(), pa.sum(), pm.sum()
-
-
-@njit(cache=True, parallel=True, error_model="numpy")
-def correction_sums_product(V, policy, terminal, f, R0, A0, R1, A1, beta, shape, periodic):
-    """(sum of d, sum of a, sum of |d|) over the free cells of the product form; arrays as ``sweep_product``."""
-    n0, n1, n2, n3 = shape[0], shape[1], shape[2], shape[3]
-    s0, s1, s2 = n1 * n2 * n3, n2 * n3, n3
-    lines = V.shape[0] // n3
-    pd = np.zeros(lines)
-    pa = np.zeros(lines)
-    pm = np.zeros(lines)
-    for line in prange(lines):
-        j2 = line % n2
-        j1 = (line // n2) % n1
-        j0 = line // (n1 * n2)
-        k0 = j0 * n1 + j1
-        sd = 0.0
-        sa = 0.0
-        sm = 0.0
-        for j3 in range(n3):
-            i = line * n3 + j3
-            if terminal[i]:
-                continue
-            k1 = j2 * n3 + j3
-            u = policy[i]
-            m0, p0 = around(i, j0, n0, s0, periodic[0])
-            m1, p1 = around(i, j1, n1, s1, periodic[1])
-            m2, p2 = around(i, j2, n2, s2, periodic[2])
-            m3, p3 = around(i, j3, n3, 1, periodic[3])
-            val, _, _, den = _product_backup(u, k0, k1, f[i], V, m0, p0, m1, p1, m2, p2, m3, p3,
-                                             R0, A0, R1, A1, beta)
-            if not den > 0.0:
-                continue
-            q = A0[u, 0, k0] + A1[u, 0, k1]
-            g = _discount(beta, q)
-            s = 0.0
-            if not terminal[m0]:
-                s += R0[u, 0, k0]
-            if not terminal[p0]:
-                s += R0[u, 1, k0]
-            if not terminal[m1]:
-                s += R0[u, 2, k0]
-            if not terminal[p1]:
-                s += R0[u, 3, k0]
-            if not terminal[m2]:
-                s += R1[u, 0, k1]
-            if not terminal[p2]:
-                s += R1[u, 1, k1]
-            if not terminal[m3]:
-                s += R1[u, 2, k1]
-            if not terminal[p3]:
-                s += R1[u, 3, k1]
-            sd += val - V[i]
-            sm += abs(val - V[i])
-            sa += 1.0 - g * s / den
-        pd[line] = sd
-        pa[line] = sa
-        pm[line] = sm
-    return pd.sum(), pa.sum(), pm.sum()
-
-
-@njit(cache=True, parallel=True)
-def shift_free(V, terminal, c):
-    """V += c on the free cells, in place."""
-    for i in prange(V.shape[0]):
-        if not terminal[i]:
-            V[i] += c

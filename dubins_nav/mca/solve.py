@@ -90,12 +90,10 @@ def _rate(history: list[float], window: int = 40) -> float:
     return (history[-1] / history[-1 - window]) ** (1.0 / window)
 
 
-def _sweeper(chain: Chain, method: str, order: str, correct: bool = False,
-             policy: np.ndarray | None = None):
-    """The in-place sweep ``(V, policy, improve, forward) -> max |dV|`` of a method; ``correct``:
-    each line sweep followed by the one-aggregate correction (relax.py), its shift counted in the
-    change. ``policy``: every sweep evaluates that one policy (the line method then sweeps the
-    compact one-policy operator, and ignores the policy it is passed)."""
+def _sweeper(chain: Chain, method: str, order: str, policy: np.ndarray | None = None):
+    """The in-place sweep ``(V, policy, improve, forward) -> max |dV|`` of a method. ``policy``:
+    every sweep evaluates that one policy (the line method then sweeps the compact one-policy
+    operator, and ignores the policy it is passed)."""
     if method == "gauss-seidel":
         if chain.mirrored:
             from .operator import UnsupportedChain
@@ -116,14 +114,10 @@ def _sweeper(chain: Chain, method: str, order: str, correct: bool = False,
         if policy is not None and len(chain.grid.axes) <= 3:
             op = Operator.of(chain, policy)
             zebra = op.zebra_ok(order)
-            return lambda V, policy, improve, forward: op.relax(V, None, False, None, forward, zebra)  # noqa: E731
+            return lambda V, policy, improve, forward: op.relax(V, None, False, forward, zebra)  # noqa: E731
         op = Operator.of(chain)
         zebra = op.zebra_ok(order)
-        # no source: the stencil kernels skip its terms (their Bellman passes 1.07-1.15x faster)
-        sweep = lambda V, policy, improve, forward: op.relax(V, policy, improve, None, forward, zebra)  # noqa: E731
-        if correct:
-            zero = np.zeros(chain.grid.size)
-            sweep.correct = lambda V, policy: op.correct(V, policy, zero)
+        sweep = lambda V, policy, improve, forward: op.relax(V, policy, improve, forward, zebra)  # noqa: E731
         if op.form == "stencil":
             follower: list = []  # built on first use: only evaluations and modified policy iteration sweep it
 
@@ -132,7 +126,7 @@ def _sweeper(chain: Chain, method: str, order: str, correct: bool = False,
                     follower.extend(op.follower())
                 one, follow = follower
                 follow(policy)  # once per policy: its scan of every cell cost 0.1 ms a sweep
-                return lambda V, forward: one.relax(V, None, False, None, forward, zebra)
+                return lambda V, forward: one.relax(V, None, False, forward, zebra)
 
             sweep.hold = hold
         return sweep
@@ -149,14 +143,14 @@ def _evaluator(sweep):
 
 def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: float, max_sweeps: int,
          policy_sweeps: int, order: str, progress: Progress | None, method: str, extrapolate: bool,
-         sweep_method: str = "gauss-seidel", stop: str = "residual", correct: bool = False,
-         sweep=None, handover: bool = False) -> Result:
-    """The plain sweeps of a solve and their stop. ``handover``: started where the accelerated
-    phase (_accelerated) left off, so stop no sooner than FINISH_SWEEPS, and where every change
-    since is rounding noise assume the plain rate ROUNDING_RHO."""
+         sweep_method: str = "gauss-seidel", stop: str = "residual", sweep=None,
+         handover: bool = False) -> Result:
+    """The plain sweeps of a solve and their stop. ``handover``: started where an accelerated
+    phase (BiCGSTAB, policy iteration) left off, so stop no sooner than FINISH_SWEEPS, and where
+    every change since is rounding noise assume the plain rate ROUNDING_RHO."""
 
     min_sweeps = FINISH_SWEEPS if handover else (MPI_MIN_SWEEPS if policy_sweeps else 0)
-    sweep = _sweeper(chain, sweep_method, order, correct) if sweep is None else sweep
+    sweep = _sweeper(chain, sweep_method, order) if sweep is None else sweep
     free = ~chain.terminal.ravel()
     extra = Extrapolator(free) if extrapolate else None
     history: list[float] = []
@@ -167,14 +161,8 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
     # the rounding floor's scale max|V|, refreshed near rounding; vbound >= max|V| meanwhile (a
     # sweep moves no value by more than its residual), so a solve from V = 0 finds its scale too
     vmax = vbound = float(np.abs(V).max())
-    # the one-aggregate correction (relax.py) after each sweep of value iteration, whose slow mode
-    # is near-constant (a fixed policy's evaluation converges fast without it and is slowed by it:
-    # inspection time table 103 sweeps plain, 703 corrected, 30x24x24)
-    corrector = getattr(sweep, "correct", None) if improve else None
     while sweeps < max_sweeps:
         residual = sweep(V, policy, improve, forward)
-        if corrector is not None:
-            residual += corrector(V, policy)
         sweeps += 1
         forward = not forward
         history.append(residual)
@@ -242,18 +230,9 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
     return Result(V.reshape(shape_t), pol, chain.controls, stats)
 
 
-# Policy iteration with Anderson-accelerated evaluation (``anderson`` > 0). Each Bellman pair
-# (forward + backward sweep picking the controls) is followed by an evaluation of those controls:
-# fixed-policy pairs mixed by Anderson (anderson.py) until their change is EVAL_REL times the
-# Bellman pair's, or EVAL_PAIRS pairs. Measured at 30 x 24 x 24, 1 thread, line sweeps, tol 1e-6,
-# from M: inspection 181 sweeps (plain value iteration 377), chapter 7's red role 247 (833); an
-# exact evaluation (1e-4, 200 pairs) took 2-3 times the sweeps for the same outer iterations. At
-# the paper's 100 x 72 x 72 it takes more sweeps than plain value iteration (docs/engine.md).
-EVAL_REL = 1e-2
-EVAL_PAIRS = 30
 # the accelerated phase runs to a change of PHASE_TOL x tol; then plain sweeps under the method's
 # own stop take over from there, so the stored error estimate is the plain one, measured over at
-# least FINISH_SWEEPS sweeps: right after the mixing the fast modes are still dying and a shorter
+# least FINISH_SWEEPS sweeps: right after the phase the fast modes are still dying and a shorter
 # window under-reads the contraction (measured on the 24 x 24 x 24 inspection chain at tol 1e-4:
 # estimate 0.88 x the actual error after 8 sweeps, 2.3 x after 16; the red role 1.4-1.7 x)
 PHASE_TOL = 1e-2
@@ -272,49 +251,6 @@ def _pair(sweep, V, policy, improve: bool) -> float:
     a = sweep(V, policy, improve, True)
     b = sweep(V, policy, improve, False)
     return a if (a > b or a != a) else b
-
-
-def _accelerated(sweep, V: np.ndarray, policy: np.ndarray, improve: bool, depth: int, target: float,
-                 max_sweeps: int, progress: Progress | None) -> tuple[int, int]:
-    """Policy iteration (``improve``) or one policy's evaluation with Anderson mixing of fixed-policy
-    sweep pairs, in place, until a pair changes no value by ``target``; (sweeps, outer iterations)."""
-    from .anderson import Mixer
-
-    mixer = Mixer(V.size, depth)
-    x = np.empty_like(V)
-    sweeps = outer = 0
-
-    def tick(residual: float) -> None:
-        if progress is not None:
-            progress(sweeps, residual)
-
-    while sweeps < max_sweeps:
-        if improve:
-            r = _pair(sweep, V, policy, True)
-            sweeps += 2
-            outer += 1
-            tick(r)
-            if not (r >= target):  # converged, or not finite: the plain phase reports it
-                break
-            goal = EVAL_REL * r
-            pairs = EVAL_PAIRS
-        else:
-            goal, pairs = target, max_sweeps
-        mixer.reset()
-        x[:] = V
-        for _ in range(pairs):
-            if sweeps >= max_sweeps:
-                break
-            rj = _pair(sweep, V, policy, False)
-            sweeps += 2
-            tick(rj)
-            if not (rj >= goal):  # V holds the plain pair's result
-                break
-            mixer.step(x, V)
-            V[:] = x
-        if not improve:
-            break
-    return sweeps, outer
 
 
 # Policy iteration with BiCGSTAB evaluations (``policy_iteration`` where ``krylov`` is in use). Each
@@ -433,10 +369,9 @@ def _below(V: np.ndarray, floor: float) -> bool:
 def optimal_value(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0: np.ndarray | None = None,
                     policy_sweeps: int = 0, order: str = "auto", extrapolate: bool = False,
                     progress: Progress | None = None, method: str = "gauss-seidel",
-                    stop: str = "residual", correct: bool = False, anderson: int = 0,
-                    krylov: bool = False, policy_iteration: bool = False) -> Result:
+                    stop: str = "residual", krylov: bool = False, policy_iteration: bool = False) -> Result:
     """The optimal value and policy of the chain (minimum over its controls): Gauss-Seidel value
-    iteration, or policy iteration first where ``policy_iteration`` or ``anderson`` asks for it.
+    iteration, or policy iteration first where ``policy_iteration`` asks for it.
 
     ``method``: "gauss-seidel" (point sweeps, the reference), "point" (the same sweeps by the
     specialised kernels of point.py) or "line" (each line of the last axis solved exactly for the
@@ -444,37 +379,35 @@ def optimal_value(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0: n
     estimate (``stop="error"``) or a sweep's max |dV| (``stop="residual"``) is below ``tol``, or
     after ``max_sweeps``. ``policy_sweeps`` > 0 gives modified policy iteration: that many cheaper
     fixed-policy sweeps after each Bellman sweep; ``extrapolate`` removes the slowest error mode
-    when it dominates (see aitken.py). ``anderson`` > 0: policy iteration first, each policy
-    evaluated by Anderson mixing of that depth (see _accelerated), then the plain sweeps and stop
-    from its result. ``policy_iteration`` with ``krylov`` (method "line", ``anderson`` 0): policy
+    when it dominates (see aitken.py). ``policy_iteration`` with ``krylov`` (method "line"): policy
     iteration with BiCGSTAB evaluations first (see _policy_iteration), then the plain sweeps and
     stop from its result. ``V0``: initial values of free cells (default 0).
     """
     V = initial_values(chain, V0)
     policy = (np.zeros(chain.grid.size, dtype=np.int8) if policy0 is None
               else np.ascontiguousarray(policy0, dtype=np.int8).ravel().copy())
-    name = method + ("+correction" if correct else "") + (f"+mpi{policy_sweeps}" if policy_sweeps else "")
+    name = method + (f"+mpi{policy_sweeps}" if policy_sweeps else "")
     return _solve(chain, V, policy, True, tol, max_sweeps, policy_sweeps, order, progress, name,
-                  extrapolate, method, stop, correct, anderson, krylov, policy_iteration)
+                  extrapolate, method, stop, krylov, policy_iteration)
 
 
 def _solve(chain: Chain, V, policy, improve: bool, tol: float, max_sweeps: int, policy_sweeps: int,
            order: str, progress: Progress | None, name: str, extrapolate: bool, method: str, stop: str,
-           correct: bool, anderson: int, krylov: bool = False, policy_iteration: bool = False) -> Result:
+           krylov: bool = False, policy_iteration: bool = False) -> Result:
     """The accelerated phase, then the plain sweeps (_run) on the same operator from where it left
     off, at least FINISH_SWEEPS of them, which measure the stored error estimate; the stats count
     both phases. The phase: by the line method when ``krylov``, an evaluation's BiCGSTAB over
     sweep pairs (krylov.py) to a pair change of PHASE_TOL x tol (then no extrapolation: no slow
     mode is left for it; where its stall rules ended it short of that, the plain sweeps
     extrapolate from where it left off, and where it gave up without progress they run from the
-    start as without it), or a value solve's policy iteration when ``policy_iteration`` (_policy_iteration);
-    else, when ``anderson`` > 0, policy iteration or an evaluation with Anderson mixing."""
-    sweep = _sweeper(chain, method, order, correct, policy=None if improve else policy)
+    start as without it), or a value solve's policy iteration when ``policy_iteration``
+    (_policy_iteration); else the plain sweeps alone."""
+    sweep = _sweeper(chain, method, order, policy=None if improve else policy)
     from .krylov import evaluate as krylov_evaluate, in_use, in_value_solves
 
     t0 = time.perf_counter()
     handover = True
-    if not improve and in_use(krylov, method, anderson):
+    if not improve and in_use(krylov, method):
         done, cycles, handover, met = krylov_evaluate(lambda y: _pair(sweep, y, policy, False), V,
                                                        PHASE_TOL * tol, max_sweeps, progress)
         name += "+krylov" if handover else "+krylov(gave up)"
@@ -482,21 +415,18 @@ def _solve(chain: Chain, V, policy, improve: bool, tol: float, max_sweeps: int, 
         # copies, docs/engine.md); one that its stall rules ended short of it left them all: chapter
         # 7's red time table at 2-degree steps, 1,829 sweeps / 89 s with them against a change
         # still 5e-4 a sweep after 7,246 sweeps / 390 s without
-        extrapolate, correct = extrapolate and not (handover and met), False
-    elif (improve and in_value_solves(policy_iteration, krylov, method, anderson)
+        extrapolate = extrapolate and not (handover and met)
+    elif (improve and in_value_solves(policy_iteration, krylov, method)
             and PHASE_TOL * tol >= PI_ROUNDING * EPS64 * _scale(V)):
         done, cycles, status = _policy_iteration(sweep, V, policy, PHASE_TOL * tol, max_sweeps, progress,
                                                   chain.value_floor)
         name += "+pi" + (f"({status})" if status else "")
-    elif anderson > 0:
-        done, cycles = _accelerated(sweep, V, policy, improve, anderson, PHASE_TOL * tol, max_sweeps, progress)
-        name += f"+anderson{anderson}"
     else:
         return _run(chain, V, policy, improve, tol, max_sweeps, policy_sweeps, order, progress, name,
-                    extrapolate, method, stop, correct, sweep)
+                    extrapolate, method, stop, sweep)
     shifted = None if progress is None else (lambda k, r: progress(done + k, r))
     res = _run(chain, V, policy, improve, tol, max(max_sweeps - done, 1), policy_sweeps, order, shifted,
-               name, extrapolate, method, stop, correct, sweep, handover=handover)
+               name, extrapolate, method, stop, sweep, handover=handover)
     stats = dataclasses.replace(res.stats, sweeps=res.stats.sweeps + done,
                                 seconds=time.perf_counter() - t0, cycles=cycles)
     return Result(res.V, res.policy, res.controls, stats)
@@ -505,13 +435,12 @@ def _solve(chain: Chain, V, policy, improve: bool, tol: float, max_sweeps: int, 
 def policy_evaluation(chain: Chain, policy: np.ndarray, tol: float, max_sweeps: int, V0=None,
                       order: str = "auto", extrapolate: bool = False,
                       progress: Progress | None = None, method: str = "gauss-seidel",
-                      stop: str = "residual", correct: bool = False, anderson: int = 0,
-                      krylov: bool = False) -> Result:
+                      stop: str = "residual", krylov: bool = False) -> Result:
     """Value of a fixed policy (grid-shaped control indices): the backward Kolmogorov equation.
-    ``method``, ``stop`` and ``anderson`` as in ``optimal_value``; ``krylov`` (method "line",
-    ``anderson`` 0): BiCGSTAB over the sweep pairs first (krylov.py), then the plain sweeps."""
+    ``method`` and ``stop`` as in ``optimal_value``; ``krylov`` (method "line"): BiCGSTAB over the
+    sweep pairs first (krylov.py), then the plain sweeps."""
     V = initial_values(chain, V0)
     pol = np.ascontiguousarray(policy, dtype=np.int8).ravel().copy()
-    name = method + ("+correction" if correct else "") + "-policy"
+    name = method + "-policy"
     return _solve(chain, V, pol, False, tol, max_sweeps, 0, order, progress, name, extrapolate, method,
-                  stop, correct, anderson, krylov)
+                  stop, krylov)

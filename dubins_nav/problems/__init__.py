@@ -10,7 +10,15 @@ provides what ``Problem`` lists (checked when the registry first imports it):
 - ``solve(config, progress) -> TableData``;
 - ``table_contents(config) -> tables.Contents``: what its table holds, the attributes the config
   fixes and the values of each dataset (``tables.Table`` checks a table against it);
-- optionally ``estimate(config, grid) -> str``: a line printed before the solve (cells, memory, time).
+- optionally ``work(config, grid) -> estimate.Work``: what its solve does on a grid (the grid its sweeps run
+  on, the controls, its groups of solves, a bound on their sweeps), for ``estimate.estimate``, the one
+  estimate of cells, memory and time that ``solve --dry-run`` prints (and, for a problem with
+  ``estimate``, the line before its solve);
+- optionally ``refuse_unsolvable(config, grid)``: the refusals its solve makes before any sweep
+  (``pipeline.Refused``: a target set with no node, values float64 cannot resolve), which the dry
+  run makes too;
+- optionally ``estimate(config, grid) -> str``: a line printed before the solve, before its memory
+  check (``estimate_line``: the same estimate as the dry run's).
 
 By convention (for controllers and tests, not needed by ``solve``) a problem with terminal sets
 offers ``sets(config, grid)``, a frozen record of named boolean masks (e.g. ``InspectionSets``).
@@ -44,6 +52,8 @@ class Problem:
     memory_bytes: Callable
     solve: Callable
     table_contents: Callable
+    work: Callable | None = None
+    refuse_unsolvable: Callable | None = None
     estimate: Callable | None = None
 
 
@@ -92,7 +102,15 @@ def check_memory(name: str, cfg) -> int:
     return check_bytes(p.memory_bytes(cfg), p.grid(cfg), fraction=getattr(cfg, "memory_fraction", 0.8))
 
 
+def refuse(name: str, cfg) -> None:
+    """The refusals the solve of problem ``name`` makes before any sweep, beyond the memory check
+    (its ``refuse_unsolvable``: ``pipeline.Refused``, a NoSolution); nothing grid-sized."""
+    p = problem(name)
+    if p.refuse_unsolvable is not None:
+        p.refuse_unsolvable(cfg, p.grid(cfg))
+
+
 def preview(name: str, cfg) -> str | None:
-    """The line a problem prints before its solve (cells, memory, time), when it has one."""
+    """The line a problem with ``estimate`` prints before its solve (cells, memory, time)."""
     p = problem(name)
     return p.estimate(cfg, p.grid(cfg)) if p.estimate else None

@@ -95,6 +95,20 @@ def memory_bytes(cfg: InspectionConfig) -> int:
     return chain_bytes(h, [h.size], len(cfg.model.controls), cfg.solver) + unfolded
 
 
+def work(cfg: InspectionConfig, g: Grid):
+    """What the solve does on ``g`` (``estimate.Work``, for ``estimate.estimate``): the value and
+    its expected time on the grid solved."""
+    from ..pipeline import solve_min_time, solved_grid
+    from .estimate import Solves, Work
+
+    mirror_ = mirror(cfg, g)
+
+    def run(solver, progress) -> None:
+        solve_min_time(lambda gg: chain(cfg, gg), g, solver, cfg.model.penalty, progress, mirror=mirror_)
+
+    return Work(solved_grid(g, mirror_, cfg.solver), len(cfg.model.controls), (Solves("value and time", run),))
+
+
 @dataclass(frozen=True)
 class InspectionSets:
     """Boolean masks over the grid: ``target`` the tail sector (9.7), ``penalty`` the set P (9.16)."""

@@ -185,19 +185,30 @@ def memory_bytes(cfg: NavigationConfig, g: Grid | None = None) -> int:
 
     # the time solve's BiCGSTAB vectors replace the value solve's extrapolation copies
     sv = cfg.solver
-    krylov_cell = PER_CELL_PLAIN + krylov.VECTORS * 8 if krylov.in_use(sv.krylov, sv.method, sv.anderson) else 0
-    if krylov.in_value_solves(sv.policy_iteration, sv.krylov, sv.method, sv.anderson):
+    krylov_cell = PER_CELL_PLAIN + krylov.VECTORS * 8 if krylov.in_use(sv.krylov, sv.method) else 0
+    if krylov.in_value_solves(sv.policy_iteration, sv.krylov, sv.method):
         krylov_cell += krylov.PI_COPY_BYTES  # the value solve's policy iteration: its fallback copy
     per = max(PER_CELL if cfg.solver.extrapolate else PER_CELL_PLAIN, krylov_cell) + start_bytes(sv)
     # writing: V, T and the policy unfolded (when halved, beside the half's) and the float32 outputs
     write = whole.size * PER_CELL_WRITE + (grid_.size * PER_CELL_HALF if grid_ is not whole else 0)
     k = max(int(np.prod(grid_.shape[:2])), int(np.prod(grid_.shape[2:])))
     rates = chain_bytes(Grid(grid_.axes[:2]), [k], len(cfg.model.turn_rates)) if k else 0
-    from ..mca.anderson import workspace_bytes
-
-    work = workspace_bytes(grid_.size, cfg.solver.anderson)
-    solve = grid_.size * per + work
+    solve = grid_.size * per
     return max(solve, write) + rates + 256 * 2**20  # + interpreter, numpy, numba, h5py (measured ~230 MB)
+
+
+def work(cfg: NavigationConfig, g: Grid):
+    """What the solve does on ``g`` (``estimate.Work``, for ``estimate.estimate``): the value and
+    its expected time on the grid solved."""
+    from ..pipeline import solve_min_time
+    from .estimate import Solves, Work
+
+    mirror_ = mirror(cfg, g)
+
+    def run(solver, progress) -> None:
+        solve_min_time(lambda gg: chain(cfg, gg), g, solver, cfg.model.penalty, progress, mirror=mirror_)
+
+    return Work(solved_grid(cfg, g), len(cfg.model.turn_rates), (Solves("value and time", run),))
 
 
 def check_navigation_memory(cfg: NavigationConfig, grid: Grid) -> tuple[int, int]:
@@ -246,16 +257,33 @@ def solve(cfg: NavigationConfig, progress):
         return built[gg]
 
     M = cfg.model.penalty
-    sol = solve_min_time(chain_for, g, cfg.solver, M, progress, mirror=mirror(cfg, g))
+    sol = solve_min_time(chain_for, g, cfg.solver, M, progress, mirror=mirror(cfg, g), whole=False)
     built.clear()
+    return TableData(NAME, g, {"/": table_slabs(sol, M)}, solver={"/": {
+        "value": sol.unfold.method(sol.value.stats.as_attrs()), "time": sol.unfold.method(sol.time.stats.as_attrs())}},
+        attrs=table_contents(cfg).fixed())
+
+
+def table_slabs(sol, M: float) -> dict:
+    """The table's datasets as ``tables.Slabs`` of the solve on its mirror half (``sol``, a
+    ``pipeline.MinTime`` with ``whole=False``): V and T rounded to float32 on the half (the table's
+    precision: unfolding commutes with rounding), then each slab of rows unfolded, its control,
+    H = V - T (11.37) and P = H / M made from them."""
+    from ..tables import Slabs
+
     f32 = np.float32
-    V, T = sol.value.V.astype(f32), sol.time.V.astype(f32)
-    control = sol.value.controls.astype(f32)[sol.value.policy]
-    stats = {"value": sol.value.stats.as_attrs(), "time": sol.time.stats.as_attrs()}
-    del sol
-    H = V - T  # (11.37), float32
-    arrays = {"value": V, "control": control, "time": T, "hazard": H, "probability": H / f32(M)}
-    return TableData(NAME, g, {"/": arrays}, solver={"/": stats}, attrs=table_contents(cfg).fixed())
+    unfold, shape = sol.unfold, sol.grid.shape
+    V, T, policy = sol.value.V.astype(f32), sol.time.V.astype(f32), sol.value.policy
+    controls = sol.value.controls.astype(f32)
+
+    def hazard(lo: int, hi: int) -> np.ndarray:
+        return unfold.rows(V, lo, hi) - unfold.rows(T, lo, hi)
+
+    return {"value": Slabs(shape, lambda lo, hi: unfold.rows(V, lo, hi)),
+            "control": Slabs(shape, lambda lo, hi: controls[unfold.policy_rows(policy, len(controls), lo, hi)]),
+            "time": Slabs(shape, lambda lo, hi: unfold.rows(T, lo, hi)),
+            "hazard": Slabs(shape, hazard),
+            "probability": Slabs(shape, lambda lo, hi: hazard(lo, hi) / f32(M))}
 
 
 def table_contents(cfg: NavigationConfig):

@@ -93,6 +93,18 @@ def memory_bytes(cfg: ObstacleConfig) -> int:
     return chain_bytes(g, [g.size], len(cfg.model.turn_rates), cfg.solver)
 
 
+def work(cfg: ObstacleConfig, g: Grid):
+    """What the solve does on ``g`` (``estimate.Work``, for ``estimate.estimate``): the value and
+    its expected time."""
+    from ..pipeline import solve_min_time
+    from .estimate import Solves, Work
+
+    def run(solver, progress) -> None:
+        solve_min_time(lambda gg: chain(cfg, gg), g, solver, cfg.model.penalty, progress)
+
+    return Work(g, len(cfg.model.turn_rates), (Solves("value and time", run),))
+
+
 @dataclass(frozen=True)
 class ObstacleSets:
     """Boolean masks over the grid: ``collision`` the disc r_o <= d (5.8)/(8.11), ``safe`` the

@@ -132,6 +132,28 @@ def memory_bytes(cfg: TailchaseConfig) -> int:
                        cfg.solver) + 14 * 8 * g.size
 
 
+def work(cfg: TailchaseConfig, g: Grid):
+    """What the solve does on ``g`` (``estimate.Work``, for ``estimate.estimate``): red's value
+    and time once, blue's once and again after each avoidance pass that adds cells (up to
+    model.max_iterations with ``iterate``), on the grid solved (as ``memory_bytes`` counts it)."""
+    from ..pipeline import solve_min_time, solved_grid
+    from .estimate import Solves, Work
+
+    m = cfg.model
+    mirrors = {r: mirror(cfg, g, r) for r in ("red", "blue")}
+
+    def solves(r: str):
+        def run(solver, progress) -> None:
+            solve_min_time(lambda gg: role_chain(cfg, gg, r), g, solver, m.penalty, progress, r, mirror=mirrors[r])
+        return run
+
+    passes = {"none": 0, "once": 1, "iterate": m.max_iterations}[m.avoidance]
+    solved = solved_grid(g, mirrors["blue"], cfg.solver) if None not in mirrors.values() else g
+    return Work(solved, max(len(m.controls_blue), len(m.controls_red)),
+                (Solves("red's value and time", solves("red")),
+                 Solves("blue's value and time", solves("blue"), (1, 1 + passes))))
+
+
 @dataclass(frozen=True)
 class TailchaseSets:
     """Boolean masks over the grid, the same for either role: ``target`` the tail sector (7.14),

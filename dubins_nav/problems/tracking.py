@@ -137,32 +137,24 @@ def chain(cfg: TrackingConfig, g: Grid):
 
 # ---------------------------------------------------------------- memory and time before a solve
 
-# The sweep's cost per cell and control, measured on the development machine (1 thread, the
-# generic 4-axis kernel, 41x72x41x72 grid, 2 cores under a load of ~4.7): 1.44 s a sweep; see
-# docs/tracking.md. Used for the estimate only.
-NS_PER_CELL_CONTROL = 55.0
-
-
 def solve_bytes(g: Grid, n_controls: int, solver) -> int:
     """Peak bytes of a tracking solve: per cell the terminal mask and value (9), V (8), policy and
     masks (3), the control values and two float32 outputs (16), and the free values copied by
     the extrapolation (up to 6 x 8) or by the initial fill (8), or the BiCGSTAB vectors of policy
     iteration's evaluations where they are larger (they are freed before the plain sweeps
     extrapolate) and its fallback copy, and the coarse-to-fine start (``pipeline.start_bytes``);
-    plus the per-block rates (as the engine's estimate counts them, small) and the workspace of
-    ``solver.anderson``. ``solver``: a SolverConfig."""
+    plus the per-block rates (as the engine's estimate counts them, small). ``solver``: a SolverConfig."""
     from ..mca import krylov
-    from ..mca.anderson import workspace_bytes
     from ..pipeline import start_bytes
 
     copies = 48 if solver.extrapolate else 8
-    if krylov.in_value_solves(solver.policy_iteration, solver.krylov, solver.method, solver.anderson):
+    if krylov.in_value_solves(solver.policy_iteration, solver.krylov, solver.method):
         copies = max(copies, krylov.VECTORS * 8) + krylov.PI_COPY_BYTES
     per_cell = 9 + 8 + 3 + 16 + copies + start_bytes(solver)
     d = len(g.axes)
     blocks = [g.axes[k].n * g.axes[k + 1].n for k in range(0, d, 2)]
     per_block_cell = n_controls * 8 * (3 * d + 16 + len(blocks))
-    return g.size * per_cell + max(blocks) * per_block_cell + workspace_bytes(g.size, solver.anderson)
+    return g.size * per_cell + max(blocks) * per_block_cell
 
 
 SAMPLE = 257
@@ -237,20 +229,27 @@ def check(cfg: TrackingConfig, g: Grid) -> int:
         raise GridTooLarge(f"grid: {exc}") from None
 
 
-def estimate(cfg: TrackingConfig, g: Grid) -> str:
-    """The line printed before a solve: cells, memory, seconds per sweep and the sweep bound."""
-    import numba
+def work(cfg: TrackingConfig, g: Grid):
+    """What the solve does on ``g`` (``estimate.Work``, for ``estimate.estimate``): one value
+    solve on the grid solved, its sweeps bounded by the discount (``discount_sweeps``)."""
+    from ..pipeline import solve_value
+    from .estimate import Solves, Work
 
-    n_u = len(cfg.model.turn_rates)
-    need = need_bytes(cfg, g)
-    solved = solved_grid(cfg, g)
-    per_sweep = solved.size * n_u * NS_PER_CELL_CONTROL * 1e-9 / max(1, numba.get_num_threads())
-    bound = discount_sweeps(cfg, g)
-    sweeps = min(bound, cfg.solver.max_sweeps)
-    half = "" if solved is g else f", solved on its mirror half {'x'.join(map(str, solved.shape))}"
-    return (f"tracking {cfg.table} {'x'.join(map(str, g.shape))}: {g.size:,} cells x {n_u} controls{half}, "
-            f"about {need / 2**30:.2f} GiB; about {per_sweep:.2f} s a sweep; the discount bounds the "
-            f"sweeps by about {bound:,}; {sweeps:,} sweeps would take about {per_sweep * sweeps / 3600:.2f} h")
+    mirror_ = mirror(cfg, g)
+
+    def run(solver, progress) -> None:
+        solve_value(lambda gg: chain(cfg, gg), g, solver, cfg.model.penalty, progress, f"{cfg.table} value",
+                    mirror=mirror_)
+
+    return Work(solved_grid(cfg, g), len(cfg.model.turn_rates), (Solves("value", run),),
+                bound=discount_sweeps(cfg, g), bound_why="the discount's bound")
+
+
+def estimate(cfg: TrackingConfig, g: Grid) -> str:
+    """The line printed before a solve, before its memory check (``problems.estimate_line``)."""
+    from .estimate import estimate_line
+
+    return estimate_line(NAME, cfg)
 
 
 def value_scale(cfg: TrackingConfig, g: Grid) -> tuple[float, str, str]:
@@ -281,17 +280,22 @@ def refuse_unsolvable(cfg: TrackingConfig, g: Grid) -> None:
 def solve(cfg: TrackingConfig, progress):
     """TableData with value and control (and the penalty mask of the 4-D table)."""
     from ..pipeline import solve_value
-    from ..tables import TableData
+    from ..tables import Slabs, TableData
 
     g = grid(cfg)
     check(cfg, g)
     refuse_unsolvable(cfg, g)
     m = cfg.model
-    res = solve_value(lambda gg: chain(cfg, gg), g, cfg.solver, m.penalty, progress, f"{cfg.table} value",
-                      mirror=mirror(cfg, g))
-    arrays = {"value": res.V, "control": res.control}
-    return TableData(NAME, g, {"/": arrays}, solver={"/": {"value": res.stats.as_attrs()}},
-                     attrs=table_contents(cfg).fixed())
+    res, unfold = solve_value(lambda gg: chain(cfg, gg), g, cfg.solver, m.penalty, progress,
+                              f"{cfg.table} value", mirror=mirror(cfg, g))
+    # the table's float32 on the solved half (unfolding commutes with rounding), unfolded and its
+    # controls looked up a slab of rows at a time as it is written (tables.Slabs)
+    V, policy, controls = res.V.astype(np.float32), res.policy, res.controls.astype(np.float32)
+    stats = unfold.method(res.stats.as_attrs())
+    del res
+    arrays = {"value": Slabs(g.shape, lambda lo, hi: unfold.rows(V, lo, hi)),
+              "control": Slabs(g.shape, lambda lo, hi: controls[unfold.policy_rows(policy, len(controls), lo, hi)])}
+    return TableData(NAME, g, {"/": arrays}, solver={"/": {"value": stats}}, attrs=table_contents(cfg).fixed())
 
 
 def table_contents(cfg: TrackingConfig):

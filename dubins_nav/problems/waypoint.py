@@ -82,6 +82,26 @@ def memory_bytes(cfg: WaypointConfig) -> int:
     return chain_bytes(g, [g.size], len(cfg.model.turn_rates), cfg.solver)
 
 
+def work(cfg: WaypointConfig, g: Grid):
+    """What the solve does on ``g`` (``estimate.Work``, for ``estimate.estimate``): the feedback
+    (5.15) simulated from every cell (deterministic, no sweeps), or the wind chain's value and
+    expected time."""
+    from ..pipeline import solve_min_time
+    from .estimate import Solves, Work
+
+    n_u = len(cfg.model.turn_rates)
+    if cfg.model.dynamics == "deterministic":
+        def simulate(solver, progress) -> None:
+            with progress.stage("feedback", 0, cfg.model.sample_time):
+                _solve_deterministic(cfg, g)
+        return Work(g, n_u, (Solves("the feedback (5.15) simulated from every cell", simulate),))
+
+    def run(solver, progress) -> None:
+        solve_min_time(lambda gg: chain(cfg, gg), g, solver, upper_time(cfg), progress)
+
+    return Work(g, n_u, (Solves("value and time", run),))
+
+
 @dataclass(frozen=True)
 class WaypointSets:
     """Boolean mask over the grid: ``target`` the set (8.10), r_w <= R_min (the first row)."""
