@@ -1,5 +1,6 @@
 """Theorem 2 (11.40) against the continuous closed loop: from sampled states, Monte Carlo of the
-UAV (exact Dubins arcs, the table's control at the nearest cell, held over ``--dt``) and one Brownian
+UAV (exact Dubins arcs, the table's control at the nearest cell, held over ``--dt``: the package's
+``dubins_nav.closed_loop``, as ``dubins-nav tables check`` flies it) and one Brownian
 obstacle (11.4)-(11.5), until r_w <= R_min or r_o <= d, against P = H / M of the table (multilinear
 at the start state). The chain's own Monte Carlo matches P to sampling error
 (tests/test_navigation.py); this measures the discretisation error of the table and of the
@@ -20,37 +21,14 @@ from results import write_csv  # bench/results.py (the script's folder is on sys
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def closed_loop(t, start, runs, dt, max_time, rng):
-    """Fraction of runs ending in the collision set, its standard error, and the mean time."""
-    from dubins_nav.kinematics import arc_step, wrap
+def closed_loop(table, start, runs, dt, max_time, seed):
+    """Fraction of runs ending in the collision set, its standard error, the mean time and the
+    unfinished runs: the package's closed loop (dubins_nav/closed_loop.py, `tables check`)."""
+    from dubins_nav import closed_loop as cl
 
-    rw, pw, ro, po = start
-    X = np.zeros((runs, 3))
-    W = np.array([rw * math.cos(pw), rw * math.sin(pw)])
-    O = np.tile([ro * math.cos(po), ro * math.sin(po)], (runs, 1))
-    live = np.ones(runs, bool)
-    hit = np.zeros(runs, bool)
-    T = np.full(runs, max_time)
-    for k in range(int(max_time / dt)):
-        idx = np.flatnonzero(live)
-        if not len(idx):
-            break
-        x = X[idx]
-        dW, dO = W - x[:, :2], O[idx] - x[:, :2]
-        state = np.column_stack([np.hypot(dW[:, 0], dW[:, 1]), wrap(np.arctan2(dW[:, 1], dW[:, 0]) - x[:, 2]),
-                                 np.hypot(dO[:, 0], dO[:, 1]), wrap(np.arctan2(dO[:, 1], dO[:, 0]) - x[:, 2])])
-        u = t.control[t.grid.nearest(state)]
-        nx, ny, nth = arc_step(x[:, 0], x[:, 1], x[:, 2], t.v, u, dt)
-        X[idx] = np.column_stack([nx, ny, nth])
-        O[idx] += t.sigma_o * math.sqrt(dt) * rng.standard_normal((len(idx), 2))
-        coll = np.hypot(O[idx, 0] - nx, O[idx, 1] - ny) <= t.d
-        reach = np.hypot(W[0] - nx, W[1] - ny) <= t.r_min
-        done = coll | reach
-        hit[idx[coll]] = True
-        T[idx[done]] = (k + 1) * dt
-        live[idx[done]] = False
-    p = hit.mean()
-    return p, math.sqrt(max(p * (1 - p), 1e-12) / runs), float(T.mean()), int(live.sum())
+    codes, times = cl.simulate(cl.Study(str(table), (tuple(start),), runs, dt, max_time), seed)
+    p = float((codes == cl.COLLISION).mean())
+    return p, math.sqrt(max(p * (1 - p), 1e-12) / runs), float(times.mean()), int((codes == cl.RUNNING).sum())
 
 
 def main() -> None:
@@ -75,7 +53,7 @@ def main() -> None:
         T_table = float(t.grid.lookup(t.value - t.hazard, np.array(start), "linear"))
         if not 0.05 < p_table < 0.95:
             continue
-        p, se, T, alive = closed_loop(t, start, a.runs, a.dt, a.max_time, rng)
+        p, se, T, alive = closed_loop(a.table, start, a.runs, a.dt, a.max_time, len(rows))
         rows.append({"r_w": start[0], "phi_w": start[1], "r_o": start[2], "phi_o": start[3], "P_table": p_table,
                      "P_monte_carlo": p, "se": se, "T_table": T_table, "T_monte_carlo": T,
                      "unfinished": alive, "runs": a.runs, "dt": a.dt})

@@ -184,6 +184,53 @@ def tables_info(file: Annotated[Path, typer.Argument(help="Table file (.h5).", s
     print_info(t, show_config=config)
 
 
+@tables_app.command("check")
+@_fail_on_known
+def tables_check(file: Annotated[Path, typer.Argument(help="Table file (.h5): navigation, obstacle or waypoint.", show_default=False)],
+                 output: Annotated[Path, typer.Option("-o", "--output", help="Folder to write check.csv, check.png and run.json into.", show_default=False)],
+                 starts: Annotated[int, typer.Option("--starts", help="Starts chosen where the table is uncertain (0.05 < P < 0.95).")] = 8,
+                 runs: Annotated[int, typer.Option("--runs", help="Closed-loop paths per start.")] = 200,
+                 seed: Annotated[int, typer.Option("--seed", help="Master seed of the starts and the paths.")] = 0,
+                 workers: Annotated[int, typer.Option("--workers", help="Local processes (the same numbers for any count).")] = 1,
+                 start: Annotated[Optional[list[str]], typer.Option("--start", metavar="X1,X2,...", help="A start in the table's state, e.g. 1.0,30deg,0.5,-10deg (repeatable; replaces --starts).")] = None,
+                 dt: Annotated[float, typer.Option("--dt", help="Time step of the closed loop (s).")] = 0.01,
+                 max_time: Annotated[float, typer.Option("--max-time", help="A path not ended by then counts as unfinished (s).")] = 120.0,
+                 force: ForceOpt = False) -> None:
+    """Monte Carlo of the continuous closed loop (the model's SDE, the vehicle flown with the
+    table's own control) from chosen starts against the table's P and T there, with 95%
+    intervals; writes DIR/check.csv and DIR/check.png and prints how many starts agree
+    (docs/checks.md)."""
+    import math
+
+    from .. import closed_loop, table_check
+    from ..sim.run_folder import staged
+    from .common import guard_folder
+
+    for name, val, lo in (("--starts", starts, 1), ("--runs", runs, 1), ("--workers", workers, 1)):
+        if val < lo:
+            raise Fail(f"{name} {val}: expected a whole number >= {lo}")
+    if not (math.isfinite(dt) and dt > 0):
+        raise Fail(f"--dt {dt:g}: expected a time step > 0 (s)")
+    if not (math.isfinite(max_time) and max_time >= dt):
+        raise Fail(f"--max-time {max_time:g}: expected a time >= --dt = {dt:g} (s)")
+    try:
+        loop = closed_loop.cached(file)
+        given = [table_check.parse_start(s, loop) for s in start or []]
+    except (closed_loop.Unsupported, ValueError) as exc:
+        raise Fail(str(exc)) from None
+    whole = guard_folder(output, ours=table_check.is_check_folder, what="check folder", inputs=[file], force=force)
+    try:
+        loop, checks = table_check.run_check(file, given, starts, runs, seed, workers, dt, max_time)
+    except ValueError as exc:
+        raise Fail(str(exc)) from None
+    meta = {"table": str(file), "starts": len(checks), "runs": runs, "seed": seed, "dt": dt, "max_time": max_time}
+    with staged(output, whole) as tmp:
+        table_check.write(tmp, loop, checks, meta)
+    for line in table_check.summary_lines(loop, checks, runs, dt, max_time):
+        typer.echo(line)
+    typer.echo(f"wrote {output / 'check.csv'} and {output / 'check.png'}")
+
+
 @figures_app.command("time-map")
 @_fail_on_known
 def figures_time_map(file: Annotated[Path, typer.Argument(help="Table file of a relative (r, phi, alpha) problem.", show_default=False)],
