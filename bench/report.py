@@ -76,6 +76,16 @@ CATALOGUE = (
           "`line` method in the same run before they were removed (`solver.method: multigrid`, "
           "`solver.anderson`, `solver.correction: global`); kept as a record in "
           "bench/records/.", record=True),
+    Bench("Paper-resolution solves", "paper_solves.csv",
+          "dubins-nav solve navigation / tracking on the paper configs (recorded runs)",
+          "Whole solves of chapter 11's 101 x 72 x 101 x 72 navigation table and chapter 10's "
+          "shipped 81x72x51x72 shadow table under `/usr/bin/time -v`, the latest run of each "
+          "configuration: the estimate printed before the solve, the peak RSS, the sweeps, the "
+          "solve's seconds (value + time) and the wall time. Rows ran on different days, machines "
+          "and code, so their seconds are no ratio except for rows run back to back (the notes "
+          "say so); sweeps, peak RSS and estimates are comparable. Kept as a record in "
+          "bench/records/.",
+          record=True),
 )
 RECORDS = ROOT / "bench/records"
 

@@ -18,6 +18,7 @@ grid:
 solver:
   tol: 1.0e-6
   policy_sweeps: 2        # modified policy iteration: within one float32 step of plain VI's table (docs/navigation.md)
-  krylov: true           # the time table by BiCGSTAB from the coarse grid's time: 296 sweeps / 345 s against 383 / 478 s (docs/navigation.md)
+  krylov: false          # the time table by plain line sweeps: BiCGSTAB would take fewer sweeps but hold 8 float64 vectors a cell (docs/engine.md#memory)
+  extrapolate: false     # no Aitken copies either: the lean 4-D solve, about 10 bytes a cell of the whole grid at its peak
   policy_iteration: false  # the value by modified policy iteration (policy_sweeps), not by BiCGSTAB evaluations: 15.6 s against 22.6 s at 51 x 36 x 51 x 36
   coarse_levels: 2       # start from the 51 x 36 x 51 x 36 and 26 x 18 x 26 x 18 solutions (docs/navigation.md)

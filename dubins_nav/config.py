@@ -377,7 +377,7 @@ class SolverConfig:
     extrapolate: bool = spec(True, help="remove the slowest error mode once it dominates (Aitken)")
     krylov: bool = spec(True, help="fixed-policy solves (the expected-time tables) by BiCGSTAB over line "
                         "sweep pairs first, then plain sweeps for the error stop (method line; removes the few slow "
-                        "modes together; 56 bytes a cell; docs/engine.md)")
+                        "modes together; 64 bytes a cell; docs/engine.md)")
     policy_iteration: bool = spec(True, help="value solves by policy iteration, each policy's evaluation by the "
                                   "BiCGSTAB phase, then plain sweeps for the error stop (where krylov is in use: "
                                   "method line, a tol above rounding; otherwise value iteration; falls back to "

@@ -82,6 +82,24 @@ class Axis:
         return i0, np.minimum(i0 + 1, self.n - 1), w
 
 
+# the fine rows (first axis) that Grid.resample makes at a time
+RESAMPLE_SLAB_BYTES = 4 * 2**20
+
+
+def _interpolate(values: np.ndarray, k: int, i0: np.ndarray, i1: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Linear interpolation of ``values`` along axis ``k`` at the points bracketed by indices
+    (``i0``, ``i1``) with upper weights ``w`` (``Axis.bracket``): a new array."""
+    shape = [1] * values.ndim
+    shape[k] = w.size
+    w = w.reshape(shape)
+    upper = np.take(values, i1, axis=k)
+    upper *= w
+    out = np.take(values, i0, axis=k)
+    out *= 1.0 - w
+    out += upper
+    return out
+
+
 @dataclass(frozen=True)
 class Grid:
     """A tensor-product grid of axes; arrays over it have shape ``grid.shape`` (C order)."""
@@ -155,19 +173,20 @@ class Grid:
         (float64, this grid's shape), as ``lookup(..., method="linear")`` at every point gives it.
 
         Multilinear interpolation on a tensor grid is linear interpolation along one axis after
-        another, so no coordinate mesh is built: the largest temporaries are two arrays of this
-        grid's size (the coarse-to-fine start of the 4-D tables, 52.9 M cells, needs ~0.85 GB, not
-        the ~10 GB of a mesh of points and corner weights)."""
-        out = np.asarray(values, dtype=float)
-        for k, (fine_ax, coarse_ax) in enumerate(zip(self.axes, coarse.axes)):
-            i0, i1, w = coarse_ax.bracket(fine_ax.coords())
-            shape = [1] * out.ndim
-            shape[k] = w.size
-            w = w.reshape(shape)
-            upper = np.take(out, i1, axis=k)
-            upper *= w
-            out = np.take(out, i0, axis=k)
-            out *= 1.0 - w
-            out += upper
-            del upper
+        another, so no coordinate mesh is built; and it is made a slab of rows of the first axis
+        at a time (RESAMPLE_SLAB_BYTES), each slab along every axis in turn, into the one array
+        returned: the temporaries are a slab's, whatever the grid (the coarse-to-fine start of a
+        4-D table costs its 8 bytes a cell, not three times that)."""
+        values = np.asarray(values, dtype=float)
+        out = np.empty(self.shape)
+        i0, i1, w0 = coarse.axes[0].bracket(self.axes[0].coords())
+        brackets = [ax_c.bracket(ax_f.coords()) for ax_f, ax_c in zip(self.axes[1:], coarse.axes[1:])]
+        row = max(1, out[0].nbytes)
+        step = max(1, RESAMPLE_SLAB_BYTES // row)
+        for lo in range(0, self.shape[0], step):
+            hi = min(self.shape[0], lo + step)
+            part = _interpolate(values, 0, i0[lo:hi], i1[lo:hi], w0[lo:hi])
+            for k, (j0, j1, w) in enumerate(brackets, start=1):
+                part = _interpolate(part, k, j0, j1, w)
+            out[lo:hi] = part
         return out

@@ -7,6 +7,7 @@ steps shared by the minimum-time problems and returns TableData for ``tables.wri
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -249,12 +250,17 @@ def _solve(chain_for, grid: Grid, solver: SolverConfig, improve: bool, V0, polic
                              krylov=solver.krylov)
 
 
-def start_bytes(solver: SolverConfig) -> int:
-    """Bytes a cell that the coarse-to-fine start adds at a solve's peak (the memory estimates of
-    the 4-D problems): the resampled values, alive beside the solve's own copy of them, and a
-    temporary of the resampling. Counted as 8 alone, the paper-resolution chapter 11 solve peaked
-    at 5.25 GiB RSS against 5.13 GiB estimated."""
-    return 16 if solver.coarse_levels > 0 else 0
+# the slabs a table is written in, made beside the arrays they come from (a few at a time)
+WRITE_SLABS = 8
+
+
+def slab_write_bytes(solved: Grid, values: int) -> int:
+    """Peak bytes while a 4-D table is written a slab at a time (``Unfold``, ``tables.Slabs``):
+    the solved grid's ``values`` float32 datasets (4 bytes a cell each), its policy and terminal
+    mask (1 + 1), and the slabs being made (``WRITE_SLABS`` of ``tables.SLAB_BYTES``)."""
+    from .tables import SLAB_BYTES
+
+    return solved.size * (4 * values + 1 + 1) + WRITE_SLABS * SLAB_BYTES
 
 
 def ladder(grid: Grid, levels: int) -> list[Grid]:
@@ -346,15 +352,15 @@ def _coarse_to_fine(chain_for, grid: Grid, solver: SolverConfig, above: float, p
     coarse_time = with_time and (len(grid.axes) == 4 or not in_use(solver.krylov, solver.method))
     for g in ladder(grid, solver.coarse_levels):
         ch = chain if g is grid else chain_for(g)
-        if prev is not None:
-            V0 = g.resample(value.V, prev)
+        if prev is not None:  # made when the solve starts, which keeps it (no copy beside it)
+            V0 = functools.partial(g.resample, value.V, prev)
         shape = "x".join(map(str, g.shape))
         with progress.stage(f"{value_label} {shape}", solver.max_sweeps, solver.tol) as cb:
             value = _solve(chain_for, g, solver, True, V0, None, solver.tol, cb, chain=ch)
         del V0
         if with_time and (coarse_time or g is grid):
             if time is not None:
-                T0 = g.resample(time.V, prev)
+                T0 = functools.partial(g.resample, time.V, prev)
             with progress.stage(f"{time_label} {shape}", solver.max_sweeps, time_tol) as cb:
                 time = _solve(chain_for, g, solver, False, T0, value.policy, time_tol, cb, time=True, chain=ch)
             del T0

@@ -12,6 +12,7 @@ error_estimate, method). Plain h5py and ``xarray.open_dataset(path, engine="h5ne
 from __future__ import annotations
 
 import datetime
+import math
 import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -31,8 +32,8 @@ class TableError(Exception):
     """A table that cannot be used: missing, not HDF5, another format or version, inconsistent."""
 
 
-# rows of a dataset made and written at a time: a few MiB beside a 4-D table's half arrays
-SLAB_BYTES = 64 * 2**20
+# rows of a dataset made and written at a time: a few MiB, whatever the grid (beside the half arrays)
+SLAB_BYTES = 4 * 2**20
 
 
 @dataclass(frozen=True)
@@ -125,48 +126,32 @@ def _attr(v):
 
 def write(path: str | Path, data: TableData, config_yaml: str, config_source: str = "",
           overrides: list[str] | None = None) -> Path:
-    """Write ``data`` to ``path`` atomically: the HDF5 file is built in memory, written to a
-    temporary name in the same folder and renamed. Building it in memory keeps a full disk an
-    ordinary OSError of one write (HDF5's own write errors leave half-closed objects behind)."""
-    import io
-
+    """Write ``data`` to ``path`` atomically: HDF5 writes a temporary file in the same folder,
+    which is synced and renamed; a failure removes it. HDF5 cannot survive a write that fails
+    for want of space (its half-closed objects can crash the process when closed), so the disk
+    is checked first for the table uncompressed (``file_bound``) and a table that might not fit
+    is refused before anything is written. Written to disk as it is made, not built in memory: a
+    4-D table's compressed image is 8.5 bytes a cell, which would sit beside the solve's arrays."""
     import h5py
 
-    from .atomic import clean_stale, tmp_path, write_failure
+    from .atomic import OutputError, clean_stale, tmp_path, write_failure
 
     path = Path(path)
     clean_stale(path)
+    need = file_bound(data) + len(config_yaml.encode()) + len(config_source.encode())
+    free = _free_bytes(path.parent)
+    if free is not None and free < need:
+        raise OutputError(f"{path}: cannot write (no space left on the device: the table needs up to "
+                          f"{need / 2**20:.1f} MiB uncompressed, {free / 2**20:.1f} MiB free); nothing was written")
     tmp = tmp_path(path)
     try:
-        buf = io.BytesIO()
-        with h5py.File(buf, "w") as f:
-            f.attrs.update({"format": FORMAT, "format_version": FORMAT_VERSION, "problem": data.problem,
-                            "config_yaml": config_yaml, "config_source": config_source,
-                            "overrides": "\n".join(overrides or []), "dubins_nav_version": __version__,
-                            "created": datetime.datetime.now(datetime.timezone.utc).isoformat(
-                                timespec="seconds")})
-            f.attrs.update({k: _attr(v) for k, v in data.attrs.items()})
-            scales = []
-            for ax in data.grid.axes:
-                ds = f.create_dataset(ax.name, data=ax.coords())
-                ds.attrs.update({"periodic": np.int8(ax.periodic), "units": ax.units, "lo": ax.lo,
-                                 "step": ax.step})
-                ds.make_scale(ax.name)
-                scales.append(ds)
-            for gname, arrays in data.groups.items():
-                grp = f if gname in ("", "/") else f.create_group(gname)
-                grp.attrs.update({k: _attr(v) for k, v in data.group_attrs.get(gname, {}).items()})
-                for name, arr in arrays.items():
-                    ds = _write_dataset(grp, name, arr, data.grid.shape, gname)
-                    for k, sc in enumerate(scales):
-                        ds.dims[k].attach_scale(sc)
-                    stats = data.solver.get(gname, {}).get(name)
-                    if stats:
-                        ds.attrs.update({f"solver_{k}": _attr(v) for k, v in stats.items()})
-        with open(tmp, "wb") as fh:
-            fh.write(buf.getbuffer())
-            fh.flush()
-            os.fsync(fh.fileno())
+        with h5py.File(tmp, "w") as f:
+            _fill(f, data, config_yaml, config_source, overrides)
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
         os.replace(tmp, path)
     except OSError as exc:
         tmp.unlink(missing_ok=True)
@@ -175,6 +160,58 @@ def write(path: str | Path, data: TableData, config_yaml: str, config_source: st
         tmp.unlink(missing_ok=True)
         raise
     return path
+
+
+# HDF5's own bytes beside the datasets' (superblock, object headers, chunk indices, attributes)
+FILE_OVERHEAD = 1 << 20
+
+
+def file_bound(data: TableData) -> int:
+    """Bytes the table ``data`` can take on disk at most, beside its stored config: its datasets
+    uncompressed (float32, int8 masks), the axes and HDF5's own (FILE_OVERHEAD, 1% of the data)."""
+    cells = data.grid.size
+    data_bytes = 0
+    for arrays in data.groups.values():
+        for arr in arrays.values():
+            dtype = arr.rows(0, 1).dtype if isinstance(arr, Slabs) else np.asarray(arr).dtype
+            data_bytes += cells * (1 if dtype == bool else 4)
+    return int(1.01 * data_bytes) + 8 * sum(ax.n for ax in data.grid.axes) + FILE_OVERHEAD
+
+
+def _free_bytes(folder: Path) -> int | None:
+    """Bytes an unprivileged writer may still use in ``folder``'s file system, or None."""
+    try:
+        st = os.statvfs(folder if str(folder) else ".")
+    except OSError:
+        return None
+    return st.f_bavail * st.f_frsize
+
+
+def _fill(f, data: TableData, config_yaml: str, config_source: str, overrides: list[str] | None) -> None:
+    """The table's attributes, axes and datasets into the open HDF5 file ``f``."""
+    f.attrs.update({"format": FORMAT, "format_version": FORMAT_VERSION, "problem": data.problem,
+                    "config_yaml": config_yaml, "config_source": config_source,
+                    "overrides": "\n".join(overrides or []), "dubins_nav_version": __version__,
+                    "created": datetime.datetime.now(datetime.timezone.utc).isoformat(
+                        timespec="seconds")})
+    f.attrs.update({k: _attr(v) for k, v in data.attrs.items()})
+    scales = []
+    for ax in data.grid.axes:
+        ds = f.create_dataset(ax.name, data=ax.coords())
+        ds.attrs.update({"periodic": np.int8(ax.periodic), "units": ax.units, "lo": ax.lo,
+                         "step": ax.step})
+        ds.make_scale(ax.name)
+        scales.append(ds)
+    for gname, arrays in data.groups.items():
+        grp = f if gname in ("", "/") else f.create_group(gname)
+        grp.attrs.update({k: _attr(v) for k, v in data.group_attrs.get(gname, {}).items()})
+        for name, arr in arrays.items():
+            ds = _write_dataset(grp, name, arr, data.grid.shape, gname)
+            for k, sc in enumerate(scales):
+                ds.dims[k].attach_scale(sc)
+            stats = data.solver.get(gname, {}).get(name)
+            if stats:
+                ds.attrs.update({f"solver_{k}": _attr(v) for k, v in stats.items()})
 
 
 def _write_dataset(grp, name: str, arr, shape: tuple[int, ...], gname: str):
@@ -191,7 +228,7 @@ def _write_dataset(grp, name: str, arr, shape: tuple[int, ...], gname: str):
     ds = grp.create_dataset(name, shape=shape, dtype=dtype, chunks=chunks, compression="gzip",
                             compression_opts=4, shuffle=True, fletcher32=True)
     row_bytes = max(1, int(np.prod(shape[1:], dtype=np.int64)) * dtype.itemsize)
-    step = chunks[0] if chunks else shape[0]
+    step = chunks[0] if chunks else 1  # whole chunks of rows a slab
     step = max(step, SLAB_BYTES // row_bytes // step * step)
     for lo in range(0, shape[0], step):
         hi = min(shape[0], lo + step)
@@ -352,9 +389,49 @@ class Table:
             self._cache[key] = arr
         return self._cache[key]
 
+    def rows(self, names: tuple[str, ...], group: str = "/"):
+        """The datasets ``names`` of ``group`` a slab of first-axis rows at a time
+        (``SLAB_BYTES`` of float32 each): yields a tuple of float32 arrays of the same rows, each
+        slab checked as ``array`` checks a whole dataset. Nothing is cached: a whole 4-D table
+        need not fit in memory to be checked or summarised."""
+        import h5py
+
+        for name in names:
+            if name not in self.datasets.get(group, []):
+                raise TableError(f"{self.path}: no dataset {name!r} in group {group!r} "
+                                 f"(has {', '.join(self.datasets.get(group, [])) or 'nothing'})")
+        shape = self.grid.shape
+        step = max(1, SLAB_BYTES // max(1, int(np.prod(shape[1:], dtype=np.int64)) * 4))
+        allowed = [self.contents.datasets.get(group, {}).get(n) for n in names]
+        try:
+            with h5py.File(self.path, "r") as f:
+                src = [(f if group == "/" else f[group])[n] for n in names]
+                for lo in range(0, shape[0], step):
+                    try:  # HDF5 verifies each chunk's fletcher32 checksum as it reads it
+                        part = tuple(ds[lo:lo + step] for ds in src)
+                    except Exception as exc:
+                        raise TableError(f"{self.path}: damaged table ({_where(group, ', '.join(names))}: "
+                                         f"{_reason(exc)}); solve it again") from None
+                    for n, arr, ok in zip(names, part, allowed):
+                        _check_values(self.path, _where(group, n), arr, ok)
+                    yield part
+        except OSError as exc:
+            raise TableError(f"{self.path}: damaged table ({_reason(exc)}); solve it again") from None
+
+    def finite_range(self, name: str, group: str = "/") -> tuple[float, float] | None:
+        """(min, max) over the finite cells of dataset ``name``, read a slab at a time (``rows``),
+        or None where no cell is finite."""
+        lo, hi = math.inf, -math.inf
+        for (arr,) in self.rows((name,), group):
+            fin = arr[np.isfinite(arr)]
+            if fin.size:
+                lo, hi = min(lo, float(fin.min())), max(hi, float(fin.max()))
+        return (lo, hi) if lo <= hi else None
+
     def check_all(self) -> None:
         """Every dataset the problem's tables hold present (``table_contents``), then every dataset
-        read (``array``'s checks): TableError for the first missing or damaged one."""
+        read and checked (``array``'s checks, ``rows``: a slab at a time), and the identities
+        between them: TableError for the first missing or damaged one."""
         c = self.contents
         for g, names in c.datasets.items():
             if g in c.optional and g not in self.datasets:
@@ -365,19 +442,31 @@ class Table:
                                      f"{self.problem!r} table holds {', '.join(names)} in group {g!r}); "
                                      "solve it again")
         for g, names in self.datasets.items():
+            tied = self._identities(g)
             for n in names:
-                self.array(n, g)
-            self._check_identities(g)
+                if n not in tied:
+                    for _ in self.rows((n,), g):
+                        pass
+            if tied:
+                for part in self.rows(tied, g):
+                    self._check_identities(g, dict(zip(tied, part)))
 
-    def _check_identities(self, group: str) -> None:
-        """Where a group holds them, the identities that tie its datasets together: the hazard
-        (``Contents.hazard``: H = max(V - T, 0), or H = V without a running cost) and the
-        probability P = H / M (11.40), to float32 rounding (``ROUNDING`` of the larger magnitude),
-        on the cells where V and T are finite."""
+    def _identities(self, group: str) -> tuple[str, ...]:
+        """The datasets of ``group`` that ``_check_identities`` ties together (none, or value, time,
+        hazard and the probability where the group has it)."""
         names = set(self.datasets.get(group, []))
         if not {"value", "time", "hazard"} <= names:
-            return
-        V, T, H = (self.array(n, group).astype(float) for n in ("value", "time", "hazard"))
+            return ()
+        M = self.attrs.get("penalty")
+        with_p = "probability" in names and isinstance(M, float) and M > 0
+        return ("value", "time", "hazard") + (("probability",) if with_p else ())
+
+    def _check_identities(self, group: str, part: dict[str, np.ndarray]) -> None:
+        """On rows of ``group`` (``part``: value, time, hazard and maybe probability), the
+        identities that tie its datasets together: the hazard (``Contents.hazard``: H = max(V - T,
+        0), or H = V without a running cost) and the probability P = H / M (11.40), to float32
+        rounding (``ROUNDING`` of the larger magnitude), on the cells where V and T are finite."""
+        V, T, H = (part[n].astype(float) for n in ("value", "time", "hazard"))
         finite = np.isfinite(V) & np.isfinite(T)
         scale = np.maximum(1.0, np.maximum(np.abs(V), np.abs(T)))
         rule = self.contents.hazard
@@ -387,9 +476,9 @@ class Table:
             raise TableError(f"{self.path}: damaged table ({_where(group, 'hazard')} differs from "
                              f"{'value' if rule == 'value' else 'max(value - time, 0)'} in {int(off.sum())} "
                              "cells); solve it again")
-        M = self.attrs.get("penalty")
-        if "probability" in names and isinstance(M, float) and M > 0:
-            P = self.array("probability", group).astype(float)
+        if "probability" in part:
+            M = self.attrs["penalty"]
+            P = part["probability"].astype(float)
             off = finite & (np.abs(P - H / M) > ROUNDING * scale / M)
             if off.any():
                 raise TableError(f"{self.path}: damaged table ({_where(group, 'probability')} differs from "

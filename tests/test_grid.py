@@ -57,3 +57,18 @@ def test_resample_axis_by_axis_equals_pointwise_multilinear_lookup():
     v = np.random.default_rng(3).random(coarse.shape)
     naive = coarse.lookup(v, np.stack(fine.mesh(), axis=-1), method="linear")
     assert np.max(np.abs(fine.resample(v, coarse) - naive)) < 1e-14
+
+
+def test_resample_by_slabs_is_the_whole_resample_to_the_bit(monkeypatch):
+    """Grid.resample makes a slab of first-axis rows at a time: with one row a slab it gives the
+    same bits as with the whole grid in one slab (the same arithmetic per cell)."""
+    import dubins_nav.grid as grid_module
+    from dubins_nav.pipeline import coarsen
+
+    fine = Grid((Axis.span("r_w", 0.05, 2.04, 21), Axis.angle("phi_w", 16),
+                 Axis.span("r_o", 0.05, 2.04, 11), Axis.angle("phi_o", 18)))
+    coarse = coarsen(fine)
+    v = np.random.default_rng(4).uniform(0.0, 1e4, coarse.shape)
+    whole = fine.resample(v, coarse)
+    monkeypatch.setattr(grid_module, "RESAMPLE_SLAB_BYTES", 1)
+    assert np.array_equal(fine.resample(v, coarse), whole)

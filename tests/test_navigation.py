@@ -184,11 +184,11 @@ def test_cli_solve_refuses_a_grid_too_large_and_bad_config(tmp_path, cli_here):
 
 
 def test_memory_estimate_of_the_paper_grid():
-    """The paper grid's 52.9 M cells, solved on its mirror half (27.2 M): the estimate counts every
-    per-cell array of the solve (115 bytes a half-grid cell at the BiCGSTAB time solve with the
-    coarse start) or of the unfolding and writing where larger: 3.17 GiB; the solve peaked at
-    2.94 GiB RSS (3,078,900 kB). On the whole grid (solver.mirror: false) 5.92 GiB against a
-    measured 5.58 GiB (5,849,300 kB). docs/navigation.md compares them."""
+    """The paper grid's 52.9 M cells, solved on its mirror half (27.2 M) by the config's lean
+    settings: the estimate (``mca.workspace.product_solve_bytes`` and the rounding to float32 of
+    the halves, the larger) is 0.81 GiB; the solve peaked at 0.78 GiB RSS (813,968 kB), under the
+    1 GiB the chapter 11 table may take. On the whole grid (solver.mirror: false) the per-cell part
+    doubles."""
     import dataclasses
 
     from dubins_nav import config
@@ -199,9 +199,10 @@ def test_memory_estimate_of_the_paper_grid():
     assert g.shape == (101, 72, 101, 72) and g.size == 52_881_984
     assert navigation.solved_grid(cfg, g).shape == (101, 37, 101, 72)
     need = navigation.memory_bytes(cfg, g)
-    assert 2.94 * 2**30 < need < 3.4 * 2**30   # not below the measured peak, nor far above it
+    assert 813_968 * 1024 < need < 1.0 * 2**30   # not below the measured peak, within the target
     whole = dataclasses.replace(cfg, solver=dataclasses.replace(cfg.solver, mirror=False))
-    assert 5.58 * 2**30 < navigation.memory_bytes(whole, g) < 6.2 * 2**30
+    per_cell = need - navigation.BASE_BYTES
+    assert 1.9 * per_cell < navigation.memory_bytes(whole, g) - navigation.BASE_BYTES < 2.0 * per_cell
 
 
 # ---------------------------------------------------------------- the scenario (section 11.5)

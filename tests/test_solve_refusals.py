@@ -214,8 +214,9 @@ def test_address_space_limit_refuses_in_a_real_process(tmp_path):
     def cap():
         resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
 
+    # BiCGSTAB's vectors make the paper grid's estimate about 2.4 GiB, above the limit
     p = subprocess.run([sys.executable, "-m", "dubins_nav.cli.main", "solve", "navigation",
-                        str(ROOT / "configs/ch11_navigation.yaml"), "-o", str(out), "-q"],
+                        str(ROOT / "configs/ch11_navigation.yaml"), "-o", str(out), "-q", "--set", "solver.krylov=true"],
                        capture_output=True, text=True, cwd=ROOT, preexec_fn=cap, timeout=120,
                        env=dict(os.environ, NUMBA_NUM_THREADS="1"))
     lines = [ln for ln in p.stderr.splitlines() if ln.strip()]

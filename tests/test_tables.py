@@ -126,3 +126,41 @@ def test_xarray_opens_the_table_with_coordinates(tmp_path):
     assert abs(float(ds["value"].sel(r=0.05, method="nearest").isel(phi=0, alpha=0))
                - float(_data().groups["/"]["value"][0, 0, 0])) < 1e-6
     ds.close()
+
+
+def test_slabs_write_the_same_table_as_whole_arrays(tmp_path, monkeypatch):
+    """A dataset given as tables.Slabs (made a few rows at a time, as the 4-D tables are written
+    from their mirror half) is stored with the same values as the whole array, here with one row
+    a slab; np.asarray of Slabs is the whole array."""
+    data = _data()
+    arrays = data.groups["/"]
+    made = []
+
+    def rows_of(arr):
+        def rows(lo, hi):
+            made.append(hi - lo)
+            return arr[lo:hi]
+        return rows
+
+    slabs = {name: tables.Slabs(arr.shape, rows_of(arr)) for name, arr in arrays.items()}
+    monkeypatch.setattr(tables, "SLAB_BYTES", 1)
+    whole = tables.write(tmp_path / "whole.h5", data, _yaml())
+    sliced = tables.write(tmp_path / "slabs.h5", TableData("inspection", data.grid, {"/": slabs},
+                                                           solver=data.solver, attrs=data.attrs), _yaml())
+    assert max(made) == 1 and len(made) > 3 * data.grid.shape[0]
+    a, b = Table(whole, problem="inspection"), Table(sliced, problem="inspection")
+    for name, arr in arrays.items():
+        assert np.array_equal(a.array(name), b.array(name))
+        assert np.array_equal(np.asarray(slabs[name]), arr)
+
+
+def test_a_disk_without_room_for_the_table_uncompressed_is_refused_before_writing(tmp_path, monkeypatch):
+    """HDF5 cannot survive running out of space mid-write, so the table is refused first when
+    the disk lacks its uncompressed size (tables.file_bound), naming the file; nothing is left."""
+    data = _data()
+    need = tables.file_bound(data)
+    assert need >= data.grid.size * (4 + 4 + 1)
+    monkeypatch.setattr(tables, "_free_bytes", lambda folder: need - 1)
+    with pytest.raises(OutputError, match=r"t\.h5: cannot write \(no space left on the device"):
+        tables.write(tmp_path / "t.h5", data, _yaml())
+    assert list(tmp_path.iterdir()) == []

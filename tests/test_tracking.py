@@ -110,7 +110,12 @@ def test_orbit_table_is_mirror_symmetric_and_best_abeam_at_d():
     assert abs(abs(phi) - math.pi / 2) <= 2 * g.axes[1].step
 
 
-def test_paper_grid_prints_its_estimate_and_refuses_cleanly(tmp_path, cli_here):
+def test_paper_grid_prints_its_estimate_and_is_refused_where_it_does_not_fit(tmp_path, cli_here, monkeypatch):
+    """The text's 907 M cells fit this project's machines (about 5 GiB by the lean settings of the
+    config); on a machine with 4 GiB available the solve is refused, before anything is allocated."""
+    from dubins_nav.mca import chain
+
+    monkeypatch.setattr(chain, "_least_limit", lambda: ("memory (4 GiB here)", 4 * 2**30))
     out = tmp_path / "paper.h5"
     p = cli_here("solve", "tracking", "configs/ch10_tracking_paper.yaml", "-o", str(out))
     assert p.returncode == 2

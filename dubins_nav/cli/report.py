@@ -41,9 +41,8 @@ def print_info(table, show_config: bool = True, console: Console | None = None) 
                    "converged", title=f"datasets ({'x'.join(map(str, table.grid.shape))} cells)")
     for g, names in table.datasets.items():
         for n in names:
-            arr = table.array(n, g)
-            fin = arr[np.isfinite(arr)]
-            lo, hi = (f"{fin.min():.6g}", f"{fin.max():.6g}") if fin.size else ("-", "-")
+            span = table.finite_range(n, g)  # a slab at a time: a 4-D table need not fit in memory
+            lo, hi = (f"{span[0]:.6g}", f"{span[1]:.6g}") if span else ("-", "-")
             s = table.solver.get(g, {}).get(n, {})
             conv = "" if not s else ("yes" if s.get("converged") else "[red]NO[/red]")
             ds.add_row(str(g), str(n), lo, hi, _fmt(s.get("sweeps", "")), _fmt(s.get("residual", "")),

@@ -64,7 +64,8 @@ class Chain:
 
     rates: (K, U, D, 2) float64, ``rates[k, u, a, 0]`` = lam_a- and ``[..., 1]`` = lam_a+ at block
     cell ``k`` of the block holding axis ``a``; cost: (K, U, B) running cost per block;
-    terminal: grid-shaped bool; terminal_value: grid-shaped float64 (used where terminal);
+    terminal: grid-shaped bool; terminal_value: float64 of the grid's shape (used where terminal),
+    usually a read-only broadcast view of a smaller array (``np.broadcast_to``: no bytes per cell);
     controls: (U,) control values; beta: discount rate (1/s), 0 for none; flips: the periodic
     axes whose index a move across a mirror end negates (``k -> -k mod n``, mca/mirror.py).
     """
@@ -179,7 +180,7 @@ class Chain:
         cost = np.zeros_like(self.cost)
         cost[:, :, 0] = 1.0
         zeros = np.zeros(len(self.grid.axes))
-        chain = dataclasses.replace(self, cost=cost, beta=0.0, terminal_value=np.zeros_like(self.terminal_value),
+        chain = dataclasses.replace(self, cost=cost, beta=0.0, terminal_value=np.broadcast_to(0.0, self.grid.shape),
                                     lo_value=zeros, hi_value=zeros)
         if "kernel_args" in self.__dict__:
             # the same moves: the folded rates carry over (shared, 64 bytes a block cell and control),
@@ -378,7 +379,10 @@ def build_chain(grid: Grid, blocks: list[BlockModel], controls, terminal: np.nda
     if d > 4 or len(blocks) > 2:
         raise ValueError("the kernels handle up to 4 axes in up to 2 blocks")
     block_cells = [int(np.prod(shape[b.start:b.stop])) for b in blocks]
-    check_chain_memory(grid, block_cells, n_u)
+    # what this builds: the rates and costs per block cell and control, the terminal mask per cell
+    # (the problem's own memory check, before its drift arrays, counts its solve: chain_bytes or
+    # workspace.product_solve_bytes)
+    check_bytes(max(block_cells) * n_u * (d * 2 + len(blocks)) * 8 + grid.size, grid, f"{n_u} controls")
     k_max = max(block_cells)
     rates = np.zeros((k_max, n_u, d, 2))
     cost = np.zeros((k_max, n_u, len(blocks)))
@@ -403,7 +407,8 @@ def build_chain(grid: Grid, blocks: list[BlockModel], controls, terminal: np.nda
         raise ValueError("rates must be finite and non-negative (check drift at the grid's ends)")
     lo_mode, hi_mode, lo_value, hi_value = end_modes(grid, ends)
     terminal = np.ascontiguousarray(np.broadcast_to(terminal, shape), dtype=bool)
-    tv = np.ascontiguousarray(np.broadcast_to(np.asarray(terminal_value, dtype=float), shape))
+    # a read-only view of what the problem gave (its sets are products of 1-D masks): no copy per cell
+    tv = np.broadcast_to(np.asarray(terminal_value, dtype=float), shape)
     return Chain(grid, controls, rates, cost, block_of_axis, block_div, block_mod, lo_mode, hi_mode,
                  lo_value, hi_value, terminal, tv, float(beta))
 

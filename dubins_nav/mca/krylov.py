@@ -37,8 +37,9 @@ BLOCK = 4096
 # fixed point)
 JUMP = 1e6
 
-# vectors of the workspace, each a float64 per cell: r (then s), r0, p, v, t, the swept copy and G(V)
-VECTORS = 7
+# vectors of the workspace, each a float64 per cell: G(V), r (then s), the correction y, r0, p,
+# v, t and the swept copy
+VECTORS = 8
 # The phase gives up after STALL iterations without a new smallest change (the max norm of the
 # residual, which BiCGSTAB does not minimise: on the chains it suits it first rises, 5.6 to 36 on
 # the inspection time chain and 5.2 to 200 on chapter 7's red role at 100 x 72 x 72, and falls
@@ -104,6 +105,26 @@ def absmax(a: np.ndarray) -> float:
                 m = v if v == v else math.inf
         part[t] = m
     return part.max()
+
+
+@njit(cache=True, parallel=True)
+def finite_range(a: np.ndarray) -> tuple[float, float]:
+    """(min, max |.|) over the finite entries of ``a`` ((inf, 0) if none), with no temporary of
+    its size (the solves read them of V, at 8 bytes a cell for numpy's ``a[isfinite(a)]``)."""
+    n = a.shape[0]
+    nb = (n + BLOCK - 1) // BLOCK
+    low = np.full(nb, math.inf)
+    top = np.zeros(nb)
+    for t in prange(nb):
+        lo, m = math.inf, 0.0
+        for i in range(t * BLOCK, min(n, (t + 1) * BLOCK)):
+            v = a[i]
+            if abs(v) < math.inf:
+                lo = min(lo, v)
+                m = max(m, abs(v))
+        low[t] = lo
+        top[t] = m
+    return low.min(), top.max()
 
 
 @njit(cache=True, parallel=True)

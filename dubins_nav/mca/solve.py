@@ -14,6 +14,7 @@ import numpy as np
 from . import gauss_seidel
 from .aitken import Extrapolator
 from .chain import PERIODIC, Chain
+from .krylov import absmax, finite_range
 from .stopping import contraction, error_estimate
 
 Progress = Callable[[int, float], None]
@@ -73,13 +74,21 @@ def _use_zebra(chain: Chain, order: str) -> bool:
     return ok and chain.grid.size >= 20_000 and numba.get_num_threads() > 1
 
 
-def initial_values(chain: Chain, V0: np.ndarray | float | None) -> np.ndarray:
-    """A solve's first iterate (flat, a fresh array): ``V0`` (None: 0; a number or an array of the
-    grid's shape, broadcast), with the terminal cells at their terminal values."""
-    V = np.zeros(chain.grid.size) if V0 is None else np.broadcast_to(
-        np.asarray(V0, dtype=float), chain.grid.shape).ravel().copy()
-    term = chain.terminal.ravel()
-    V[term] = chain.terminal_value.ravel()[term]
+def initial_values(chain: Chain, V0) -> np.ndarray:
+    """A solve's first iterate (flat): ``V0`` (None: 0; a number or an array of the grid's shape,
+    broadcast and copied; or a callable returning a fresh float64 array of the grid's shape, which
+    the solve keeps without a copy: the coarse-to-fine start's resampled values, 8 bytes a cell
+    less at the peak), with the terminal cells at their terminal values."""
+    if callable(V0):
+        V = V0().reshape(-1)
+        if V.dtype != np.float64 or V.size != chain.grid.size:
+            raise ValueError(f"V0() gave {V.dtype} of {V.size} cells; expected float64 of {chain.grid.size}")
+    elif V0 is None:
+        V = np.zeros(chain.grid.size)
+    else:
+        V = np.broadcast_to(np.asarray(V0, dtype=float), chain.grid.shape).ravel().copy()
+    # terminal_value is usually a broadcast view (Chain): copied where terminal, never whole
+    np.copyto(V.reshape(chain.grid.shape), chain.terminal_value, where=chain.terminal)
     return V
 
 
@@ -160,7 +169,7 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
     rho_before, err, floor = math.nan, math.inf, 0.0
     # the rounding floor's scale max|V|, refreshed near rounding; vbound >= max|V| meanwhile (a
     # sweep moves no value by more than its residual), so a solve from V = 0 finds its scale too
-    vmax = vbound = float(np.abs(V).max())
+    vmax = vbound = absmax(V)
     while sweeps < max_sweeps:
         residual = sweep(V, policy, improve, forward)
         sweeps += 1
@@ -177,7 +186,7 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
             since = history[-(sweeps - jumped):] if sweeps > jumped else []
             vbound += residual
             if residual < 1e3 * EPS64 * vbound:  # near rounding: refresh the scale of the values
-                vmax = vbound = float(np.abs(V).max())
+                vmax = vbound = absmax(V)
             floor = 64 * EPS64 * vmax
             rho = contraction(since, 2, RATE_SWEEPS // 2, rho_min)
             if rho < 1.0 and residual > floor:
@@ -214,7 +223,7 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
             if extra.count != count:  # a jump, or a jump undone: the history restarts here
                 jumped = sweeps
                 rho_min = math.sqrt(extra.rho) if extra.count > count else 0.0
-                vbound = float(np.abs(V).max())
+                vbound = absmax(V)
     seconds = time.perf_counter() - t0
     if stop == "error":
         converged = bool(err < tol and np.all(np.isfinite(V)))
@@ -354,16 +363,15 @@ def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, m
 
 def _scale(V: np.ndarray) -> float:
     """The largest finite |V| (0 if none)."""
-    return float(np.abs(V[np.isfinite(V)]).max(initial=0.0))
+    return float(finite_range(V)[1])
 
 
 def _below(V: np.ndarray, floor: float) -> bool:
     """Whether a finite value of V lies below ``floor`` by more than rounding."""
     if not math.isfinite(floor):
         return False
-    finite = V[np.isfinite(V)]
-    low = float(finite.min(initial=math.inf))
-    return low < floor - 64 * EPS64 * max(1.0, abs(floor), float(np.abs(finite).max(initial=0.0)))
+    low, top = finite_range(V)
+    return low < floor - 64 * EPS64 * max(1.0, abs(floor), float(top))
 
 
 def optimal_value(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0: np.ndarray | None = None,

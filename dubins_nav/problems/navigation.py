@@ -35,7 +35,6 @@ import numpy as np
 from ..config import Invalid, SolverConfig, spec
 from ..grid import EDGE_EPS as EPS
 from ..grid import Axis, Grid
-from ..mca import aitken
 from .planar import TurnRateControls, planar_block_drift
 from .schema import AngleAxisConfig, RadialAxisConfig
 
@@ -141,19 +140,11 @@ def chain(cfg: NavigationConfig, grid: Grid):
 
 # ---------------------------------------------------------------- memory
 
-# Bytes per 4-D cell at the peak of ``solve`` (measured against peak RSS in docs/navigation.md):
-# the chain's terminal mask and value (1 + 8), the time chain's terminal value (8), V and its
-# policy (8 + 1; the control values are made from the policy when written), T (8), the
-# extrapolation's copies and its last policy (aitken.COPIES x 8 + 1), the stopping mask (1),
-# and 8 more: the paper-resolution solve peaked at 4.72 GiB RSS (4,948,752 kB) against 4.34 GiB
-# estimated without them, about 8 bytes a cell (the time solve's values beside the value's).
-# With the extrapolation, 8 more for |V|'s temporary when the rounding scale is read: point
-# Gauss-Seidel on the paper grid (value and time extrapolated) peaked at 3.62 GiB RSS
-# (3,793,500 kB) against 3.56 GiB counted without it.
-PER_CELL_PLAIN = 1 + 8 + 8 + 8 + 1 + 8 + 1 + 8
-PER_CELL = PER_CELL_PLAIN + aitken.COPIES * 8 + 1 + 8
-PER_CELL_WRITE = 8 + 8 + 1 + 5 * 4  # V, T, policy and the float32 outputs
-PER_CELL_HALF = 8 + 8 + 1  # a mirror half's V, T and policy, alive while they are unfolded
+# the interpreter, numpy, numba and h5py beside the arrays (peak RSS of a tiny solve: ~230 MB)
+BASE_BYTES = 256 * 2**20
+# rounding the solved halves to the table's float32: V and T in float64 and V's float32 copy, beside
+# the policy and terminal mask, per cell of the grid solved (then V's float64 goes, then T's)
+ROUNDING_BYTES = 8 + 8 + 4 + 1 + 1
 
 
 def mirror(cfg: NavigationConfig, g: Grid):
@@ -172,29 +163,22 @@ def solved_grid(cfg: NavigationConfig, g: Grid) -> Grid:
 
 
 def memory_bytes(cfg: NavigationConfig, g: Grid | None = None) -> int:
-    """Estimated peak bytes of ``solve``: per-cell arrays of the grid solved (see PER_CELL; with
-    the coarse-to-fine start, its resampled values; the mirror half where it is used) or, when
-    that is larger, the table written on the whole grid beside the solved values, plus the
-    per-block rates."""
-    from ..mca import krylov
+    """Estimated peak bytes of ``solve``: the largest of the value and time solve on the grid solved
+    (the mirror half where it is used; ``mca.workspace.product_solve_bytes``), the rounding of its
+    results to float32 (ROUNDING_BYTES) and the table written from them
+    (``pipeline.slab_write_bytes``: V and T), plus the per-block rates and the interpreter's own
+    (BASE_BYTES)."""
     from ..mca.chain import chain_bytes
-    from ..pipeline import start_bytes
+    from ..mca.workspace import product_solve_bytes
+    from ..pipeline import slab_write_bytes
 
     whole = grid(cfg) if g is None else g
-    grid_ = solved_grid(cfg, whole)
-
-    # the time solve's BiCGSTAB vectors replace the value solve's extrapolation copies
-    sv = cfg.solver
-    krylov_cell = PER_CELL_PLAIN + krylov.VECTORS * 8 if krylov.in_use(sv.krylov, sv.method) else 0
-    if krylov.in_value_solves(sv.policy_iteration, sv.krylov, sv.method):
-        krylov_cell += krylov.PI_COPY_BYTES  # the value solve's policy iteration: its fallback copy
-    per = max(PER_CELL if cfg.solver.extrapolate else PER_CELL_PLAIN, krylov_cell) + start_bytes(sv)
-    # writing: V, T and the policy unfolded (when halved, beside the half's) and the float32 outputs
-    write = whole.size * PER_CELL_WRITE + (grid_.size * PER_CELL_HALF if grid_ is not whole else 0)
-    k = max(int(np.prod(grid_.shape[:2])), int(np.prod(grid_.shape[2:])))
-    rates = chain_bytes(Grid(grid_.axes[:2]), [k], len(cfg.model.turn_rates)) if k else 0
-    solve = grid_.size * per
-    return max(solve, write) + rates + 256 * 2**20  # + interpreter, numpy, numba, h5py (measured ~230 MB)
+    solved = solved_grid(cfg, whole)
+    solve = product_solve_bytes(solved.size, len(solved.axes), cfg.solver, with_time=True)
+    write = max(slab_write_bytes(solved, values=2), solved.size * ROUNDING_BYTES)
+    k = max(int(np.prod(solved.shape[:2])), int(np.prod(solved.shape[2:])))
+    rates = chain_bytes(Grid(solved.axes[:2]), [k], len(cfg.model.turn_rates)) if k else 0
+    return max(solve, write) + rates + BASE_BYTES
 
 
 def work(cfg: NavigationConfig, g: Grid):
@@ -259,22 +243,24 @@ def solve(cfg: NavigationConfig, progress):
     M = cfg.model.penalty
     sol = solve_min_time(chain_for, g, cfg.solver, M, progress, mirror=mirror(cfg, g), whole=False)
     built.clear()
-    return TableData(NAME, g, {"/": table_slabs(sol, M)}, solver={"/": {
-        "value": sol.unfold.method(sol.value.stats.as_attrs()), "time": sol.unfold.method(sol.time.stats.as_attrs())}},
-        attrs=table_contents(cfg).fixed())
+    stats = {"value": sol.unfold.method(sol.value.stats.as_attrs()), "time": sol.unfold.method(sol.time.stats.as_attrs())}
+    value, time, unfold = sol.value, sol.time, sol.unfold
+    del sol  # each float64 half is freed as soon as it is rounded (ROUNDING_BYTES at the peak)
+    V, policy, controls = value.V.astype(np.float32), value.policy, value.controls.astype(np.float32)
+    del value
+    T = time.V.astype(np.float32)
+    del time
+    return TableData(NAME, g, {"/": table_slabs(V, T, policy, controls, unfold, g.shape, M)}, solver={"/": stats},
+                     attrs=table_contents(cfg).fixed())
 
 
-def table_slabs(sol, M: float) -> dict:
-    """The table's datasets as ``tables.Slabs`` of the solve on its mirror half (``sol``, a
-    ``pipeline.MinTime`` with ``whole=False``): V and T rounded to float32 on the half (the table's
-    precision: unfolding commutes with rounding), then each slab of rows unfolded, its control,
-    H = V - T (11.37) and P = H / M made from them."""
+def table_slabs(V: np.ndarray, T: np.ndarray, policy: np.ndarray, controls: np.ndarray, unfold, shape: tuple,
+                M: float) -> dict:
+    """The table's datasets as ``tables.Slabs`` of the solve on its mirror half: V and T (float32,
+    the table's precision: unfolding commutes with rounding), the policy and the controls
+    (float32) on the solved grid, ``unfold`` (``pipeline.Unfold``) their rows of the whole grid of
+    ``shape``; each slab of rows unfolded, its control, H = V - T (11.37) and P = H / M made from them."""
     from ..tables import Slabs
-
-    f32 = np.float32
-    unfold, shape = sol.unfold, sol.grid.shape
-    V, T, policy = sol.value.V.astype(f32), sol.time.V.astype(f32), sol.value.policy
-    controls = sol.value.controls.astype(f32)
 
     def hazard(lo: int, hi: int) -> np.ndarray:
         return unfold.rows(V, lo, hi) - unfold.rows(T, lo, hi)
@@ -283,7 +269,7 @@ def table_slabs(sol, M: float) -> dict:
             "control": Slabs(shape, lambda lo, hi: controls[unfold.policy_rows(policy, len(controls), lo, hi)]),
             "time": Slabs(shape, lambda lo, hi: unfold.rows(T, lo, hi)),
             "hazard": Slabs(shape, hazard),
-            "probability": Slabs(shape, lambda lo, hi: hazard(lo, hi) / f32(M))}
+            "probability": Slabs(shape, lambda lo, hi: hazard(lo, hi) / np.float32(M))}
 
 
 def table_contents(cfg: NavigationConfig):

@@ -138,23 +138,18 @@ def chain(cfg: TrackingConfig, g: Grid):
 # ---------------------------------------------------------------- memory and time before a solve
 
 def solve_bytes(g: Grid, n_controls: int, solver) -> int:
-    """Peak bytes of a tracking solve: per cell the terminal mask and value (9), V (8), policy and
-    masks (3), the control values and two float32 outputs (16), and the free values copied by
-    the extrapolation (up to 6 x 8) or by the initial fill (8), or the BiCGSTAB vectors of policy
-    iteration's evaluations where they are larger (they are freed before the plain sweeps
-    extrapolate) and its fallback copy, and the coarse-to-fine start (``pipeline.start_bytes``);
-    plus the per-block rates (as the engine's estimate counts them, small). ``solver``: a SolverConfig."""
-    from ..mca import krylov
-    from ..pipeline import start_bytes
+    """Peak bytes of a tracking solve on ``g`` (the grid swept): the value solve
+    (``mca.workspace.product_solve_bytes``) or, when larger, the table written from it
+    (``pipeline.slab_write_bytes``: V), plus the per-block rates (as the engine's estimate counts
+    them, small). ``solver``: a SolverConfig."""
+    from ..mca.workspace import product_solve_bytes
+    from ..pipeline import slab_write_bytes
 
-    copies = 48 if solver.extrapolate else 8
-    if krylov.in_value_solves(solver.policy_iteration, solver.krylov, solver.method):
-        copies = max(copies, krylov.VECTORS * 8) + krylov.PI_COPY_BYTES
-    per_cell = 9 + 8 + 3 + 16 + copies + start_bytes(solver)
+    solve = product_solve_bytes(g.size, len(g.axes), solver, with_time=False)
     d = len(g.axes)
     blocks = [g.axes[k].n * g.axes[k + 1].n for k in range(0, d, 2)]
     per_block_cell = n_controls * 8 * (3 * d + 16 + len(blocks))
-    return g.size * per_cell + max(blocks) * per_block_cell
+    return max(solve, slab_write_bytes(g, values=1)) + max(blocks) * per_block_cell
 
 
 SAMPLE = 257
@@ -201,16 +196,10 @@ def solved_grid(cfg: TrackingConfig, g: Grid) -> Grid:
     return pipeline.solved_grid(g, mirror(cfg, g), cfg.solver)
 
 
-# a mirror half's solve unfolds V and the policy onto the whole grid beside the half's (8 + 1)
-UNFOLD_BYTES = 8 + 1
-
-
 def need_bytes(cfg: TrackingConfig, g: Grid) -> int:
     """Peak bytes of the solve on ``g``: ``solve_bytes`` of the grid solved (its mirror half
-    where used, with the whole grid's unfolded values)."""
-    solved = solved_grid(cfg, g)
-    unfolded = g.size * UNFOLD_BYTES if solved is not g else 0
-    return solve_bytes(solved, len(cfg.model.turn_rates), cfg.solver) + unfolded
+    where used)."""
+    return solve_bytes(solved_grid(cfg, g), len(cfg.model.turn_rates), cfg.solver)
 
 
 def memory_bytes(cfg: TrackingConfig) -> int:
