@@ -14,8 +14,9 @@ child process (``--threads 1``) whose peak RSS the kernel reports (wait4). Rows:
 summed ``solver_seconds`` (value and time) and wall seconds, the yardstick sweep, their ratio, peak
 RSS; then the growth of peak RSS per cell between the two grids (what a larger grid costs: the
 fixed cost of Python, numba and h5py cancels). With ``--baseline DIR`` the same solves by the code
-checked out in DIR, alternated with this code's on each grid, and the yardstick timed around each
-(its quietest sweep taken). Writes results/bench_lean4d.csv.
+checked out in DIR (with its own config, as it shipped), alternated with this code's on each
+grid, and the yardstick timed around each (its quietest sweep taken). Writes
+results/bench_lean4d.csv.
 
     .venv/bin/python bench/lean4d.py [--points 21,41] [--angle 10] [--controls -1,0,1] [--set KEY=VALUE ...]
         [--baseline DIR]     # DIR: e.g. git worktree add /tmp/base <commit>: the same solves by that code
@@ -95,12 +96,13 @@ def solve_once(points: int, angle: float, controls: str, out: Path, extra: list[
                code: Path = ROOT) -> tuple[float, float, float, dict]:
     """Solve the navigation table on the reduced grid in a child process, one thread, by the
     package in ``code`` (a checkout). Returns (summed solver_seconds, wall seconds, peak RSS in
-    bytes, {dataset: sweeps})."""
+    bytes, {dataset: sweeps}). The config is the checkout's own configs/ch11_navigation.yaml."""
     import h5py
 
     sets = [f"grid.r_w.points={points}", f"grid.r_o.points={points}", f"grid.phi_w.step={angle}*deg",
             f"grid.phi_o.step={angle}*deg", f"model.controls=[{controls}]", *extra]
-    cmd = [sys.executable, "-m", "dubins_nav.cli.main", "solve", "navigation", str(CONFIG), "-o", str(out),
+    config = code / CONFIG.relative_to(ROOT)  # the checkout's own config: its settings as shipped
+    cmd = [sys.executable, "-m", "dubins_nav.cli.main", "solve", "navigation", str(config), "-o", str(out),
            "--threads", "1", "-q", "--force"] + [a for s in sets for a in ("--set", s)]
     env = dict(os.environ, NUMBA_NUM_THREADS=os.environ.get("NUMBA_NUM_THREADS", "2"), PYTHONPATH=str(code))
     t = time.perf_counter()
