@@ -14,6 +14,7 @@ help:
 	@echo "make test-fast   the suite less the tests marked slow (over ~3 s), for the edit loop"
 	@echo "make check-readme   run every command the README prints, as printed (after make demo and make tables)"
 	@echo "make tables   solve the paper-resolution tables (the chapter 7 tail chase and the chapter 10 4-D table are the long ones)"
+	@echo "make table-ch10-paper   chapter 10 at the text's 907 M cells (prints its memory and time first)"
 	@echo "make figures  every paper figure available so far"
 	@echo "make bench    solver benchmark: gauss-seidel baseline vs the line default, and pymdptoolbox (bench/solver.py)"
 	@echo "make bench-sweep   per-sweep cost of each kernel against the reference kernel (bench/sweep.py)"
@@ -344,6 +345,12 @@ CH10_TABLES := tables/ch10_tracking.h5 tables/ch10_orbit.h5
 URBAN_RUNS ?= 400
 tables: $(CH10_TABLES)
 tables/ch10_tracking.h5: configs/ch10_tracking.yaml | setup
+	$(CLI) solve tracking $< -o $@
+# the text's 907 M cells (not part of `make tables`): `--dry-run` first prints its memory and time
+.PHONY: table-ch10-paper
+table-ch10-paper: tables/ch10_tracking_paper.h5
+tables/ch10_tracking_paper.h5: configs/ch10_tracking_paper.yaml | setup
+	$(CLI) solve tracking $< --dry-run
 	$(CLI) solve tracking $< -o $@
 tables/ch10_orbit.h5: configs/ch10_tracking.yaml | setup
 	$(CLI) solve tracking $< -o $@ -q --set table=orbit --set solver.coarse_levels=2 \
