@@ -177,16 +177,26 @@ class Grid:
         at a time (RESAMPLE_SLAB_BYTES), each slab along every axis in turn, into the one array
         returned: the temporaries are a slab's, whatever the grid (the coarse-to-fine start of a
         4-D table costs its 8 bytes a cell, not three times that)."""
-        values = np.asarray(values, dtype=float)
         out = np.empty(self.shape)
-        i0, i1, w0 = coarse.axes[0].bracket(self.axes[0].coords())
-        brackets = [ax_c.bracket(ax_f.coords()) for ax_f, ax_c in zip(self.axes[1:], coarse.axes[1:])]
-        row = max(1, out[0].nbytes)
+        for lo, hi, part in self.resample_rows(values, coarse):
+            out[lo:hi] = part
+        return out
+
+    def resample_rows(self, values: np.ndarray, coarse: Grid):
+        """``resample`` a slab of first-axis rows at a time: yields (lo, hi, rows lo:hi of the
+        resampled values), RESAMPLE_SLAB_BYTES each."""
+        row = max(1, int(np.prod(self.shape[1:], dtype=np.int64)) * 8)
         step = max(1, RESAMPLE_SLAB_BYTES // row)
         for lo in range(0, self.shape[0], step):
             hi = min(self.shape[0], lo + step)
-            part = _interpolate(values, 0, i0[lo:hi], i1[lo:hi], w0[lo:hi])
-            for k, (j0, j1, w) in enumerate(brackets, start=1):
-                part = _interpolate(part, k, j0, j1, w)
-            out[lo:hi] = part
-        return out
+            yield lo, hi, self.resample_slab(values, coarse, lo, hi)
+
+    def resample_slab(self, values: np.ndarray, coarse: Grid, lo: int, hi: int) -> np.ndarray:
+        """Rows ``lo:hi`` (first axis) of ``resample(values, coarse)``, each axis in turn."""
+        values = np.asarray(values, dtype=float)
+        i0, i1, w0 = coarse.axes[0].bracket(self.axes[0].coords()[lo:hi])
+        part = _interpolate(values, 0, i0, i1, w0)
+        for k, (ax_f, ax_c) in enumerate(zip(self.axes[1:], coarse.axes[1:]), start=1):
+            j0, j1, w = ax_c.bracket(ax_f.coords())
+            part = _interpolate(part, k, j0, j1, w)
+        return part

@@ -350,10 +350,16 @@ def _coarse_to_fine(chain_for, grid: Grid, solver: SolverConfig, above: float, p
     # 216 sweeps from 0, 234 from the coarse time, at 100 x 72 x 72) but a 4-D table's from the
     # coarse time (chapter 11's at 51 x 36 x 51 x 36: 148 sweeps against 204 from 0)
     coarse_time = with_time and (len(grid.axes) == 4 or not in_use(solver.krylov, solver.method))
+    # the last two coarser levels' solutions, for the discretisation estimate (1/2^D, 1/4^D of a cell)
+    coarse_values: list[tuple[Grid, np.ndarray]] = []
+    coarse_times: list[tuple[Grid, np.ndarray]] = []
     for g in ladder(grid, solver.coarse_levels):
         ch = chain if g is grid else chain_for(g)
         if prev is not None:  # made when the solve starts, which keeps it (no copy beside it)
             V0 = functools.partial(g.resample, value.V, prev)
+            coarse_values = [(prev, value.V.reshape(prev.shape))] + coarse_values[:1]
+            if time is not None:
+                coarse_times = [(prev, time.V.reshape(prev.shape))] + coarse_times[:1]
         shape = "x".join(map(str, g.shape))
         with progress.stage(f"{value_label} {shape}", solver.max_sweeps, solver.tol) as cb:
             value = _solve(chain_for, g, solver, True, V0, None, solver.tol, cb, chain=ch)
@@ -368,7 +374,22 @@ def _coarse_to_fine(chain_for, grid: Grid, solver: SolverConfig, above: float, p
     # the finest grid's results, before any table is made of them (on the mirror half: the
     # unfolded tables hold the same values)
     check_solution(chain, value, time)
+    free = ~chain.terminal
+    value = _with_discretisation(value, grid, free, coarse_values)
+    if time is not None and coarse_time:
+        time = _with_discretisation(time, grid, free, coarse_times)
     return value, time, Unfold(grid)
+
+
+def _with_discretisation(res: Result, grid: Grid, free: np.ndarray, coarser) -> Result:
+    """``res`` with its stats' discretisation estimate (discretisation.py) from the ``coarser``
+    levels' solutions, where there is one."""
+    from .discretisation import estimate
+
+    est = estimate(grid, res.V.reshape(grid.shape), free.reshape(grid.shape), coarser)
+    if est is None:
+        return res
+    return Result(res.V, res.policy, res.controls, dataclasses.replace(res.stats, discretisation=est.as_attrs()))
 
 
 def smallest_nonzero(T: np.ndarray, free: np.ndarray, grid: Grid, rel: float = 1e-9):

@@ -38,15 +38,18 @@ def print_info(table, show_config: bool = True, console: Console | None = None) 
                      "yes" if ax.periodic else "no", str(ax.units))
     con.print(axes)
     ds = RichTable("group", "dataset", "min", "max", "sweeps", "residual", "error est.", "seconds",
-                   "converged", title=f"datasets ({'x'.join(map(str, table.grid.shape))} cells)")
+                   "converged", "discretisation (median / p95)",
+                   title=f"datasets ({'x'.join(map(str, table.grid.shape))} cells)")
     for g, names in table.datasets.items():
         for n in names:
             span = table.finite_range(n, g)  # a slab at a time: a 4-D table need not fit in memory
             lo, hi = (f"{span[0]:.6g}", f"{span[1]:.6g}") if span else ("-", "-")
             s = table.solver.get(g, {}).get(n, {})
             conv = "" if not s else ("yes" if s.get("converged") else "[red]NO[/red]")
+            disc = ("" if "discretisation_median" not in s else
+                    f"{_fmt(s['discretisation_median'])} / {_fmt(s.get('discretisation_p95', ''))}")
             ds.add_row(str(g), str(n), lo, hi, _fmt(s.get("sweeps", "")), _fmt(s.get("residual", "")),
-                       _fmt(s.get("error_estimate", "")), _fmt(s.get("seconds", "")), conv)
+                       _fmt(s.get("error_estimate", "")), _fmt(s.get("seconds", "")), conv, disc)
     con.print(ds)
     skip = {"format", "format_version", "problem", "config_yaml", "config_source", "overrides",
             "dubins_nav_version", "created"}

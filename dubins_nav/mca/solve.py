@@ -36,12 +36,16 @@ class SolverStats:
     stop: str = "residual"
     cycles: int = 0
     work: float = 0.0
+    # the estimate of the distance from the continuous problem (dubins_nav/discretisation.py),
+    # where the coarse-to-fine ladder gave one: its attributes
+    discretisation: dict | None = None
 
     def as_attrs(self) -> dict:
         return {"sweeps": self.sweeps, "residual": self.residual, "seconds": self.seconds,
                 "tolerance": self.tolerance, "converged": self.converged,
                 "error_estimate": self.error_estimate, "method": self.method, "stop": self.stop,
-                "cycles": self.cycles, "work": self.work or float(self.sweeps)}
+                "cycles": self.cycles, "work": self.work or float(self.sweeps),
+                **(self.discretisation or {})}
 
 
 @dataclass(frozen=True)
