@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .chain import ABSORB, END_CODES, PERIODIC, End
+from .chain import ABSORB, END_CODES, PERIODIC, BlockModel, Chain, End, build_chain
 
 
 @dataclass(frozen=True)
@@ -102,3 +102,25 @@ class LocalModel:
             else:
                 out = out + blk.cost
         return out
+
+
+def chain_of(model: LocalModel, grid, terminal, terminal_value) -> Chain:
+    """The chain of ``model`` on ``grid`` (``build_chain``), the one declaration of a problem's
+    chain: each block's drifts and variance rates evaluated by its law on the block's own axes
+    (a mesh of the block, never of the grid) for every control, its running cost, the model's
+    ends and discount; ``terminal`` and ``terminal_value`` (broadcastable to the grid) the
+    problem's sets."""
+    u = np.asarray(model.controls, dtype=float)
+    blocks = []
+    for blk in model.blocks:
+        axes = grid.axes[blk.start:blk.stop]
+        xs = [x[None] for x in np.meshgrid(*[ax.coords() for ax in axes], indexing="ij")]
+        drift, var = blk.law(xs, u.reshape((-1,) + (1,) * len(axes)), blk)
+        if blk.orbit is not None:  # (10.16): ((r - d) / L)^2 on the block's r
+            d, unit = blk.orbit
+            cost = ((xs[0] - d) / unit) ** 2
+        else:
+            cost = blk.cost
+        blocks.append(BlockModel(blk.start, blk.stop, tuple(drift), tuple(var), cost=cost))
+    ends = {a: e for a, e in enumerate(model.ends) if e is not None}
+    return build_chain(grid, blocks, u, terminal, terminal_value, ends=ends, beta=model.beta)

@@ -15,10 +15,10 @@ import numpy as np
 from ..config import Invalid, SolverConfig, spec
 from ..grid import EDGE_EPS as EPS
 from ..grid import Grid
-from ..mca import Chain, build_chain
+from ..mca import Chain
 from ..mca.chain import chain_bytes, check_chain_memory
-from .relative import (RelativeGridConfig, RelativeModel, Role, Sector, check_tail_fits, in_sector, relative_block,
-                       relative_grid)
+from .relative import RelativeGridConfig, RelativeModel, Role, Sector, check_tail_fits, in_sector, relative_grid
+from .relative import local_model as relative_local_model
 from .schema import check_controls
 
 NAME = "inspection"
@@ -152,12 +152,14 @@ def role(cfg: InspectionConfig, group: str = "/") -> Role:
 
 
 def chain(cfg: InspectionConfig, grid: Grid) -> Chain:
-    """The Markov chain of (9.17): value 0 on the tail sector, M on P, reflective elsewhere."""
+    """The Markov chain of (9.17): value 0 on the tail sector, M on P, reflective elsewhere; the
+    role's local model on ``grid`` (``mca.model.chain_of``)."""
+    from ..mca.model import chain_of
+
     check_chain_memory(grid, [grid.size], len(cfg.model.controls))  # before the drift arrays are allocated
     s = sets(cfg, grid)
-    tail, penalty = s.target, s.penalty
-    return build_chain(grid, [relative_block(grid, model(cfg))], np.array(cfg.model.controls),
-                       tail | penalty, np.where(penalty, cfg.model.penalty, 0.0))
+    return chain_of(relative_local_model(model(cfg)), grid, s.target | s.penalty,
+                    np.where(s.penalty, cfg.model.penalty, 0.0))
 
 
 def refuse_unsolvable(cfg: InspectionConfig, g: Grid) -> None:
@@ -221,6 +223,4 @@ def table_contents(cfg: InspectionConfig):
 
 def local_model(cfg: InspectionConfig, group: str = "/"):
     """The local model (``mca.model.LocalModel``) of the table's chain (9.17)."""
-    from .relative import local_model as relative_local_model
-
     return relative_local_model(role(cfg, group).model)

@@ -115,27 +115,13 @@ def sets(cfg: NavigationConfig, grid: Grid) -> NavigationSets:
     return NavigationSets(target, collision)
 
 
-def blocks(cfg: NavigationConfig, grid: Grid):
-    """The two BlockModels: waypoint (axes 0-1, cost 1 s/s, no noise) and obstacle (axes 2-3)."""
-    from ..mca import BlockModel
-    from .planar import planar_drift
-
-    m = cfg.model
-    controls = np.array(m.turn_rates)
-    wgrid, ogrid = Grid(grid.axes[:2]), Grid(grid.axes[2:])
-    (b_rw, b_pw), _ = planar_drift(wgrid, controls, m.v, 0.0)
-    (b_ro, b_po), (s_ro, s_po) = planar_drift(ogrid, controls, m.v, m.sigma_o)
-    return [BlockModel(0, 2, (b_rw, b_pw), (0.0, 0.0), cost=1.0),
-            BlockModel(2, 4, (b_ro, b_po), (s_ro, s_po), cost=0.0)]
-
-
 def chain(cfg: NavigationConfig, grid: Grid):
-    """The chain of (.3)-(.5) on the product of the two blocks (reflecting r ends)."""
-    from ..mca import build_chain
+    """The chain of (.3)-(.5): ``local_model`` on ``grid`` (``mca.model.chain_of``), terminal on
+    the target and collision sets."""
+    from ..mca.model import chain_of
 
     s = sets(cfg, grid)
-    return build_chain(grid, blocks(cfg, grid), np.array(cfg.model.turn_rates), s.target | s.collision,
-                       np.where(s.collision, cfg.model.penalty, 0.0))
+    return chain_of(local_model(cfg), grid, s.target | s.collision, np.where(s.collision, cfg.model.penalty, 0.0))
 
 
 # ---------------------------------------------------------------- memory

@@ -23,9 +23,9 @@ import numpy as np
 from ..config import Invalid, SolverConfig, spec
 from ..grid import EDGE_EPS as EPS
 from ..grid import Grid
-from ..mca import BlockModel, Chain, End, build_chain
+from ..mca import Chain, End
 from ..mca.chain import chain_bytes, check_chain_memory
-from .planar import PlanarGridConfig, TurnRateControls, planar_block_drift, planar_drift, planar_grid
+from .planar import PlanarGridConfig, TurnRateControls, planar_block_drift, planar_grid
 
 NAME = "obstacle"
 
@@ -123,19 +123,15 @@ def sets(cfg: ObstacleConfig, grid: Grid) -> ObstacleSets:
 
 
 def chain(cfg: ObstacleConfig, grid: Grid) -> Chain:
-    """The chain of (5.30)-(5.33) (hazard) or (8.34)-(8.36) (safe), diagonal diffusion."""
+    """The chain of (5.30)-(5.33) (hazard) or (8.34)-(8.36) (safe), diagonal diffusion: ``local_model``
+    on ``grid`` (``mca.model.chain_of``)."""
+    from ..mca.model import chain_of
+
     m = cfg.model
-    controls = np.array(m.turn_rates)
-    check_chain_memory(grid, [grid.size], len(controls))
-    drift, var = planar_drift(grid, controls, m.v, m.sigma)
+    check_chain_memory(grid, [grid.size], len(m.turn_rates))
     s = sets(cfg, grid)
-    collision, safe = s.collision, s.safe
-    if m.objective == "hazard":
-        block = BlockModel(0, 2, drift, var, cost=0.0)  # (5.24): no running cost
-        return build_chain(grid, [block], controls, collision, np.where(collision, m.penalty, 0.0),
-                           ends={0: (End("reflect"), End("absorb", 0.0))})
-    block = BlockModel(0, 2, drift, var, cost=1.0)
-    return build_chain(grid, [block], controls, collision | safe, np.where(collision, m.penalty, 0.0))
+    terminal = s.collision if m.objective == "hazard" else s.collision | s.safe  # hazard (5.24): R_max absorbs
+    return chain_of(local_model(cfg), grid, terminal, np.where(s.collision, m.penalty, 0.0))
 
 
 def refuse_unsolvable(cfg: ObstacleConfig, g: Grid) -> None:

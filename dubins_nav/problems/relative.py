@@ -21,7 +21,6 @@ from numba import njit
 
 from ..config import Invalid
 from ..grid import EDGE_EPS, Axis, Grid
-from ..mca import BlockModel
 from ..mca.chain import local_law
 from ..mca.chain import End
 from ..mca.model import Block, LocalModel
@@ -130,12 +129,6 @@ def relative_drift(grid: Grid, controls: np.ndarray, v_self: float, v_other: flo
     u = np.asarray(controls, dtype=float)[:, None, None, None]
     return tuple(np.broadcast_to(b, (len(controls),) + grid.shape)
                  for b in relative_drift_at(r, phi, alpha, u, v_self, v_other))
-
-
-def relative_block(grid: Grid, model: RelativeModel) -> BlockModel:
-    """The whole-grid block of the chain: drift per control, variance ``model.var`` on alpha, cost 1."""
-    b = relative_drift(grid, np.array(model.controls), model.v_self, model.v_other)
-    return BlockModel(0, 3, b, (0.0, 0.0, model.var), cost=1.0)
 
 
 def relative_law(grid: Grid, model: RelativeModel, idx: tuple[np.ndarray, ...], u: np.ndarray):

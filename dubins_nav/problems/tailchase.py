@@ -28,11 +28,11 @@ import numpy as np
 from ..config import Invalid, SolverConfig, spec
 from ..grid import EDGE_EPS as EPS
 from ..grid import Grid
-from ..mca import Chain, build_chain
+from ..mca import Chain
 from ..mca.chain import chain_bytes, check_chain_memory
 from .. import problems
-from .relative import (RelativeGridConfig, RelativeModel, Role, Sector, check_tail_fits, in_sector, relative_block,
-                       relative_grid)
+from .relative import RelativeGridConfig, RelativeModel, Role, Sector, check_tail_fits, in_sector, relative_grid
+from .relative import local_model as relative_local_model
 from .schema import check_controls
 
 NAME = "tailchase"
@@ -198,14 +198,15 @@ def role(cfg: TailchaseConfig, group: str) -> Role:
 
 def role_chain(cfg: TailchaseConfig, grid: Grid, role: str, avoid: np.ndarray | None = None) -> Chain:
     """The chain of ``role`` ("blue" or "red") with value 0 on the tail, M on ``avoid``
-    (default: the collision disc)."""
+    (default: the collision disc): the role's local model on ``grid`` (``mca.model.chain_of``)."""
+    from ..mca.model import chain_of
+
     model = role_model(cfg, role)
     check_chain_memory(grid, [grid.size], len(model.controls))
     s = sets(cfg, grid)
     tail = s.target
     avoid = s.collision if avoid is None else avoid
-    return build_chain(grid, [relative_block(grid, model)], np.array(model.controls), tail | avoid,
-                       np.where(avoid & ~tail, cfg.model.penalty, 0.0))
+    return chain_of(relative_local_model(model), grid, tail | avoid, np.where(avoid & ~tail, cfg.model.penalty, 0.0))
 
 
 def sample(mask: np.ndarray, fine: Grid, grid: Grid) -> np.ndarray:
@@ -359,6 +360,4 @@ def table_contents(cfg: TailchaseConfig):
 
 def local_model(cfg: TailchaseConfig, group: str = "blue"):
     """The local model (``mca.model.LocalModel``) of table group ``group``'s chain."""
-    from .relative import local_model as relative_local_model
-
     return relative_local_model(role(cfg, group).model)

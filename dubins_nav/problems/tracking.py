@@ -108,31 +108,16 @@ def grid(cfg: TrackingConfig) -> Grid:
     return Grid(tuple(axes))
 
 
-def _planar_block(start: int, r_axis: Axis, phi_axis: Axis, controls: np.ndarray, v: float, sigma: float,
-                  cost):
-    """One object's block of (10.18)-(10.21) on its own (r, phi) axes: drift (U, n_r, n_phi)."""
-    from ..mca import BlockModel
-    from .planar import planar_drift_at
-
-    r, phi = np.meshgrid(r_axis.coords(), phi_axis.coords(), indexing="ij")
-    u = controls[:, None, None]
-    (b_r, b_phi), (s_r, s_phi) = planar_drift_at(r[None], phi[None], u, v, sigma)
-    return BlockModel(start, start + 2, (b_r, b_phi), (s_r, s_phi), cost=cost(r)[None])
-
-
 def chain(cfg: TrackingConfig, g: Grid):
-    """The discounted chain of (10.24) (two blocks) or of the orbit table (one block)."""
-    from ..mca import build_chain
+    """The discounted chain of (10.24) (two blocks) or of the orbit table (one block):
+    ``local_model`` on ``g`` (``mca.model.chain_of``), the shadow table terminal on r_o <= D."""
+    from ..mca.model import chain_of
 
-    m = cfg.model
-    controls = np.array(m.turn_rates)
     check(cfg, g)
-    blocks = [_planar_block(0, g.axes[0], g.axes[1], controls, m.v, m.sigma_T, lambda r: ((r - m.d) / m.unit) ** 2)]
     if len(g.axes) == 2:
-        return build_chain(g, blocks, controls, False, 0.0, beta=m.beta)
-    blocks.append(_planar_block(2, g.axes[2], g.axes[3], controls, m.v, m.sigma_o, lambda r: 0.0 * r))
-    hit = (g.axes[2].coords() <= m.D + EPS)[None, None, :, None]
-    return build_chain(g, blocks, controls, hit, m.penalty, beta=m.beta)
+        return chain_of(local_model(cfg), g, False, 0.0)
+    hit = (g.axes[2].coords() <= cfg.model.D + EPS)[None, None, :, None]
+    return chain_of(local_model(cfg), g, hit, cfg.model.penalty)
 
 
 # ---------------------------------------------------------------- memory and time before a solve

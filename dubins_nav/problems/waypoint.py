@@ -18,10 +18,10 @@ import numpy as np
 from ..config import Invalid, SolverConfig, spec
 from ..grid import EDGE_EPS as EPS
 from ..grid import Grid
-from ..mca import BlockModel, Chain, End, build_chain
+from ..mca import Chain, End
 from ..mca.chain import chain_bytes, check_chain_memory
 from . import dubins
-from .planar import PlanarGridConfig, TurnRateControls, planar_block_drift, planar_drift, planar_grid
+from .planar import PlanarGridConfig, TurnRateControls, planar_block_drift, planar_grid
 
 NAME = "waypoint"
 
@@ -116,13 +116,12 @@ def sets(cfg: WaypointConfig, grid: Grid) -> WaypointSets:
 
 
 def chain(cfg: WaypointConfig, grid: Grid) -> Chain:
-    """The Markov chain of (8.24)-(8.27) with diagonal diffusion (docs/model.md#diagonal-diffusion)."""
-    m = cfg.model
-    controls = np.array(m.turn_rates)
-    check_chain_memory(grid, [grid.size], len(controls))
-    drift, var = planar_drift(grid, controls, m.v, m.sigma_w)
-    block = BlockModel(0, 2, drift, var, cost=1.0)
-    return build_chain(grid, [block], controls, sets(cfg, grid).target, 0.0)
+    """The Markov chain of (8.24)-(8.27) with diagonal diffusion (docs/model.md#diagonal-diffusion):
+    ``local_model`` on ``grid`` (``mca.model.chain_of``)."""
+    from ..mca.model import chain_of
+
+    check_chain_memory(grid, [grid.size], len(cfg.model.turn_rates))
+    return chain_of(local_model(cfg), grid, sets(cfg, grid).target, 0.0)
 
 
 def upper_time(cfg: WaypointConfig) -> float:
