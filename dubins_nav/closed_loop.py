@@ -16,7 +16,13 @@ by an Euler-Maruyama increment sigma sqrt(dt) N(0, I). The run ends on the model
 - ``obstacle`` safe (chapter 8, (8.31)-(8.32)): collision, or safe when |phi_o| >= the safe
   half angle;
 - ``waypoint`` (chapters 5/8): state (r, phi) of the waypoint, moving with the wind's relative
-  noise sigma_w (0: deterministic); success r <= R_min.
+  noise sigma_w (0: deterministic); success r <= R_min;
+- ``inspection`` (chapters 6/9, (9.6)-(9.16)): state (r, phi, alpha) of the red vehicle seen from
+  the (blue, controlled) vehicle; red flies straight at v_R along its heading, the heading a random
+  walk d theta_R = sqrt(var) dW (``RelativeModel.var``: sigma_R^2, doubled for ``generator: text``,
+  the alpha variance rate of the chain (9.11)-(9.13)); success in the tail sector (9.7) r <= r_max,
+  |phi| <= phi_m, |alpha| <= alpha_m, penalty on P (r <= r_max outside the sector; ``literal``:
+  both angles outside), the tail tested first; no escape (the chain reflects at R_max).
 
 The speeds, noises and radii are those of the problem's own ``local_model`` of the table's
 stored config (the chain the table was solved with) and its stored attributes. Reproducible: path
@@ -27,7 +33,7 @@ chunks, so a path's numbers do not depend on the others or on the worker that fl
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -36,14 +42,16 @@ from numba import njit
 from . import lookup
 
 # the kernel's modes and the outcomes of a path
-NAVIGATION, OBSTACLE_HAZARD, OBSTACLE_SAFE, WAYPOINT = 0, 1, 2, 3
+NAVIGATION, OBSTACLE_HAZARD, OBSTACLE_SAFE, WAYPOINT, INSPECTION = 0, 1, 2, 3, 4
 MODES = {NAVIGATION: "navigation", OBSTACLE_HAZARD: "obstacle hazard", OBSTACLE_SAFE: "obstacle safe",
-         WAYPOINT: "waypoint"}
-RUNNING, COLLISION, REACHED, ESCAPED, SAFE = 0, 1, 2, 3, 4
-OUTCOMES = {RUNNING: "unfinished", COLLISION: "collision", REACHED: "reached", ESCAPED: "escaped", SAFE: "safe"}
+         WAYPOINT: "waypoint", INSPECTION: "inspection"}
+RUNNING, COLLISION, REACHED, ESCAPED, SAFE, PENALTY = 0, 1, 2, 3, 4, 5
+OUTCOMES = {RUNNING: "unfinished", COLLISION: "collision", REACHED: "reached", ESCAPED: "escaped", SAFE: "safe",
+            PENALTY: "penalty"}
 ENDS = {NAVIGATION: (COLLISION, REACHED), OBSTACLE_HAZARD: (COLLISION, ESCAPED), OBSTACLE_SAFE: (COLLISION, SAFE),
-        WAYPOINT: (REACHED,)}  # the outcomes each mode can end in
-SUPPORTED = ("navigation", "obstacle", "waypoint")
+        WAYPOINT: (REACHED,), INSPECTION: (PENALTY, REACHED)}  # the outcomes each mode can end in
+HITS = (COLLISION, PENALTY)  # the outcomes P counts (the table's H / M)
+SUPPORTED = ("navigation", "obstacle", "waypoint", "inspection")
 
 
 class Unsupported(ValueError):
@@ -54,8 +62,10 @@ class Unsupported(ValueError):
 class ClosedLoop:
     """What the kernel needs of one table: its grid (and the compiled lookup's axes arrays), the
     control (flattened, float64), P and T on the grid (None where the table has none), the model
-    (``mode``, speed v, the Brownian point's intensity ``sigma``, radius d, R_min, R_max, the
-    safe half angle) and where it came from."""
+    (``mode``, speed v, the Brownian point's intensity ``sigma`` (inspection: red's heading noise,
+    rad/sqrt(s)), radius d, R_min, R_max, the safe half angle) and where it came from; for
+    inspection ``rel`` = (v_other, the sector's r_min (-inf: none), r_max, phi_max, alpha_max,
+    1.0 for the ``literal`` penalty set else 0.0)."""
 
     problem: str
     mode: int
@@ -70,6 +80,7 @@ class ClosedLoop:
     r_max: float
     safe_angle: float
     source: str = ""
+    rel: np.ndarray = field(default_factory=lambda: np.zeros(6))
 
     @property
     def floor(self) -> np.ndarray:
@@ -84,7 +95,10 @@ class ClosedLoop:
             if a.periodic:
                 continue
             c = a.coords()
-            radius = self.r_min if names[k] in ("r_w",) or self.mode == WAYPOINT else self.d
+            if self.mode == INSPECTION:
+                radius = float(self.rel[2])  # the first row beyond the tail sector and P
+            else:
+                radius = self.r_min if names[k] in ("r_w",) or self.mode == WAYPOINT else self.d
             above = c[c > radius + eps]
             out[k] = above[0] if above.size else c[-1]
         return out
@@ -99,6 +113,13 @@ class ClosedLoop:
         eps = 1e-9
         if self.mode == NAVIGATION:
             return (coords[0] > self.r_min + eps) & (coords[2] > self.d + eps)
+        if self.mode == INSPECTION:
+            r, phi, alpha = coords
+            _, lo, hi, pm, am, literal = (float(x) for x in self.rel)
+            tail = (r > lo + eps) & (r <= hi + eps) & (np.abs(phi) <= pm + eps) & (np.abs(alpha) <= am + eps)
+            near = r <= hi + eps
+            pen = near & (np.abs(phi) > pm + eps) & (np.abs(alpha) > am + eps) if literal else near & ~tail
+            return ~(tail | pen)
         r, phi = coords
         if self.mode == WAYPOINT:
             return r > self.r_min + eps
@@ -120,7 +141,7 @@ def load(path: str | Path) -> ClosedLoop:
                           "hazard nor an expected time; nothing to check against")
     if t.problem not in SUPPORTED:
         raise Unsupported(f"{path}: a {t.problem} table; tables check flies {', '.join(SUPPORTED)} tables "
-                          "(not yet the vehicle-vehicle problems)")
+                          "(not yet the tail chase)")
     cfg, a = t.config, t.attrs
     m = cfg.model
     lm = get(t.problem).local_model(cfg) if not (t.problem == "waypoint" and m.dynamics == "deterministic") else None
@@ -128,7 +149,15 @@ def load(path: str | Path) -> ClosedLoop:
     time = np.asarray(t.array("time"), dtype=float)
     r_max = t.grid.axes[0].hi
     probability = None
-    if t.problem == "navigation":
+    rel = np.zeros(6)
+    if t.problem == "inspection":
+        (blk,) = lm.blocks
+        tail = m.tail
+        mode, v, sigma, d, r_min, angle = INSPECTION, blk.v, math.sqrt(blk.var), 0.0, 0.0, math.pi
+        rel = np.array([blk.v_other, -np.inf, tail.r_max, tail.phi_max, tail.alpha_max,
+                        1.0 if m.penalty_set == "literal" else 0.0])
+        probability = np.asarray(t.array("hazard"), dtype=float) / float(m.penalty)
+    elif t.problem == "navigation":
         _, obstacle = lm.blocks
         mode, v, sigma, d, r_min, angle = NAVIGATION, obstacle.v, obstacle.sigma, a["d"], a["r_min"], math.pi
         probability = np.asarray(t.array("probability"), dtype=float)
@@ -142,7 +171,7 @@ def load(path: str | Path) -> ClosedLoop:
         sigma = lm.blocks[0].sigma if lm is not None else 0.0
         mode, d, r_min, angle = WAYPOINT, 0.0, cfg.grid.r.lo, math.pi
     return ClosedLoop(t.problem, mode, t.grid, control, probability, time, float(v), float(sigma), float(d),
-                      float(r_min), float(r_max), float(angle), str(path))
+                      float(r_min), float(r_max), float(angle), str(path), rel)
 
 
 _CACHE: dict[tuple[str, int], ClosedLoop] = {}
@@ -166,8 +195,9 @@ def _wrap(a):
 
 @njit(cache=True)
 def _relative(s, mode, pt):
-    """Write the table's state of world state ``s`` (x, y, theta, px, py, wx, wy, steps) into
-    ``pt``; returns (r of the Brownian point, its bearing, r_w) (r_w = r for a waypoint)."""
+    """Write the table's state of world state ``s`` (x, y, theta, px, py, wx, wy, steps, the
+    other vehicle's heading) into ``pt``; returns (r of the Brownian point (the other vehicle),
+    its bearing, r_w) (r_w = r for a waypoint; for inspection alpha in its place)."""
     dx, dy = s[3] - s[0], s[4] - s[1]
     r = math.hypot(dx, dy)
     phi = _wrap(math.atan2(dy, dx) - s[2])
@@ -179,14 +209,30 @@ def _relative(s, mode, pt):
         pt[2] = r
         pt[3] = phi
         return r, phi, rw
+    if mode == INSPECTION:
+        alpha = _wrap(s[8] - s[2])
+        pt[0] = r
+        pt[1] = phi
+        pt[2] = alpha
+        return r, phi, alpha
     pt[0] = r
     pt[1] = phi
     return r, phi, r
 
 
 @njit(cache=True)
-def _ended(r, phi, rw, mode, d, r_min, r_max, safe_angle):
-    """The outcome of a state on the model's exact sets (RUNNING when none); collision first."""
+def _ended(r, phi, rw, mode, d, r_min, r_max, safe_angle, rel):
+    """The outcome of a state on the model's exact sets (RUNNING when none); collision first
+    (inspection: ``rw`` is alpha; the tail sector first, then P)."""
+    if mode == INSPECTION:
+        if r > rel[2]:
+            return RUNNING
+        wide_phi, wide_alpha = abs(phi) > rel[3], abs(rw) > rel[4]
+        if r > rel[1] and not wide_phi and not wide_alpha:
+            return REACHED
+        if rel[5] == 0.0 or (wide_phi and wide_alpha):
+            return PENALTY
+        return RUNNING
     if mode == WAYPOINT:
         return REACHED if rw <= r_min else RUNNING
     if r <= d:
@@ -199,17 +245,19 @@ def _ended(r, phi, rw, mode, d, r_min, r_max, safe_angle):
 
 
 @njit(cache=True)
-def fly(s, noise, control, lo, step, n, periodic, floor, mode, v, sigma, d, r_min, r_max, safe_angle, dt):
-    """Fly world state ``s`` (float64 (8,): vehicle x, y, theta; Brownian point x, y; waypoint
-    x, y; steps taken) for up to ``len(noise)`` steps of ``dt`` with the increments ``noise``
-    (m, 2) standard normal, in place. Each step: the control at the nearest cell (each
-    coordinate read no lower than ``floor``, ``ClosedLoop.floor``), the exact arc
-    (``kinematics.arc_step``'s chord form), the point's increment sigma sqrt(dt) noise; then the
-    end test. Returns the outcome (RUNNING: not ended within the chunk)."""
+def fly(s, noise, control, lo, step, n, periodic, floor, mode, v, sigma, d, r_min, r_max, safe_angle, dt, rel):
+    """Fly world state ``s`` (float64 (9,): vehicle x, y, theta; Brownian point (the other
+    vehicle) x, y; waypoint x, y; steps taken; the other vehicle's heading) for up to
+    ``len(noise)`` steps of ``dt`` with the increments ``noise`` (m, 2) standard normal, in
+    place. Each step: the control at the nearest cell (each coordinate read no lower than
+    ``floor``, ``ClosedLoop.floor``), the exact arc (``kinematics.arc_step``'s chord form), the
+    point's increment sigma sqrt(dt) noise (inspection: the other vehicle's straight step of
+    ``rel[0] dt`` along its heading, then the heading's increment sigma sqrt(dt) noise[:, 0]);
+    then the end test. Returns the outcome (RUNNING: not ended within the chunk)."""
     pt = np.empty(lo.shape[0])
     r, phi, rw = _relative(s, mode, pt)
     if s[7] == 0.0:
-        code = _ended(r, phi, rw, mode, d, r_min, r_max, safe_angle)
+        code = _ended(r, phi, rw, mode, d, r_min, r_max, safe_angle, rel)
         if code != RUNNING:
             return code
     sq = sigma * math.sqrt(dt)
@@ -225,11 +273,17 @@ def fly(s, noise, control, lo, step, n, periodic, floor, mode, v, sigma, d, r_mi
         s[0] += length * math.cos(mid)
         s[1] += length * math.sin(mid)
         s[2] = _wrap(s[2] + du)
-        s[3] += sq * noise[j, 0]
-        s[4] += sq * noise[j, 1]
+        if mode == INSPECTION:
+            step_o = rel[0] * dt
+            s[3] += step_o * math.cos(s[8])
+            s[4] += step_o * math.sin(s[8])
+            s[8] = _wrap(s[8] + sq * noise[j, 0])
+        else:
+            s[3] += sq * noise[j, 0]
+            s[4] += sq * noise[j, 1]
         s[7] += 1.0
         r, phi, rw = _relative(s, mode, pt)
-        code = _ended(r, phi, rw, mode, d, r_min, r_max, safe_angle)
+        code = _ended(r, phi, rw, mode, d, r_min, r_max, safe_angle, rel)
         if code != RUNNING:
             return code
     return RUNNING
@@ -237,12 +291,15 @@ def fly(s, noise, control, lo, step, n, periodic, floor, mode, v, sigma, d, r_mi
 
 def world_state(loop: ClosedLoop, start) -> np.ndarray:
     """The kernel's world state of a table state ``start`` (the vehicle at the origin heading +x;
-    distances and bearings to the objects, bearings from the heading, positive to the left)."""
-    s = np.zeros(8)
+    distances and bearings to the objects, bearings from the heading, positive to the left; for
+    inspection the red vehicle's heading alpha into s[8])."""
+    s = np.zeros(9)
     start = [float(x) for x in start]
     if loop.mode == NAVIGATION:
         rw, pw, ro, po = start
         s[5], s[6] = rw * math.cos(pw), rw * math.sin(pw)
+    elif loop.mode == INSPECTION:
+        ro, po, s[8] = start
     else:
         ro, po = start
     s[3], s[4] = ro * math.cos(po), ro * math.sin(po)
@@ -266,7 +323,7 @@ def simulate_path(loop: ClosedLoop, start, seed: np.random.SeedSequence, dt: flo
         m = min(chunk, left)
         noise = rng.standard_normal((m, 2)) if sig > 0 else np.zeros((m, 2))
         code = fly(s, noise, loop.control, lo, step, n, periodic, floor, loop.mode, loop.v, sig, loop.d, loop.r_min,
-                   loop.r_max, loop.safe_angle, dt)
+                   loop.r_max, loop.safe_angle, dt, loop.rel)
         if code != RUNNING or int(s[7]) >= max_steps:
             break
     return int(code), (s[7] * dt if code != RUNNING else max_time)

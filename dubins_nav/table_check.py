@@ -1,4 +1,5 @@
-"""``dubins-nav tables check``: a table's P (collision probability) and T (expected time) at chosen
+"""``dubins-nav tables check``: a table's P (collision probability; for inspection the probability
+of ending in the penalty set, H / M) and T (expected time) at chosen
 starts against Monte Carlo of the continuous closed loop (``closed_loop``), with 95% intervals
 (Wilson for P, Student t for the mean time), written as check.csv and check.png (docs/checks.md).
 
@@ -117,7 +118,7 @@ def summarise(loop: cl.ClosedLoop, start, codes: np.ndarray, times: np.ndarray) 
     from .sim.stats import wilson
 
     p_table, t_table = table_at(loop, start)
-    n, hits = codes.size, int((codes == cl.COLLISION).sum())
+    n, hits = codes.size, int(np.isin(codes, cl.HITS).sum())  # collisions, or P of an inspection
     lo, hi = wilson(hits, n)
     lo, hi = (0.0 if hits == 0 else lo), (1.0 if hits == n else hi)  # exact at the ends
     m, tlo, thi = t_interval(times)
@@ -184,7 +185,8 @@ def plot(loop: cl.ClosedLoop, checks: list[Check], path: Path) -> None:
     panels = [("T", "expected time T (s)", [c.t_table for c in checks], [c.t_sim for c in checks],
                [c.t_lo for c in checks], [c.t_hi for c in checks], [c.t_inside for c in checks])]
     if has_p:
-        panels.insert(0, ("P", "collision probability P", [c.p_table for c in checks], [c.p_sim for c in checks],
+        what = "penalty-set probability P" if loop.mode == cl.INSPECTION else "collision probability P"
+        panels.insert(0, ("P", what, [c.p_table for c in checks], [c.p_sim for c in checks],
                           [c.p_lo for c in checks], [c.p_hi for c in checks], [c.p_inside for c in checks]))
     for ax, (name, label, x, y, lo, hi, ok) in zip(axes[0], panels):
         x, y, lo, hi, ok = (np.asarray(a, dtype=float) for a in (x, y, lo, hi, ok))

@@ -238,3 +238,143 @@ def test_the_output_rule(nav_table, cli_here, tmp_path):
     assert sorted(p.name for p in ours.iterdir()) == ["check.csv", "check.png", "run.json"]
     res = cli_here(*args, "-o", str(table.parent))  # the folder holding the input
     assert res.returncode == 2
+
+
+# ---------------------------------------------------------------- inspection (chapters 6/9)
+
+def test_an_inspection_table_is_checked_and_the_same_seed_gives_the_same_csv(tiny_tables, cli_here, tmp_path):
+    """The tiny demo inspection table: the CSV has the (r, phi, alpha) starts, P = H / M of the
+    table at each (a grid node), the simulated P of ending in the penalty set, and the counts of
+    both ends; the same seed writes the same CSV byte for byte."""
+    from dubins_nav.tables import Table
+
+    table = tiny_tables["inspection"]
+    args = ["tables", "check", str(table), "--starts", "3", "--runs", "30", "--seed", "2"]
+    res = cli_here(*args, "-o", str(tmp_path / "a"))
+    assert res.returncode == 0, res.stderr
+    assert "inspection" in res.stdout and "P: " in res.stdout
+    rows = _csv(tmp_path / "a" / "check.csv")
+    assert len(rows) == 3
+    assert {"r", "phi", "alpha", "P_table", "P_sim", "T_table", "T_sim", "penalty", "reached"} <= set(rows[0])
+    assert "collision" not in rows[0]
+    t = Table(table)
+    H, T, M = t.array("hazard"), t.array("time"), float(t.config.model.penalty)
+    for r in rows:
+        idx = t.grid.nearest(np.array([float(r[k]) for k in ("r", "phi", "alpha")]))
+        assert float(r["P_table"]) == pytest.approx(float(H[idx]) / M, rel=1e-6, abs=1e-12)
+        assert float(r["T_table"]) == pytest.approx(float(T[idx]), rel=1e-6)
+        assert int(r["penalty"]) + int(r["reached"]) + int(r["unfinished"]) == 30
+        assert float(r["P_sim"]) == pytest.approx(int(r["penalty"]) / 30)
+    assert cli_here(*args, "-o", str(tmp_path / "b")).returncode == 0
+    assert (tmp_path / "b" / "check.csv").read_bytes() == (tmp_path / "a" / "check.csv").read_bytes()
+
+
+def test_inspection_without_noise_straight_behind_reaches_the_tail_in_the_closed_form_time(tiny_tables):
+    """sigma_R = 0, blue straight behind red (phi = alpha = 0) at r: both fly straight, blue closes
+    at v_B - v_R and enters the tail sector at r = r_max: P = 0 exactly, every path reaches the
+    tail, T = (r - r_max) / (v_B - v_R) to within two steps (the step that crosses r_max and the
+    rounding of the step count). The table's T (its noisy chain) is larger than that."""
+    from dubins_nav import closed_loop as cl
+    from dubins_nav import table_check
+    from dubins_nav.tables import Table
+
+    table = tiny_tables["inspection"]
+    m = Table(table).config.model
+    dt = 0.01
+    starts = [(r, 0.0, 0.0) for r in (0.3, 0.5, 1.2, 1.9)]
+    loop, checks = table_check.run_check(table, starts, 0, 3, seed=1, dt=dt, max_time=120.0, sigma=0.0)
+    assert loop.mode == cl.INSPECTION
+    for start, c in zip(starts, checks):
+        assert c.collisions == 0 and c.p_sim == 0.0 and c.p_lo == 0.0 and c.unfinished == 0, start
+        assert c.ended == {"penalty": 0, "reached": 3}
+        assert c.t_lo == c.t_sim == c.t_hi
+        closed = (start[0] - m.tail.r_max) / (m.v_blue - m.v_red)
+        assert abs(c.t_sim - closed) <= 2 * dt + 1e-9, (start, c.t_sim, closed)
+        assert c.t_table >= closed
+
+
+def test_inspection_head_on_inside_the_penalty_radius_ends_in_the_penalty_set(tiny_tables):
+    """A start already within r_max but facing red (alpha = pi) is in P at once: P = 1, T = 0;
+    and one just outside, head-on, ends in P within a few steps."""
+    from dubins_nav import table_check
+
+    table = tiny_tables["inspection"]
+    _, checks = table_check.run_check(table, [(0.04, 0.0, math.pi - 1e-9), (0.06, 0.0, -math.pi)], 0, 2,
+                                      seed=1, dt=0.01, max_time=10.0, sigma=0.0)
+    assert checks[0].p_sim == 1.0 and checks[0].t_sim == 0.0
+    assert checks[1].p_sim == 1.0 and 0.0 < checks[1].t_sim <= 0.2
+
+
+def _numpy_inspection_loop(loop, start, runs, dt, max_time, rng):
+    """The inspection closed loop written plainly (numpy, all paths at once, ``kinematics``'s
+    ``arc_step``, ``heading_noise`` and ``relative_state``, ``Grid.nearest``, the sets of
+    ``problems.relative.in_sector`` with no slack), its own random stream: (penalty (runs,), time)."""
+    from dubins_nav.kinematics import arc_step, heading_noise, place, relative_state
+    from dubins_nav.problems.relative import in_sector
+
+    v_red, lo, hi, pm, am, _ = loop.rel
+    B = np.zeros((runs, 3))
+    R = np.tile(place(np.zeros(3), *start), (runs, 1))
+    live, pen, T = np.ones(runs, bool), np.zeros(runs, bool), np.full(runs, max_time)
+    C = loop.control.reshape(loop.grid.shape)
+    for k in range(int(round(max_time / dt))):
+        idx = np.flatnonzero(live)
+        if not len(idx):
+            break
+        state = relative_state(B[idx], R[idx])
+        u = C[loop.grid.nearest(np.maximum(state, loop.floor))]
+        B[idx] = np.column_stack(arc_step(B[idx, 0], B[idx, 1], B[idx, 2], loop.v, u, dt))
+        R[idx] = np.column_stack(arc_step(R[idx, 0], R[idx, 1], R[idx, 2], v_red, 0.0, dt))
+        R[idx, 2] = heading_noise(R[idx, 2], loop.sigma, dt, rng)
+        r, phi, alpha = relative_state(B[idx], R[idx]).T
+        tail = in_sector(r, phi, alpha, lo, hi, pm, am, 0.0)
+        p = (r <= hi) & ~tail
+        done = tail | p
+        pen[idx[p]] = True
+        T[idx[done]] = (k + 1) * dt
+        live[idx[done]] = False
+    return pen, T
+
+
+@pytest.fixture(scope="module")
+def small_inspection_table(tmp_path_factory):
+    """The demo inspection table on conftest's SMALL_INSPECTION grid (24 x 24 x 24, r to 1.2,
+    15-degree angles, tail 15 x 30 degrees; about a second): fine enough that most paths end."""
+    from conftest import SMALL_INSPECTION, run_cli
+
+    path = tmp_path_factory.mktemp("inspection") / "small_inspection.h5"
+    sets = [s for s in SMALL_INSPECTION if not s.startswith("solver.tol")]
+    args = ["solve", "inspection", ROOT / "configs/demo/inspection.yaml", "-o", path, "-q"]
+    for s in sets:
+        args += ["--set", s]
+    assert run_cli(*args) == 0
+    return path
+
+
+def test_the_inspection_kernel_agrees_with_a_plain_numpy_closed_loop(small_inspection_table):
+    """The compiled inspection paths (red's noisy heading included) against the numpy loop above
+    with another random stream, from a start near red, across its heading (P about 0.2): P and
+    mean T within 4.5 combined standard errors."""
+    from dubins_nav import closed_loop as cl
+    from dubins_nav import table_check
+
+    table = small_inspection_table
+    loop = cl.load(table)
+    start, runs, dt = (0.15, 0.5, -2.0), 300, 0.02
+    _, (c,) = table_check.run_check(table, [start], 0, runs, seed=5, dt=dt, max_time=60.0)
+    pen, t = _numpy_inspection_loop(loop, start, runs, dt, 60.0, np.random.default_rng(99))
+    p_ref = pen.mean()
+    assert 0.05 < p_ref < 0.6
+    se = math.sqrt(max(p_ref * (1 - p_ref), 1e-2) / runs * 2)
+    assert abs(c.p_sim - p_ref) < 4.5 * se, (c.p_sim, p_ref, se)
+    se_t = math.sqrt(2 * max(t.var(ddof=1), 1e-4) / runs)
+    assert abs(c.t_sim - t.mean()) < 4.5 * se_t, (c.t_sim, t.mean(), se_t)
+
+
+def test_a_tailchase_table_is_still_refused(tiny_tables, cli_here, tmp_path):
+    out = tmp_path / "tailchase"
+    res = cli_here("tables", "check", str(tiny_tables["tailchase"]), "-o", str(out))
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:") and "tailchase" in lines[0]
+    assert not out.exists()

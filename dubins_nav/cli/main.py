@@ -186,7 +186,7 @@ def tables_info(file: Annotated[Path, typer.Argument(help="Table file (.h5).", s
 
 @tables_app.command("check")
 @_fail_on_known
-def tables_check(file: Annotated[Path, typer.Argument(help="Table file (.h5): navigation, obstacle or waypoint.", show_default=False)],
+def tables_check(file: Annotated[Path, typer.Argument(help="Table file (.h5): navigation, obstacle, waypoint or inspection.", show_default=False)],
                  output: Annotated[Path, typer.Option("-o", "--output", help="Folder to write check.csv, check.png and run.json into.", show_default=False)],
                  starts: Annotated[int, typer.Option("--starts", help="Starts chosen where the table is uncertain (0.05 < P < 0.95).")] = 8,
                  runs: Annotated[int, typer.Option("--runs", help="Closed-loop paths per start.")] = 200,
