@@ -58,6 +58,7 @@ def estimate(fine: Grid, V: np.ndarray, free: np.ndarray, coarser: list[tuple[Gr
     if not coarser:
         return None
     (g2, V2), rest = coarser[0], coarser[1:]
+    g4, V4 = rest[0] if rest else (None, None)
     n = int(np.count_nonzero(free))
     if n == 0:
         return None
@@ -74,7 +75,6 @@ def estimate(fine: Grid, V: np.ndarray, free: np.ndarray, coarser: list[tuple[Gr
         keep = finite[pick]
         e1.append(d1[pick][keep])
         if rest:
-            (g4, V4), = rest
             I4 = fine.resample_slab(V4, g4, lo, hi)
             d0 = np.abs(I2.ravel() - I4.ravel())
             e0.append(d0[pick][keep])

@@ -170,11 +170,7 @@ def file_bound(data: TableData) -> int:
     """Bytes the table ``data`` can take on disk at most, beside its stored config: its datasets
     uncompressed (float32, int8 masks), the axes and HDF5's own (FILE_OVERHEAD, 1% of the data)."""
     cells = data.grid.size
-    data_bytes = 0
-    for arrays in data.groups.values():
-        for arr in arrays.values():
-            dtype = arr.rows(0, 1).dtype if isinstance(arr, Slabs) else np.asarray(arr).dtype
-            data_bytes += cells * (1 if dtype == bool else 4)
+    data_bytes = sum(cells * _stored_dtype(arr).itemsize for arrays in data.groups.values() for arr in arrays.values())
     return int(1.01 * data_bytes) + 8 * sum(ax.n for ax in data.grid.axes) + FILE_OVERHEAD
 
 
@@ -214,6 +210,13 @@ def _fill(f, data: TableData, config_yaml: str, config_source: str, overrides: l
                 ds.attrs.update({f"solver_{k}": _attr(v) for k, v in stats.items()})
 
 
+def _stored_dtype(arr) -> np.dtype:
+    """The dtype a dataset is stored in: int8 for a mask (bool), float32 for everything else
+    (``Slabs``: its first row tells)."""
+    kind = (arr.rows(0, 1) if isinstance(arr, Slabs) else np.asarray(arr)).dtype
+    return np.dtype(np.int8 if kind == bool else np.float32)
+
+
 def _write_dataset(grp, name: str, arr, shape: tuple[int, ...], gname: str):
     """Dataset ``name`` of ``grp`` from a grid-shaped array or ``Slabs``: float32 (int8 for masks),
     chunked, compressed, written ``SLAB_BYTES`` of rows at a time."""
@@ -222,8 +225,7 @@ def _write_dataset(grp, name: str, arr, shape: tuple[int, ...], gname: str):
     if tuple(arr.shape) != shape:
         raise ValueError(f"{gname}/{name}: shape {tuple(arr.shape)} is not the grid's {shape}")
     rows = arr.rows if isinstance(arr, Slabs) else (lambda lo, hi, a=arr: a[lo:hi])
-    first = rows(0, 1)
-    dtype = np.dtype(np.int8 if first.dtype == bool else np.float32)
+    dtype = _stored_dtype(arr)
     chunks = chunk_shape(shape, dtype.itemsize)
     ds = grp.create_dataset(name, shape=shape, dtype=dtype, chunks=chunks, compression="gzip",
                             compression_opts=4, shuffle=True, fletcher32=True)
@@ -443,13 +445,10 @@ class Table:
                                      "solve it again")
         for g, names in self.datasets.items():
             tied = self._identities(g)
-            for n in names:
-                if n not in tied:
-                    for _ in self.rows((n,), g):
-                        pass
-            if tied:
-                for part in self.rows(tied, g):
-                    self._check_identities(g, dict(zip(tied, part)))
+            for together in [(n,) for n in names if n not in tied] + ([tied] if tied else []):
+                for part in self.rows(together, g):  # each slab checked as rows reads it
+                    if together is tied:
+                        self._check_identities(g, dict(zip(tied, part)))
 
     def _identities(self, group: str) -> tuple[str, ...]:
         """The datasets of ``group`` that ``_check_identities`` ties together (none, or value, time,

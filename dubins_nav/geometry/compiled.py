@@ -208,19 +208,27 @@ def shadow_rings(points, tx, ty, h, w, out, tol=HULL_TOL):
             out.c[b, i] = -(nx * ax + ny * ay)
 
 
-@njit(cache=True)
-def in_any(px, py, sh, eps=EPS):
-    """``shadows.in_any_shadow`` of one point: in some shadow, its edges included (every
-    half-plane value <= eps)."""
+@njit(cache=True, inline="always")
+def _in_some(px, py, sh, eps, edges):
+    """Whether (px, py) lies in some shadow: every half-plane value of one of them <= eps
+    (``edges``: the edges count as inside) or < -eps (the interior alone)."""
     for b in range(sh.nv.shape[0]):
         inside = True
         for i in range(sh.nv[b]):
-            if px * sh.nx[b, i] + py * sh.ny[b, i] + sh.c[b, i] > eps:
+            value = px * sh.nx[b, i] + py * sh.ny[b, i] + sh.c[b, i]
+            if (value > eps) if edges else (value >= -eps):
                 inside = False
                 break
         if inside:
             return True
     return False
+
+
+@njit(cache=True)
+def in_any(px, py, sh, eps=EPS):
+    """``shadows.in_any_shadow`` of one point: in some shadow, its edges included (every
+    half-plane value <= eps)."""
+    return _in_some(px, py, sh, eps, True)
 
 
 @njit(cache=True)
@@ -236,15 +244,7 @@ def contains(sh, points, eps=EPS):
 def interior(px, py, sh, eps=EPS):
     """In the interior of some shadow (every half-plane value < -eps): the obstacles
     ``shadows.shadow_obstacles`` drops."""
-    for b in range(sh.nv.shape[0]):
-        inside = True
-        for i in range(sh.nv[b]):
-            if px * sh.nx[b, i] + py * sh.ny[b, i] + sh.c[b, i] >= -eps:
-                inside = False
-                break
-        if inside:
-            return True
-    return False
+    return _in_some(px, py, sh, eps, False)
 
 
 @njit(cache=True)

@@ -14,6 +14,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from ..progress import SweepProgress
 from . import NoSolution, Problem, problem
 
 if TYPE_CHECKING:  # the package is imported by --help: no numpy there
@@ -204,13 +205,14 @@ class _Enough(Exception):
     """Raised from a timed solve's sweep callback once its time is spent."""
 
 
-class _Stages:
-    """A ``progress`` for timed solves: [name, sweeps, seconds] of each stage; raises _Enough from
-    a sweep once ``budget`` seconds have passed since it was made."""
+class _Stages(SweepProgress):
+    """A quiet ``progress`` for timed solves (it prints nothing): [name, sweeps, seconds] of each
+    stage; raises _Enough from a sweep once ``budget`` seconds have passed since it was made."""
 
     def __init__(self, budget: float):
         import time
 
+        super().__init__(quiet=True)
         self.budget, self.start, self.stages = budget, time.perf_counter(), []
 
     @contextmanager
@@ -230,12 +232,6 @@ class _Stages:
             yield update
         finally:
             record[2] = time.perf_counter() - t0
-
-    def log(self, message: str) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
 
 
 def _run_timed(group: Solves, solver, budget: float) -> tuple[list, bool]:

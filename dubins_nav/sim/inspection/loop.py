@@ -60,6 +60,19 @@ def switch_bound(cost0: float, threshold: float, p: float) -> int:
     return math.ceil(math.log(cost0 / threshold) / -math.log1p(-p))
 
 
+def switch_record(T: np.ndarray, before: Assignment, current: Assignment, t: float, cols, blue_names,
+                  red_names, interval: int) -> dict:
+    """The row of ``ModeRun.switches`` for a switch at time ``t`` (s) from ``before`` to
+    ``current`` under the expected times ``T``: the assignments, the old one's cost now and at its
+    switch, the new cost, the relative improvement on the lower of the two, the interval."""
+    now = assignment_cost(T, before.pairs)
+    ref = min(now, before.cost)
+    return {"time": t, "from": assignment_label(before.pairs, cols, blue_names, red_names),
+            "to": assignment_label(current.pairs, cols, blue_names, red_names),
+            "cost_now": now, "cost_at_switch": before.cost, "new_cost": current.cost,
+            "improvement": (ref - current.cost) / ref if math.isfinite(ref) else 1.0, "interval": interval}
+
+
 @dataclass
 class ModeRun:
     """What one mode did in one run: summary columns (unprefixed), events, series rows."""
@@ -134,13 +147,7 @@ class _Mode:
             else:
                 costs_after.extend([current.cost] * len(found))
         if switched:
-            now = assignment_cost(T, before.pairs)
-            ref = min(now, before.cost)
-            run.switches.append({"time": t, "from": assignment_label(before.pairs, cols, blue_names, red_names),
-                                 "to": assignment_label(current.pairs, cols, blue_names, red_names),
-                                 "cost_now": now, "cost_at_switch": before.cost, "new_cost": current.cost,
-                                 "improvement": (ref - current.cost) / ref if math.isfinite(ref) else 1.0,
-                                 "interval": len(per_interval)})
+            run.switches.append(switch_record(T, before, current, t, cols, blue_names, red_names, len(per_interval)))
             per_interval[-1] += 1
         target = self.target = np.array([cols[i] for _, i in current.pairs], dtype=np.int64)
         # the tail sector is the grid's first row, whose cells are terminal: table_control reads them

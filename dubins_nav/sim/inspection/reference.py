@@ -8,13 +8,13 @@ import math
 
 import numpy as np
 
-from ...control.assignment import Assignment, assignment_cost, reassign
+from ...control.assignment import Assignment, reassign
 from ...control.lookahead import table_control, table_values
 from ...control.roles import RoleTable
 from ..engine import Series
 from ...kinematics import arc_step, relative_state
-from .loop import ModeRun, inspections, summarise
-from .record import assignment_label, record_step
+from .loop import ModeRun, inspections, summarise, switch_record
+from .record import record_step
 from .schema import TeamInspectionConfig
 from .world import RedTracks, pose_array
 
@@ -77,13 +77,7 @@ def simulate_mode(cfg: TeamInspectionConfig, tbl: RoleTable, tracks: RedTracks, 
             else:
                 costs_after.extend([current.cost] * len(found))
         if switched:
-            now = assignment_cost(T, before.pairs)
-            ref = min(now, before.cost)
-            run.switches.append({"time": t, "from": assignment_label(before.pairs, cols, blue_names, red_names),
-                                 "to": assignment_label(current.pairs, cols, blue_names, red_names),
-                                 "cost_now": now, "cost_at_switch": before.cost, "new_cost": current.cost,
-                                 "improvement": (ref - current.cost) / ref if math.isfinite(ref) else 1.0,
-                                 "interval": len(per_interval)})
+            run.switches.append(switch_record(T, before, current, t, cols, blue_names, red_names, len(per_interval)))
             per_interval[-1] += 1
         target = np.array([cols[i] for _, i in current.pairs])
         # the tail sector is the grid's first row, whose cells are terminal: table_control reads them
