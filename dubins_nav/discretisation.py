@@ -51,20 +51,27 @@ class Discretisation:
                 "discretisation_order_observed": self.observed_order}
 
 
-def estimate(fine: Grid, V: np.ndarray, free: np.ndarray, coarser: list[tuple[Grid, np.ndarray]]) -> Discretisation | None:
+def estimate(fine: Grid, V: np.ndarray, free: np.ndarray, coarser: list[tuple[Grid, np.ndarray]],
+             part=None) -> Discretisation | None:
     """The discretisation estimate of ``V`` (``fine``'s shape, float64) over its ``free`` cells
     (bool, ``fine``'s shape) from the solutions ``coarser`` = [(grid 2h, V_2h), (grid 4h, V_4h)]
-    (the first required, the second optional), or None without a coarser grid."""
+    (the first required, the second optional), or None without a coarser grid. On MPI ranks
+    (``part``, mca/ranks.py) the grids are the rank's local ones, its halo rows not free: the
+    sample is the one a single process takes (the same cells of the whole grid), joined over
+    the ranks, and so is the estimate."""
+    from .mca.ranks import WHOLE
+
+    part = WHOLE if part is None else part
     if not coarser:
         return None
     (g2, V2), rest = coarser[0], coarser[1:]
     g4, V4 = rest[0] if rest else (None, None)
-    n = int(np.count_nonzero(free))
+    n = part.sum(float(np.count_nonzero(free)))
     if n == 0:
         return None
-    stride = max(1, fine.size // SAMPLE)
+    stride = max(1, (part.grid.size if part.distributed else fine.size) // SAMPLE)
     e1, e0, top = [], [], 0.0
-    offset = 0  # the flat index of a slab's first cell, for a stride that runs across slabs
+    offset = part.first_cell  # the flat index of a slab's first cell, for a stride that runs across slabs
     for lo, hi, I2 in fine.resample_rows(V2, g2):
         f = free[lo:hi].ravel()
         d1 = np.abs(V[lo:hi].ravel() - I2.ravel())
@@ -79,12 +86,13 @@ def estimate(fine: Grid, V: np.ndarray, free: np.ndarray, coarser: list[tuple[Gr
             d0 = np.abs(I2.ravel() - I4.ravel())
             e0.append(d0[pick][keep])
         offset += d1.size
-    e1 = np.concatenate(e1)
+    e1 = part.world.gather(np.concatenate(e1))
+    top = part.max(top)
     if e1.size == 0:
         return None
     observed = math.nan
     if rest:
-        e0 = np.concatenate(e0)
+        e0 = part.world.gather(np.concatenate(e0))
         e0 = e0[np.isfinite(e0)]
         fine_diff, coarse_diff = float(np.median(e1)), float(np.median(e0)) if e0.size else 0.0
         if fine_diff > 0 and coarse_diff > 0:

@@ -19,6 +19,7 @@ from .grid import Axis, Grid
 from .mca import Chain, Result, optimal_value, policy_evaluation
 from .mca.krylov import in_use
 from .mca.mirror import Mirror
+from .mca.ranks import WHOLE, Part, Partition
 from .mca.solve import SolverStats
 from .problems import NoSolution
 from .progress import SweepProgress
@@ -106,7 +107,8 @@ def check_solution(chain: Chain, value: Result, time: Result | None) -> None:
     the bounds the chain implies: V within [Chain.value_floor, Chain.value_ceiling]; T >= 0;
     where the running cost is 1 s/s (the minimum-time chains, ``time_chain``'s cost) V - T is
     the expected end value, within the end values (the hazard: 0 to M); all finite."""
-    v_range = v_min, v_max = _range(value.V)
+    part = chain.part
+    v_range = v_min, v_max = _range(value.V, part)
     scale = max(abs(v_min), abs(v_max)) if math.isfinite(v_min) and math.isfinite(v_max) else 1.0
     stats = (value.stats,) if time is None else (value.stats, time.stats)
     slack = bound_slack(scale, *stats)
@@ -114,11 +116,11 @@ def check_solution(chain: Chain, value: Result, time: Result | None) -> None:
                  "the chain's end values, running cost and discount")
     if time is None:
         return
-    check_bounds("time", _range(time.V), 0.0, math.inf, slack, time.stats, "an expected time")
+    check_bounds("time", _range(time.V, part), 0.0, math.inf, slack, time.stats, "an expected time")
     if _costs_time(chain):
         lo, hi = chain.end_values()
         either = time.stats if not time.stats.converged else value.stats  # the one that did not converge
-        check_bounds("hazard = value - time", _range(_Difference(value.V, time.V)), min(lo, 0.0), max(hi, 0.0),
+        check_bounds("hazard = value - time", _range(_Difference(value.V, time.V), part), min(lo, 0.0), max(hi, 0.0),
                      slack, either, "the expected end value: 0 to the penalty M")
 
 
@@ -134,9 +136,13 @@ class _Difference:
 RANGE_CHUNK = 1 << 20
 
 
-def _range(values) -> tuple[float, float]:
+def _range(values, part: Part = WHOLE) -> tuple[float, float]:
     """(min, max) of an array or a ``_Difference``, nan where a value is nan (inf shows as
-    itself), without a grid-sized temporary."""
+    itself), without a grid-sized temporary; over the ranks (``part``)."""
+    if part.distributed:
+        lo, hi = _range(values)
+        lo, hi = part.min(lo), part.max(hi)
+        return (math.nan, math.nan) if math.isnan(lo) or math.isnan(hi) else (lo, hi)
     if not isinstance(values, _Difference):
         return float(np.min(values)), float(np.max(values))
     a, b = values.a.ravel(), values.b.ravel()
@@ -153,7 +159,7 @@ def _range(values) -> tuple[float, float]:
 def _costs_time(chain: Chain) -> bool:
     """Whether the chain's running cost is 1 s/s everywhere (that of its ``time_chain``)."""
     first = chain.cost[:int(chain.block_mod[0]), :, 0]
-    return bool(np.all(first == 1.0) and np.all(chain.cost[:, :, 1:] == 0.0))
+    return chain.part.all(bool(np.all(first == 1.0) and np.all(chain.cost[:, :, 1:] == 0.0)))
 
 
 def coarsen(grid: Grid) -> Grid | None:
@@ -178,29 +184,52 @@ class Unfold:
     whole ``grid``'s values, a slab of axis-0 rows at a time: the mirror halves axis 1 and negates
     later axes, never axis 0, so rows ``lo:hi`` of the whole grid come from rows ``lo:hi`` of the
     half. The 4-D tables are written slab by slab (``tables.Slabs``): the whole grid's arrays never
-    exist beside the half's. ``terminal``: the half chain's terminal cells (with a mirror)."""
+    exist beside the half's. ``terminal``: the half chain's terminal cells (with a mirror).
+    ``part``: on MPI ranks, the rank's slab (mca/ranks.py) of the solved grid: the halves (and
+    ``terminal``) hold its own rows only, and ``rows`` makes those of them it is asked for
+    (``held``), which ``tables.write`` collects from each rank in turn."""
 
     grid: Grid
     mirror: Mirror | None = None
     terminal: np.ndarray | None = None
+    part: Part = WHOLE
 
     def __post_init__(self):
         if self.mirror is not None and 0 in (self.mirror.axis, *self.mirror.flips):
             raise ValueError("a mirror that moves axis 0 cannot be unfolded by rows")
 
+    @property
+    def held(self) -> tuple[int, int] | None:
+        """The rows of axis 0 this rank holds on MPI ranks (``rows`` makes only those), else None."""
+        return (self.part.lo, self.part.hi) if self.part.distributed else None
+
     def rows(self, half: np.ndarray, lo: int, hi: int) -> np.ndarray:
         """Rows ``lo:hi`` (axis 0) of the whole grid's values from the solved grid's ``half``
         (same dtype)."""
-        return half[lo:hi] if self.mirror is None else self.mirror.unfold(half[lo:hi], self.grid)
+        a, b = self._local(lo, hi)
+        return half[a:b] if self.mirror is None else self.mirror.unfold(half[a:b], self.grid)
 
     def policy_rows(self, half: np.ndarray, n_controls: int, lo: int, hi: int) -> np.ndarray:
         """Rows ``lo:hi`` of the whole grid's control indices (``Mirror.unfold_policy``)."""
+        a, b = self._local(lo, hi)
         if self.mirror is None:
-            return half[lo:hi]
-        return self.mirror.unfold_policy(half[lo:hi], self.grid, n_controls, self.terminal[lo:hi])
+            return half[a:b]
+        return self.mirror.unfold_policy(half[a:b], self.grid, n_controls, self.terminal[a:b])
+
+    def _local(self, lo: int, hi: int) -> tuple[int, int]:
+        if not self.part.distributed:
+            return lo, hi
+        if not (self.part.lo <= lo <= hi <= self.part.hi):
+            raise ValueError(f"rows {lo}:{hi} are not this rank's ({self.part.lo}:{self.part.hi})")
+        return lo - self.part.lo, hi - self.part.lo
 
     def result(self, res: Result) -> Result:
-        """``res`` on the whole grid, its method named ``+mirror`` where it was solved on a half."""
+        """``res`` on the whole grid, its method named ``+mirror`` where it was solved on a half;
+        on MPI ranks the ranks' rows joined first, on every rank (the 3-D tables, read whole)."""
+        if self.part.distributed:
+            terminal = None if self.terminal is None else self.part.gather_rows(self.terminal)
+            whole = Result(self.part.gather_rows(res.V), self.part.gather_rows(res.policy), res.controls, res.stats)
+            return Unfold(self.grid, self.mirror, terminal).result(whole)
         if self.mirror is None:
             return res
         n = self.grid.shape[0]
@@ -330,18 +359,15 @@ def _coarse_to_fine(chain_for, grid: Grid, solver: SolverConfig, above: float, p
     grid, and the ``Unfold`` of the whole grid's rows from it."""
     if mirror is not None and uses_mirror(solver):
         half = mirror.half(grid)
-        terminal = []
-
-        def chain_half(g: Grid) -> Chain:
-            ch = mirror.mark(chain_for(g))
-            if g == half and not terminal:
-                terminal.append(ch.terminal)
-            return ch
-
-        value, time, _ = _coarse_to_fine(chain_half, half, solver, above, progress, value_label, time_label,
-                                         with_time)
-        return value, time, Unfold(grid, mirror, terminal[0])
-    chain = chain_for(grid)  # first: a grid too large fails before any coarse solve
+        value, time, inner = _coarse_to_fine(lambda g: mirror.mark(chain_for(g)), half, solver, above, progress,
+                                             value_label, time_label, with_time)
+        return value, time, Unfold(grid, mirror, inner.terminal, inner.part)
+    parts = Partition.of(grid)
+    if not parts.fits(grid):
+        raise Refused(f"grid: {parts.world.size} ranks need at least 2 rows each of {grid.axes[0].name} "
+                      f"({grid.axes[0].n} points); use fewer ranks")
+    part = parts.part(grid)
+    chain = _chain_on(chain_for, grid, part)  # first: a grid too large fails before any coarse solve
     V0 = above if solver.init == "above" else 0.0
     T0 = 0.0
     value = time = prev = None
@@ -353,18 +379,22 @@ def _coarse_to_fine(chain_for, grid: Grid, solver: SolverConfig, above: float, p
     # the last two coarser levels' solutions, for the discretisation estimate (1/2^D, 1/4^D of a cell)
     coarse_values: list[tuple[Grid, np.ndarray]] = []
     coarse_times: list[tuple[Grid, np.ndarray]] = []
-    for g in ladder(grid, solver.coarse_levels):
-        ch = chain if g is grid else chain_for(g)
+    # on MPI ranks every level is solved on the rank's slab of it (``parts``): a level with a rank
+    # of fewer than 2 rows is left out of the ladder
+    for level in (g for g in ladder(grid, solver.coarse_levels) if g is grid or parts.fits(g)):
+        finest = level is grid
+        ch = chain if finest else _chain_on(chain_for, level, parts.part(level))
+        g = ch.grid  # the rank's slab of the level (the level itself on one process)
         if prev is not None:  # made when the solve starts, which keeps it (no copy beside it)
             V0 = functools.partial(g.resample, value.V, prev)
             coarse_values = [(prev, value.V.reshape(prev.shape))] + coarse_values[:1]
             if time is not None:
                 coarse_times = [(prev, time.V.reshape(prev.shape))] + coarse_times[:1]
-        shape = "x".join(map(str, g.shape))
+        shape = "x".join(map(str, level.shape))
         with progress.stage(f"{value_label} {shape}", solver.max_sweeps, solver.tol) as cb:
             value = _solve(chain_for, g, solver, True, V0, None, solver.tol, cb, chain=ch)
         del V0
-        if with_time and (coarse_time or g is grid):
+        if with_time and (coarse_time or finest):
             if time is not None:
                 T0 = functools.partial(g.resample, time.V, prev)
             with progress.stage(f"{time_label} {shape}", solver.max_sweeps, time_tol) as cb:
@@ -375,18 +405,38 @@ def _coarse_to_fine(chain_for, grid: Grid, solver: SolverConfig, above: float, p
     # unfolded tables hold the same values)
     check_solution(chain, value, time)
     free = ~chain.terminal
-    value = _with_discretisation(value, grid, free, coarse_values)
+    value = _with_discretisation(value, chain.grid, free, coarse_values, part)
     if time is not None and coarse_time:
-        time = _with_discretisation(time, grid, free, coarse_times)
-    return value, time, Unfold(grid)
+        time = _with_discretisation(time, chain.grid, free, coarse_times, part)
+    if part.distributed:  # the rank's own rows: what the table is made of
+        value, time = _owned(value, part), (None if time is None else _owned(time, part))
+    return value, time, Unfold(grid, None, part.owned(chain.terminal), part)
 
 
-def _with_discretisation(res: Result, grid: Grid, free: np.ndarray, coarser) -> Result:
+def _chain_on(chain_for, grid: Grid, part: Part) -> Chain:
+    """The chain of ``grid``, or on MPI ranks of the rank's slab of it (``part``): built on its
+    local grid, its halo rows terminal (their values the neighbours', mca/ranks.py)."""
+    if not part.distributed:
+        return chain_for(grid)
+    ch = chain_for(part.local)
+    terminal = np.array(ch.terminal, dtype=bool)
+    terminal[:part.below] = True
+    terminal[terminal.shape[0] - part.above:] = True
+    return dataclasses.replace(ch, terminal=terminal, part=part)
+
+
+def _owned(res: Result, part: Part) -> Result:
+    """``res`` on the rank's own rows (views), its stats counting the ranks."""
+    stats = dataclasses.replace(res.stats, ranks=part.world.size)
+    return Result(part.owned(res.V), part.owned(res.policy), res.controls, stats)
+
+
+def _with_discretisation(res: Result, grid: Grid, free: np.ndarray, coarser, part: Part = WHOLE) -> Result:
     """``res`` with its stats' discretisation estimate (discretisation.py) from the ``coarser``
     levels' solutions, where there is one."""
     from .discretisation import estimate
 
-    est = estimate(grid, res.V.reshape(grid.shape), free.reshape(grid.shape), coarser)
+    est = estimate(grid, res.V.reshape(grid.shape), free.reshape(grid.shape), coarser, part)
     if est is None:
         return res
     return Result(res.V, res.policy, res.controls, dataclasses.replace(res.stats, discretisation=est.as_attrs()))

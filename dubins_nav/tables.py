@@ -63,6 +63,9 @@ class TableData:
     solver: dict[str, dict[str, dict]] = field(default_factory=dict)
     attrs: dict[str, object] = field(default_factory=dict)
     group_attrs: dict[str, dict[str, object]] = field(default_factory=dict)
+    # on MPI ranks (mca/ranks.py), the rows of axis 0 this rank's ``Slabs`` make (``Unfold.held``):
+    # ``write`` collects each slab from the ranks that hold it; None: every dataset is whole here
+    held: tuple[int, int] | None = None
 
     def whole(self, group: str = "/") -> dict[str, np.ndarray]:
         """The datasets of ``group`` as whole arrays (``Slabs`` made whole; arrays as they are)."""
@@ -131,7 +134,89 @@ def write(path: str | Path, data: TableData, config_yaml: str, config_source: st
     for want of space (its half-closed objects can crash the process when closed), so the disk
     is checked first for the table uncompressed (``file_bound``) and a table that might not fit
     is refused before anything is written. Written to disk as it is made, not built in memory: a
-    4-D table's compressed image is 8.5 bytes a cell, which would sit beside the solve's arrays."""
+    4-D table's compressed image is 8.5 bytes a cell, which would sit beside the solve's arrays.
+    On MPI ranks every rank calls it: rank 0 writes, collecting the slabs the others hold
+    (``_from_ranks``)."""
+    from .mca.ranks import world
+
+    if world().distributed:
+        return _from_ranks(world(), Path(path), data, config_yaml, config_source, overrides)
+    return _write_here(path, data, config_yaml, config_source, overrides)
+
+
+# the tag of the slab requests and replies between rank 0 and the ranks holding the rows
+SLAB_TAG = 77
+
+
+def _from_ranks(w, path: Path, data: TableData, config_yaml: str, config_source: str,
+                overrides: list[str] | None) -> Path:
+    """``write`` on MPI ranks: rank 0 writes the file, asking each rank for the rows of each slab
+    it holds (``TableData.held``) as the slab is written, so no rank holds more than its own
+    rows and a slab; the other ranks answer until rank 0 is done. Each solved dataset's
+    attributes gain every rank's peak memory (``solver_rank_peak_bytes``). Rank 0's failure is
+    every rank's (an OutputError; rank 0 alone reports it)."""
+    import resource
+
+    from .atomic import OutputError
+
+    held = w.comm.allgather(data.held)
+    peak = np.array(w.comm.allgather(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024), dtype=np.int64)
+    solver = {g: {n: {**stats, "rank_peak_bytes": peak} for n, stats in d.items()} for g, d in data.solver.items()}
+    spread = any(h is not None for h in held)
+    if w.rank != 0:
+        if spread:
+            while (request := w.comm.recv(source=0, tag=SLAB_TAG)) is not None:
+                gname, name, lo, hi = request
+                w.comm.send(np.ascontiguousarray(data.groups[gname][name].rows(lo, hi)), dest=0, tag=SLAB_TAG)
+        ok, message = w.bcast(None)
+        if not ok:
+            raise OutputError(message)
+        return path
+    error = None
+    try:
+        if spread:
+            groups = {g: {n: _collect(w, held, data, g, n) for n in arrays} for g, arrays in data.groups.items()}
+        else:
+            groups = data.groups
+        whole = TableData(data.problem, data.grid, groups, solver, data.attrs, data.group_attrs)
+        _write_here(path, whole, config_yaml, config_source, overrides)
+    except BaseException as exc:
+        error = exc
+    finally:
+        if spread:
+            for k in range(1, w.size):
+                w.comm.send(None, dest=k, tag=SLAB_TAG)
+    w.bcast((error is None, "" if error is None else str(error)))
+    if error is not None:
+        raise error
+    return path
+
+
+def _collect(w, held: list, data: TableData, gname: str, name: str) -> Slabs:
+    """Dataset ``name`` of ``gname`` as ``Slabs`` whose rows come from the ranks holding them."""
+    local = data.groups[gname][name]
+    if not isinstance(local, Slabs):
+        raise ValueError(f"{gname}/{name}: a table spread over ranks holds Slabs only")
+
+    def rows(lo: int, hi: int) -> np.ndarray:
+        pieces = []
+        for k, (a, b) in enumerate(held):
+            x, y = max(lo, a), min(hi, b)
+            if x >= y:
+                continue
+            if k == 0:
+                pieces.append(np.asarray(local.rows(x, y)))
+            else:
+                w.comm.send((gname, name, x, y), dest=k, tag=SLAB_TAG)
+                pieces.append(w.comm.recv(source=k, tag=SLAB_TAG))
+        return np.concatenate(pieces, axis=0)
+
+    return Slabs(local.shape, rows)
+
+
+def _write_here(path: str | Path, data: TableData, config_yaml: str, config_source: str,
+                overrides: list[str] | None) -> Path:
+    """``write`` by this process alone."""
     import h5py
 
     from .atomic import OutputError, clean_stale, tmp_path, write_failure

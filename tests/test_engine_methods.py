@@ -979,8 +979,8 @@ def test_plain_sweeps_extrapolate_after_a_krylov_phase_that_stopped_short(monkey
     value, ref = red_time_references(chain_for, g, cfg.model.penalty)
     real = krylov.evaluate
 
-    def stopped_short(pair, V, target, max_sweeps, progress=None):
-        sweeps, iterations, moved, _ = real(pair, V, 1e3 * target, max_sweeps, progress)
+    def stopped_short(pair, V, target, max_sweeps, progress=None, part=None):
+        sweeps, iterations, moved, _ = real(pair, V, 1e3 * target, max_sweeps, progress, part)
         return sweeps, iterations, moved, False
 
     monkeypatch.setattr(krylov, "evaluate", stopped_short)

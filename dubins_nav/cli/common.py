@@ -88,6 +88,24 @@ def error_line(text: str) -> str:
     return "error: " + " ".join(str(text).split())
 
 
+# On MPI ranks a rank other than 0 waits this long before it reports an error: where rank 0 has
+# the same one (bad input: every rank reads the same config), rank 0 reports it and exits, and
+# mpiexec ends the others first, so the user reads one line, not one per rank
+GRACE_SECONDS = 3.0
+
+
+def say(line: str) -> None:
+    """A line on stderr from one rank: at once on rank 0 (or with no MPI), after GRACE_SECONDS on
+    the others (where it still runs then, the error was that rank's alone)."""
+    from ..mca.ranks import world
+
+    if world().rank != 0:
+        import time
+
+        time.sleep(GRACE_SECONDS)
+    typer.echo(line, err=True)
+
+
 def fail_on_known(fn):
     """Turn the library's expected errors into one stderr line and exit code 2; SIGTERM and SIGHUP
     are handled like Ctrl-C (nothing is left behind; exit 128 + signal)."""
@@ -107,19 +125,19 @@ def fail_on_known(fn):
         try:
             return fn(*args, **kwargs)
         except known as exc:
-            typer.echo(error_line(exc), err=True)
+            say(error_line(exc))
             raise typer.Exit(2) from None
         except MemoryError:
-            typer.echo(error_line("out of memory; nothing was written (use a smaller grid or fewer runs)"), err=True)
+            say(error_line("out of memory; nothing was written (use a smaller grid or fewer runs)"))
             raise typer.Exit(2) from None
         except OSError as exc:  # disk full, read-only folder, ... while writing or reading
             where = exc.filename or "output"
-            typer.echo(error_line(f"{where}: {exc.strerror or exc}; nothing was written"), err=True)
+            say(error_line(f"{where}: {exc.strerror or exc}; nothing was written"))
             raise typer.Exit(2) from None
         except KeyboardInterrupt as exc:
             signum = getattr(exc, "signum", signal.SIGINT)
             name = signal.Signals(signum).name
-            typer.echo(f"interrupted ({name}); nothing was written", err=True)
+            say(f"interrupted ({name}); nothing was written")
             raise typer.Exit(128 + signum) from None
         finally:
             restore()

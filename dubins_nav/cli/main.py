@@ -43,6 +43,16 @@ def _root(version: Annotated[Optional[bool], typer.Option("--version", callback=
 
 
 def _set_threads(threads: Optional[int]) -> None:
+    """``--threads``; unset, on MPI ranks each rank takes its share of the machine's cores (the
+    cores over the ranks on it, at least 1) unless NUMBA_NUM_THREADS says otherwise."""
+    from ..mca.ranks import world
+
+    w = world()
+    if threads is None and w.distributed and "NUMBA_NUM_THREADS" not in os.environ:
+        import numba
+
+        numba.set_num_threads(max(1, min(numba.config.NUMBA_NUM_THREADS, (os.cpu_count() or 1) // w.node_ranks())))
+        return
     if threads is None:
         return
     import numba
@@ -99,7 +109,10 @@ def _dry_run(problem: str, config: Path, cfg, out: Path, force: bool) -> None:
     from ..problems.estimate import estimate
     from .report import print_dry_run
 
-    print_dry_run(estimate(problem, cfg), config, out, force)
+    from ..mca.ranks import world
+
+    if world().rank == 0:
+        print_dry_run(estimate(problem, cfg), config, out, force)
     _check_memory(problem, cfg, config)
     try:
         refuse(problem, cfg)
@@ -122,10 +135,12 @@ def _solve(problem: str, config: Path, output: Optional[Path], sets: Optional[li
 
     from .. import tables
     from ..mca.chain import GridTooLarge
+    from ..mca.ranks import world
     from ..problems import NoSolution, preview
     from ..problems import problem as registered
     from ..progress import SweepProgress
 
+    quiet = quiet or world().rank != 0  # on MPI ranks, rank 0 speaks for all
     line = None if quiet else preview(problem, cfg)
     if line:
         typer.echo(line, err=True)
@@ -138,7 +153,8 @@ def _solve(problem: str, config: Path, output: Optional[Path], sets: Optional[li
         raise Fail(f"{config}: {exc}") from None
     finally:
         progress.close()
-    out.parent.mkdir(parents=True, exist_ok=True)
+    if world().rank == 0:
+        out.parent.mkdir(parents=True, exist_ok=True)
     tables.write(out, data, effective, config_source=config.read_text(errors="replace"),
                  overrides=list(sets or []))
     if not quiet:
@@ -146,7 +162,7 @@ def _solve(problem: str, config: Path, output: Optional[Path], sets: Optional[li
 
         print_info(tables.Table(out), show_config=False)
     unconverged = [f"{g.rstrip('/')}/{n}" for g, d in data.solver.items() for n, s in d.items() if not s["converged"]]
-    if unconverged:
+    if unconverged and world().rank == 0:
         other = "" if cfg.solver.method == "line" else ", or use the default solver.method: line"
         typer.echo(f"warning: not converged: {', '.join(unconverged)} after solver.max_sweeps = "
                    f"{cfg.solver.max_sweeps:,} sweeps (see solver attributes; raise solver.max_sweeps or "
@@ -362,8 +378,25 @@ def run(argv: list[str] | None = None) -> int:
 
 
 def main() -> None:
-    """Console-script entry point."""
-    sys.exit(run())
+    """Console-script entry point. On MPI ranks (mca/ranks.py) a rank that fails leaves at once,
+    without MPI's finalize (which would wait for ranks still solving): mpiexec then ends every
+    rank and returns the failing one's exit code."""
+    from ..mca.ranks import world
+
+    if not world().distributed:
+        sys.exit(run())
+    try:
+        code = run()
+    except BaseException:  # a bug: its traceback, from the rank that met it
+        import traceback
+
+        sys.stderr.write(f"rank {world().rank}: " + traceback.format_exc())
+        code = 1
+    if code:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(0)
 
 
 if __name__ == "__main__":  # pragma: no cover

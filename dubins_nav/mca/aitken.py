@@ -100,10 +100,16 @@ class Extrapolator:
     three such failures the extrapolation is off, so the worst case is plain Gauss-Seidel plus
     those pairs."""
 
-    def __init__(self, free: np.ndarray, steady: float = 2e-3, gap: int = 10):
+    def __init__(self, free: np.ndarray, part=None, steady: float = 2e-3, gap: int = 10):
         # steady: how still rho must be, relative to 1 - rho (measured on the inspection problem:
-        # 1e-2 lets fast modes through); gap: sweep pairs to wait before judging a jump.
+        # 1e-2 lets fast modes through); gap: sweep pairs to wait before judging a jump. part: the
+        # rank's slab on MPI ranks (mca/ranks.py), whose sums and counts are the ranks' together
+        from .ranks import WHOLE
+
+        self.part = WHOLE if part is None else part
         self.free, self.steady, self.gap = free, steady, gap
+        self.cells = self.part.sum(float(free.shape[0] - (self.part.below + self.part.above) * (
+            self.part.row if self.part.grid is not None else 0)))
         self.count = 0
         self.failures = 0
         self.enabled = True
@@ -144,13 +150,15 @@ class Extrapolator:
             self.prev_policy = policy.copy()
             moved = True
         else:
-            moved = changed(policy, self.prev_policy) > 1e-4 * policy.size
+            moved = self.part.sum(float(changed(policy, self.prev_policy))) > 1e-4 * self.cells
         if moved or not self.have_V:
             self._reset()
             store(self.prev_V, V)
             self.have_V = True
             return
         dd, dp, finite = differences(V, self.prev_V, self.prev_D, self.free, self.have_D)
+        if self.part.distributed:
+            dd, dp, finite = self.part.sum(dd), self.part.sum(dp), self.part.all(finite)
         if not finite:
             self._reset()
             self.have_V = True  # prev_V holds these values: the next pair's differences start here

@@ -22,6 +22,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..grid import Grid
+from .ranks import WHOLE, Part
 
 PERIODIC, REFLECT, ABSORB, MIRROR = 0, 1, 2, 3
 END_CODES = {"reflect": REFLECT, "absorb": ABSORB, "mirror": MIRROR}
@@ -85,6 +86,9 @@ class Chain:
     terminal_value: np.ndarray
     beta: float = 0.0
     flips: tuple[int, ...] = ()
+    # the rank's slab where the solve runs on MPI ranks (mca/ranks.py): the grid is its local grid,
+    # its halo rows terminal; the bounds below are reduced over the ranks
+    part: Part = WHOLE
 
     @property
     def mirrored(self) -> bool:
@@ -105,21 +109,26 @@ class Chain:
         """(least, largest) value the chain can end in: its terminal cells' values and its
         absorbing ends' outside values; (0, 0) when it has neither."""
         ends = []
-        if self.terminal.any():
-            tv = self.terminal_value[self.terminal]
+        terminal = self.part.owned(self.terminal)  # a halo row's values are its owner's to count
+        if terminal.any():
+            tv = self.part.owned(self.terminal_value)[terminal]
             ends += [float(tv.min()), float(tv.max())]
         for a in range(len(self.grid.axes)):
             for mode, value in ((self.lo_mode[a], self.lo_value[a]), (self.hi_mode[a], self.hi_value[a])):
                 if mode == ABSORB:
                     ends.append(float(value))
-        return (min(ends), max(ends)) if ends else (0.0, 0.0)
+        part = self.part
+        if not part.distributed:
+            return (min(ends), max(ends)) if ends else (0.0, 0.0)
+        lo, hi = part.min(min(ends, default=math.inf)), part.max(max(ends, default=-math.inf))
+        return (lo, hi) if math.isfinite(lo) else (0.0, 0.0)
 
     @cached_property
     def value_floor(self) -> float:
         """A lower bound of every policy's values: with no negative running cost, no value is below
         the least value the chain can end in, or 0 (a path that never ends costs at least 0);
         -inf where some running cost is negative."""
-        if self.cost.size and float(self.cost.min()) < 0.0:
+        if self.part.min(float(self.cost.min()) if self.cost.size else 0.0) < 0.0:
             return -np.inf
         return min(0.0, self.end_values()[0])
 
@@ -132,13 +141,14 @@ class Chain:
         inf for an undiscounted chain with running cost (time has no bound from the chain alone)."""
         top = self.end_values()[1]
         blocks = range(len(self.block_mod))
-        c_max = sum(max(float(self.cost[:int(self.block_mod[b]), :, b].max()), 0.0) for b in blocks)
+        c_max = self.part.max(sum(max(float(self.cost[:int(self.block_mod[b]), :, b].max()), 0.0) for b in blocks))
         if c_max == 0.0:
             return top
         if self.beta <= 0.0:
             return math.inf
         q_min = sum(float(self.rates[:int(self.block_mod[b])][:, :, self.block_of_axis == b, :].sum(axis=(2, 3)).min())
                     for b in blocks)
+        q_min = self.part.min(q_min)
         if q_min <= 0.0:  # a cell that never moves: its value c / (1 - exp(-beta dt)) has no bound
             return math.inf
         dt = 1.0 / q_min

@@ -161,19 +161,24 @@ def _change(out: np.ndarray, G: np.ndarray, V: np.ndarray) -> None:
 
 
 def evaluate(pair: Callable[[np.ndarray], float], V: np.ndarray, target: float, max_sweeps: int,
-             progress: Callable[[int, float], None] | None = None) -> tuple[int, int, bool, bool]:
+             progress: Callable[[int, float], None] | None = None, part=None) -> tuple[int, int, bool, bool]:
     """Move ``V`` (in place) towards the fixed point of the sweep pair ``pair`` (forward then
     backward sweep of one policy, in place on its argument; returns its max |dV|) by BiCGSTAB,
     until the change a plain pair would make is below ``target`` everywhere, or ``max_sweeps``
     sweeps. Cells that a pair leaves infinite (they never end) are left out.
+    ``part``: the rank's slab on MPI ranks (mca/ranks.py; its inner products and norms over
+    every rank's own cells), None for one process.
     Returns (sweeps, iterations, whether V was moved, whether the change met ``target``)."""
+    from .ranks import WHOLE
+
+    part = WHOLE if part is None else part
     n = V.shape[0]
     G = V.copy()
     pair(G)
     sweeps = 2
     r = np.empty(n)
     _change(r, G, V)  # b - A 0: the change of a plain pair
-    res = absmax(r)
+    res = part.absmax(r)
     if progress is not None:
         progress(sweeps, res)
     if not (res >= target) or not math.isfinite(res):
@@ -187,7 +192,7 @@ def evaluate(pair: Callable[[np.ndarray], float], V: np.ndarray, target: float, 
         pair(work)
         _defect(out, x, work, G)
 
-    rho = dot(r0, r)
+    rho = part.dot(r0, r)
     best, best_it, it = res, 0, 0
     bests = [res]  # the smallest change after each iteration
     while (sweeps + 4 <= max_sweeps and it - best_it < STALL
@@ -195,24 +200,24 @@ def evaluate(pair: Callable[[np.ndarray], float], V: np.ndarray, target: float, 
         it += 1
         apply(p, v)
         sweeps += 2
-        r0v = dot(r0, v)
+        r0v = part.dot(r0, v)
         if r0v == 0.0 or not math.isfinite(r0v):
             break
         alpha = rho / r0v
         combine(y, y, 1.0, p, alpha)
         combine(r, r, 1.0, v, -alpha)  # r is s from here
-        res = absmax(r)
+        res = part.absmax(r)
         if res < target:
             break
         apply(r, t)
         sweeps += 2
-        tt = dot(t, t)
+        tt = part.dot(t, t)
         if tt == 0.0 or not math.isfinite(tt):
             break
-        omega = dot(t, r) / tt
+        omega = part.dot(t, r) / tt
         combine(y, y, 1.0, r, omega)
         combine(r, r, 1.0, t, -omega)
-        res = absmax(r)
+        res = part.absmax(r)
         if progress is not None:
             progress(sweeps, res)
         if res < best:
@@ -220,13 +225,13 @@ def evaluate(pair: Callable[[np.ndarray], float], V: np.ndarray, target: float, 
         bests.append(best)
         if res < target or omega == 0.0:
             break
-        rho_new = dot(r0, r)
+        rho_new = part.dot(r0, r)
         if rho_new == 0.0 or not math.isfinite(rho_new):
             break
         beta = (rho_new / rho) * (alpha / omega)
         rho = rho_new
         combine3(p, r, 1.0, p, beta, v, -beta * omega)
-    step = absmax(y)
+    step = part.absmax(y)
     # kept only when it left a smaller change than it started from and is not a runaway: a
     # system with no fixed point (cells that circle for ever grow without bound, here to 1.9e17
     # in 12 iterations, where a time step no longer changes a float64 and the plain sweeps would

@@ -147,6 +147,16 @@ class Operator:
 
         return one, follow
 
+    def take(self, V: np.ndarray, part) -> None:
+        """A "fixed" operator's halo cells on MPI ranks (mca/ranks.py): it holds a terminal cell's
+        value as its constant, and writes it back each sweep, so the values the neighbours sent
+        (in flat ``V``) become the constants; nothing for other forms (they read V)."""
+        if self.form != "fixed" or not part.distributed:
+            return
+        coef = self.data[0]
+        for cells in part.halo:
+            coef[cells, 6] = V[cells]
+
     @property
     def terminal(self) -> np.ndarray:
         return self.chain.kernel_args[0]

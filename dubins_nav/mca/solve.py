@@ -14,7 +14,7 @@ import numpy as np
 from . import gauss_seidel
 from .aitken import Extrapolator
 from .chain import PERIODIC, Chain
-from .krylov import absmax, finite_range
+from .ranks import WHOLE, Part
 from .stopping import contraction, error_estimate
 
 Progress = Callable[[int, float], None]
@@ -39,12 +39,14 @@ class SolverStats:
     # the estimate of the distance from the continuous problem (dubins_nav/discretisation.py),
     # where the coarse-to-fine ladder gave one: its attributes
     discretisation: dict | None = None
+    # the MPI ranks the solve ran on (mca/ranks.py)
+    ranks: int = 1
 
     def as_attrs(self) -> dict:
         return {"sweeps": self.sweeps, "residual": self.residual, "seconds": self.seconds,
                 "tolerance": self.tolerance, "converged": self.converged,
                 "error_estimate": self.error_estimate, "method": self.method, "stop": self.stop,
-                "cycles": self.cycles, "work": self.work or float(self.sweeps),
+                "cycles": self.cycles, "work": self.work or float(self.sweeps), "ranks": self.ranks,
                 **(self.discretisation or {})}
 
 
@@ -93,6 +95,7 @@ def initial_values(chain: Chain, V0) -> np.ndarray:
         V = np.broadcast_to(np.asarray(V0, dtype=float), chain.grid.shape).ravel().copy()
     # terminal_value is usually a broadcast view (Chain): copied where terminal, never whole
     np.copyto(V.reshape(chain.grid.shape), chain.terminal_value, where=chain.terminal)
+    chain.part.exchange(V)  # on MPI ranks: the halo rows from their owners
     return V
 
 
@@ -104,9 +107,36 @@ def _rate(history: list[float], window: int = 40) -> float:
 
 
 def _sweeper(chain: Chain, method: str, order: str, policy: np.ndarray | None = None):
-    """The in-place sweep ``(V, policy, improve, forward) -> max |dV|`` of a method. ``policy``:
-    every sweep evaluates that one policy (the line method then sweeps the compact one-policy
-    operator, and ignores the policy it is passed)."""
+    """The in-place sweep ``(V, policy, improve, forward) -> max |dV|`` of a method (``_local_sweeper``).
+    On MPI ranks (``chain.part``, mca/ranks.py) each sweep of the rank's slab is followed by the
+    halo exchange, and its change is the largest over the ranks; so is that of the fixed-policy
+    sweeps its ``hold`` gives."""
+    sweep = _local_sweeper(chain, method, order, policy)
+    part = chain.part
+    if not part.distributed:
+        return sweep
+
+    def exchanged(one):
+        given = getattr(one, "given", None)
+
+        def swept(V, *args):
+            if given is not None:  # its halo cells' values as its constants (Operator.take)
+                given(V)
+            change = one(V, *args)
+            part.exchange(V)
+            return part.max(change)
+        return swept
+
+    out = exchanged(sweep)
+    if hasattr(sweep, "hold"):
+        out.hold = lambda policy: exchanged(sweep.hold(policy))
+    return out
+
+
+def _local_sweeper(chain: Chain, method: str, order: str, policy: np.ndarray | None = None):
+    """The in-place sweep of one process (or one rank's slab). ``policy``: every sweep evaluates
+    that one policy (the line method then sweeps the compact one-policy operator, and ignores the
+    policy it is passed)."""
     if method == "gauss-seidel":
         if chain.mirrored:
             from .operator import UnsupportedChain
@@ -127,7 +157,9 @@ def _sweeper(chain: Chain, method: str, order: str, policy: np.ndarray | None = 
         if policy is not None and len(chain.grid.axes) <= 3:
             op = Operator.of(chain, policy)
             zebra = op.zebra_ok(order)
-            return lambda V, policy, improve, forward: op.relax(V, None, False, forward, zebra)  # noqa: E731
+            sweep = lambda V, policy, improve, forward: op.relax(V, None, False, forward, zebra)  # noqa: E731
+            sweep.given = lambda V: op.take(V, chain.part)
+            return sweep
         op = Operator.of(chain)
         zebra = op.zebra_ok(order)
         sweep = lambda V, policy, improve, forward: op.relax(V, policy, improve, forward, zebra)  # noqa: E731
@@ -139,7 +171,9 @@ def _sweeper(chain: Chain, method: str, order: str, policy: np.ndarray | None = 
                     follower.extend(op.follower())
                 one, follow = follower
                 follow(policy)  # once per policy: its scan of every cell cost 0.1 ms a sweep
-                return lambda V, forward: one.relax(V, None, False, forward, zebra)
+                held = lambda V, forward: one.relax(V, None, False, forward, zebra)  # noqa: E731
+                held.given = lambda V: one.take(V, chain.part)
+                return held
 
             sweep.hold = hold
         return sweep
@@ -164,8 +198,9 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
 
     min_sweeps = FINISH_SWEEPS if handover else (MPI_MIN_SWEEPS if policy_sweeps else 0)
     sweep = _sweeper(chain, sweep_method, order) if sweep is None else sweep
+    part = chain.part
     free = ~chain.terminal.ravel()
-    extra = Extrapolator(free) if extrapolate else None
+    extra = Extrapolator(free, part) if extrapolate else None
     history: list[float] = []
     hold = _evaluator(sweep)
     t0 = time.perf_counter()
@@ -173,7 +208,7 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
     rho_before, err, floor = math.nan, math.inf, 0.0
     # the rounding floor's scale max|V|, refreshed near rounding; vbound >= max|V| meanwhile (a
     # sweep moves no value by more than its residual), so a solve from V = 0 finds its scale too
-    vmax = vbound = absmax(V)
+    vmax = vbound = part.absmax(V)
     while sweeps < max_sweeps:
         residual = sweep(V, policy, improve, forward)
         sweeps += 1
@@ -190,7 +225,7 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
             since = history[-(sweeps - jumped):] if sweeps > jumped else []
             vbound += residual
             if residual < 1e3 * EPS64 * vbound:  # near rounding: refresh the scale of the values
-                vmax = vbound = absmax(V)
+                vmax = vbound = part.absmax(V)
             floor = 64 * EPS64 * vmax
             rho = contraction(since, 2, RATE_SWEEPS // 2, rho_min)
             if rho < 1.0 and residual > floor:
@@ -227,12 +262,12 @@ def _run(chain: Chain, V: np.ndarray, policy: np.ndarray, improve: bool, tol: fl
             if extra.count != count:  # a jump, or a jump undone: the history restarts here
                 jumped = sweeps
                 rho_min = math.sqrt(extra.rho) if extra.count > count else 0.0
-                vbound = absmax(V)
+                vbound = part.absmax(V)
     seconds = time.perf_counter() - t0
     if stop == "error":
-        converged = bool(err < tol and np.all(np.isfinite(V)))
+        converged = bool(err < tol and part.all_finite(V))
     else:
-        converged = bool(residual < tol and np.all(np.isfinite(V)))
+        converged = bool(residual < tol and part.all_finite(V))
         rho = _rate(history)
         err = residual * rho / (1 - rho) if 0 < rho < 1 else (0.0 if residual == 0 else math.inf)
     if extra is not None:
@@ -290,7 +325,8 @@ PI_ROUNDING = 1e3
 
 
 def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, max_sweeps: int,
-                      progress: Progress | None, floor: float = -math.inf) -> tuple[int, int, str]:
+                      progress: Progress | None, floor: float = -math.inf,
+                      part: Part = WHOLE) -> tuple[int, int, str]:
     """Policy iteration in place until a Bellman pair changes no value by ``target``: a Bellman pair,
     then the BiCGSTAB evaluation of its controls. Stops early (for the plain sweeps to take over)
     on a change that is not finite (cells that never end), near rounding level (PI_ROUNDING: the
@@ -326,7 +362,7 @@ def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, m
         outer += 1
         if progress is not None:
             progress(sweeps, r)
-        if not (r >= target) or not math.isfinite(r) or r <= PI_ROUNDING * EPS64 * _scale(V):
+        if not (r >= target) or not math.isfinite(r) or r <= PI_ROUNDING * EPS64 * _scale(V, part):
             return sweeps, outer, ""
         if r < best:
             best, best_outer = r, outer
@@ -341,9 +377,9 @@ def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, m
             return max(held(y, True), held(y, False))
 
         done, iterations, moved, _ = krylov.evaluate(pair, V, max(target, EVAL_FRACTION * r),
-                                                  max_sweeps - sweeps, shifted)
+                                                  max_sweeps - sweeps, shifted, part)
         sweeps += done
-        if moved and _below(V, floor):
+        if moved and _below(V, floor, part):
             give_up()
             return sweeps, outer, "gave up"
         if moved and math.isfinite(floor):
@@ -365,16 +401,16 @@ def _policy_iteration(sweep, V: np.ndarray, policy: np.ndarray, target: float, m
     return sweeps, outer, ""
 
 
-def _scale(V: np.ndarray) -> float:
-    """The largest finite |V| (0 if none)."""
-    return float(finite_range(V)[1])
+def _scale(V: np.ndarray, part: Part = WHOLE) -> float:
+    """The largest finite |V| (0 if none), over the ranks."""
+    return float(part.finite_range(V)[1])
 
 
-def _below(V: np.ndarray, floor: float) -> bool:
-    """Whether a finite value of V lies below ``floor`` by more than rounding."""
+def _below(V: np.ndarray, floor: float, part: Part = WHOLE) -> bool:
+    """Whether a finite value of V lies below ``floor`` by more than rounding (on any rank)."""
     if not math.isfinite(floor):
         return False
-    low, top = finite_range(V)
+    low, top = part.finite_range(V)
     return low < floor - 64 * EPS64 * max(1.0, abs(floor), float(top))
 
 
@@ -421,7 +457,7 @@ def _solve(chain: Chain, V, policy, improve: bool, tol: float, max_sweeps: int, 
     handover = True
     if not improve and in_use(krylov, method):
         done, cycles, handover, met = krylov_evaluate(lambda y: _pair(sweep, y, policy, False), V,
-                                                       PHASE_TOL * tol, max_sweeps, progress)
+                                                       PHASE_TOL * tol, max_sweeps, progress, chain.part)
         name += "+krylov" if handover else "+krylov(gave up)"
         # a phase that met its target left no slow mode for the extrapolation (nor room for its
         # copies, docs/engine.md); one that its stall rules ended short of it left them all: chapter
@@ -429,9 +465,9 @@ def _solve(chain: Chain, V, policy, improve: bool, tol: float, max_sweeps: int, 
         # still 5e-4 a sweep after 7,246 sweeps / 390 s without
         extrapolate = extrapolate and not (handover and met)
     elif (improve and in_value_solves(policy_iteration, krylov, method)
-            and PHASE_TOL * tol >= PI_ROUNDING * EPS64 * _scale(V)):
+            and PHASE_TOL * tol >= PI_ROUNDING * EPS64 * _scale(V, chain.part)):
         done, cycles, status = _policy_iteration(sweep, V, policy, PHASE_TOL * tol, max_sweeps, progress,
-                                                  chain.value_floor)
+                                                  chain.value_floor, chain.part)
         name += "+pi" + (f"({status})" if status else "")
     else:
         return _run(chain, V, policy, improve, tol, max_sweeps, policy_sweeps, order, progress, name,

@@ -237,7 +237,7 @@ def solve(cfg: NavigationConfig, progress):
     T = time.V.astype(np.float32)
     del time
     return TableData(NAME, g, {"/": table_slabs(V, T, policy, controls, unfold, g.shape, M)}, solver={"/": stats},
-                     attrs=table_contents(cfg).fixed())
+                     attrs=table_contents(cfg).fixed(), held=unfold.held)
 
 
 def table_slabs(V: np.ndarray, T: np.ndarray, policy: np.ndarray, controls: np.ndarray, unfold, shape: tuple,

@@ -269,7 +269,8 @@ def solve(cfg: TrackingConfig, progress):
     del res
     arrays = {"value": Slabs(g.shape, lambda lo, hi: unfold.rows(V, lo, hi)),
               "control": Slabs(g.shape, lambda lo, hi: controls[unfold.policy_rows(policy, len(controls), lo, hi)])}
-    return TableData(NAME, g, {"/": arrays}, solver={"/": {"value": stats}}, attrs=table_contents(cfg).fixed())
+    return TableData(NAME, g, {"/": arrays}, solver={"/": {"value": stats}}, attrs=table_contents(cfg).fixed(),
+                     held=unfold.held)
 
 
 def table_contents(cfg: TrackingConfig):
