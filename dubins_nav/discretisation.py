@@ -86,13 +86,23 @@ def estimate(fine: Grid, V: np.ndarray, free: np.ndarray, coarser: list[tuple[Gr
             d0 = np.abs(I2.ravel() - I4.ravel())
             e0.append(d0[pick][keep])
         offset += d1.size
-    e1 = part.world.gather(np.concatenate(e1))
     top = part.max(top)
+    # on MPI ranks the samples meet on rank 0 (float32: a sample of 1M cells is 4 MiB there and
+    # nothing elsewhere), which tells every rank the quantiles
+    w = part.world
+    kept = np.float32 if w.distributed else np.float64
+    e1 = w.gather_root(np.concatenate(e1).astype(kept, copy=False))
+    e0 = w.gather_root(np.concatenate(e0).astype(kept, copy=False)) if rest else None
+    return w.bcast(None if e1 is None else _quantiles(e1, e0, top))
+
+
+def _quantiles(e1: np.ndarray, e0: np.ndarray | None, top: float) -> Discretisation | None:
+    """The estimate from the sampled |V_h - V_2h| ``e1`` (and |V_2h - V_4h| ``e0``) and the
+    largest ``top`` over every free cell."""
     if e1.size == 0:
         return None
     observed = math.nan
-    if rest:
-        e0 = part.world.gather(np.concatenate(e0))
+    if e0 is not None:
         e0 = e0[np.isfinite(e0)]
         fine_diff, coarse_diff = float(np.median(e1)), float(np.median(e0)) if e0.size else 0.0
         if fine_diff > 0 and coarse_diff > 0:

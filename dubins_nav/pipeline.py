@@ -268,15 +268,21 @@ def _solve(chain_for, grid: Grid, solver: SolverConfig, improve: bool, V0, polic
     """One solve on ``grid`` by ``solver.method``: value iteration, or when ``improve`` is False
     the evaluation of ``policy`` (on the time chain when ``time``)."""
     chain = chain_for(grid) if chain is None else chain
+    exchanges, seconds = chain.part.clock
     if improve:
-        return optimal_value(chain, tol, solver.max_sweeps, V0=V0, policy_sweeps=solver.policy_sweeps,
-                               order=solver.order, extrapolate=solver.extrapolate, progress=progress_cb,
-                               method=solver.method, stop=solver.stop,
-                               krylov=solver.krylov, policy_iteration=solver.policy_iteration)
-    return policy_evaluation(chain.time_chain() if time else chain, policy, tol, solver.max_sweeps,
-                             V0=V0, order=solver.order, extrapolate=solver.extrapolate,
-                             progress=progress_cb, method=solver.method, stop=solver.stop,
-                             krylov=solver.krylov)
+        res = optimal_value(chain, tol, solver.max_sweeps, V0=V0, policy_sweeps=solver.policy_sweeps,
+                            order=solver.order, extrapolate=solver.extrapolate, progress=progress_cb,
+                            method=solver.method, stop=solver.stop,
+                            krylov=solver.krylov, policy_iteration=solver.policy_iteration)
+    else:
+        res = policy_evaluation(chain.time_chain() if time else chain, policy, tol, solver.max_sweeps,
+                                V0=V0, order=solver.order, extrapolate=solver.extrapolate,
+                                progress=progress_cb, method=solver.method, stop=solver.stop,
+                                krylov=solver.krylov)
+    if not chain.part.distributed:
+        return res
+    halo = (chain.part.clock[0] - exchanges, chain.part.clock[1] - seconds)
+    return Result(res.V, res.policy, res.controls, dataclasses.replace(res.stats, halo=halo))
 
 
 # the slabs a table is written in, made beside the arrays they come from (a few at a time)

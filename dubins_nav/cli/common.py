@@ -88,22 +88,52 @@ def error_line(text: str) -> str:
     return "error: " + " ".join(str(text).split())
 
 
-# On MPI ranks a rank other than 0 waits this long before it reports an error: where rank 0 has
-# the same one (bad input: every rank reads the same config), rank 0 reports it and exits, and
-# mpiexec ends the others first, so the user reads one line, not one per rank
-GRACE_SECONDS = 3.0
+# the error line a rank other than 0 kept back on MPI ranks (``say``), for ``leave``
+_kept: list[str] = []
 
 
 def say(line: str) -> None:
-    """A line on stderr from one rank: at once on rank 0 (or with no MPI), after GRACE_SECONDS on
-    the others (where it still runs then, the error was that rank's alone)."""
+    """A line on stderr, from rank 0 alone on MPI ranks: the library's expected errors are mostly
+    every rank's at once there (bad input: every rank reads the same config; the memory check
+    and the solve's refusals are decided together), so the user reads one line, not one per
+    rank. The other ranks keep theirs for ``leave``, which says it where the error was that
+    rank's alone."""
     from ..mca.ranks import world
 
-    if world().rank != 0:
-        import time
+    if world().rank == 0:
+        typer.echo(line, err=True)
+    else:
+        _kept.append(line)
 
-        time.sleep(GRACE_SECONDS)
-    typer.echo(line, err=True)
+
+# how long a failing rank waits for the others to fail too (``leave``)
+LEAVE_SECONDS = 5.0
+
+
+def leave(code: int) -> None:
+    """End a failed command on MPI ranks. Where every rank failed (they meet at a non-blocking
+    barrier within LEAVE_SECONDS), they end MPI together and exit ``code``: mpiexec returns it,
+    with rank 0's one line. Where the others are still at work, this rank says its kept line and
+    exits at once, without MPI's finalize (which would wait for them): mpiexec then ends them."""
+    import time
+
+    from mpi4py import MPI
+
+    from ..mca.ranks import world
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    request = world().comm.Ibarrier()
+    deadline = time.monotonic() + LEAVE_SECONDS
+    while not request.Test():
+        if time.monotonic() > deadline:
+            for line in _kept:
+                sys.stderr.write(f"rank {world().rank}: {line}\n")
+            sys.stderr.flush()
+            os._exit(code)
+        time.sleep(0.002)
+    MPI.Finalize()
+    sys.exit(code)
 
 
 def fail_on_known(fn):

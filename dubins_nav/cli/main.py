@@ -107,12 +107,17 @@ def _dry_run(problem: str, config: Path, cfg, out: Path, force: bool) -> None:
     output path is reported, not checked (nor its stale temporaries cleaned)."""
     from ..problems import NoSolution, refuse
     from ..problems.estimate import estimate
-    from .report import print_dry_run
+    from .report import print_dry_run, print_rank_memory
 
-    from ..mca.ranks import world
+    from ..mca.ranks import alone, world
 
-    if world().rank == 0:
-        print_dry_run(estimate(problem, cfg), config, out, force)
+    w = world()
+    if w.rank == 0:
+        with alone():
+            est = estimate(problem, cfg)
+        print_dry_run(est, config, out, force)
+        if w.distributed:
+            print_rank_memory(problem, cfg, w)
     _check_memory(problem, cfg, config)
     try:
         refuse(problem, cfg)
@@ -378,9 +383,8 @@ def run(argv: list[str] | None = None) -> int:
 
 
 def main() -> None:
-    """Console-script entry point. On MPI ranks (mca/ranks.py) a rank that fails leaves at once,
-    without MPI's finalize (which would wait for ranks still solving): mpiexec then ends every
-    rank and returns the failing one's exit code."""
+    """Console-script entry point. On MPI ranks (mca/ranks.py) a failed command ends by
+    ``common.leave``: together where every rank failed, else at once (mpiexec ends the rest)."""
     from ..mca.ranks import world
 
     if not world().distributed:
@@ -393,9 +397,9 @@ def main() -> None:
         sys.stderr.write(f"rank {world().rank}: " + traceback.format_exc())
         code = 1
     if code:
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(code)
+        from .common import leave
+
+        leave(code)
     sys.exit(0)
 
 

@@ -96,3 +96,18 @@ def print_dry_run(est, config, out, force: bool = False) -> None:
     typer.echo(f"memory: {est.memory_text()}")
     typer.echo(f"time: {est.time_text()}")
     typer.echo(f"output: {out} ({output_state(out, config, force)})")
+
+
+def print_rank_memory(problem: str, cfg, w) -> None:
+    """``solve --dry-run``'s line on MPI ranks: the largest rank's memory (``problems.rank_bytes``)
+    against its share of its machine's memory."""
+    import typer
+
+    from ..mca.chain import available_bytes
+    from ..problems import rank_bytes
+
+    need, local = rank_bytes(problem, cfg, w.size), w.node_ranks()
+    have = available_bytes() / local
+    typer.echo(f"memory per rank: about {need / 2**30:.2f} GiB on the largest of {w.size} ranks "
+               f"({'fits' if need <= getattr(cfg, 'memory_fraction', 0.8) * have else 'does not fit'}: "
+               f"{have / 2**30:.1f} GiB available to each of the {local} ranks on this machine)")

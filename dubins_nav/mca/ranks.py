@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 import os
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -42,6 +43,13 @@ class World:
         self.comm = comm
         self.rank = comm.Get_rank() if comm is not None else 0
         self.size = comm.Get_size() if comm is not None else 1
+        self._node_ranks = 1
+        if comm is not None:  # a collective: made here, where every rank makes its World
+            from mpi4py import MPI
+
+            local = comm.Split_type(MPI.COMM_TYPE_SHARED)
+            self._node_ranks = local.Get_size()
+            local.Free()
 
     @property
     def distributed(self) -> bool:
@@ -49,15 +57,7 @@ class World:
 
     def node_ranks(self) -> int:
         """The ranks on this rank's machine (they share its memory)."""
-        if not self.distributed:
-            return 1
-        from mpi4py import MPI
-
-        local = self.comm.Split_type(MPI.COMM_TYPE_SHARED)
-        try:
-            return local.Get_size()
-        finally:
-            local.Free()
+        return self._node_ranks
 
     def max(self, x: float) -> float:
         """The largest ``x`` over the ranks; nan when any rank's is nan."""
@@ -87,12 +87,12 @@ class World:
         """Whether ``flag`` holds on every rank."""
         return self.min(1.0 if flag else 0.0) > 0.5
 
-    def gather(self, a: np.ndarray) -> np.ndarray:
-        """The ranks' 1-D arrays joined in rank order, on every rank."""
+    def gather_root(self, a: np.ndarray) -> np.ndarray | None:
+        """The ranks' 1-D arrays joined in rank order on rank 0 (None elsewhere)."""
         if not self.distributed:
             return a
-        parts = self.comm.allgather(np.ascontiguousarray(a))
-        return np.concatenate(parts)
+        parts = self.comm.gather(np.ascontiguousarray(a), root=0)
+        return None if parts is None else np.concatenate(parts)
 
     def bcast(self, obj):
         """Rank 0's ``obj`` on every rank."""
@@ -118,6 +118,19 @@ def world() -> World:
                 if MPI.COMM_WORLD.Get_size() > 1:
                     _world = World(MPI.COMM_WORLD)
     return _world
+
+
+@contextmanager
+def alone():
+    """This process solves by itself inside the block, whatever launched it (the dry run's timing
+    solves, which rank 0 alone runs)."""
+    global _world
+    before = world()
+    _world = ONE
+    try:
+        yield
+    finally:
+        _world = before
 
 
 @dataclass(frozen=True, eq=False)

@@ -39,14 +39,17 @@ class SolverStats:
     # the estimate of the distance from the continuous problem (dubins_nav/discretisation.py),
     # where the coarse-to-fine ladder gave one: its attributes
     discretisation: dict | None = None
-    # the MPI ranks the solve ran on (mca/ranks.py)
+    # the MPI ranks the solve ran on (mca/ranks.py), and on more than one this rank's halo
+    # exchanges and the seconds they took
     ranks: int = 1
+    halo: tuple[int, float] | None = None
 
     def as_attrs(self) -> dict:
         return {"sweeps": self.sweeps, "residual": self.residual, "seconds": self.seconds,
                 "tolerance": self.tolerance, "converged": self.converged,
                 "error_estimate": self.error_estimate, "method": self.method, "stop": self.stop,
                 "cycles": self.cycles, "work": self.work or float(self.sweeps), "ranks": self.ranks,
+                **({} if self.halo is None else {"halo_exchanges": self.halo[0], "halo_seconds": self.halo[1]}),
                 **(self.discretisation or {})}
 
 

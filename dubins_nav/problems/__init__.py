@@ -95,11 +95,46 @@ def config_class(name: str) -> type:
 
 def check_memory(name: str, cfg) -> int:
     """Refuse (``GridTooLarge``) a solve of problem ``name`` whose ``memory_bytes`` estimate does not
-    fit in the memory available, before anything grid-sized exists. Returns the estimate (bytes)."""
+    fit in the memory available, before anything grid-sized exists. Returns the estimate (bytes).
+    On MPI ranks each rank checks its own (``rank_bytes``) against its share of its machine's
+    memory (the ranks on one machine share it)."""
     from ..mca.chain import check_bytes
+    from ..mca.ranks import world
+
+    p, w = problem(name), world()
+    fraction = getattr(cfg, "memory_fraction", 0.8)
+    if not w.distributed:
+        return check_bytes(p.memory_bytes(cfg), p.grid(cfg), fraction=fraction)
+    from ..mca.chain import GridTooLarge
+
+    try:
+        need, refusal = check_bytes(rank_bytes(name, cfg, w.size), p.grid(cfg), f"on each of {w.size} ranks",
+                                    fraction / w.node_ranks()), ""
+    except GridTooLarge as exc:
+        need, refusal = 0, str(exc)
+    refusals = w.comm.allgather(refusal)  # every rank refuses if one must (its machine's memory)
+    if any(refusals):
+        rank = next(k for k, r in enumerate(refusals) if r)
+        raise GridTooLarge(f"rank {rank}: {refusals[rank]}")
+    return need
+
+
+# the interpreter, numba and the libraries of one rank (the demo tables' ranks peaked at 0.19 GiB)
+RANK_BASE_BYTES = 256 * 2**20
+
+
+def rank_bytes(name: str, cfg, ranks: int) -> int:
+    """Peak bytes of the largest of ``ranks`` MPI ranks' solve of problem ``name``
+    (mca/ranks.py): a 4-D table's rank holds its slab of the grid (``ranks.largest_share`` of the
+    cells, halo rows counted) of what one process would, beside its own interpreter; the smaller
+    tables' results are joined whole on every rank, so each rank counts the whole solve."""
+    from ..mca.ranks import largest_share
 
     p = problem(name)
-    return check_bytes(p.memory_bytes(cfg), p.grid(cfg), fraction=getattr(cfg, "memory_fraction", 0.8))
+    need, g = p.memory_bytes(cfg), p.grid(cfg)
+    if ranks <= 1 or len(g.axes) < 4:
+        return need
+    return int(max(need - RANK_BASE_BYTES, 0) * largest_share(g, ranks)) + RANK_BASE_BYTES
 
 
 def refuse(name: str, cfg) -> None:
