@@ -19,6 +19,7 @@ help:
 	@echo "make bench    solver benchmark: gauss-seidel baseline vs the line default, and pymdptoolbox (bench/solver.py)"
 	@echo "make bench-sweep   per-sweep cost of each kernel against the reference kernel (bench/sweep.py)"
 	@echo "make bench-honesty   stored error estimates against exact policy iteration on small grids (bench/honesty.py)"
+	@echo "make bench-mpi   2 MPI ranks against 2 threads, and the scaling model of docs/mpi.md (bench/mpi.py, bench/mpi_model.py)"
 	@echo "make bench-report   docs/results.md: one table per bench CSV under results/ (bench/report.py)"
 	@echo "make bench-sim bench-obstacles   controller and Monte Carlo throughput against Python loops"
 	@echo "make bench-latency   decision latency of the library controllers (docs/control.md)"
@@ -110,6 +111,13 @@ figures: fig-9-map fig-4.2 fig-4.3 fig-4.2-ch7noise fig-4.3-ch7noise fig-7.5 fig
 bench: setup
 	$(BIN)/pip install --quiet -e '.[bench]'
 	$(BIN)/python bench/solver.py
+
+# MPI ranks against threads on this machine (2 ranks), then the scaling model from the rank's rate
+.PHONY: bench-mpi
+bench-mpi: setup
+	$(BIN)/python bench/mpi.py --points 61,101
+	$(BIN)/python bench/mpi.py --problem tracking --points 80 --angle 4
+	$(BIN)/python bench/mpi_model.py
 
 .PHONY: bench-sweep
 bench-sweep: setup

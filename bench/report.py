@@ -40,6 +40,17 @@ CATALOGUE = (
           "A chapter 11 navigation solve (value and time, one thread) in sweeps of the plainest "
           "Gauss-Seidel kernel of such a chain on the same grid, and the growth of its peak RSS "
           "per grid cell between two grids (bench/lean4d.py)."),
+    Bench("MPI ranks", "bench_mpi.csv", "make bench-mpi",
+          "A chapter 11 navigation solve and a chapter 10 shadow-table solve (reduced grids) on "
+          "MPI ranks (one thread each) against one process with "
+          "as many threads, same grid, same command: seconds and their ratio, sweeps, the halo "
+          "exchange per sweep, each process's peak RSS, the ranks' table against the one "
+          "process's, and the growth of peak RSS per cell between two grids (bench/mpi.py)."),
+    Bench("MPI scaling model", "mpi_model.csv", "make bench-mpi",
+          "The model of docs/mpi.md#time-on-p-ranks for chapter 10 at the text's resolution and "
+          "chapter 11 at 2-degree angles on 2 to 256 ranks, from the rank rate of the largest "
+          "grid of the MPI ranks table; the bandwidth a parameter (10 GbE, 100 Gb InfiniBand), "
+          "the latency 2 us (bench/mpi_model.py)."),
     Bench("Per sweep", "bench_sweep.csv", "make bench-sweep",
           "One sweep of each kernel against the reference point Gauss-Seidel kernel, same chain, "
           "same values, same process, on 1 thread and on all of numba's threads (bench/sweep.py)."),

@@ -234,3 +234,19 @@ def test_a_rank_killed_mid_solve_ends_the_run_and_leaves_nothing(tmp_path):
              and Path(f"/proc/{p}/stat").read_text().split()[2] != "Z"]
     assert alive == []
     assert list(tmp_path.iterdir()) == []
+
+
+def test_launched_by_mpiexec_without_mpi4py_is_refused(tmp_path):
+    """A process an MPI launcher started (its environment says 2 processes) that cannot import
+    mpi4py would solve the whole table beside the others: refused with one line, exit 2."""
+    fake = tmp_path / "fake"
+    (fake / "mpi4py").mkdir(parents=True)
+    (fake / "mpi4py" / "__init__.py").write_text("raise ImportError('no mpi4py here')\n")
+    env = dict(os.environ, PMI_SIZE="2", PMI_RANK="0", PYTHONPATH=str(fake))
+    out = tmp_path / "t.h5"
+    r = subprocess.run([sys.executable, "-m", "dubins_nav.cli.main", "solve", "navigation",
+                        "configs/demo/navigation.yaml", "-o", str(out)], capture_output=True, text=True,
+                       cwd=ROOT, env=env, timeout=120)
+    assert r.returncode == 2
+    assert r.stderr.strip().startswith("error: started by an MPI launcher as one of 2 processes")
+    assert not out.exists()

@@ -129,6 +129,12 @@ def _solve(problem: str, config: Path, output: Optional[Path], sets: Optional[li
            threads: Optional[int], quiet: bool, force: bool = False, dry_run: bool = False) -> None:
     from .. import config as cfgmod
 
+    from ..mca.ranks import without_mpi
+
+    if without_mpi():
+        raise Fail(f"started by an MPI launcher as one of {without_mpi()} processes, but mpi4py is not "
+                   "installed, so each would solve the whole table alone; expected pip install -e '.[mpi]' "
+                   "(docs/mpi.md), or run dubins-nav without mpiexec")
     cfg, effective = cfgmod.load(config, sets or [], problem=problem)
     out = output or Path("tables") / f"{config.stem}.h5"
     if dry_run:

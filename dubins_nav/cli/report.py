@@ -51,6 +51,11 @@ def print_info(table, show_config: bool = True, console: Console | None = None) 
             ds.add_row(str(g), str(n), lo, hi, _fmt(s.get("sweeps", "")), _fmt(s.get("residual", "")),
                        _fmt(s.get("error_estimate", "")), _fmt(s.get("seconds", "")), conv, disc)
     con.print(ds)
+    ranked = [s for d in table.solver.values() for s in d.values() if int(s.get("ranks", 1)) > 1]
+    if ranked:  # solved on MPI ranks (docs/mpi.md)
+        peaks = np.asarray(ranked[0].get("rank_peak_bytes", []), dtype=float) / 2**30
+        peak = f"; peak memory per rank {', '.join(f'{p:.2f}' for p in peaks)} GiB" if peaks.size else ""
+        con.print(f"solved on {int(ranked[0]['ranks'])} MPI ranks{peak}", markup=False)
     skip = {"format", "format_version", "problem", "config_yaml", "config_source", "overrides",
             "dubins_nav_version", "created"}
     for k, v in a.items():

@@ -101,6 +101,8 @@ class World:
 
 ONE = World()
 _world: World | None = None
+# environment variables a launcher sets to the number of processes it started
+LAUNCHED_SIZE = ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_SIZE")
 
 
 def world() -> World:
@@ -113,11 +115,21 @@ def world() -> World:
             try:
                 from mpi4py import MPI
             except ImportError:
-                pass  # started by mpiexec without the mpi extra: every process solves alone
+                pass  # ``without_mpi`` tells the command
             else:
                 if MPI.COMM_WORLD.Get_size() > 1:
                     _world = World(MPI.COMM_WORLD)
     return _world
+
+
+def without_mpi() -> int:
+    """The processes an MPI launcher started where this one cannot join them (no mpi4py), else 0:
+    each would solve the whole table alone."""
+    if world().distributed:
+        return 0
+    sizes = [os.environ.get(k, "") for k in LAUNCHED_SIZE]
+    size = max((int(v) for v in sizes if v.isdigit()), default=0)
+    return size if size > 1 else 0
 
 
 @contextmanager
