@@ -132,19 +132,26 @@ def _datasets(f: h5py.File):
 @needs_mpi
 @pytest.mark.parametrize("problem", ["navigation", "inspection"])
 def test_two_ranks_give_one_processs_table(pairs, problem):
-    """The free cells of every dataset within 1e-4 relative of one process's (the ranks' sweeps
-    are Jacobi across the slabs, so the iterates differ, not the fixed point: measured 1.2e-8 and
-    6.1e-9), controls different only at a few cells whose values tie, solver_ranks 2, and each
-    rank's peak memory stored."""
+    """Every cell of value, time and hazard within the two tables' stored error estimates (and two
+    float32 units of the stored value) of one process's, so within 1e-4 relative too (the ranks'
+    sweeps are Jacobi across the slabs: the iterates differ, not the fixed point); controls
+    different only at a few cells whose values tie; solver_ranks 2, and each rank's peak memory
+    stored."""
     one, two = (h5py.File(p) for p in pairs[problem])
     with one, two:
         assert set(_datasets(one)) == set(_datasets(two))
+        err = {n: sum(float(f[n].attrs["solver_error_estimate"]) for f in (one, two)) for n in ("value", "time")}
+        err["hazard"] = err["value"] + err["time"]
         for name in ("value", "time", "hazard"):
             a, b = one[name][...].astype(float), two[name][...].astype(float)
             finite = np.isfinite(a)
             np.testing.assert_array_equal(finite, np.isfinite(b))
-            scale = np.abs(a[finite]).max()
-            assert np.abs(a - b)[finite].max() <= 1e-4 * scale, name
+            # float32 units of what was stored (the hazard: V - T of the stored V and T)
+            top = one["value"][...] if name == "hazard" else np.maximum(np.abs(a), np.abs(b))
+            units = np.spacing(np.abs(top).astype(np.float32)).astype(float)
+            gap = np.abs(a - b)[finite]
+            assert np.all(gap <= 2 * err[name] + 2 * units[finite]), (name, gap.max(), err[name])
+            assert gap.max() <= 1e-4 * np.abs(a[finite]).max(), name
         ca, cb = one["control"][...], two["control"][...]
         differ = ca != cb
         assert differ.mean() < 0.005
