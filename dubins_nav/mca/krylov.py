@@ -160,18 +160,23 @@ def _change(out: np.ndarray, G: np.ndarray, V: np.ndarray) -> None:
 
 
 
+class _One:
+    """One process's sums (``mca.ranks.Part``'s, without the ranks)."""
+
+    dot = staticmethod(dot)
+    absmax = staticmethod(absmax)
+
+
 def evaluate(pair: Callable[[np.ndarray], float], V: np.ndarray, target: float, max_sweeps: int,
              progress: Callable[[int, float], None] | None = None, part=None) -> tuple[int, int, bool, bool]:
     """Move ``V`` (in place) towards the fixed point of the sweep pair ``pair`` (forward then
     backward sweep of one policy, in place on its argument; returns its max |dV|) by BiCGSTAB,
     until the change a plain pair would make is below ``target`` everywhere, or ``max_sweeps``
     sweeps. Cells that a pair leaves infinite (they never end) are left out.
-    ``part``: the rank's slab on MPI ranks (mca/ranks.py; its inner products and norms over
-    every rank's own cells), None for one process.
+    ``part``: the rank's slab on MPI ranks (``mca.ranks.Part``, whose ``dot`` and ``absmax`` are
+    these sums over every rank's own cells), None for one process.
     Returns (sweeps, iterations, whether V was moved, whether the change met ``target``)."""
-    from .ranks import WHOLE
-
-    part = WHOLE if part is None else part
+    part = part if part is not None else _One
     n = V.shape[0]
     G = V.copy()
     pair(G)
