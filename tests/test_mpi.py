@@ -257,3 +257,17 @@ def test_launched_by_mpiexec_without_mpi4py_is_refused(tmp_path):
     assert r.returncode == 2
     assert r.stderr.strip().startswith("error: started by an MPI launcher as one of 2 processes")
     assert not out.exists()
+
+
+@needs_mpi
+def test_a_solve_that_prints_its_estimate_runs_on_two_ranks(tmp_path):
+    """Not quiet, the tracking solve prints its estimate first, timed by rank 0 alone (a timing
+    solve spread over ranks that do not run it would wait for ever): one estimate line, the
+    table written."""
+    out = tmp_path / "t.h5"
+    r = _run(["solve", "tracking", "configs/demo/tracking.yaml", "-o", str(out)], timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert out.exists()
+    firsts = [line for line in r.stderr.splitlines() if line.startswith("tracking ")]
+    assert len(firsts) == 1, r.stderr
+    assert "solved on 2 MPI ranks" in r.stdout

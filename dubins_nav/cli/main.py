@@ -146,13 +146,14 @@ def _solve(problem: str, config: Path, output: Optional[Path], sets: Optional[li
 
     from .. import tables
     from ..mca.chain import GridTooLarge
-    from ..mca.ranks import world
+    from ..mca.ranks import alone, world
     from ..problems import NoSolution, preview
     from ..problems import problem as registered
     from ..progress import SweepProgress
 
     quiet = quiet or world().rank != 0  # on MPI ranks, rank 0 speaks for all
-    line = None if quiet else preview(problem, cfg)
+    with alone():  # its timing solves are rank 0's alone
+        line = None if quiet else preview(problem, cfg)
     if line:
         typer.echo(line, err=True)
     _check_memory(problem, cfg, config)  # before anything grid-sized exists
