@@ -271,3 +271,12 @@ def test_a_solve_that_prints_its_estimate_runs_on_two_ranks(tmp_path):
     firsts = [line for line in r.stderr.splitlines() if line.startswith("tracking ")]
     assert len(firsts) == 1, r.stderr
     assert "solved on 2 MPI ranks" in r.stdout
+
+
+@needs_mpi
+def test_commands_other_than_solve_are_refused_on_ranks(tmp_path):
+    r = _run(["simulate", "duel", "configs/ch4_duel_mc.yaml", "-o", str(tmp_path / "out")], timeout=60)
+    assert r.returncode == 2
+    lines = [line for line in r.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: only dubins-nav solve runs on MPI ranks"), r.stderr
+    assert list(tmp_path.iterdir()) == []

@@ -390,14 +390,24 @@ def run(argv: list[str] | None = None) -> int:
 
 
 def main() -> None:
-    """Console-script entry point. On MPI ranks (mca/ranks.py) a failed command ends by
+    """Console-script entry point. On MPI ranks (mca/ranks.py) only ``solve`` runs (any other
+    command is refused: each rank would run all of it), and a failed command ends by
     ``common.leave``: together where every rank failed, else at once (mpiexec ends the rest)."""
     from ..mca.ranks import world
 
     if not world().distributed:
         sys.exit(run())
+    from .common import error_line, say
+
     try:
-        code = run()
+        if sys.argv[1:2] != ["solve"]:
+            # every rank would run the whole command and write the same outputs
+            say(error_line(f"only dubins-nav solve runs on MPI ranks ({world().size} were started); run "
+                           f"dubins-nav {' '.join(sys.argv[1:2])} without mpiexec (simulate fans its runs "
+                           "out with --workers or a Dask cluster)"))
+            code = 2
+        else:
+            code = run()
     except BaseException:  # a bug: its traceback, from the rank that met it
         import traceback
 
