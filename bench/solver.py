@@ -14,7 +14,7 @@ What it measures, one process, paper resolution (``--quick``: small grids, to ch
   threads and on the mirror half), ``line`` = line relaxation and the error stop, the value by
   policy iteration (``vi``: plain value iteration), the time table by BiCGSTAB over sweep pairs
   where the config keeps ``krylov`` on (the default), ``sweeps`` = the same with ``krylov=false``
-  (plain line sweeps), ``mpi`` = ``line`` with modified policy iteration (``policy_sweeps=2``),
+  (plain line sweeps), ``policy-sweeps`` = ``line`` with modified policy iteration (``policy_sweeps=2``),
   ``whole`` = ``line`` on the whole grid of a mirror-symmetric case (``solver.mirror=false``;
   ``line`` solves every case but the 2-D obstacle table on its mirror half, mca/mirror.py); every
   other solver setting is the config's (tolerance, coarse levels, extrapolation);
@@ -111,7 +111,7 @@ METHODS = {"baseline": dict(method="gauss-seidel", stop="residual", policy_sweep
            "line": dict(method="line", stop="error", policy_sweeps=0),
            "vi": dict(method="line", stop="error", policy_sweeps=0, policy_iteration=False),
            "sweeps": dict(method="line", stop="error", policy_sweeps=0, krylov=False),
-           "mpi": dict(method="line", stop="error", policy_sweeps=2, policy_iteration=False),
+           "policy-sweeps": dict(method="line", stop="error", policy_sweeps=2, policy_iteration=False),
            "whole": dict(method="line", stop="error", policy_sweeps=0, mirror=False)}
 
 
@@ -396,7 +396,7 @@ def check_agreement(row: dict, ref: dict, ref_name: str) -> list[str]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", default=",".join(CASES), help=f"comma list of: {', '.join(CASES)}")
-    ap.add_argument("--methods", default="baseline,line,mpi",
+    ap.add_argument("--methods", default="baseline,line,policy-sweeps",
                     help="comma list of: " + ", ".join(METHODS))
     ap.add_argument("--baseline-limit", type=float, default=300.0,
                     help="wall-clock seconds per baseline solve (value, time) and for the peer")

@@ -437,7 +437,7 @@ def optimal_value(chain: Chain, tol: float, max_sweeps: int, V0=None, policy0: n
     V = initial_values(chain, V0)
     policy = (np.zeros(chain.grid.size, dtype=np.int8) if policy0 is None
               else np.ascontiguousarray(policy0, dtype=np.int8).ravel().copy())
-    name = method + (f"+mpi{policy_sweeps}" if policy_sweeps else "")
+    name = method + (f"+policy_sweeps({policy_sweeps})" if policy_sweeps else "")
     return _solve(chain, V, policy, True, tol, max_sweeps, policy_sweeps, order, progress, name,
                   extrapolate, method, stop, krylov, policy_iteration)
 
