@@ -210,7 +210,7 @@ def _descendants(pid: int) -> list[int]:
 
 @needs_mpi
 def test_a_rank_killed_mid_solve_ends_the_run_and_leaves_nothing(tmp_path):
-    """SIGKILL to one rank of a chapter 11 solve: mpiexec exits non-zero within 60 s, no table
+    """SIGKILL to one rank 3 s into a chapter 11 solve: mpiexec exits non-zero within 60 s, no table
     and no temporary beside it, no process left."""
     out = tmp_path / "t.h5"
     env = dict(os.environ, NUMBA_NUM_THREADS="1")
@@ -226,7 +226,7 @@ def test_a_rank_killed_mid_solve_ends_the_run_and_leaves_nothing(tmp_path):
                      and Path(f"/proc/{p}/comm").read_text().strip() not in ("hydra_pmi_proxy", "mpiexec")] \
                 if proc.poll() is None else []
         assert len(ranks) == 2, "the ranks did not start"
-        time.sleep(6.0)  # into the solve (it takes minutes)
+        time.sleep(3.0)  # into the solve (it takes minutes)
         assert proc.poll() is None
         everyone = _descendants(proc.pid)
         os.kill(ranks[-1], signal.SIGKILL)
