@@ -19,6 +19,7 @@ help:
 	@echo "make bench    solver benchmark: gauss-seidel baseline vs the line default, and pymdptoolbox (bench/solver.py)"
 	@echo "make bench-sweep   per-sweep cost of each kernel against the reference kernel (bench/sweep.py)"
 	@echo "make bench-honesty   stored error estimates against exact policy iteration on small grids (bench/honesty.py)"
+	@echo "make bench-checks   tables check on every shipped table it takes (bench/checks.py)"
 	@echo "make bench-mpi   2 MPI ranks against 2 threads, and the scaling model of docs/mpi.md (bench/mpi.py, bench/mpi_model.py)"
 	@echo "make bench-report   docs/results.md: one table per bench CSV under results/ (bench/report.py)"
 	@echo "make bench-sim bench-obstacles   controller and Monte Carlo throughput against Python loops"
@@ -111,6 +112,11 @@ figures: fig-9-map fig-4.2 fig-4.3 fig-4.2-ch7noise fig-4.3-ch7noise fig-7.5 fig
 bench: setup
 	$(BIN)/pip install --quiet -e '.[bench]'
 	$(BIN)/python bench/solver.py
+
+# tables check on every shipped table it takes (after make tables and make tables/ch11_navigation.h5)
+.PHONY: bench-checks
+bench-checks: setup
+	$(BIN)/python bench/checks.py
 
 # MPI ranks against threads on this machine (2 ranks), then the scaling model from the rank's rate
 .PHONY: bench-mpi

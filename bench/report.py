@@ -75,6 +75,10 @@ CATALOGUE = (
           "lengths compared (bench/navigation.py)."),
     Bench("Shadows", "bench_shadows.csv", "make bench-shadows",
           "Chapter 10's shadows and shadow obstacles per simulation step (bench/shadows.py)."),
+    Bench("Closed-loop checks", "bench_checks.csv", "make bench-checks",
+          "`dubins-nav tables check` on every shipped table it takes (docs/checks.md): the table's "
+          "P and T against Monte Carlo of its continuous closed loop from the starts where the "
+          "table is uncertain, a row per table (bench/checks.py)."),
     Bench("Theorem 2", "navigation_theorem2.csv", ".venv/bin/python bench/navigation_theorem2.py",
           "Chapter 11's Theorem 2 checked by Monte Carlo on the navigation table "
           "(bench/navigation_theorem2.py)."),
