@@ -574,7 +574,7 @@ class Table:
 # against it (``_check_attrs``)
 NUMERIC_ATTRS = {"min_nonzero_time", "min_nonzero_time_to_tail", "avoid_fraction", "avoid_fraction_free",
                  "avoidance_passes", "avoidance_final"}
-NUMERIC_STATS = {"sweeps", "residual", "seconds", "tolerance", "converged", "error_estimate"}
+NUMERIC_STATS = {"sweeps", "residual", "seconds", "tolerance", "converged", "error_estimate", "ranks"}
 
 
 def _check_numbers(path: Path, where: str, attrs: dict, names: set[str], finite: bool = False) -> None:

@@ -53,8 +53,9 @@ def print_info(table, show_config: bool = True, console: Console | None = None) 
     con.print(ds)
     ranked = [s for d in table.solver.values() for s in d.values() if int(s.get("ranks", 1)) > 1]
     if ranked:  # solved on MPI ranks (docs/mpi.md)
-        peaks = np.asarray(ranked[0].get("rank_peak_bytes", []), dtype=float) / 2**30
-        peak = f"; peak memory per rank {', '.join(f'{p:.2f}' for p in peaks)} GiB" if peaks.size else ""
+        peaks = np.atleast_1d(ranked[0].get("rank_peak_bytes", []))
+        numeric = peaks.size and np.issubdtype(peaks.dtype, np.number)  # informative: shown if readable
+        peak = f"; peak memory per rank {', '.join(f'{p / 2**30:.2f}' for p in peaks)} GiB" if numeric else ""
         con.print(f"solved on {int(ranked[0]['ranks'])} MPI ranks{peak}", markup=False)
     skip = {"format", "format_version", "problem", "config_yaml", "config_source", "overrides",
             "dubins_nav_version", "created"}
