@@ -47,9 +47,9 @@ CASES = {
 }
 
 
-def solve(problem: str, points: int, angle: float, ranks: int, out: Path, extra: list[str]) -> dict:
+def solve(problem: str, points: int, angle: float, ranks: int, threads: int, out: Path, extra: list[str]) -> dict:
     """One solve of the problem's table on the reduced grid: ``ranks`` 1 is one process with
-    ``--threads`` the cores the ranks would take, else ``mpiexec -n ranks`` with one thread each."""
+    ``threads`` threads (the cores the ranks take), else ``mpiexec -n ranks`` with one thread each."""
     import h5py
 
     config, grid_sets = CASES[problem]
@@ -58,15 +58,15 @@ def solve(problem: str, points: int, angle: float, ranks: int, out: Path, extra:
     rss = Path(tempfile.mkdtemp()) / "rss"
     timed = ["/usr/bin/time", "-a", "-o", str(rss), "-f", "%M"]
     if ranks == 1:
-        cmd = timed + [str(BIN / "dubins-nav"), *args, "--threads", str(THREADS)]
+        cmd = timed + [str(BIN / "dubins-nav"), *args, "--threads", str(threads)]
     else:
         cmd = [str(BIN / "mpiexec"), "-n", str(ranks)] + timed + [str(BIN / "dubins-nav"), *args, "--threads", "1"]
-    env = dict(os.environ, NUMBA_NUM_THREADS=str(THREADS))
+    env = dict(os.environ, NUMBA_NUM_THREADS=str(threads))
     t = time.perf_counter()
     subprocess.run(cmd, cwd=ROOT, env=env, check=True)
     wall = time.perf_counter() - t
     peaks = [int(x) * 1024 for x in rss.read_text().split()]
-    row = {"problem": problem, "ranks": ranks, "threads": THREADS if ranks == 1 else 1, "wall_s": round(wall, 2)}
+    row = {"problem": problem, "ranks": ranks, "threads": threads if ranks == 1 else 1, "wall_s": round(wall, 2)}
     with h5py.File(out, "r") as f:
         g = f["value"]
         row["cells"] = int(np.prod(g.shape))
@@ -98,11 +98,7 @@ def difference(a: Path, b: Path) -> float:
     return worst
 
 
-THREADS = 2
-
-
 def main() -> None:
-    global THREADS
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--problem", default="navigation", choices=sorted(CASES))
     ap.add_argument("--points", default="21,41", help="points per r axis, comma list (two for the memory growth)")
@@ -111,12 +107,11 @@ def main() -> None:
     ap.add_argument("--set", action="append", default=[], help="a config override for every solve")
     ap.add_argument("--out", default=str(ROOT / "results/bench_mpi.csv"))
     args = ap.parse_args()
-    THREADS = args.ranks
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for points in (int(p) for p in args.points.split(",")):
-            one = solve(args.problem, points, args.angle, 1, Path(tmp) / "one.h5", args.set)
-            many = solve(args.problem, points, args.angle, args.ranks, Path(tmp) / "many.h5", args.set)
+            one = solve(args.problem, points, args.angle, 1, args.ranks, Path(tmp) / "one.h5", args.set)
+            many = solve(args.problem, points, args.angle, args.ranks, args.ranks, Path(tmp) / "many.h5", args.set)
             many["max_rel_difference"] = f"{difference(Path(tmp) / 'one.h5', Path(tmp) / 'many.h5'):.2g}"
             many["speed_vs_threads"] = round(one["solver_s"] / many["solver_s"], 3)
             many["wall_speed_vs_threads"] = round(one["wall_s"] / many["wall_s"], 3)

@@ -56,11 +56,10 @@ def rank_rate(bench: Path, problem: str) -> tuple[float, dict, float]:
 
     row = max(rows, key=lambda r: int(r["cells"]))
     n1, n2, n3, n4 = (int(x) for x in row["grid"].split("x"))
-    half = Grid((Axis.span("r", 0.0, 1.0, n1), Axis("phi", -math.pi, 1.0, n2 // 2 + 1),  # the mirror half
-                 Axis.span("r_o", 0.0, 1.0, n3), Axis.angle("phi_o", n4)))
+    half = n1 * (n2 // 2 + 1) * n3 * n4  # the mirror half's cells
     e = int(row["halo_exchanges"]) / int(row["sweeps"])
     per_sweep = float(row["solver_s"]) / int(row["sweeps"]) - e * float(row["halo_ms_per_sweep"]) / 1e3
-    cells = half.size * largest_share(half, int(row["ranks"]))
+    cells = half * largest_share(Grid((Axis.span("r", 0.0, 1.0, n1),)), int(row["ranks"]))  # its rows decide
     return per_sweep / (cells * int(row["controls"])), row, e
 
 

@@ -108,8 +108,7 @@ class Extrapolator:
 
         self.part = WHOLE if part is None else part
         self.free, self.steady, self.gap = free, steady, gap
-        self.cells = self.part.sum(float(free.shape[0] - (self.part.below + self.part.above) * (
-            self.part.row if self.part.grid is not None else 0)))
+        self.cells = self.part.grid.size if self.part.distributed else free.shape[0]  # every rank's
         self.count = 0
         self.failures = 0
         self.enabled = True

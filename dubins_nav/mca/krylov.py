@@ -160,13 +160,6 @@ def _change(out: np.ndarray, G: np.ndarray, V: np.ndarray) -> None:
 
 
 
-class _One:
-    """One process's sums (``mca.ranks.Part``'s, without the ranks)."""
-
-    dot = staticmethod(dot)
-    absmax = staticmethod(absmax)
-
-
 def evaluate(pair: Callable[[np.ndarray], float], V: np.ndarray, target: float, max_sweeps: int,
              progress: Callable[[int, float], None] | None = None, part=None) -> tuple[int, int, bool, bool]:
     """Move ``V`` (in place) towards the fixed point of the sweep pair ``pair`` (forward then
@@ -176,14 +169,14 @@ def evaluate(pair: Callable[[np.ndarray], float], V: np.ndarray, target: float, 
     ``part``: the rank's slab on MPI ranks (``mca.ranks.Part``, whose ``dot`` and ``absmax`` are
     these sums over every rank's own cells), None for one process.
     Returns (sweeps, iterations, whether V was moved, whether the change met ``target``)."""
-    part = part if part is not None else _One
+    inner, norm = (dot, absmax) if part is None else (part.dot, part.absmax)
     n = V.shape[0]
     G = V.copy()
     pair(G)
     sweeps = 2
     r = np.empty(n)
     _change(r, G, V)  # b - A 0: the change of a plain pair
-    res = part.absmax(r)
+    res = norm(r)
     if progress is not None:
         progress(sweeps, res)
     if not (res >= target) or not math.isfinite(res):
@@ -197,7 +190,7 @@ def evaluate(pair: Callable[[np.ndarray], float], V: np.ndarray, target: float, 
         pair(work)
         _defect(out, x, work, G)
 
-    rho = part.dot(r0, r)
+    rho = inner(r0, r)
     best, best_it, it = res, 0, 0
     bests = [res]  # the smallest change after each iteration
     while (sweeps + 4 <= max_sweeps and it - best_it < STALL
@@ -205,24 +198,24 @@ def evaluate(pair: Callable[[np.ndarray], float], V: np.ndarray, target: float, 
         it += 1
         apply(p, v)
         sweeps += 2
-        r0v = part.dot(r0, v)
+        r0v = inner(r0, v)
         if r0v == 0.0 or not math.isfinite(r0v):
             break
         alpha = rho / r0v
         combine(y, y, 1.0, p, alpha)
         combine(r, r, 1.0, v, -alpha)  # r is s from here
-        res = part.absmax(r)
+        res = norm(r)
         if res < target:
             break
         apply(r, t)
         sweeps += 2
-        tt = part.dot(t, t)
+        tt = inner(t, t)
         if tt == 0.0 or not math.isfinite(tt):
             break
-        omega = part.dot(t, r) / tt
+        omega = inner(t, r) / tt
         combine(y, y, 1.0, r, omega)
         combine(r, r, 1.0, t, -omega)
-        res = part.absmax(r)
+        res = norm(r)
         if progress is not None:
             progress(sweeps, res)
         if res < best:
@@ -230,13 +223,13 @@ def evaluate(pair: Callable[[np.ndarray], float], V: np.ndarray, target: float, 
         bests.append(best)
         if res < target or omega == 0.0:
             break
-        rho_new = part.dot(r0, r)
+        rho_new = inner(r0, r)
         if rho_new == 0.0 or not math.isfinite(rho_new):
             break
         beta = (rho_new / rho) * (alpha / omega)
         rho = rho_new
         combine3(p, r, 1.0, p, beta, v, -beta * omega)
-    step = part.absmax(y)
+    step = norm(y)
     # kept only when it left a smaller change than it started from and is not a runaway: a
     # system with no fixed point (cells that circle for ever grow without bound, here to 1.9e17
     # in 12 iterations, where a time step no longer changes a float64 and the plain sweeps would

@@ -277,6 +277,12 @@ class Part:
 WHOLE = Part(ONE, None)
 
 
+def _even_cut(n: int, ranks: int) -> list[int]:
+    """The rows 0 = b_0 <= b_1 <= ... <= b_ranks = n that cut ``n`` rows evenly: rank k holds
+    b_k .. b_{k+1} - 1."""
+    return [round(k * n / ranks) for k in range(ranks + 1)]
+
+
 def _first_row(ax: Axis, x: float) -> int:
     """The first row of ``ax`` at or above coordinate ``x`` (a row within 1e-9 of a step below
     counts as at it)."""
@@ -300,8 +306,7 @@ class Partition:
         ax = finest.axes[0]
         if ax.periodic:
             raise ValueError(f"grid.{ax.name}: a periodic first axis cannot be cut into slabs")
-        bounds = [round(k * ax.n / w.size) for k in range(w.size + 1)]
-        return cls(w, tuple(float(ax.lo + b * ax.step) for b in bounds[1:-1]))
+        return cls(w, tuple(float(ax.lo + b * ax.step) for b in _even_cut(ax.n, w.size)[1:-1]))
 
     def rows(self, grid: Grid, rank: int) -> tuple[int, int]:
         """Rows ``lo:hi`` of axis 0 of ``grid`` held by ``rank``."""
@@ -328,6 +333,6 @@ def largest_share(grid: Grid, ranks: int) -> float:
     if ranks <= 1:
         return 1.0
     n = grid.axes[0].n
-    bounds = [round(k * n / ranks) for k in range(ranks + 1)]
+    bounds = _even_cut(n, ranks)
     rows = max(hi - lo + (k > 0) + (k < ranks - 1) for k, (lo, hi) in enumerate(zip(bounds, bounds[1:])))
     return min(1.0, rows / n)

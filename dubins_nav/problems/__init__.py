@@ -119,8 +119,9 @@ def check_memory(name: str, cfg) -> int:
     return need
 
 
-# the interpreter, numba and the libraries of one rank (the demo tables' ranks peaked at 0.19 GiB)
-RANK_BASE_BYTES = 256 * 2**20
+# the interpreter, numpy, numba and h5py of one process beside the arrays (peak RSS of a tiny
+# solve: ~230 MB), in a process's or a rank's estimate
+BASE_BYTES = 256 * 2**20
 
 
 def rank_bytes(name: str, cfg, ranks: int) -> int:
@@ -134,7 +135,7 @@ def rank_bytes(name: str, cfg, ranks: int) -> int:
     need, g = p.memory_bytes(cfg), p.grid(cfg)
     if ranks <= 1 or len(g.axes) < 4:
         return need
-    return int(max(need - RANK_BASE_BYTES, 0) * largest_share(g, ranks)) + RANK_BASE_BYTES
+    return int(max(need - BASE_BYTES, 0) * largest_share(g, ranks)) + BASE_BYTES
 
 
 def refuse(name: str, cfg) -> None:

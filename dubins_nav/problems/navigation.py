@@ -35,6 +35,7 @@ import numpy as np
 from ..config import Invalid, SolverConfig, spec
 from ..grid import EDGE_EPS as EPS
 from ..grid import Axis, Grid
+from . import BASE_BYTES
 from .planar import TurnRateControls, planar_block_drift
 from .schema import AngleAxisConfig, RadialAxisConfig
 
@@ -126,8 +127,6 @@ def chain(cfg: NavigationConfig, grid: Grid):
 
 # ---------------------------------------------------------------- memory
 
-# the interpreter, numpy, numba and h5py beside the arrays (peak RSS of a tiny solve: ~230 MB)
-BASE_BYTES = 256 * 2**20
 # rounding the solved halves to the table's float32: V and T in float64 and V's float32 copy, beside
 # the policy and terminal mask, per cell of the grid solved (then V's float64 goes, then T's)
 ROUNDING_BYTES = 8 + 8 + 4 + 1 + 1

@@ -62,6 +62,18 @@ def swept(px, py, sx, sy, ex, ey, radius):
     return math.nan
 
 
+@njit(cache=True, inline="always")
+def step_end(outcome, t, hit_o, tau_w, h):
+    """(outcome, time) after a step of ``h`` seconds from time ``t``: a collision at the fraction
+    ``hit_o`` of it (nan: none) comes first unless the waypoint was reached before, at ``tau_w``
+    (nan: not reached); else the step is flown whole and ``outcome`` stays."""
+    if hit_o == hit_o and (tau_w != tau_w or hit_o <= tau_w):
+        return COLLIDED, t + hit_o * h
+    if tau_w == tau_w:
+        return REACHED, t + tau_w * h
+    return outcome, t + h
+
+
 @njit(cache=True)
 def _max_hazard_u(H, C, lo, step, n, periodic, linear, rw, pw, ro, po):
     i, _ = search.max_hazard(H, lo, step, n, periodic, linear, rw, pw, ro, po)
@@ -153,12 +165,7 @@ def fly_loop(V, H, C, lo, step, n, periodic, linear, code, actions, n_max, x0, y
         if rw <= r_min + v * dt:
             tau_w = swept(px[:S + 1], py[:S + 1], wx, wy, wx, wy, r_min)
         k += 1
-        if hit_o == hit_o and (tau_w != tau_w or hit_o <= tau_w):
-            outcome, t = COLLIDED, t + hit_o * dt
-        elif tau_w == tau_w:
-            outcome, t = REACHED, t + tau_w * dt
-        else:
-            t += dt
+        outcome, t = step_end(outcome, t, hit_o, tau_w, dt)
         x, y, th = px[S], py[S], th_j
         for i in range(N):
             Ox[i], Oy[i] = O1x[i], O1y[i]

@@ -37,8 +37,8 @@ from ...angles import wrap_scalar
 from ...control.composition import terms_kernel
 from ...mca.chain import END_CODES
 from ..inspection.compiled import blue_arc
-from ..navigation.compiled import swept
-from ..outcomes import COLLIDED, REACHED, TIMEOUT
+from ..navigation.compiled import step_end, swept
+from ..outcomes import TIMEOUT
 
 # controllers (``ObstaclesConfig.controller``)
 COMPOSED, WAYPOINT, NONE = 0, 1, 2
@@ -406,12 +406,7 @@ def fly_steps(wp, ob, p, controller, horizon, X, W, O, z, z0, ints, reals,
         if rw <= p.r_min + v * h + math.hypot(dwx, dwy) + math.hypot(dxx, dxy):
             tau_w = swept(px[:S + 1], py[:S + 1], wx, wy, w1x, w1y, p.r_min)
         k += 1
-        if hit_o == hit_o and (tau_w != tau_w or hit_o <= tau_w):
-            outcome, t = COLLIDED, t + hit_o * h
-        elif tau_w == tau_w:
-            outcome, t = REACHED, t + tau_w * h
-        else:
-            t = t + h
+        outcome, t = step_end(outcome, t, hit_o, tau_w, h)
         x, y, th = px[S], py[S], th1
         O[:, :] = O1
         wx, wy = w1x, w1y
